@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(countershade VERSION 0.1.0 LANGUAGES C CXX)
+
+# Counter-shading of scanned meshes for colour powder printers (ZCorp Z450).
+# One library target per top-level folder; executables are thin layers on top.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  # Ray casting and the sparse solves are unusable at -O0; default to an optimised build.
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(COUNTERSHADE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(COUNTERSHADE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(COUNTERSHADE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(COUNTERSHADE_WARNINGS -Wall -Wextra -Wpedantic)
+if(COUNTERSHADE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(OpenMesh REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(draco REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+
+add_subdirectory(engine)
+if(EXISTS ${PROJECT_SOURCE_DIR}/api/CMakeLists.txt)
+  add_subdirectory(api)
+endif()
+if(EXISTS ${PROJECT_SOURCE_DIR}/printer/CMakeLists.txt)
+  add_subdirectory(printer)
+endif()
+if(EXISTS ${PROJECT_SOURCE_DIR}/server/CMakeLists.txt)
+  add_subdirectory(server)
+endif()
+add_subdirectory(engine/cli)
+
+if(COUNTERSHADE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs every build, test and run dependency of countershade from Debian 12 packages.
+# Idempotent: when everything is already installed it checks quietly and exits.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libopenmesh-dev libembree-dev libdraco-dev nlohmann-json3-dev
+  libtbb-dev libeigen3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libboost-dev libboost-system-dev libsqlite3-dev
+  libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
+  clang-format
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

@@ -1,0 +1,63 @@
+#pragma once
+// RAII wrappers for Embree 3. A RayDevice per process (its error callback records the last
+// error, it never throws through C); a move-only RayScene built and committed in its
+// constructor, const afterwards. Queries on a committed scene are thread-safe.
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "engine/mesh.h"
+
+// Opaque Embree handles, so that users of the engine need no Embree headers.
+struct RTCDeviceTy;
+struct RTCSceneTy;
+
+namespace countershade {
+
+class RayDevice {
+ public:
+  /// threads = 0: Embree's default (all hardware threads) for its builders.
+  explicit RayDevice(int threads = 0);
+  ~RayDevice();
+  RayDevice(const RayDevice&) = delete;
+  RayDevice& operator=(const RayDevice&) = delete;
+
+  RTCDeviceTy* handle() const { return device_; }
+  /// Throws Error with the recorded Embree error, if any, prefixed by what.
+  void check(const char* what) const;
+
+ private:
+  struct ErrorState;
+  RTCDeviceTy* device_ = nullptr;
+  std::unique_ptr<ErrorState> error_;
+};
+
+/// The process-wide device, created on first use (thread-safe), never destroyed before exit.
+RayDevice& shared_ray_device();
+
+class RayScene {
+ public:
+  /// Builds a triangle scene over positions (copied into Embree's buffers) and commits it.
+  RayScene(const RayDevice& device, std::span<const Vec3f> positions,
+           std::span<const Triangle> triangles);
+  ~RayScene();
+  RayScene(RayScene&& other) noexcept;
+  RayScene& operator=(RayScene&& other) noexcept;
+  RayScene(const RayScene&) = delete;
+  RayScene& operator=(const RayScene&) = delete;
+
+  RTCSceneTy* handle() const { return scene_; }
+  /// Diagonal of the scene's bounding box: the scale for ray offsets.
+  double extent() const { return extent_; }
+
+  /// Any-hit query of one ray on [tnear, tfar].
+  bool occluded(const Vec3f& origin, const Vec3f& direction, float tnear, float tfar) const;
+
+ private:
+  RTCSceneTy* scene_ = nullptr;
+  double extent_ = 0;
+};
+
+}  // namespace countershade

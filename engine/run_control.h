@@ -1,0 +1,60 @@
+#pragma once
+// How a caller steers a long engine run: a progress callback, a stop token for cancellation,
+// and a thread budget. Shared by every stage; the engine keeps no global mutable state, so
+// concurrent runs in one process each bring their own RunControl.
+
+#include <atomic>
+#include <cstddef>
+#include <functional>
+#include <mutex>
+#include <stop_token>
+#include <string_view>
+
+namespace countershade {
+
+enum class Stage { read, prepare, size, ambient_occlusion, scattering, shading, write };
+
+/// Stable lower-case name of a stage ("ambient_occlusion"), used in reports, logs and the API.
+std::string_view stage_name(Stage stage);
+
+struct RunControl {
+  /// Called with the stage and its completed fraction in [0, 1]. It may be called from any
+  /// engine thread but never concurrently with itself; keep it short.
+  std::function<void(Stage, double fraction)> on_progress;
+  /// Cancellation: when stop is requested, the run throws Cancelled at its next checkpoint
+  /// (long loops check at least every few milliseconds of work).
+  std::stop_token stop;
+  /// Worker threads for this run; 0 means all hardware threads.
+  int threads = 0;
+
+  bool stop_requested() const { return stop.stop_requested(); }
+  /// Throws Cancelled when a stop was requested.
+  void checkpoint() const;
+};
+
+/// Progress of one stage with a known amount of work, safe to advance from many threads.
+/// Reports at most about every 1 % and checks for cancellation as work advances.
+class StageProgress {
+ public:
+  StageProgress(const RunControl& control, Stage stage, std::size_t total_work);
+  StageProgress(const StageProgress&) = delete;
+  StageProgress& operator=(const StageProgress&) = delete;
+
+  /// Adds done units of work; may throw Cancelled.
+  void advance(std::size_t done);
+  /// Reports the stage complete.
+  void finish();
+
+ private:
+  void report(double fraction);
+
+  const RunControl& control_;
+  Stage stage_;
+  std::size_t total_;
+  std::size_t step_;
+  std::atomic<std::size_t> done_{0};
+  std::atomic<std::size_t> next_report_;
+  std::mutex callback_mutex_;
+};
+
+}  // namespace countershade
