@@ -20,7 +20,7 @@ class Error : public std::runtime_error {
 class MeshFormatError : public Error {
  public:
   struct Location {
-    std::string file;                    // as given by the caller
+    std::string file;                     // as given by the caller
     std::optional<std::uint64_t> line;    // 1-based, text formats
     std::optional<std::uint64_t> offset;  // byte offset, binary formats
   };

@@ -8,13 +8,20 @@ namespace countershade {
 
 std::string_view stage_name(Stage stage) {
   switch (stage) {
-    case Stage::read: return "read";
-    case Stage::prepare: return "prepare";
-    case Stage::size: return "size";
-    case Stage::ambient_occlusion: return "ambient_occlusion";
-    case Stage::scattering: return "scattering";
-    case Stage::shading: return "shading";
-    case Stage::write: return "write";
+    case Stage::read:
+      return "read";
+    case Stage::prepare:
+      return "prepare";
+    case Stage::size:
+      return "size";
+    case Stage::ambient_occlusion:
+      return "ambient_occlusion";
+    case Stage::scattering:
+      return "scattering";
+    case Stage::shading:
+      return "shading";
+    case Stage::write:
+      return "write";
   }
   return "unknown";
 }
@@ -42,7 +49,9 @@ void StageProgress::advance(std::size_t done) {
   }
 }
 
-void StageProgress::finish() { report(1.0); }
+void StageProgress::finish() {
+  report(1.0);
+}
 
 void StageProgress::report(double fraction) {
   if (!control_.on_progress) return;
