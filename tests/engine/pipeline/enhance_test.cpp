@@ -1,0 +1,174 @@
+// The pipeline front door on generated meshes with known answers.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+#include <stop_token>
+
+#include "engine/enhance.h"
+#include "engine/errors.h"
+#include "engine/mesh_reader.h"
+#include "support/test_meshes.h"
+
+namespace countershade {
+namespace {
+
+Params quick_params() {
+  Params p;
+  p.rays = 32;
+  return p;
+}
+
+double standard_deviation(std::span<const Color3f> colors) {
+  double sum = 0, sum2 = 0;
+  for (const auto& c : colors) sum += c.r, sum2 += double(c.r) * c.r;
+  const double n = static_cast<double>(colors.size());
+  return std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n)));
+}
+
+TEST(Enhance, OpenPlaneIsUniformMidGrey) {
+  // A plane sees the whole sky everywhere, so there is nothing to counter-shade.
+  Params p = quick_params();
+  p.fit = true;
+  const Result r = enhance(testing::make_plane(10.0, 20), p);
+  ASSERT_EQ(r.colors.size(), r.mesh_mm.vertex_count());
+  for (std::size_t i = 0; i < r.colors.size(); ++i) {
+    ASSERT_NEAR(r.ao[i], 1.0f, 1e-6f) << "vertex " << i;
+    ASSERT_NEAR(r.colors[i].r, 0.5f, 1e-4f) << "vertex " << i;
+    ASSERT_EQ(r.colors[i].r, r.colors[i].g);
+    ASSERT_EQ(r.colors[i].g, r.colors[i].b);
+  }
+}
+
+TEST(Enhance, DefaultSizeIs100MmTallWithEstimates) {
+  const Result r = enhance(testing::make_bumpy_sphere(1.0, 3, 0.05, 12.0), quick_params());
+  EXPECT_NEAR(r.placement.box_mm.size().z, 100.0, 1e-3);
+  EXPECT_NEAR(r.placement.box_mm.min.z, 0.0, 1e-6);
+  EXPECT_EQ(r.estimate.layers, 981);  // ceil(100 / 0.102)
+  const auto& e = r.report.at("estimate");
+  EXPECT_EQ(e.at("layers"), 981);
+  EXPECT_NEAR(e.at("size_mm").at("z").get<double>(), 100.0, 1e-3);
+  EXPECT_GT(e.at("volume_cm3").get<double>(), 0.0);
+  for (const char* key :
+       {"engine", "input", "mesh", "params", "estimate", "ambient_occlusion", "shading", "seconds"})
+    EXPECT_TRUE(r.report.contains(key)) << key;
+  EXPECT_TRUE(r.report["seconds"].contains("ambient_occlusion"));
+  EXPECT_EQ(r.report["params"]["rays"], 32);
+}
+
+TEST(Enhance, BumpsGetContrastThatGrowsWithStrength) {
+  const TriangleMesh bumpy = testing::make_bumpy_sphere(1.0, 4, 0.04, 14.0);
+  Params subtle = quick_params();
+  subtle.strength = 0.25;
+  Params strong = quick_params();
+  strong.strength = 1.0;
+  const Result a = enhance(bumpy, subtle);
+  const Result b = enhance(bumpy, strong);
+  const double sa = standard_deviation(a.colors), sb = standard_deviation(b.colors);
+  EXPECT_GT(sa, 0.005);
+  // Below clipping, contrast is linear in strength.
+  EXPECT_NEAR(sb / sa, 4.0, 0.6);
+  double mean = 0;
+  for (const auto& c : b.colors) mean += c.r;
+  EXPECT_NEAR(mean / static_cast<double>(b.colors.size()), 0.5, 0.05);
+}
+
+TEST(Enhance, DeterministicAcrossThreadCounts) {
+  const TriangleMesh bumpy = testing::make_bumpy_sphere(1.0, 3, 0.05, 10.0);
+  RunControl one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const Result a = enhance(bumpy, quick_params(), one);
+  const Result b = enhance(bumpy, quick_params(), two);
+  ASSERT_EQ(a.ao.size(), b.ao.size());
+  EXPECT_EQ(a.ao, b.ao);
+}
+
+TEST(Enhance, StopRequestedBeforeStartCancels) {
+  std::stop_source stop;
+  stop.request_stop();
+  RunControl control;
+  control.stop = stop.get_token();
+  EXPECT_THROW(enhance(testing::make_icosphere(1.0, 3), quick_params(), control), Cancelled);
+}
+
+TEST(Enhance, CancelDuringOcclusionStopsPromptly) {
+  std::stop_source stop;
+  RunControl control;
+  control.stop = stop.get_token();
+  std::atomic<bool> saw_scattering{false};
+  control.on_progress = [&](Stage stage, double fraction) {
+    if (stage == Stage::ambient_occlusion && fraction > 0.05) stop.request_stop();
+    if (stage == Stage::scattering) saw_scattering = true;
+  };
+  Params p;
+  p.rays = 1024;
+  EXPECT_THROW(enhance(testing::make_bumpy_sphere(1.0, 5, 0.05, 10.0), p, control), Cancelled);
+  EXPECT_FALSE(saw_scattering.load());
+}
+
+TEST(Enhance, ProgressVisitsStagesInOrderAndFinishes) {
+  std::vector<std::pair<Stage, double>> seen;
+  RunControl control;
+  control.on_progress = [&](Stage s, double f) { seen.emplace_back(s, f); };
+  enhance(testing::make_icosphere(1.0, 3), quick_params(), control);
+  ASSERT_FALSE(seen.empty());
+  for (std::size_t i = 1; i < seen.size(); ++i) {
+    EXPECT_LE(static_cast<int>(seen[i - 1].first), static_cast<int>(seen[i].first));
+    if (seen[i - 1].first == seen[i].first) EXPECT_LE(seen[i - 1].second, seen[i].second);
+  }
+  bool ao_done = false;
+  for (const auto& [s, f] : seen) ao_done |= (s == Stage::ambient_occlusion && f == 1.0);
+  EXPECT_TRUE(ao_done);
+}
+
+TEST(Enhance, ScanColoursNeedAColouredScan) {
+  Params p = quick_params();
+  p.base_color_from_scan = true;
+  EXPECT_THROW(enhance(testing::make_icosphere(1.0, 2), p), ParamError);
+  TriangleMesh coloured = testing::make_icosphere(1.0, 2);
+  coloured.colors.assign(coloured.vertex_count(), Color3f{0.8f, 0.2f, 0.2f});
+  const Result r = enhance(coloured, p);
+  // A sphere is evenly lit, so the colours stay the scan's.
+  for (const auto& c : r.colors) {
+    ASSERT_NEAR(c.r, 0.8f, 0.02f);
+    ASSERT_NEAR(c.g, 0.2f, 0.01f);
+  }
+}
+
+TEST(Enhance, TooTallFailsNamingZ) {
+  Params p = quick_params();
+  p.height_mm = 250;
+  try {
+    enhance(testing::make_icosphere(1.0, 2), p);
+    FAIL() << "accepted a 250 mm part";
+  } catch (const DoesNotFitError& e) {
+    EXPECT_EQ(e.axis(), 'Z');
+    EXPECT_NEAR(e.excess_mm(), 46.0, 1e-6);
+  }
+}
+
+TEST(Enhance, WriteResultRefusesUnknownExtension) {
+  const Result r = enhance(testing::make_icosphere(1.0, 1), quick_params());
+  const auto path = std::filesystem::temp_directory_path() / "countershade-out.stl";
+  EXPECT_THROW(write_result(path, r), ParamError);
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+TEST(Enhance, ResultKeepsInputVertexOrder) {
+  TriangleMesh mesh = testing::make_icosphere(1.0, 2);
+  // An unreferenced vertex in the middle is dropped; every other vertex keeps its place.
+  mesh.positions.insert(mesh.positions.begin() + 5, Vec3f{9, 9, 9});
+  for (auto& t : mesh.triangles)
+    for (auto& v : t)
+      if (v >= 5) ++v;
+  const Result r = enhance(mesh, quick_params());
+  ASSERT_EQ(r.mesh_mm.vertex_count(), mesh.vertex_count() - 1);
+  for (std::size_t i = 0; i < r.source_vertex.size(); ++i)
+    EXPECT_EQ(r.source_vertex[i], i < 5 ? i : i + 1);
+}
+
+}  // namespace
+}  // namespace countershade

@@ -1,0 +1,107 @@
+// The job parameter schema: defaults, round trip, and errors that name the key.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/errors.h"
+#include "engine/params.h"
+
+namespace countershade {
+namespace {
+
+using nlohmann::json;
+
+std::string rejected_key(const json& j) {
+  try {
+    params_from_json(j);
+  } catch (const ParamError& e) {
+    return e.key();
+  }
+  return "(accepted)";
+}
+
+TEST(Params, EmptyObjectGivesDocumentedDefaults) {
+  const Params p = params_from_json(json::object());
+  EXPECT_FALSE(p.height_mm);
+  EXPECT_FALSE(p.scale);
+  EXPECT_FALSE(p.fit);
+  EXPECT_EQ(p.rays, 256);
+  EXPECT_EQ(p.lighting.model, Lighting::Model::uniform);
+  EXPECT_EQ(p.scattering.model, ScatteringOptions::Model::heat);
+  EXPECT_DOUBLE_EQ(p.strength, 1.0);
+  EXPECT_EQ(p.base_color, (Color3f{0.5f, 0.5f, 0.5f}));
+  EXPECT_DOUBLE_EQ(p.layer_mm, 0.102);
+  EXPECT_EQ(p.seed, 1u);
+  EXPECT_EQ(p.size_request().default_height_mm, 100.0);
+}
+
+TEST(Params, RoundTripsThroughJson) {
+  const json in = {
+      {"height_mm", 80},
+      {"orient", "min-height"},
+      {"rays", 64},
+      {"lighting", {{"model", "directional"}, {"direction", {0, 0, 2}}, {"spread_deg", 10}}},
+      {"scattering", {{"model", "laplacian"}, {"iterations", 7}}},
+      {"strength", 2.5},
+      {"base_color", {0.8, 0.6, 0.4}},
+      {"layer_mm", 0.089},
+      {"seed", 42}};
+  const Params p = params_from_json(in);
+  EXPECT_EQ(*p.height_mm, 80.0);
+  EXPECT_EQ(p.orient, Orientation::min_height);
+  EXPECT_EQ(p.lighting.direction, (Vec3f{0, 0, 1}));  // normalised
+  EXPECT_EQ(p.scattering.iterations, 7);
+  const json out = params_to_json(p);
+  const Params again = params_from_json(out);
+  EXPECT_EQ(params_to_json(again), out);
+  EXPECT_EQ(out["lighting"]["model"], "directional");
+  EXPECT_EQ(out["scattering"]["model"], "laplacian");
+  EXPECT_EQ(out["height_mm"], 80.0);
+  EXPECT_TRUE(out["scale"].is_null());
+}
+
+TEST(Params, ScanBaseColourIsAKeyword) {
+  EXPECT_TRUE(params_from_json({{"base_color", "scan"}}).base_color_from_scan);
+  EXPECT_EQ(rejected_key({{"base_color", "red"}}), "base_color");
+}
+
+TEST(Params, ErrorsNameTheKey) {
+  EXPECT_EQ(rejected_key({{"colour", 1}}), "colour");
+  EXPECT_EQ(rejected_key({{"lighting", {{"modle", "top"}}}}), "lighting.modle");
+  EXPECT_EQ(rejected_key({{"rays", 8}}), "rays");
+  EXPECT_EQ(rejected_key({{"rays", 100000}}), "rays");
+  EXPECT_EQ(rejected_key({{"rays", 64.5}}), "rays");
+  EXPECT_EQ(rejected_key({{"height_mm", -3}}), "height_mm");
+  EXPECT_EQ(rejected_key({{"height_mm", "tall"}}), "height_mm");
+  EXPECT_EQ(rejected_key({{"lighting", {{"spread_deg", 0}}}}), "lighting.spread_deg");
+  EXPECT_EQ(rejected_key({{"lighting", {{"direction", {0, 0, 0}}}}}), "lighting.direction");
+  EXPECT_EQ(rejected_key({{"lighting", {{"model", "sunny"}}}}), "lighting.model");
+  EXPECT_EQ(rejected_key({{"scattering", {{"radius_mm", -1}}}}), "scattering.radius_mm");
+  EXPECT_EQ(rejected_key({{"scattering", 3}}), "scattering");
+  EXPECT_EQ(rejected_key({{"strength", 11}}), "strength");
+  EXPECT_EQ(rejected_key({{"base_color", {1, 2, 0}}}), "base_color");
+  EXPECT_EQ(rejected_key({{"layer_mm", 0.2}}), "layer_mm");
+  EXPECT_EQ(rejected_key({{"seed", -1}}), "seed");
+  EXPECT_EQ(rejected_key({{"fit", "yes"}}), "fit");
+  EXPECT_EQ(rejected_key(json::array()), "params");
+}
+
+TEST(Params, SizingChoicesAreExclusive) {
+  EXPECT_NE(rejected_key({{"height_mm", 50}, {"scale", 2}}), "(accepted)");
+  EXPECT_NE(rejected_key({{"height_mm", 50}, {"fit", true}}), "(accepted)");
+  EXPECT_EQ(rejected_key({{"height_mm", 50}, {"fit", false}}), "(accepted)");
+  EXPECT_EQ(rejected_key({{"height_mm", nullptr}, {"scale", 2}}), "(accepted)");
+}
+
+TEST(Params, MessageSaysWhatIsWrong) {
+  try {
+    params_from_json({{"rays", 8}});
+    FAIL() << "accepted";
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("'rays'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("16"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace countershade
