@@ -4,6 +4,11 @@
 // everything) to dn in about [-1, 1]; then colour = clamp(c * (1 + strength * dn)) for a
 // base colour c. For c = 50 % grey this is the paper's mapping: the difference centred on
 // 50 % grey. The base may also be the scan's own vertex colours.
+//
+// Edge cases: when d carries no detail -- it is constant to within 1e-6 (constant AO, or a
+// blur that only shifted the field) -- every dn is 0 and each vertex gets its base colour
+// (50 % grey by default), normaliser 0. When the percentile of |d| is 0 but d is not
+// constant (almost all of it exactly zero), the largest |d| normalises instead.
 
 #include <optional>
 #include <span>

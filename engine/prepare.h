@@ -21,16 +21,16 @@ struct PrepareReport {
   std::size_t degenerate_faces_removed = 0;  // repeated index, zero area or non-finite
   std::size_t duplicate_faces_removed = 0;   // same vertex set as an earlier face
   std::size_t unreferenced_vertices_removed = 0;
-  std::size_t non_manifold_faces = 0;        // refused by OpenMesh (complex edges), kept
+  std::size_t non_manifold_faces = 0;  // refused by OpenMesh (complex edges), kept
   std::size_t boundary_edges = 0;
-  std::size_t non_manifold_edges = 0;        // edges with more than two faces
+  std::size_t non_manifold_edges = 0;  // edges with more than two faces
   std::size_t connected_components = 0;
 };
 
 struct PreparedMesh {
-  TriangleMesh mesh;                          // cleaned, still in input units
-  std::vector<std::uint32_t> source_vertex;   // index in the input mesh of each kept vertex
-  std::vector<Vec3f> normals;                 // unit, one per vertex (zero only if isolated)
+  TriangleMesh mesh;                         // cleaned, still in input units
+  std::vector<std::uint32_t> source_vertex;  // index in the input mesh of each kept vertex
+  std::vector<Vec3f> normals;                // unit, one per vertex (zero only if isolated)
   VertexAdjacency adjacency;
   PrepareReport report;
 };

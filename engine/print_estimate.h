@@ -29,10 +29,10 @@ const PrinterModel& z450();
 struct PrintEstimate {
   double height_mm = 0;
   double layer_mm = 0;
-  long layers = 0;               // ceil(height / layer)
+  long layers = 0;  // ceil(height / layer)
   double minutes_nominal = 0;
-  double minutes_fastest = 0;    // at layers_per_minute_max
-  double minutes_slowest = 0;    // at layers_per_minute_min
+  double minutes_fastest = 0;  // at layers_per_minute_max
+  double minutes_slowest = 0;  // at layers_per_minute_min
   double drying_minutes = 0;
 };
 
@@ -40,9 +40,9 @@ struct PrintEstimate {
 PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterModel& model = z450());
 
 struct PartMeasures {
-  double volume_cm3 = 0;     // signed-volume sum; meaningful for closed meshes
+  double volume_cm3 = 0;  // signed-volume sum; meaningful for closed meshes
   double area_mm2 = 0;
-  bool closed = false;       // every edge has exactly two faces
+  bool closed = false;  // every edge has exactly two faces
 };
 
 PartMeasures measure_part(const TriangleMesh& mesh_mm);

@@ -35,9 +35,9 @@ struct BoundingBox {
 
 struct Placement {
   std::array<std::array<double, 3>, 3> rotation{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};  // row-major
-  double scale = 1.0;   // mm per input unit, applied after rotation
-  Vec3d translation;    // mm, applied last
-  BoundingBox box_mm;   // of the placed part: min is the origin
+  double scale = 1.0;  // mm per input unit, applied after rotation
+  Vec3d translation;   // mm, applied last
+  BoundingBox box_mm;  // of the placed part: min is the origin
   bool shrunk_to_fit = false;
 
   Vec3f apply(const Vec3f& p) const;

@@ -30,14 +30,29 @@ struct ScatteringOptions {
 };
 
 /// Eq. 1 iterated. Vertices without neighbours keep their value.
-std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency, std::span<const float> field,
-                                       int iterations, const RunControl& control = {});
+std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency,
+                                       std::span<const float> field, int iterations,
+                                       const RunControl& control = {});
 
 /// Heat diffusion on a mesh in millimetres. Factors what can be reused once per mesh and then
 /// serves several fields or radii (the previews blur many fields on one mesh).
+///
+/// The scheme: K = substeps backward Euler steps of tau = t / K, each (M + tau L) u = M u_prev
+/// solved by conjugate gradients with a Jacobi preconditioner (relative residual 1e-7 in the
+/// preconditioner's norm), warm-started from u_prev. An eigenmode L phi = lambda M phi is
+/// damped by (1 + t lambda / K)^-K instead of the exact exp(-t lambda); the absolute error of
+/// that factor is at most about 0.27 / K (at t lambda = 2), 3.4 % for K = 8, and it vanishes
+/// at both ends: constants are kept exactly, fine noise is removed completely. The
+/// area-weighted mean sum(M u) is kept at every step (L is symmetric with zero row sums).
 class HeatDiffusion {
  public:
+  static constexpr int substeps = 8;
+  /// The factor by which the scheme damps an eigenmode of eigenvalue lambda (1/mm^2).
+  static double damping_factor(double lambda, double radius_mm);
+
   explicit HeatDiffusion(const TriangleMesh& mesh_mm);
+  /// Reuses an adjacency already built for the mesh.
+  HeatDiffusion(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency);
   ~HeatDiffusion();
   HeatDiffusion(HeatDiffusion&&) noexcept;
   HeatDiffusion& operator=(HeatDiffusion&&) noexcept;
@@ -53,8 +68,10 @@ class HeatDiffusion {
 };
 
 /// One-off front door: the blur chosen by options. Reports Stage::scattering.
-std::vector<float> simulate_scattering(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency,
-                                       std::span<const float> field, const ScatteringOptions& options,
+std::vector<float> simulate_scattering(const TriangleMesh& mesh_mm,
+                                       const VertexAdjacency& adjacency,
+                                       std::span<const float> field,
+                                       const ScatteringOptions& options,
                                        const RunControl& control = {});
 
 }  // namespace countershade

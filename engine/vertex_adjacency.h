@@ -20,6 +20,35 @@ struct VertexAdjacency {
   }
 };
 
-VertexAdjacency build_vertex_adjacency(std::size_t vertex_count, std::span<const Triangle> triangles);
+/// Neighbours of each vertex over the triangles' edges. Triangles with a repeated index add
+/// only their distinct edges; indices must be below vertex_count.
+VertexAdjacency build_vertex_adjacency(std::size_t vertex_count,
+                                       std::span<const Triangle> triangles);
+
+/// Faces around each vertex (CSR), in increasing face order; a face with a repeated index is
+/// listed once under each of its distinct vertices.
+struct VertexFaces {
+  std::vector<std::uint32_t> offsets;  // vertex_count + 1 entries
+  std::vector<std::uint32_t> faces;
+
+  std::span<const std::uint32_t> faces_of(std::uint32_t v) const {
+    return {faces.data() + offsets[v], faces.data() + offsets[v + 1]};
+  }
+};
+
+VertexFaces build_vertex_faces(std::size_t vertex_count, std::span<const Triangle> triangles);
+
+/// How many faces meet at each undirected edge, summarised.
+struct EdgeStatistics {
+  std::size_t edges = 0;               // distinct undirected edges
+  std::size_t boundary_edges = 0;      // exactly one face
+  std::size_t non_manifold_edges = 0;  // more than two faces
+};
+
+/// From a per-vertex bucketed edge list (no global sort), so it is cheap on big scans.
+EdgeStatistics edge_statistics(std::size_t vertex_count, std::span<const Triangle> triangles);
+
+/// Connected components of the adjacency graph; a vertex without neighbours is its own one.
+std::size_t connected_components(const VertexAdjacency& adjacency);
 
 }  // namespace countershade

@@ -1,0 +1,170 @@
+#include "engine/prepare.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+
+#include "engine/errors.h"
+
+namespace countershade {
+namespace {
+
+enum class FaceFault : std::uint8_t { none, repeated_index, non_finite, zero_area, duplicate };
+
+FaceFault classify(const TriangleMesh& mesh, const Triangle& t) {
+  if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return FaceFault::repeated_index;
+  const Vec3d a(mesh.positions[t[0]]), b(mesh.positions[t[1]]), c(mesh.positions[t[2]]);
+  if (!is_finite(a) || !is_finite(b) || !is_finite(c)) return FaceFault::non_finite;
+  // Exactly zero only: slivers carry shape, and the cotangent weights clamp them later.
+  const Vec3d n = cross(b - a, c - a);
+  if (n.x == 0.0 && n.y == 0.0 && n.z == 0.0) return FaceFault::zero_area;
+  return FaceFault::none;
+}
+
+/// Marks every face whose vertex set equals an earlier face's (in either winding). Faces are
+/// bucketed by their smallest vertex, so only the few faces around one vertex are compared.
+void mark_duplicates(const TriangleMesh& mesh, std::vector<FaceFault>& faults) {
+  // Each face's vertices in increasing order; faulty faces collapse onto one vertex.
+  std::vector<Triangle> sorted(mesh.triangle_count());
+  for (std::size_t f = 0; f < mesh.triangle_count(); ++f) {
+    Triangle t = mesh.triangles[f];
+    std::sort(t.begin(), t.end());
+    sorted[f] = faults[f] == FaceFault::none ? t : Triangle{t[0], t[0], t[0]};
+  }
+  const VertexFaces by_min = build_vertex_faces(mesh.vertex_count(), sorted);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, mesh.vertex_count(), 4096), [&](const auto& range) {
+        std::vector<std::uint32_t> bucket;
+        for (std::size_t v = range.begin(); v != range.end(); ++v) {
+          bucket.clear();
+          for (const std::uint32_t f : by_min.faces_of(static_cast<std::uint32_t>(v)))
+            if (faults[f] == FaceFault::none && sorted[f][0] == v) bucket.push_back(f);
+          if (bucket.size() < 2) continue;
+          // Stable by face index, so the first occurrence is the one kept.
+          std::stable_sort(bucket.begin(), bucket.end(),
+                           [&](std::uint32_t x, std::uint32_t y) { return sorted[x] < sorted[y]; });
+          for (std::size_t i = 1; i < bucket.size(); ++i)
+            if (sorted[bucket[i]] == sorted[bucket[i - 1]])
+              faults[bucket[i]] = FaceFault::duplicate;
+        }
+      });
+}
+
+/// Faces a halfedge structure refuses. OpenMesh would refuse them too (and print a line per
+/// face); testing its own conditions first keeps the log quiet: a face is refused at a vertex
+/// that is no longer on a boundary (complex vertex) or along a halfedge that already has a
+/// face (complex edge: a third face on an edge, or a flipped neighbour).
+std::size_t count_halfedge_refusals(const TriangleMesh& mesh) {
+  using HalfedgeMesh = OpenMesh::TriMesh_ArrayKernelT<>;
+  HalfedgeMesh he;
+  he.reserve(mesh.vertex_count(), 3 * mesh.triangle_count() / 2 + 3, mesh.triangle_count());
+  for (const Vec3f& p : mesh.positions) he.add_vertex(HalfedgeMesh::Point(p.x, p.y, p.z));
+
+  std::size_t refused = 0;
+  for (const Triangle& t : mesh.triangles) {
+    const OpenMesh::VertexHandle v[3] = {OpenMesh::VertexHandle(static_cast<int>(t[0])),
+                                         OpenMesh::VertexHandle(static_cast<int>(t[1])),
+                                         OpenMesh::VertexHandle(static_cast<int>(t[2]))};
+    bool acceptable = true;
+    for (int i = 0; i < 3 && acceptable; ++i) {
+      if (!he.is_boundary(v[i])) acceptable = false;
+      const auto h = he.find_halfedge(v[i], v[(i + 1) % 3]);
+      if (h.is_valid() && !he.is_boundary(h)) acceptable = false;
+    }
+    if (!acceptable || !he.add_face(v[0], v[1], v[2]).is_valid()) ++refused;
+  }
+  return refused;
+}
+
+std::string removal_summary(const PrepareReport& r, std::size_t repeated, std::size_t non_finite,
+                            std::size_t zero_area) {
+  return "no valid face left of " + std::to_string(r.input_triangles) + " (" +
+         std::to_string(repeated) + " with a repeated vertex, " + std::to_string(non_finite) +
+         " with non-finite coordinates, " + std::to_string(zero_area) + " of zero area, " +
+         std::to_string(r.duplicate_faces_removed) + " duplicates)";
+}
+
+}  // namespace
+
+PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control, NormalWeighting weighting) {
+  StageProgress progress(control, Stage::prepare, 4);
+  PreparedMesh out;
+  PrepareReport& report = out.report;
+  report.input_vertices = mesh.vertex_count();
+  report.input_triangles = mesh.triangle_count();
+  if (mesh.has_colors() && mesh.colors.size() != mesh.vertex_count())
+    throw Error("prepare: " + std::to_string(mesh.colors.size()) + " colours for " +
+                std::to_string(mesh.vertex_count()) + " vertices");
+  for (std::size_t f = 0; f < mesh.triangle_count(); ++f)
+    for (const std::uint32_t v : mesh.triangles[f])
+      if (v >= mesh.vertex_count())
+        throw Error("prepare: face " + std::to_string(f) + " uses vertex " + std::to_string(v) +
+                    " but there are " + std::to_string(mesh.vertex_count()));
+
+  std::vector<FaceFault> faults(mesh.triangle_count());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faults.size(), 8192), [&](const auto& r) {
+    for (std::size_t f = r.begin(); f != r.end(); ++f)
+      faults[f] = classify(mesh, mesh.triangles[f]);
+  });
+  mark_duplicates(mesh, faults);
+  std::size_t repeated = 0, non_finite = 0, zero_area = 0;
+  for (const FaceFault fault : faults) {
+    repeated += fault == FaceFault::repeated_index;
+    non_finite += fault == FaceFault::non_finite;
+    zero_area += fault == FaceFault::zero_area;
+    report.duplicate_faces_removed += fault == FaceFault::duplicate;
+  }
+  report.degenerate_faces_removed = repeated + non_finite + zero_area;
+  progress.advance(1);
+
+  // Kept vertices stay in input order, so every per-vertex result maps back onto the scan.
+  constexpr std::uint32_t unused = ~std::uint32_t{0};
+  std::vector<std::uint32_t> new_index(mesh.vertex_count(), unused);
+  for (std::size_t f = 0; f < mesh.triangle_count(); ++f)
+    if (faults[f] == FaceFault::none)
+      for (const std::uint32_t v : mesh.triangles[f]) new_index[v] = 0;
+  TriangleMesh& clean = out.mesh;
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+    if (new_index[v] == unused) continue;
+    new_index[v] = static_cast<std::uint32_t>(out.source_vertex.size());
+    out.source_vertex.push_back(static_cast<std::uint32_t>(v));
+  }
+  report.unreferenced_vertices_removed = mesh.vertex_count() - out.source_vertex.size();
+  if (out.source_vertex.empty())
+    throw Error("prepare: " + removal_summary(report, repeated, non_finite, zero_area));
+
+  clean.positions.reserve(out.source_vertex.size());
+  for (const std::uint32_t v : out.source_vertex) clean.positions.push_back(mesh.positions[v]);
+  if (mesh.has_colors()) {
+    clean.colors.reserve(out.source_vertex.size());
+    for (const std::uint32_t v : out.source_vertex) clean.colors.push_back(mesh.colors[v]);
+  }
+  clean.triangles.reserve(mesh.triangle_count() - report.degenerate_faces_removed -
+                          report.duplicate_faces_removed);
+  for (std::size_t f = 0; f < mesh.triangle_count(); ++f) {
+    if (faults[f] != FaceFault::none) continue;
+    const Triangle& t = mesh.triangles[f];
+    clean.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
+  }
+  mesh = TriangleMesh{};  // the input copy is no longer needed; give its memory back early
+  progress.advance(1);
+
+  out.normals = vertex_normals(clean, weighting);
+  out.adjacency = build_vertex_adjacency(clean.vertex_count(), clean.triangles);
+  progress.advance(1);
+
+  const EdgeStatistics edges = edge_statistics(clean.vertex_count(), clean.triangles);
+  report.boundary_edges = edges.boundary_edges;
+  report.non_manifold_edges = edges.non_manifold_edges;
+  report.connected_components = connected_components(out.adjacency);
+  report.non_manifold_faces = count_halfedge_refusals(clean);
+  progress.advance(1);
+  progress.finish();
+  return out;
+}
+
+}  // namespace countershade
