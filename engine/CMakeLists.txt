@@ -5,8 +5,9 @@ add_library(engine STATIC ${ENGINE_SOURCES})
 add_library(countershade::engine ALIAS engine)
 target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})
+find_package(PNG REQUIRED)
 target_link_libraries(engine
   PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE OpenMeshCore embree draco::draco TBB::tbb Eigen3::Eigen)
+  PRIVATE OpenMeshCore embree draco::draco TBB::tbb Eigen3::Eigen PNG::PNG)
 # draco's exported include path is not always set on Debian's package.
 target_include_directories(engine SYSTEM PRIVATE /usr/include/draco)

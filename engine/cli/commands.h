@@ -12,6 +12,7 @@ using Args = std::span<const std::string_view>;
 
 int run_enhance(Args args);
 int run_info(Args args);
+int run_preview(Args args);  // render a preview PNG of the print
 #if defined(COUNTERSHADE_WITH_PRINTER)
 int run_printers(Args args);  // printer/ module: list configured printers and USB devices
 int run_print(Args args);     // printer/ module: send a result to a printer
