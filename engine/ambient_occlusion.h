@@ -8,7 +8,26 @@
 //
 // Directions are stratified low-discrepancy samples, rotated per vertex (Cranley-Patterson
 // with a per-vertex hash of the seed), so noise falls faster than with plain random rays and
-// a run is deterministic for a seed whatever the thread count.
+// a run is deterministic for a seed whatever the thread count (engine/hemisphere_sampling.h).
+//
+// Estimators. With V(w) = 1 for a ray that escapes and n the vertex normal:
+//  - uniform: A = (1/pi) * integral over n's hemisphere of (n.w) V(w) dw. Directions are
+//    cosine-weighted around n, so A = (1/k) sum V_i; an open surface gets exactly 1.
+//  - top: radiance max(0, w.z). A = integral of (n.w) max(0, w.z) V dw / (2 pi / 3), the
+//    latter being what an open surface facing +Z collects. Same directions as uniform, each
+//    escaping ray weighted by max(0, w_i.z), divided by the same samples' weight for a surface
+//    facing +Z (sum of their cosines), so an open plane facing up gets exactly 1, a vertical
+//    one 1/pi, one facing down 0. Rays pointing below the horizon weigh nothing and are not cast.
+//  - directional: radiance 1 inside the cone of half-angle spread_deg (clamped to [0, 90])
+//    around the light direction d. A = integral over the cone of max(0, n.w) V dw /
+//    (pi sin^2 spread), the latter being what an open surface facing d collects. Directions
+//    are cosine-weighted around d inside the cone (pdf (d.w) / (pi sin^2 spread)), so
+//    A = (1/k) sum max(0, n.w_i) V_i / (d.w_i): a surface facing the light gets 1, an open
+//    plane at angle theta to a cone that clears its horizon gets cos(theta).
+// Results are clamped to [0, 1]. A vertex whose normal is zero or not finite (isolated) gets 1.
+// Each ray starts at p + offset n with tnear = offset, offset = offset_fraction * extent of the
+// scene (at least 2^-18 of the vertex's largest coordinate, so parts far from the origin still
+// leave their surface).
 
 #include <cstdint>
 #include <span>

@@ -1,9 +1,13 @@
 #include "support/test_meshes.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <numbers>
+#include <unordered_map>
 #include <utility>
 
 namespace countershade::testing {
@@ -38,20 +42,23 @@ void add_grid(TriangleMesh& m, int nu, int nv, F point, bool flip) {
 
 TriangleMesh make_plane(double side_mm, int n) {
   TriangleMesh m;
-  add_grid(m, n, n, [&](double u, double v) {
-    return Vec3d{(u - 0.5) * side_mm, (v - 0.5) * side_mm, 0.0};
-  }, false);
+  add_grid(
+      m, n, n,
+      [&](double u, double v) {
+        return Vec3d{(u - 0.5) * side_mm, (v - 0.5) * side_mm, 0.0};
+      },
+      false);
   return m;
 }
 
 TriangleMesh make_icosphere(double radius_mm, int subdivisions, bool inward) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3d> p{{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                       {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<Triangle> f{{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
-                          {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                          {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8}, {3, 8, 9},
-                          {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<Vec3d> p{{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                       {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Triangle> f{{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                          {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                          {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                          {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (auto& v : p) v = normalized(v);
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> midpoint;
@@ -88,48 +95,157 @@ TriangleMesh make_plate_with_pit(double side_mm, double radius_mm, double depth_
   // Plate: polar grid from the pit's rim out to the square's edge (radial lines stretched to
   // the square), facing +Z.
   const int plate_rings = floor_rings;
-  add_grid(m, segments, plate_rings, [&](double u, double v) {
-    const double a = 2 * pi * u;
-    const double c = std::cos(a), s = std::sin(a);
-    const double to_edge = half / std::max(std::abs(c), std::abs(s));
-    const double r = radius_mm + v * (to_edge - radius_mm);
-    return Vec3d{r * c, r * s, 0.0};
-  }, false);
+  add_grid(
+      m, segments, plate_rings,
+      [&](double u, double v) {
+        const double a = 2 * pi * u;
+        const double c = std::cos(a), s = std::sin(a);
+        const double to_edge = half / std::max(std::abs(c), std::abs(s));
+        const double r = radius_mm + v * (to_edge - radius_mm);
+        return Vec3d{r * c, r * s, 0.0};
+      },
+      true);
   // Wall: from the rim down to the floor, facing the axis.
-  add_grid(m, segments, floor_rings, [&](double u, double v) {
-    const double a = 2 * pi * u;
-    return Vec3d{radius_mm * std::cos(a), radius_mm * std::sin(a), -v * depth_mm};
-  }, false);
+  add_grid(
+      m, segments, floor_rings,
+      [&](double u, double v) {
+        const double a = 2 * pi * u;
+        return Vec3d{radius_mm * std::cos(a), radius_mm * std::sin(a), -v * depth_mm};
+      },
+      false);
   // Floor: polar grid from the centre to the wall, facing +Z, with the centre vertex exact.
-  add_grid(m, segments, floor_rings, [&](double u, double v) {
-    const double a = 2 * pi * u;
-    const double r = v * radius_mm;
-    return Vec3d{r * std::cos(a), r * std::sin(a), -depth_mm};
-  }, true);
+  add_grid(
+      m, segments, floor_rings,
+      [&](double u, double v) {
+        const double a = 2 * pi * u;
+        const double r = v * radius_mm;
+        return Vec3d{r * std::cos(a), r * std::sin(a), -depth_mm};
+      },
+      true);
+  // One surface: the rim and the foot rings, the seam at angle 0 and the floor's centre.
+  weld_vertices(m, 1e-9 * side_mm);
   return m;
 }
 
-TriangleMesh make_floor_and_wall(double side_mm, int n) {
+TriangleMesh make_floor_and_wall(double side_mm, int n, double gap_fraction) {
   TriangleMesh m;
-  // Floor x in [-side, 0], facing +Z.
-  add_grid(m, n, n, [&](double u, double v) {
-    return Vec3d{-side_mm + u * side_mm, (v - 0.5) * side_mm, 0.0};
-  }, false);
+  const double gap = gap_fraction * side_mm;
+  // Floor x in [-side, -gap], facing +Z.
+  add_grid(
+      m, n, n,
+      [&](double u, double v) {
+        return Vec3d{-side_mm + u * (side_mm - gap), (v - 0.5) * side_mm, 0.0};
+      },
+      false);
   // Wall in the plane x = 0, z in [0, side], facing -X (towards the floor).
-  add_grid(m, n, n, [&](double u, double v) {
-    return Vec3d{0.0, (u - 0.5) * side_mm, v * side_mm};
-  }, false);
+  add_grid(
+      m, n, n,
+      [&](double u, double v) {
+        return Vec3d{0.0, (u - 0.5) * side_mm, v * side_mm};
+      },
+      true);
   return m;
 }
 
-TriangleMesh make_bumpy_sphere(double radius_mm, int subdivisions, double amp_mm, double frequency) {
-  TriangleMesh m = make_icosphere(1.0, subdivisions);
+namespace {
+
+void add_bumps(TriangleMesh& m, double radius_mm, double amp_mm, double frequency) {
   for (auto& p : m.positions) {
-    const double bump = std::sin(frequency * p.x) * std::sin(frequency * p.y) * std::sin(frequency * p.z);
-    const double r = radius_mm + amp_mm * bump;
-    p = Vec3f(Vec3d(p) * r);
+    const Vec3d u = normalized(Vec3d(p));
+    const double bump =
+        std::sin(frequency * u.x) * std::sin(frequency * u.y) * std::sin(frequency * u.z);
+    p = Vec3f(u * (radius_mm + amp_mm * bump));
   }
+}
+
+}  // namespace
+
+TriangleMesh make_bumpy_sphere(double radius_mm, int subdivisions, double amp_mm,
+                               double frequency) {
+  TriangleMesh m = make_icosphere(1.0, subdivisions);
+  add_bumps(m, radius_mm, amp_mm, frequency);
   return m;
+}
+
+TriangleMesh make_bumpy_cube_sphere(double radius_mm, int n, double amp_mm, double frequency) {
+  TriangleMesh m;
+  // Each face of the cube [-1, 1]^3 as a grid over two axes, wound to face outwards.
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double side : {-1.0, 1.0}) {
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      add_grid(
+          m, n, n,
+          [&](double u, double v) {
+            Vec3d p;
+            p[axis] = side;
+            // tan spacing makes the projected cells nearly equal in area.
+            p[a] = std::tan((u - 0.5) * std::numbers::pi / 2);
+            p[b] = std::tan((v - 0.5) * std::numbers::pi / 2);
+            return p;
+          },
+          side < 0);
+    }
+  }
+  weld_vertices(m, 1e-9);
+  add_bumps(m, radius_mm, amp_mm, frequency);
+  return m;
+}
+
+std::size_t weld_vertices(TriangleMesh& mesh, double tolerance_mm) {
+  struct CellHash {
+    std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
+      const auto u = [](std::int64_t x) { return static_cast<std::uint64_t>(x); };
+      return static_cast<std::size_t>(u(c[0]) * 73856093u ^ u(c[1]) * 19349663u ^
+                                      u(c[2]) * 83492791u);
+    }
+  };
+  std::unordered_map<std::array<std::int64_t, 3>, std::uint32_t, CellHash> cells;
+  cells.reserve(mesh.positions.size());
+  std::vector<std::uint32_t> merged(mesh.positions.size());
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const Vec3f& p = mesh.positions[i];
+    const std::array<std::int64_t, 3> cell{std::llround(p.x / tolerance_mm),
+                                           std::llround(p.y / tolerance_mm),
+                                           std::llround(p.z / tolerance_mm)};
+    merged[i] = cells.try_emplace(cell, static_cast<std::uint32_t>(i)).first->second;
+  }
+  // Keep the faces with three distinct corners, then renumber the vertices they use in order.
+  std::vector<Triangle> kept;
+  kept.reserve(mesh.triangles.size());
+  for (auto tri : mesh.triangles) {
+    for (auto& v : tri) v = merged[v];
+    if (tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2]) kept.push_back(tri);
+  }
+  constexpr auto unused = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> index(mesh.positions.size(), unused);
+  std::vector<Vec3f> positions;
+  for (auto& tri : kept) {
+    for (auto& v : tri) {
+      if (index[v] == unused) {
+        index[v] = static_cast<std::uint32_t>(positions.size());
+        positions.push_back(mesh.positions[v]);
+      }
+      v = index[v];
+    }
+  }
+  const std::size_t removed = mesh.positions.size() - positions.size();
+  mesh.positions = std::move(positions);
+  mesh.triangles = std::move(kept);
+  mesh.colors.clear();
+  return removed;
+}
+
+std::vector<Vec3f> area_weighted_normals(const TriangleMesh& mesh) {
+  std::vector<Vec3d> sum(mesh.positions.size());
+  for (const auto& tri : mesh.triangles) {
+    const Vec3d a(mesh.positions[tri[0]]), b(mesh.positions[tri[1]]), c(mesh.positions[tri[2]]);
+    // The cross product's length is twice the area: exactly the area weighting.
+    const Vec3d n = cross(b - a, c - a);
+    for (const auto v : tri) sum[v] += n;
+  }
+  std::vector<Vec3f> normals(sum.size());
+  for (std::size_t i = 0; i < sum.size(); ++i) normals[i] = Vec3f(normalized(sum[i]));
+  return normals;
 }
 
 std::size_t nearest_vertex(const TriangleMesh& mesh, const Vec3f& p) {

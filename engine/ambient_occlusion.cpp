@@ -1,0 +1,232 @@
+#include "engine/ambient_occlusion.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "engine/errors.h"
+#include "engine/hemisphere_sampling.h"
+
+namespace countershade {
+namespace {
+
+constexpr int kPacket = 16;
+// Progress and cancellation are checked after at least this many rays of one worker.
+constexpr std::size_t kRaysPerCheck = 4096;
+// Floor of the ray offset relative to a vertex's largest coordinate (2^-18, about 32 float
+// ulps), so that a part far from the origin still leaves its surface.
+constexpr float kOffsetPerMagnitude = 1.0f / 262144.0f;
+
+// What the estimator needs besides the geometry: where the samples' axis is, how each ray
+// is weighted, and what an unoccluded surface facing the light would collect.
+struct Setup {
+  Lighting::Model model;
+  bool random;
+  LatticeDirections lattice;
+  Frame light_frame;  // directional: the cone's frame; other models use the vertex normal's
+  float max_sin;
+  std::uint64_t seed;
+  float offset;
+  int rays;
+};
+
+// Local direction of ray j of a vertex: a table read for the shifted lattice, or a hashed
+// independent draw for the random baseline.
+struct LatticeSource {
+  const float* radius;
+  const float* height;
+  const float* cos;
+  const float* sin;
+  void operator()(int j, float& x, float& y, float& z) const {
+    const float r = radius[j];
+    x = r * cos[j];
+    y = r * sin[j];
+    z = height[j];
+  }
+};
+
+struct RandomSource {
+  std::uint64_t hash;
+  float max_sin;
+  void operator()(int j, float& x, float& y, float& z) const {
+    const std::uint64_t h = mix_bits(hash ^ (static_cast<std::uint64_t>(j) << 32));
+    const Vec3f d = random_cone_direction(unit_float(h), unit_float(h << 24), max_sin);
+    x = d.x;
+    y = d.y;
+    z = d.z;
+  }
+};
+
+// Accessibility of one vertex: its rays in packets of 16, each ray weighted by the lighting
+// model, the visible weight divided by the weight an unoccluded surface facing the light
+// collects from the same samples (see the header for the estimators).
+template <Lighting::Model M, typename Source>
+float accessibility(RTCScene scene, const Setup& setup, const Vec3f& p, const Vec3f& n,
+                    const Frame& frame, const Source& source, float normaliser) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  alignas(64) RTCRay16 ray;
+  alignas(64) int valid[kPacket];
+  float weight[kPacket];
+
+  const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  const float offset = std::max(setup.offset, kOffsetPerMagnitude * magnitude);
+  const Vec3f origin = p + n * offset;
+  for (int l = 0; l < kPacket; ++l) {
+    ray.org_x[l] = origin.x;
+    ray.org_y[l] = origin.y;
+    ray.org_z[l] = origin.z;
+    ray.tnear[l] = offset;
+    ray.time[l] = 0.0f;
+    ray.mask[l] = ~0u;
+    ray.id[l] = static_cast<unsigned>(l);
+    ray.flags[l] = 0;
+  }
+
+  const int rays = setup.rays;
+  float lit = 0.0f;
+  for (int base = 0; base < rays; base += kPacket) {
+    int active = 0;
+    for (int l = 0; l < kPacket; ++l) {
+      const int j = base + l;
+      float x, y, z;
+      source(j, x, y, z);
+      const Vec3f d = frame.to_world(x, y, z);
+      float w = 1.0f;
+      if constexpr (M == Lighting::Model::top) {
+        w = std::max(d.z, 0.0f);
+      } else if constexpr (M == Lighting::Model::directional) {
+        w = std::max(dot(n, d), 0.0f) / z;
+      }
+      w = j < rays ? w : 0.0f;
+      ray.dir_x[l] = d.x;
+      ray.dir_y[l] = d.y;
+      ray.dir_z[l] = d.z;
+      ray.tfar[l] = std::numeric_limits<float>::infinity();
+      valid[l] = w > 0.0f ? -1 : 0;
+      weight[l] = w;
+      active += w > 0.0f;
+    }
+    if (active == 0) continue;
+    rtcOccluded16(valid, scene, &context, &ray);
+    // A hit sets tfar to -inf; inactive lanes keep +inf and weigh nothing.
+    for (int l = 0; l < kPacket; ++l) lit += ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+  }
+  return std::clamp(lit / normaliser, 0.0f, 1.0f);
+}
+
+template <Lighting::Model M>
+float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3f& p,
+                   const Vec3f& normal) {
+  const Vec3f n = normalized(normal);
+  // An isolated vertex (no faces, so no normal) has nothing to be shaded by.
+  if (!is_finite(n) || !is_finite(p) || dot(n, n) < 0.25f) return 1.0f;
+
+  const std::uint64_t hash = vertex_hash(setup.seed, v);
+  const Frame axis = M == Lighting::Model::directional ? setup.light_frame : frame_around(n);
+  if (setup.random) {
+    const float normaliser =
+        M == Lighting::Model::top ? 2.0f / 3.0f * setup.rays : static_cast<float>(setup.rays);
+    return accessibility<M>(scene, setup, p, n, axis, RandomSource{hash, setup.max_sin},
+                            normaliser);
+  }
+  const LatticeShift s = setup.lattice.shift(hash);
+  const LatticeSource source{
+      setup.lattice.radius(s.sub_stratum), setup.lattice.height(s.sub_stratum),
+      setup.lattice.azimuth_cos() + s.azimuth_base, setup.lattice.azimuth_sin() + s.azimuth_base};
+  const float normaliser = M == Lighting::Model::top ? setup.lattice.height_sum(s.sub_stratum)
+                                                     : static_cast<float>(setup.rays);
+  return accessibility<M>(scene, setup, p, n, rotated(axis, s.cos_turn, s.sin_turn), source,
+                          normaliser);
+}
+
+template <Lighting::Model M>
+void run(RTCScene scene, const Setup& setup, std::span<const Vec3f> positions,
+         std::span<const Vec3f> normals, std::span<float> out, StageProgress& progress,
+         int threads) {
+  const auto rays = static_cast<std::size_t>(setup.rays);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 64),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        std::size_t pending = 0;
+                        for (std::size_t v = range.begin(); v != range.end(); ++v) {
+                          out[v] = vertex_value<M>(scene, setup, v, positions[v], normals[v]);
+                          pending += rays;
+                          if (pending >= kRaysPerCheck) {
+                            progress.advance(pending);
+                            pending = 0;
+                          }
+                        }
+                        if (pending > 0) progress.advance(pending);
+                      });
+  });
+}
+
+}  // namespace
+
+std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
+                                     std::span<const Vec3f> normals, const AoOptions& options,
+                                     const RunControl& control) {
+  if (normals.size() != positions.size()) {
+    throw Error("ambient_occlusion: " + std::to_string(normals.size()) + " normals for " +
+                std::to_string(positions.size()) + " vertices");
+  }
+  if (options.rays < 1) {
+    throw Error("ambient_occlusion: rays must be at least 1, got " + std::to_string(options.rays));
+  }
+  if (!(options.offset_fraction >= 0.0)) {
+    throw Error("ambient_occlusion: offset_fraction must be non-negative");
+  }
+
+  const Lighting& light = options.lighting;
+  const bool directional = light.model == Lighting::Model::directional;
+  Vec3f light_dir = normalized(light.direction);
+  if (directional && (!is_finite(light_dir) || dot(light_dir, light_dir) < 0.25f)) {
+    throw Error("ambient_occlusion: the light direction must be a non-zero vector");
+  }
+  // A cone wider than a hemisphere has no disk mapping; 90 degrees is the whole half sky.
+  const double spread_rad = std::clamp(light.spread_deg, 0.0, 90.0) * std::numbers::pi / 180.0;
+  const float max_sin = directional ? static_cast<float>(std::sin(spread_rad)) : 1.0f;
+
+  const Setup setup{light.model,
+                    options.sequence == SampleSequence::random,
+                    LatticeDirections(options.rays, max_sin),
+                    frame_around(light_dir),
+                    max_sin,
+                    options.seed,
+                    static_cast<float>(options.offset_fraction * scene.extent()),
+                    options.rays};
+
+  std::vector<float> out(positions.size(), 1.0f);
+  StageProgress progress(control, Stage::ambient_occlusion,
+                         positions.size() * static_cast<std::size_t>(options.rays));
+  if (scene.handle() && !positions.empty()) {
+    switch (light.model) {
+      case Lighting::Model::uniform:
+        run<Lighting::Model::uniform>(scene.handle(), setup, positions, normals, out, progress,
+                                      control.threads);
+        break;
+      case Lighting::Model::top:
+        run<Lighting::Model::top>(scene.handle(), setup, positions, normals, out, progress,
+                                  control.threads);
+        break;
+      case Lighting::Model::directional:
+        run<Lighting::Model::directional>(scene.handle(), setup, positions, normals, out, progress,
+                                          control.threads);
+        break;
+    }
+  }
+  control.checkpoint();
+  progress.finish();
+  return out;
+}
+
+}  // namespace countershade

@@ -1,0 +1,247 @@
+// Known answers and invariants of per-vertex ambient occlusion (accessibility, 1 = fully lit).
+
+#include "engine/ambient_occlusion.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stop_token>
+#include <vector>
+
+#include "ao_test_support.h"
+#include "engine/errors.h"
+
+namespace countershade {
+namespace {
+
+using testing::AoFixtureMesh;
+using testing::binomial_sigma;
+using testing::rms_difference;
+
+AoOptions with_rays(int rays, std::uint64_t seed = 1,
+                    SampleSequence sequence = SampleSequence::stratified) {
+  AoOptions o;
+  o.rays = rays;
+  o.seed = seed;
+  o.sequence = sequence;
+  return o;
+}
+
+Lighting directional_light(Vec3f direction, double spread_deg) {
+  Lighting l;
+  l.model = Lighting::Model::directional;
+  l.direction = direction;
+  l.spread_deg = spread_deg;
+  return l;
+}
+
+TEST(AmbientOcclusion, OpenPlaneIsExactlyOne) {
+  const AoFixtureMesh plane(testing::make_plane(10.0, 16));
+  for (const int rays : {1, 37, 256}) {
+    for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
+      for (const float a : plane.ao(with_rays(rays, 3, seq))) ASSERT_EQ(a, 1.0f) << rays;
+    }
+  }
+}
+
+TEST(AmbientOcclusion, ConvexSphereIsOneAndInwardSphereIsZero) {
+  // A convex polyhedron never occludes its own vertices' hemispheres; seen from inside, a
+  // closed surface blocks every ray.
+  const AoFixtureMesh outward(testing::make_icosphere(1.0, 3));
+  for (const float a : outward.ao(with_rays(64))) ASSERT_EQ(a, 1.0f);
+  const AoFixtureMesh inward(testing::make_icosphere(1.0, 3, /*inward=*/true));
+  for (const float a : inward.ao(with_rays(64))) ASSERT_EQ(a, 0.0f);
+}
+
+TEST(AmbientOcclusion, PitBottomSeesItsOpening) {
+  // The bottom centre of a pit of radius r, depth h sees the sky through a cone of half-angle
+  // atan(r / h), whose cosine-weighted share of the hemisphere is sin^2(atan(r / h)). (The
+  // 256-gon opening is smaller than the circle by a relative 8e-5, far inside the tolerance.)
+  constexpr int kRays = 4096;
+  for (const double depth : {0.5, 1.0, 2.0}) {
+    const double radius = 1.0;
+    const AoFixtureMesh pit(testing::make_plate_with_pit(8.0, radius, depth, 256, 8));
+    const std::size_t centre = testing::nearest_vertex(pit.mesh, Vec3f{0.0f, 0.0f, float(-depth)});
+    ASSERT_EQ(pit.mesh.positions[centre], (Vec3f{0.0f, 0.0f, float(-depth)}));
+    const double expected = std::pow(std::sin(std::atan(radius / depth)), 2);
+    const double sigma = binomial_sigma(expected, kRays);
+    double squares = 0;
+    constexpr int kSeeds = 8;
+    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
+      const double a = pit.ao_at(centre, with_rays(kRays, seed));
+      // The lattice's radial strata each hold 1/k of the cosine-weighted measure, and the
+      // opening is round, so only the stratum through its rim can be counted wrong: the error
+      // is at most 1/k (plus the polygon's 2e-5), far below the 4 sigma of independent rays.
+      EXPECT_NEAR(a, expected, 1.0 / kRays + 1e-4) << "depth " << depth << " seed " << seed;
+      squares += (a - expected) * (a - expected);
+    }
+    EXPECT_LT(std::sqrt(squares / kSeeds), 0.1 * sigma) << "depth " << depth;
+  }
+}
+
+TEST(AmbientOcclusion, FloorAtTheFootOfAWallIsHalfLit) {
+  constexpr int kRays = 4096;
+  const AoFixtureMesh scene(testing::make_floor_and_wall(10.0, 32));
+  // The floor stops 1e-4 * 10 mm short of the wall: its foot vertex is not inside the wall.
+  const std::size_t foot = testing::nearest_vertex(scene.mesh, Vec3f{-1e-3f, 0.0f, 0.0f});
+  ASSERT_EQ(scene.mesh.positions[foot], (Vec3f{-1e-3f, 0.0f, 0.0f}));
+  ASSERT_EQ(scene.normals[foot], (Vec3f{0.0f, 0.0f, 1.0f}));
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    // Rays around the wall's edges add a share of the order of gap / side = 1e-4.
+    EXPECT_NEAR(scene.ao_at(foot, with_rays(kRays, seed)), 0.5, 4 * binomial_sigma(0.5, kRays));
+  }
+}
+
+// AO of a bumpy sphere: varied values, and the 4096-ray reference with another seed.
+class AoConvergence : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    mesh_ = new AoFixtureMesh(testing::make_bumpy_sphere(1.0, 4, 0.12, 14.0));
+    reference_ = new std::vector<float>(mesh_->ao(with_rays(4096, 1000)));
+  }
+  static void TearDownTestSuite() {
+    delete reference_;
+    delete mesh_;
+  }
+  static double rms(int rays, SampleSequence sequence) {
+    // Pooled over seeds, so that one lucky seed cannot decide.
+    double squares = 0;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const double e = rms_difference(mesh_->ao(with_rays(rays, seed, sequence)), *reference_);
+      squares += e * e;
+    }
+    return std::sqrt(squares / 3);
+  }
+  static inline AoFixtureMesh* mesh_ = nullptr;
+  static inline std::vector<float>* reference_ = nullptr;
+};
+
+TEST_F(AoConvergence, ReferenceHasVariedValues) {
+  const auto [lo, hi] = std::minmax_element(reference_->begin(), reference_->end());
+  EXPECT_LT(*lo, 0.6f);
+  EXPECT_EQ(*hi, 1.0f);
+}
+
+TEST_F(AoConvergence, ErrorShrinksAsRaysGrow) {
+  for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
+    const double e16 = rms(16, seq), e64 = rms(64, seq), e256 = rms(256, seq);
+    // Independent rays halve the error for 4x the rays; demand at least 1.5x per step.
+    EXPECT_LT(e64, e16 / 1.5) << (seq == SampleSequence::random ? "random" : "stratified");
+    EXPECT_LT(e256, e64 / 1.5) << (seq == SampleSequence::random ? "random" : "stratified");
+  }
+}
+
+TEST_F(AoConvergence, StratifiedBeatsRandomAtEqualRays) {
+  for (const int rays : {16, 64, 256}) {
+    const double strat = rms(rays, SampleSequence::stratified);
+    const double random = rms(rays, SampleSequence::random);
+    EXPECT_LT(strat, 0.6 * random) << rays << " rays: " << strat << " vs " << random;
+  }
+}
+
+TEST(AmbientOcclusion, DeterministicForASeedWhateverTheThreads) {
+  const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 3, 0.1, 12.0));
+  RunControl one, two, four;
+  one.threads = 1;
+  two.threads = 2;
+  four.threads = 4;
+  for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
+    const auto a = bumpy.ao(with_rays(64, 7, seq), one);
+    EXPECT_EQ(a, bumpy.ao(with_rays(64, 7, seq), two));
+    EXPECT_EQ(a, bumpy.ao(with_rays(64, 7, seq), four));
+    EXPECT_NE(a, bumpy.ao(with_rays(64, 8, seq), two));
+  }
+}
+
+TEST(AmbientOcclusion, StopTokenCancels) {
+  const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 4, 0.1, 12.0));
+  std::stop_source before;
+  before.request_stop();
+  RunControl control;
+  control.stop = before.get_token();
+  EXPECT_THROW(bumpy.ao(with_rays(64), control), Cancelled);
+
+  // A stop requested part-way is honoured within a few thousand rays.
+  std::stop_source during;
+  RunControl midway;
+  midway.stop = during.get_token();
+  double last = 0;
+  midway.on_progress = [&](Stage, double fraction) {
+    last = fraction;
+    if (fraction > 0.1) during.request_stop();
+  };
+  EXPECT_THROW(bumpy.ao(with_rays(256), midway), Cancelled);
+  EXPECT_LT(last, 0.5);
+}
+
+TEST(AmbientOcclusion, ReportsProgressInOrderToCompletion) {
+  const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 3, 0.1, 12.0));
+  RunControl control;
+  std::vector<double> seen;
+  control.on_progress = [&](Stage stage, double fraction) {
+    EXPECT_EQ(stage, Stage::ambient_occlusion);
+    seen.push_back(fraction);
+  };
+  bumpy.ao(with_rays(64), control);
+  ASSERT_GE(seen.size(), 3u);
+  EXPECT_EQ(seen.front(), 0.0);
+  EXPECT_EQ(seen.back(), 1.0);
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+}
+
+TEST(AmbientOcclusion, TopLightingOnPlanes) {
+  AoOptions o = with_rays(1024);
+  o.lighting.model = Lighting::Model::top;
+  const AoFixtureMesh plane(testing::make_plane(10.0, 8));
+  for (const float a : plane.ao(o)) ASSERT_EQ(a, 1.0f);
+  // The same plane seen as facing down gets no light; facing sideways, 1/pi of it.
+  const std::vector<Vec3f> down(plane.mesh.vertex_count(), Vec3f{0.0f, 0.0f, -1.0f});
+  const std::vector<Vec3f> side(plane.mesh.vertex_count(), Vec3f{-0.6f, 0.8f, 0.0f});
+  const auto p = std::span(plane.mesh.positions).subspan(0, 1);
+  EXPECT_EQ(ambient_occlusion(plane.scene, p, std::span(down).first(1), o)[0], 0.0f);
+  // A point in the air beside nothing: the plane lies below its rays' start.
+  const std::vector<Vec3f> above{Vec3f{0.0f, 0.0f, 1.0f}};
+  EXPECT_NEAR(ambient_occlusion(plane.scene, above, std::span(side).first(1), o)[0],
+              1.0 / std::numbers::pi, 2e-3);
+}
+
+TEST(AmbientOcclusion, DirectionalLightGivesTheCosine) {
+  const AoFixtureMesh plane(testing::make_plane(10.0, 8));
+  for (const double angle_deg : {0.0, 20.0, 40.0, 60.0}) {
+    const double t = angle_deg * std::numbers::pi / 180.0;
+    AoOptions o = with_rays(256);
+    o.lighting = directional_light(Vec3f{float(std::sin(t)), 0.0f, float(std::cos(t))}, 20.0);
+    for (const float a : plane.ao(o)) ASSERT_NEAR(a, std::cos(t), 2e-3) << angle_deg;
+  }
+  AoOptions below = with_rays(64);
+  below.lighting = directional_light(Vec3f{0.0f, 0.3f, -1.0f}, 10.0);
+  for (const float a : plane.ao(below)) ASSERT_EQ(a, 0.0f);
+}
+
+TEST(AmbientOcclusion, WallShadowsADirectionalLight) {
+  const AoFixtureMesh scene(testing::make_floor_and_wall(10.0, 32));
+  const std::size_t foot = testing::nearest_vertex(scene.mesh, Vec3f{-2.0f, 0.0f, 0.0f});
+  AoOptions o = with_rays(256);
+  o.lighting = directional_light(Vec3f{1.0f, 0.0f, 1.0f}, 15.0);  // from behind the wall
+  EXPECT_EQ(scene.ao_at(foot, o), 0.0f);
+  o.lighting = directional_light(Vec3f{-1.0f, 0.0f, 1.0f}, 15.0);  // from the open side
+  EXPECT_NEAR(scene.ao_at(foot, o), std::sqrt(0.5), 2e-3);
+}
+
+TEST(AmbientOcclusion, IsolatedVertexIsLitAndBadInputsThrow) {
+  const AoFixtureMesh plane(testing::make_plane(10.0, 4));
+  const std::vector<Vec3f> points{Vec3f{0.0f, 0.0f, -1.0f}};
+  const std::vector<Vec3f> zero{Vec3f{}};
+  EXPECT_EQ(ambient_occlusion(plane.scene, points, zero, with_rays(16))[0], 1.0f);
+  EXPECT_THROW(ambient_occlusion(plane.scene, plane.mesh.positions, zero, with_rays(16)), Error);
+  EXPECT_THROW(plane.ao(with_rays(0)), Error);
+  AoOptions dark = with_rays(16);
+  dark.lighting = directional_light(Vec3f{}, 10.0);
+  EXPECT_THROW(plane.ao(dark), Error);
+  EXPECT_TRUE(ambient_occlusion(plane.scene, {}, {}, with_rays(16)).empty());
+}
+
+}  // namespace
+}  // namespace countershade
