@@ -147,25 +147,40 @@ double fit_scale(const Vec3d& extent, const BuildVolume& volume) {
   return s * (1.0 - fit_margin);
 }
 
-/// Turn about the up axis d so that the footprint leaves the largest fit scale: 1 degree
-/// steps over half a turn, then a local refinement. Yaw 0 wins ties.
-Rotation best_yaw(std::span<const Vec3d> points, const Vec3d& d, const Vec3d& u, const Vec3d& w,
-                  const BuildVolume& volume) {
-  auto score = [&](double yaw) {
-    return fit_scale(rotated_box(points, frame_rotation(u, w, d, yaw)).size(), volume);
-  };
+/// The yaw about the up axis d that maximises score(yaw): 1 degree steps over half a turn,
+/// then a local refinement. Yaw 0 wins ties.
+template <typename Score>
+double search_yaw(Score score) {
   double best_yaw = 0.0, best = score(0.0);
   for (int step = 1; step < 180; ++step) {
     const double yaw = step * std::numbers::pi / 180.0;
     const double value = score(yaw);
-    if (value > best * (1 + improvement)) best = value, best_yaw = yaw;
+    if (value > best + improvement * std::abs(best)) best = value, best_yaw = yaw;
   }
-  for (double delta = std::numbers::pi / 360.0; delta > 1e-5 && best_yaw != 0.0; delta *= 0.5)
+  for (double delta = std::numbers::pi / 360.0; delta > 1e-5; delta *= 0.5)
     for (const double yaw : {best_yaw - delta, best_yaw + delta}) {
       const double value = score(yaw);
-      if (value > best * (1 + 1e-12)) best = value, best_yaw = yaw;
+      if (value > best + 1e-12 * std::abs(best)) best = value, best_yaw = yaw;
     }
-  return frame_rotation(u, w, d, best_yaw);
+  return best_yaw;
+}
+
+/// Footprint orientations about the up axis d, in order of preference: the tidy one (the
+/// footprint's thin side along X, so its long side runs along the longer Y axis), then the
+/// one that leaves the largest fit scale (often diagonal). An upright part is offered
+/// unturned first.
+std::vector<Rotation> footprint_options(std::span<const Vec3d> points, const Vec3d& d,
+                                        const BuildVolume& volume) {
+  const bool upright = d.z > 1 - 1e-12;
+  const auto [u, w] = upright ? std::pair{Vec3d{1, 0, 0}, Vec3d{0, 1, 0}} : tangent_frame(d);
+  auto at = [&](double yaw) { return frame_rotation(u, w, d, yaw); };
+  std::vector<Rotation> options;
+  if (upright) options.push_back(identity);
+  options.push_back(
+      at(search_yaw([&](double yaw) { return -rotated_box(points, at(yaw)).size().x; })));
+  options.push_back(at(search_yaw(
+      [&](double yaw) { return fit_scale(rotated_box(points, at(yaw)).size(), volume); })));
+  return options;
 }
 
 /// The search runs on at most this many points (every k-th vertex); the final box is
@@ -258,35 +273,48 @@ Placement place_for_print(std::span<const Vec3f> positions, const SizeRequest& r
   std::vector<Vec3d> all(positions.begin(), positions.end());
 
   // Candidate orientations, best first; with keep there is only the part as it is.
-  std::vector<Rotation> candidates;
+  std::vector<std::vector<Rotation>> candidates;  // per up direction, its footprint options
   if (request.orient == Orientation::min_height) {
     const std::vector<Vec3d> sample = search_sample(positions);
-    for (const Vec3d& d : thin_directions(sample)) {
-      const bool upright = d.z > 1 - 1e-12;
-      const auto [u, w] = upright ? std::pair{Vec3d{1, 0, 0}, Vec3d{0, 1, 0}} : tangent_frame(d);
-      candidates.push_back(best_yaw(sample, d, u, w, volume));
-    }
+    for (const Vec3d& d : thin_directions(sample))
+      candidates.push_back(footprint_options(sample, d, volume));
   } else {
-    candidates.push_back(identity);
+    candidates.push_back({identity});
   }
 
-  // The thinnest orientation in which the sized part fits; if none fits, the thinnest one
-  // reports how much is too large.
+  struct Option {
+    Rotation rotation;
+    BoundingBox box;
+    Sizing sizing;
+  };
+  // The thinnest up direction in which the sized part fits, in its first fitting footprint;
+  // when the size itself comes from the volume (fit, or the default shrunk to fit), the
+  // footprint that allows the largest size. If nothing fits, the thinnest one reports.
   std::optional<DoesNotFitError> first_failure;
-  for (const Rotation& r : candidates) {
-    const BoundingBox box = rotated_box(all, r);
-    const Sizing sizing = choose_scale(box.size(), request, volume);
-    const Vec3d size_mm = box.size() * sizing.scale;
-    if (auto error = overflow(size_mm, volume)) {
-      if (!first_failure) first_failure = *error;
-      continue;
+  for (const std::vector<Rotation>& footprints : candidates) {
+    std::optional<Option> chosen;
+    for (const Rotation& r : footprints) {
+      Option option{r, rotated_box(all, r), {}};
+      option.sizing = choose_scale(option.box.size(), request, volume);
+      if (auto error = overflow(option.box.size() * option.sizing.scale, volume)) {
+        if (!first_failure) first_failure = *error;
+        continue;
+      }
+      const bool volume_sized = request.fit || option.sizing.shrunk;
+      if (!chosen) {
+        chosen = option;
+        if (!volume_sized) break;
+      } else if (option.sizing.scale > chosen->sizing.scale * (1 + improvement)) {
+        chosen = option;
+      }
     }
+    if (!chosen) continue;
     Placement placement;
-    placement.rotation = r;
-    placement.scale = sizing.scale;
-    placement.translation = -(box.min * sizing.scale);
-    placement.box_mm = {Vec3d{}, size_mm};
-    placement.shrunk_to_fit = sizing.shrunk;
+    placement.rotation = chosen->rotation;
+    placement.scale = chosen->sizing.scale;
+    placement.translation = -(chosen->box.min * chosen->sizing.scale);
+    placement.box_mm = {Vec3d{}, chosen->box.size() * chosen->sizing.scale};
+    placement.shrunk_to_fit = chosen->sizing.shrunk;
     return placement;
   }
   throw *first_failure;
