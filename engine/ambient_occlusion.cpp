@@ -3,7 +3,6 @@
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +12,7 @@
 
 #include "engine/errors.h"
 #include "engine/hemisphere_sampling.h"
+#include "engine/thread_budget.h"
 
 namespace countershade {
 namespace {
@@ -64,35 +64,20 @@ struct RandomSource {
   }
 };
 
-// Accessibility of one vertex: its rays in packets of 16, each ray weighted by the lighting
-// model, the visible weight divided by the weight an unoccluded surface facing the light
-// collects from the same samples (see the header for the estimators).
+// One vertex's ray bundle: a common origin, the frame the samples are turned into, and how
+// each ray is weighted by the lighting model.
 template <Lighting::Model M, typename Source>
-float accessibility(RTCScene scene, const Setup& setup, const Vec3f& p, const Vec3f& n,
-                    const Frame& frame, const Source& source, float normaliser) {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  alignas(64) RTCRay16 ray;
-  alignas(64) int valid[kPacket];
-  float weight[kPacket];
+struct Bundle {
+  Vec3f origin;
+  float tnear;
+  Vec3f n;
+  Frame frame;
+  Source source;
+  int rays;
+  float normaliser;  // the weight an unoccluded surface facing the light collects
 
-  const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-  const float offset = std::max(setup.offset, kOffsetPerMagnitude * magnitude);
-  const Vec3f origin = p + n * offset;
-  for (int l = 0; l < kPacket; ++l) {
-    ray.org_x[l] = origin.x;
-    ray.org_y[l] = origin.y;
-    ray.org_z[l] = origin.z;
-    ray.tnear[l] = offset;
-    ray.time[l] = 0.0f;
-    ray.mask[l] = ~0u;
-    ray.id[l] = static_cast<unsigned>(l);
-    ray.flags[l] = 0;
-  }
-
-  const int rays = setup.rays;
-  float lit = 0.0f;
-  for (int base = 0; base < rays; base += kPacket) {
+  // Directions and weights of rays [base, base + 16) in a packet; returns the active lanes.
+  int fill(int base, RTCRay16& ray, int* valid, float* weight) const {
     int active = 0;
     for (int l = 0; l < kPacket; ++l) {
       const int j = base + l;
@@ -114,28 +99,43 @@ float accessibility(RTCScene scene, const Setup& setup, const Vec3f& p, const Ve
       weight[l] = w;
       active += w > 0.0f;
     }
-    if (active == 0) continue;
-    rtcOccluded16(valid, scene, &context, &ray);
-    // A hit sets tfar to -inf; inactive lanes keep +inf and weigh nothing.
-    for (int l = 0; l < kPacket; ++l) lit += ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+    return active;
   }
-  return std::clamp(lit / normaliser, 0.0f, 1.0f);
-}
 
-template <Lighting::Model M>
-float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3f& p,
-                   const Vec3f& normal) {
+  // The fields every packet of this bundle shares.
+  void start(RTCRay16& ray) const {
+    for (int l = 0; l < kPacket; ++l) {
+      ray.org_x[l] = origin.x;
+      ray.org_y[l] = origin.y;
+      ray.org_z[l] = origin.z;
+      ray.tnear[l] = tnear;
+      ray.time[l] = 0.0f;
+      ray.mask[l] = ~0u;
+      ray.id[l] = static_cast<unsigned>(l);
+      ray.flags[l] = 0;
+    }
+  }
+};
+
+// Calls visit(bundle) with vertex v's ray bundle, or returns false for an isolated vertex
+// (no usable normal), which has nothing to be shaded by.
+template <Lighting::Model M, typename Visit>
+bool with_bundle(const Setup& setup, std::size_t v, const Vec3f& p, const Vec3f& normal,
+                 Visit&& visit) {
   const Vec3f n = normalized(normal);
-  // An isolated vertex (no faces, so no normal) has nothing to be shaded by.
-  if (!is_finite(n) || !is_finite(p) || dot(n, n) < 0.25f) return 1.0f;
+  if (!is_finite(n) || !is_finite(p) || dot(n, n) < 0.25f) return false;
 
+  const float magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  const float offset = std::max(setup.offset, kOffsetPerMagnitude * magnitude);
+  const Vec3f origin = p + n * offset;
   const std::uint64_t hash = vertex_hash(setup.seed, v);
   const Frame axis = M == Lighting::Model::directional ? setup.light_frame : frame_around(n);
   if (setup.random) {
     const float normaliser =
         M == Lighting::Model::top ? 2.0f / 3.0f * setup.rays : static_cast<float>(setup.rays);
-    return accessibility<M>(scene, setup, p, n, axis, RandomSource{hash, setup.max_sin},
-                            normaliser);
+    visit(Bundle<M, RandomSource>{origin, offset, n, axis, RandomSource{hash, setup.max_sin},
+                                  setup.rays, normaliser});
+    return true;
   }
   const LatticeShift s = setup.lattice.shift(hash);
   const LatticeSource source{
@@ -143,8 +143,34 @@ float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3
       setup.lattice.azimuth_cos() + s.azimuth_base, setup.lattice.azimuth_sin() + s.azimuth_base};
   const float normaliser = M == Lighting::Model::top ? setup.lattice.height_sum(s.sub_stratum)
                                                      : static_cast<float>(setup.rays);
-  return accessibility<M>(scene, setup, p, n, rotated(axis, s.cos_turn, s.sin_turn), source,
-                          normaliser);
+  visit(Bundle<M, LatticeSource>{origin, offset, n, rotated(axis, s.cos_turn, s.sin_turn), source,
+                                 setup.rays, normaliser});
+  return true;
+}
+
+// Accessibility of one vertex: its bundle in packets of 16, the visible weight divided by the
+// normaliser (see the header for the estimators).
+template <Lighting::Model M>
+float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3f& p,
+                   const Vec3f& normal) {
+  float value = 1.0f;
+  with_bundle<M>(setup, v, p, normal, [&](const auto& bundle) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    alignas(64) RTCRay16 ray;
+    alignas(64) int valid[kPacket];
+    float weight[kPacket];
+    bundle.start(ray);
+    float lit = 0.0f;
+    for (int base = 0; base < bundle.rays; base += kPacket) {
+      if (bundle.fill(base, ray, valid, weight) == 0) continue;
+      rtcOccluded16(valid, scene, &context, &ray);
+      // A hit sets tfar to -inf; inactive lanes keep +inf and weigh nothing.
+      for (int l = 0; l < kPacket; ++l) lit += ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+    }
+    value = std::clamp(lit / bundle.normaliser, 0.0f, 1.0f);
+  });
+  return value;
 }
 
 template <Lighting::Model M>
@@ -152,10 +178,11 @@ void run(RTCScene scene, const Setup& setup, std::span<const Vec3f> positions,
          std::span<const Vec3f> normals, std::span<float> out, StageProgress& progress,
          int threads) {
   const auto rays = static_cast<std::size_t>(setup.rays);
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  arena.execute([&] {
+  // With no budget of its own the run stays in the caller's arena (and the caller's limit).
+  with_thread_budget(threads, [&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 64),
                       [&](const tbb::blocked_range<std::size_t>& range) {
+                        const FlushDenormals flush;
                         std::size_t pending = 0;
                         for (std::size_t v = range.begin(); v != range.end(); ++v) {
                           out[v] = vertex_value<M>(scene, setup, v, positions[v], normals[v]);
@@ -170,6 +197,33 @@ void run(RTCScene scene, const Setup& setup, std::span<const Vec3f> positions,
   });
 }
 
+// Checks the options and tabulates what every vertex of a run shares.
+Setup make_setup(const RayScene& scene, const AoOptions& options) {
+  if (options.rays < 1) {
+    throw Error("ambient_occlusion: rays must be at least 1, got " + std::to_string(options.rays));
+  }
+  if (!(options.offset_fraction >= 0.0)) {
+    throw Error("ambient_occlusion: offset_fraction must be non-negative");
+  }
+  const Lighting& light = options.lighting;
+  const bool directional = light.model == Lighting::Model::directional;
+  const Vec3f light_dir = normalized(light.direction);
+  if (directional && (!is_finite(light_dir) || dot(light_dir, light_dir) < 0.25f)) {
+    throw Error("ambient_occlusion: the light direction must be a non-zero vector");
+  }
+  // A cone wider than a hemisphere has no disk mapping; 90 degrees is the whole half sky.
+  const double spread_rad = std::clamp(light.spread_deg, 0.0, 90.0) * std::numbers::pi / 180.0;
+  const float max_sin = directional ? static_cast<float>(std::sin(spread_rad)) : 1.0f;
+  return Setup{light.model,
+               options.sequence == SampleSequence::random,
+               LatticeDirections(options.rays, max_sin),
+               frame_around(light_dir),
+               max_sin,
+               options.seed,
+               static_cast<float>(options.offset_fraction * scene.extent()),
+               options.rays};
+}
+
 }  // namespace
 
 std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
@@ -179,37 +233,12 @@ std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3
     throw Error("ambient_occlusion: " + std::to_string(normals.size()) + " normals for " +
                 std::to_string(positions.size()) + " vertices");
   }
-  if (options.rays < 1) {
-    throw Error("ambient_occlusion: rays must be at least 1, got " + std::to_string(options.rays));
-  }
-  if (!(options.offset_fraction >= 0.0)) {
-    throw Error("ambient_occlusion: offset_fraction must be non-negative");
-  }
-
-  const Lighting& light = options.lighting;
-  const bool directional = light.model == Lighting::Model::directional;
-  Vec3f light_dir = normalized(light.direction);
-  if (directional && (!is_finite(light_dir) || dot(light_dir, light_dir) < 0.25f)) {
-    throw Error("ambient_occlusion: the light direction must be a non-zero vector");
-  }
-  // A cone wider than a hemisphere has no disk mapping; 90 degrees is the whole half sky.
-  const double spread_rad = std::clamp(light.spread_deg, 0.0, 90.0) * std::numbers::pi / 180.0;
-  const float max_sin = directional ? static_cast<float>(std::sin(spread_rad)) : 1.0f;
-
-  const Setup setup{light.model,
-                    options.sequence == SampleSequence::random,
-                    LatticeDirections(options.rays, max_sin),
-                    frame_around(light_dir),
-                    max_sin,
-                    options.seed,
-                    static_cast<float>(options.offset_fraction * scene.extent()),
-                    options.rays};
-
+  const Setup setup = make_setup(scene, options);
   std::vector<float> out(positions.size(), 1.0f);
   StageProgress progress(control, Stage::ambient_occlusion,
                          positions.size() * static_cast<std::size_t>(options.rays));
   if (scene.handle() && !positions.empty()) {
-    switch (light.model) {
+    switch (setup.model) {
       case Lighting::Model::uniform:
         run<Lighting::Model::uniform>(scene.handle(), setup, positions, normals, out, progress,
                                       control.threads);
@@ -227,6 +256,41 @@ std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3
   control.checkpoint();
   progress.finish();
   return out;
+}
+
+std::vector<AoRay> ambient_occlusion_rays(const RayScene& scene, const Vec3f& position,
+                                          const Vec3f& normal, std::size_t index,
+                                          const AoOptions& options) {
+  const Setup setup = make_setup(scene, options);
+  std::vector<AoRay> rays;
+  // The packets the run would fill, read back lane by lane.
+  const auto collect = [&](const auto& bundle) {
+    alignas(64) RTCRay16 ray;
+    alignas(64) int valid[kPacket];
+    float weight[kPacket];
+    bundle.start(ray);
+    for (int base = 0; base < bundle.rays; base += kPacket) {
+      bundle.fill(base, ray, valid, weight);
+      for (int l = 0; l < kPacket; ++l) {
+        if (!valid[l]) continue;
+        rays.push_back({Vec3f{ray.org_x[l], ray.org_y[l], ray.org_z[l]},
+                        Vec3f{ray.dir_x[l], ray.dir_y[l], ray.dir_z[l]}, ray.tnear[l],
+                        weight[l] / bundle.normaliser});
+      }
+    }
+  };
+  switch (setup.model) {
+    case Lighting::Model::uniform:
+      with_bundle<Lighting::Model::uniform>(setup, index, position, normal, collect);
+      break;
+    case Lighting::Model::top:
+      with_bundle<Lighting::Model::top>(setup, index, position, normal, collect);
+      break;
+    case Lighting::Model::directional:
+      with_bundle<Lighting::Model::directional>(setup, index, position, normal, collect);
+      break;
+  }
+  return rays;
 }
 
 }  // namespace countershade

@@ -67,4 +67,18 @@ std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3
                                      std::span<const Vec3f> normals, const AoOptions& options,
                                      const RunControl& control = {});
 
+/// One ray as ambient_occlusion() casts it.
+struct AoRay {
+  Vec3f origin, direction;
+  float tnear;   // tfar is infinite
+  float weight;  // what the ray adds to the vertex's accessibility when it escapes
+};
+
+/// The rays ambient_occlusion() casts for a vertex at `index` of its positions, in the order it
+/// casts them; rays of zero weight are neither cast nor listed, an isolated vertex has none.
+/// For benchmarks and tests that trace exactly the engine's rays by other means.
+std::vector<AoRay> ambient_occlusion_rays(const RayScene& scene, const Vec3f& position,
+                                          const Vec3f& normal, std::size_t index,
+                                          const AoOptions& options);
+
 }  // namespace countershade

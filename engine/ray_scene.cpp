@@ -2,25 +2,35 @@
 
 #include <embree3/rtcore.h>
 
+#if defined(__SSE__) || defined(_M_X64)
+#include <xmmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <mutex>
 #include <string>
+#include <thread>
+#include <unordered_map>
 #include <utility>
 
 #include "engine/errors.h"
 
 namespace countershade {
 
-// What Embree's error callback saw last. The callback may run on any thread that calls into
-// the device, so it only records under a lock; check() turns the record into an exception on
-// the caller's side of the C boundary.
+// What Embree's error callback saw, per calling thread (Embree reports an error on the thread
+// whose API call failed, and concurrent jobs share the device), so that one job's failure is
+// not thrown at another. The callback only records; check() turns the record into an
+// exception on the caller's side of the C boundary.
 struct RayDevice::ErrorState {
+  struct Record {
+    RTCError code = RTC_ERROR_NONE;
+    std::string message;
+  };
   std::mutex mutex;
-  RTCError code = RTC_ERROR_NONE;
-  std::string message;
+  std::unordered_map<std::thread::id, Record> by_thread;
 };
 
 namespace {
@@ -57,12 +67,13 @@ RayDevice::RayDevice(int threads) : error_(std::make_unique<ErrorState>()) {
   // Declared here because ErrorState is private; the callback only records, never throws.
   RTCErrorFunction record = [](void* user, RTCError code, const char* message) noexcept {
     auto* state = static_cast<ErrorState*>(user);
-    std::lock_guard lock(state->mutex);
-    state->code = code;
     try {
-      state->message = message ? message : "";
+      std::lock_guard lock(state->mutex);
+      auto& record = state->by_thread[std::this_thread::get_id()];
+      record.code = code;
+      record.message = message ? message : "";
     } catch (...) {
-      state->message.clear();  // out of memory while copying: the code alone still tells
+      // Out of memory while recording: rtcGetDeviceError still has the code for check().
     }
   };
   rtcSetDeviceErrorFunction(device_, record, error_.get());
@@ -73,14 +84,21 @@ RayDevice::~RayDevice() {
 }
 
 void RayDevice::check(const char* what) const {
+  ErrorState::Record record;
+  {
+    std::lock_guard lock(error_->mutex);
+    if (auto it = error_->by_thread.find(std::this_thread::get_id());
+        it != error_->by_thread.end()) {
+      record = std::move(it->second);
+      error_->by_thread.erase(it);
+    }
+  }
+  // Reading Embree's own per-thread code also clears it for the next check.
   const RTCError pending = rtcGetDeviceError(device_);
-  std::lock_guard lock(error_->mutex);
-  const RTCError code = error_->code != RTC_ERROR_NONE ? error_->code : pending;
-  if (code == RTC_ERROR_NONE) return;
-  std::string message = std::string(what) + ": Embree " + error_name(code);
-  if (!error_->message.empty()) message += " (" + error_->message + ")";
-  error_->code = RTC_ERROR_NONE;
-  error_->message.clear();
+  if (record.code == RTC_ERROR_NONE) record.code = pending;
+  if (record.code == RTC_ERROR_NONE) return;
+  std::string message = std::string(what) + ": Embree " + error_name(record.code);
+  if (!record.message.empty()) message += " (" + record.message + ")";
   throw Error(message);
 }
 
@@ -89,8 +107,26 @@ RayDevice& shared_ray_device() {
   return device;
 }
 
+#if defined(__SSE__) || defined(_M_X64)
+// Bits 15 (flush to zero) and 6 (denormals are zero) of MXCSR.
+constexpr unsigned kFlushDenormalBits = 0x8040;
+FlushDenormals::FlushDenormals() : saved_(_mm_getcsr()) {
+  _mm_setcsr(saved_ | kFlushDenormalBits);
+}
+FlushDenormals::~FlushDenormals() {
+  _mm_setcsr(saved_);
+}
+#else
+FlushDenormals::FlushDenormals() = default;
+FlushDenormals::~FlushDenormals() = default;
+#endif
+
 RayScene::RayScene(const RayDevice& device, std::span<const Vec3f> positions,
-                   std::span<const Triangle> triangles) {
+                   std::span<const Triangle> triangles)
+    : RayScene(device, positions, triangles, RaySceneOptions{}) {}
+
+RayScene::RayScene(const RayDevice& device, std::span<const Vec3f> positions,
+                   std::span<const Triangle> triangles, const RaySceneOptions& options) {
   const auto vertex_count = positions.size();
   for (std::size_t f = 0; f < triangles.size(); ++f) {
     for (const auto index : triangles[f]) {
@@ -116,12 +152,14 @@ RayScene::RayScene(const RayDevice& device, std::span<const Vec3f> positions,
 
   RTCDevice dev = device.handle();
   scene_ = rtcNewScene(dev);
-  device.check("RayScene: rtcNewScene");
-  // HIGH quality (SAH with spatial splits) costs a little more build time but traces AO's
-  // hundreds of rays per vertex measurably faster (see tests/benchmarks/ao_bench.cpp). ROBUST
-  // makes triangle edges watertight, so no occlusion ray leaks between two faces.
-  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
-  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  if (!scene_) {
+    device.check("RayScene: rtcNewScene");
+    throw Error("RayScene: rtcNewScene failed");
+  }
+  rtcSetSceneBuildQuality(scene_, options.quality == RaySceneOptions::Quality::high
+                                      ? RTC_BUILD_QUALITY_HIGH
+                                      : RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneFlags(scene_, options.robust ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
 
   if (!triangles.empty()) {
     RTCGeometry geometry = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);

@@ -37,11 +37,37 @@ class RayDevice {
 /// The process-wide device, created on first use (thread-safe), never destroyed before exit.
 RayDevice& shared_ray_device();
 
+/// Flush-to-zero and denormals-are-zero on this thread for the guard's lifetime, as Embree
+/// asks of every thread that traces rays; the thread's previous mode comes back afterwards,
+/// so pooled worker threads leave the guard as they entered it. No-op off x86.
+class FlushDenormals {
+ public:
+  FlushDenormals();
+  ~FlushDenormals();
+  FlushDenormals(const FlushDenormals&) = delete;
+  FlushDenormals& operator=(const FlushDenormals&) = delete;
+
+ private:
+  unsigned saved_ = 0;
+};
+
+/// How a scene is built. The defaults are what the AO benchmark measured best
+/// (tests/benchmarks/ao_bench.cpp); the alternatives exist for that comparison.
+struct RaySceneOptions {
+  enum class Quality { medium, high };
+  /// high: SAH with spatial splits, slower to build, faster to trace.
+  Quality quality = Quality::high;
+  /// Watertight edges (RTC_SCENE_FLAG_ROBUST): no occlusion ray slips between two faces.
+  bool robust = true;
+};
+
 class RayScene {
  public:
   /// Builds a triangle scene over positions (copied into Embree's buffers) and commits it.
   RayScene(const RayDevice& device, std::span<const Vec3f> positions,
            std::span<const Triangle> triangles);
+  RayScene(const RayDevice& device, std::span<const Vec3f> positions,
+           std::span<const Triangle> triangles, const RaySceneOptions& options);
   ~RayScene();
   RayScene(RayScene&& other) noexcept;
   RayScene& operator=(RayScene&& other) noexcept;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stop_token>
 #include <vector>
@@ -228,6 +229,32 @@ TEST(AmbientOcclusion, WallShadowsADirectionalLight) {
   EXPECT_EQ(scene.ao_at(foot, o), 0.0f);
   o.lighting = directional_light(Vec3f{-1.0f, 0.0f, 1.0f}, 15.0);  // from the open side
   EXPECT_NEAR(scene.ao_at(foot, o), std::sqrt(0.5), 2e-3);
+}
+
+TEST(AmbientOcclusion, ListedRaysReproduceTheEstimate) {
+  // The rays the benchmark traces by itself are the ones the engine casts.
+  const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 3, 0.15, 12.0));
+  AoOptions top = with_rays(100, 4);
+  top.lighting.model = Lighting::Model::top;
+  AoOptions cone = with_rays(48, 5);
+  cone.lighting = directional_light(Vec3f{0.3f, -0.2f, 1.0f}, 40.0);
+  for (const AoOptions& o :
+       {with_rays(64, 3), with_rays(64, 3, SampleSequence::random), top, cone}) {
+    const auto ao = bumpy.ao(o);
+    for (std::size_t v = 0; v < bumpy.mesh.vertex_count(); v += 7) {
+      const auto rays =
+          ambient_occlusion_rays(bumpy.scene, bumpy.mesh.positions[v], bumpy.normals[v], v, o);
+      ASSERT_LE(rays.size(), static_cast<std::size_t>(o.rays));
+      float lit = 0.0f;
+      for (const AoRay& r : rays) {
+        EXPECT_GT(r.weight, 0.0f);
+        if (!bumpy.scene.occluded(r.origin, r.direction, r.tnear,
+                                  std::numeric_limits<float>::infinity()))
+          lit += r.weight;
+      }
+      EXPECT_NEAR(std::min(lit, 1.0f), ao[v], 1e-5f) << "vertex " << v;
+    }
+  }
 }
 
 TEST(AmbientOcclusion, IsolatedVertexIsLitAndBadInputsThrow) {

@@ -1,0 +1,455 @@
+// Ambient occlusion against the limit of this CPU, on the same mesh in one run:
+//  1. raw Embree occlusion throughput for exactly the engine's rays, stored ahead, with no
+//     bookkeeping (rtcOccluded16 packets of a vertex's bundle, rtcOccluded1M of the whole
+//     bundle, rtcOccluded1 ray by ray), and for scenes built with other settings;
+//  2. the engine's AO stage (ambient_occlusion()) on the same vertices, and its ratio to raw;
+//  3. the engine on every vertex of the mesh;
+//  4. quality at equal rays: RMS error of AO at 64 and 256 rays against a 4096-ray reference,
+//     stratified against plain random directions.
+// Meshes: a generated bumpy sphere of about a million vertices, and the Stanford bunny when
+// the shared sample scans are there (COUNTERSHADE_SHARED_MESHES, overridable at run time by
+// the environment variable of the same name).
+//
+//   build-ao/tests/benchmarks/ao_bench [--threads=N] [--rays=K] [google benchmark flags]
+
+#include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/ambient_occlusion.h"
+#include "engine/mesh_reader.h"
+#include "engine/ray_scene.h"
+#include "engine/thread_budget.h"
+#include "support/test_meshes.h"
+
+namespace countershade {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+// Vertices whose rays are stored for the raw runs: about 1M rays at 256 per vertex, spread
+// evenly over the whole mesh so that the rays see all of it.
+constexpr std::size_t kSampleVertices = 4096;
+
+struct Config {
+  int threads = 2;
+  int rays = 256;
+};
+Config config;
+
+struct BenchMesh {
+  std::string name;
+  TriangleMesh mesh;
+  std::vector<Vec3f> normals;
+  std::unique_ptr<RayScene> scene;
+  // The sampled vertices, as the engine sees them when given only these points.
+  std::vector<Vec3f> sample_positions, sample_normals;
+};
+
+std::filesystem::path shared_meshes() {
+  if (const char* env = std::getenv("COUNTERSHADE_SHARED_MESHES")) return env;
+  return COUNTERSHADE_SHARED_MESHES;
+}
+
+std::unique_ptr<BenchMesh> make_bench_mesh(std::string name, TriangleMesh mesh) {
+  auto b = std::make_unique<BenchMesh>();
+  b->name = std::move(name);
+  b->mesh = std::move(mesh);
+  b->normals = testing::area_weighted_normals(b->mesh);
+  b->scene = std::make_unique<RayScene>(shared_ray_device(), b->mesh.positions, b->mesh.triangles);
+  const std::size_t stride = std::max<std::size_t>(1, b->mesh.vertex_count() / kSampleVertices);
+  for (std::size_t v = 0; v < b->mesh.vertex_count(); v += stride) {
+    b->sample_positions.push_back(b->mesh.positions[v]);
+    b->sample_normals.push_back(b->normals[v]);
+  }
+  return b;
+}
+
+AoOptions ao_options(int rays = config.rays, std::uint64_t seed = 1,
+                     SampleSequence sequence = SampleSequence::stratified) {
+  AoOptions o;
+  o.rays = rays;
+  o.seed = seed;
+  o.sequence = sequence;
+  return o;
+}
+
+RunControl run_control() {
+  RunControl c;
+  c.threads = config.threads;
+  return c;
+}
+
+// The engine's rays for the sampled vertices, in the three layouts Embree takes.
+struct StoredRays {
+  std::vector<RTCRay16> packets;
+  std::vector<std::array<int, 16>> valid;
+  std::vector<std::size_t> first_packet;  // per vertex, and one past the end
+  std::vector<RTCRay8> packets8;
+  std::vector<std::array<int, 8>> valid8;
+  std::vector<std::size_t> first_packet8;
+  std::vector<RTCRay> single;
+  std::vector<std::size_t> first_single;
+  std::size_t count = 0;
+};
+
+StoredRays store_rays(const BenchMesh& m, const RayScene& scene) {
+  StoredRays s;
+  const AoOptions options = ao_options();
+  for (std::size_t i = 0; i < m.sample_positions.size(); ++i) {
+    const auto rays =
+        ambient_occlusion_rays(scene, m.sample_positions[i], m.sample_normals[i], i, options);
+    s.first_packet.push_back(s.packets.size());
+    s.first_single.push_back(s.single.size());
+    for (std::size_t base = 0; base < rays.size(); base += 16) {
+      RTCRay16& p = s.packets.emplace_back();
+      std::array<int, 16>& valid = s.valid.emplace_back();
+      std::memset(&p, 0, sizeof p);
+      for (std::size_t l = 0; l < 16; ++l) {
+        valid[l] = base + l < rays.size() ? -1 : 0;
+        const AoRay& r = rays[std::min(base + l, rays.size() - 1)];
+        p.org_x[l] = r.origin.x, p.org_y[l] = r.origin.y, p.org_z[l] = r.origin.z;
+        p.dir_x[l] = r.direction.x, p.dir_y[l] = r.direction.y, p.dir_z[l] = r.direction.z;
+        p.tnear[l] = r.tnear, p.tfar[l] = kInf, p.mask[l] = ~0u;
+      }
+    }
+    s.first_packet8.push_back(s.packets8.size());
+    for (std::size_t base = 0; base < rays.size(); base += 8) {
+      RTCRay8& p = s.packets8.emplace_back();
+      std::array<int, 8>& valid = s.valid8.emplace_back();
+      std::memset(&p, 0, sizeof p);
+      for (std::size_t l = 0; l < 8; ++l) {
+        valid[l] = base + l < rays.size() ? -1 : 0;
+        const AoRay& r = rays[std::min(base + l, rays.size() - 1)];
+        p.org_x[l] = r.origin.x, p.org_y[l] = r.origin.y, p.org_z[l] = r.origin.z;
+        p.dir_x[l] = r.direction.x, p.dir_y[l] = r.direction.y, p.dir_z[l] = r.direction.z;
+        p.tnear[l] = r.tnear, p.tfar[l] = kInf, p.mask[l] = ~0u;
+      }
+    }
+    for (const AoRay& r : rays) {
+      RTCRay& one = s.single.emplace_back();
+      std::memset(&one, 0, sizeof one);
+      one.org_x = r.origin.x, one.org_y = r.origin.y, one.org_z = r.origin.z;
+      one.dir_x = r.direction.x, one.dir_y = r.direction.y, one.dir_z = r.direction.z;
+      one.tnear = r.tnear, one.tfar = kInf, one.mask = ~0u;
+    }
+    s.count += rays.size();
+  }
+  s.first_packet.push_back(s.packets.size());
+  s.first_packet8.push_back(s.packets8.size());
+  s.first_single.push_back(s.single.size());
+  return s;
+}
+
+enum class RawKind { packet16, packet8, stream1M, single1 };
+
+// One pass over the stored rays, parallel over vertices like the engine; returns the hits.
+// The only work besides Embree's is restoring tfar, which a hit sets to -inf.
+std::size_t trace_stored(RTCScene scene, StoredRays& s, RawKind kind,
+                         RTCIntersectContextFlags flags, bool flush_denormals) {
+  return with_thread_budget(config.threads, [&] {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, s.first_packet.size() - 1, 16), std::size_t{0},
+        [&](const tbb::blocked_range<std::size_t>& range, std::size_t hits) {
+          std::optional<FlushDenormals> flush;
+          if (flush_denormals) flush.emplace();
+          RTCIntersectContext context;
+          rtcInitIntersectContext(&context);
+          context.flags = flags;
+          for (std::size_t v = range.begin(); v != range.end(); ++v) {
+            if (kind == RawKind::packet8) {
+              for (std::size_t p = s.first_packet8[v]; p != s.first_packet8[v + 1]; ++p) {
+                RTCRay8& ray = s.packets8[p];
+                for (int l = 0; l < 8; ++l) ray.tfar[l] = kInf;
+                rtcOccluded8(s.valid8[p].data(), scene, &context, &ray);
+                for (int l = 0; l < 8; ++l) hits += ray.tfar[l] < 0.0f;
+              }
+            } else if (kind == RawKind::packet16) {
+              for (std::size_t p = s.first_packet[v]; p != s.first_packet[v + 1]; ++p) {
+                RTCRay16& ray = s.packets[p];
+                for (int l = 0; l < 16; ++l) ray.tfar[l] = kInf;
+                rtcOccluded16(s.valid[p].data(), scene, &context, &ray);
+                for (int l = 0; l < 16; ++l) hits += ray.tfar[l] < 0.0f;
+              }
+            } else {
+              RTCRay* first = s.single.data() + s.first_single[v];
+              const std::size_t n = s.first_single[v + 1] - s.first_single[v];
+              for (std::size_t i = 0; i < n; ++i) first[i].tfar = kInf;
+              if (kind == RawKind::stream1M) {
+                rtcOccluded1M(scene, &context, first, static_cast<unsigned>(n), sizeof(RTCRay));
+              } else {
+                for (std::size_t i = 0; i < n; ++i) rtcOccluded1(scene, &context, first + i);
+              }
+              for (std::size_t i = 0; i < n; ++i) hits += first[i].tfar < 0.0f;
+            }
+          }
+          return hits;
+        },
+        std::plus<>());
+  });
+}
+
+// Figures gathered for the summary table printed after the benchmarks.
+struct Summary {
+  std::map<std::string, double> rays_per_s, rays_per_cpu_s;  // "mesh/kind"
+  std::vector<std::string> order;
+  std::map<std::string, std::array<double, 4>> quality;  // strat64, random64, strat256, random256
+  std::map<std::string, std::string> notes;
+  void record(const std::string& key, double per_s, double per_cpu_s) {
+    if (!rays_per_s.count(key)) order.push_back(key);
+    rays_per_s[key] = per_s;
+    rays_per_cpu_s[key] = per_cpu_s;
+  }
+};
+Summary summary;
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// CPU time of the whole process (every thread): rays per CPU second compare fairly even when
+// other work shares the machine, where wall-clock rates do not.
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Wall and CPU time of the timed parts of a benchmark.
+struct Stopwatch {
+  double wall = 0, cpu = 0;
+  template <typename F>
+  void time(F&& f) {
+    const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = process_cpu_seconds();
+    f();
+    cpu += process_cpu_seconds() - cpu_start;
+    wall += seconds_since(start);
+  }
+};
+
+void report_rate(benchmark::State& state, const std::string& key, double rays,
+                 const Stopwatch& clock) {
+  const double rate = rays / clock.wall;
+  state.counters["Mrays_per_s"] = benchmark::Counter(rate / 1e6);
+  state.counters["Mrays_per_cpu_s"] = benchmark::Counter(rays / clock.cpu / 1e6);
+  summary.record(key, rate, rays / clock.cpu);
+}
+
+// One way of tracing the stored rays.
+struct RawCase {
+  std::string label;
+  RawKind kind = RawKind::packet16;
+  RaySceneOptions scene;
+  RTCIntersectContextFlags flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  bool flush_denormals = true;  // as the engine does
+};
+
+void bm_raw(benchmark::State& state, BenchMesh* m, const RawCase& c) {
+  // A scene built with the settings under test (the default one is reused).
+  std::unique_ptr<RayScene> own;
+  const RayScene* scene = m->scene.get();
+  if (c.scene.quality != RaySceneOptions{}.quality || c.scene.robust != RaySceneOptions{}.robust) {
+    const auto start = std::chrono::steady_clock::now();
+    own = std::make_unique<RayScene>(shared_ray_device(), m->mesh.positions, m->mesh.triangles,
+                                     c.scene);
+    state.counters["build_s"] = seconds_since(start);
+    scene = own.get();
+  }
+  StoredRays stored = store_rays(*m, *scene);
+  double rays = 0;
+  Stopwatch clock;
+  std::size_t hits = 0;
+  for (auto _ : state) {
+    clock.time(
+        [&] { hits = trace_stored(scene->handle(), stored, c.kind, c.flags, c.flush_denormals); });
+    rays += static_cast<double>(stored.count);
+  }
+  state.counters["occluded_share"] = static_cast<double>(hits) / static_cast<double>(stored.count);
+  report_rate(state, m->name + "/" + c.label, rays, clock);
+}
+
+void bm_engine(benchmark::State& state, BenchMesh* m, bool all_vertices) {
+  const auto& positions = all_vertices ? m->mesh.positions : m->sample_positions;
+  const auto& normals = all_vertices ? m->normals : m->sample_normals;
+  const AoOptions options = ao_options();
+  double rays = 0;
+  Stopwatch clock;
+  for (auto _ : state) {
+    clock.time([&] {
+      benchmark::DoNotOptimize(
+          ambient_occlusion(*m->scene, positions, normals, options, run_control()));
+    });
+    rays += static_cast<double>(positions.size()) * options.rays;
+  }
+  const std::string key = m->name + (all_vertices ? "/engine, every vertex" : "/engine");
+  report_rate(state, key, rays, clock);
+  const std::string raw = m->name + "/raw rtcOccluded16";
+  if (summary.rays_per_s.count(raw)) {
+    state.counters["vs_raw16"] = rays / clock.wall / summary.rays_per_s[raw];
+    state.counters["vs_raw16_cpu"] = rays / clock.cpu / summary.rays_per_cpu_s[raw];
+  }
+}
+
+void bm_quality(benchmark::State& state, BenchMesh* m) {
+  std::array<double, 4> rms{};
+  for (auto _ : state) {
+    // The reference uses its own seed so that its errors are independent of the estimates'.
+    const auto reference = ambient_occlusion(*m->scene, m->mesh.positions, m->normals,
+                                             ao_options(4096, 1000), run_control());
+    int slot = 0;
+    for (const int rays : {64, 256}) {
+      for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
+        const auto ao = ambient_occlusion(*m->scene, m->mesh.positions, m->normals,
+                                          ao_options(rays, 1, seq), run_control());
+        double squares = 0;
+        for (std::size_t v = 0; v < ao.size(); ++v) {
+          squares += (double(ao[v]) - reference[v]) * (double(ao[v]) - reference[v]);
+        }
+        rms[slot++] = std::sqrt(squares / static_cast<double>(ao.size()));
+      }
+    }
+  }
+  state.counters["rms_strat_64"] = rms[0];
+  state.counters["rms_random_64"] = rms[1];
+  state.counters["rms_strat_256"] = rms[2];
+  state.counters["rms_random_256"] = rms[3];
+  summary.quality[m->name] = rms;
+}
+
+void register_mesh(BenchMesh* m, bool quality) {
+  const std::string tag = "/" + m->name + "/threads:" + std::to_string(config.threads) +
+                          "/rays:" + std::to_string(config.rays);
+  const auto raw = [&](const char* name, RawCase c) {
+    benchmark::RegisterBenchmark((std::string(name) + tag).c_str(), bm_raw, m, c)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  };
+  const auto variant = [](const char* label, auto adjust) {
+    RawCase c;
+    c.label = label;
+    adjust(c);
+    return c;
+  };
+  const auto same = [](RawCase&) {};
+  raw("BM_Raw_rtcOccluded16", variant("raw rtcOccluded16", same));
+  raw("BM_Raw_rtcOccluded8",
+      variant("raw rtcOccluded8", [](RawCase& c) { c.kind = RawKind::packet8; }));
+  raw("BM_Raw_rtcOccluded1M",
+      variant("raw rtcOccluded1M", [](RawCase& c) { c.kind = RawKind::stream1M; }));
+  raw("BM_Raw_rtcOccluded1",
+      variant("raw rtcOccluded1", [](RawCase& c) { c.kind = RawKind::single1; }));
+  raw("BM_Raw_rtcOccluded16_coherent", variant("raw rtcOccluded16, coherent flag", [](RawCase& c) {
+        c.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      }));
+  raw("BM_Raw_rtcOccluded16_denormals",
+      variant("raw rtcOccluded16, no FTZ/DAZ", [](RawCase& c) { c.flush_denormals = false; }));
+  raw("BM_Raw_rtcOccluded16_medium_build",
+      variant("raw rtcOccluded16, MEDIUM build",
+              [](RawCase& c) { c.scene.quality = RaySceneOptions::Quality::medium; }));
+  raw("BM_Raw_rtcOccluded16_not_robust",
+      variant("raw rtcOccluded16, not ROBUST", [](RawCase& c) { c.scene.robust = false; }));
+  benchmark::RegisterBenchmark(("BM_Engine_AO" + tag).c_str(), bm_engine, m, false)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("BM_Engine_AO_every_vertex" + tag).c_str(), bm_engine, m, true)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(1);
+  if (quality) {
+    benchmark::RegisterBenchmark(("BM_AO_quality/" + m->name).c_str(), bm_quality, m)
+        ->Unit(benchmark::kSecond)
+        ->UseRealTime()
+        ->Iterations(1);
+  }
+}
+
+void print_summary(const std::vector<std::unique_ptr<BenchMesh>>& meshes) {
+  std::printf("\nAmbient occlusion, %d rays per vertex, %d threads (rays/s, Embree %s)\n",
+              config.rays, config.threads, RTC_VERSION_STRING);
+  for (const auto& m : meshes) {
+    std::printf("\n%s: %zu vertices, %zu triangles, %zu sampled vertices for the raw runs\n",
+                m->name.c_str(), m->mesh.vertex_count(), m->mesh.triangle_count(),
+                m->sample_positions.size());
+    const std::string raw = m->name + "/raw rtcOccluded16";
+    const bool has_raw = summary.rays_per_s.count(raw) > 0;
+    std::printf("  %-36s %14s %14s %10s %10s\n", "", "M rays/s", "M rays/cpu-s", "% raw16",
+                "% raw16 cpu");
+    for (const auto& key : summary.order) {
+      if (key.rfind(m->name + "/", 0) != 0) continue;
+      const double rate = summary.rays_per_s[key], cpu_rate = summary.rays_per_cpu_s[key];
+      std::printf("  %-36s %14.2f %14.2f", key.substr(m->name.size() + 1).c_str(), rate / 1e6,
+                  cpu_rate / 1e6);
+      if (has_raw) {
+        std::printf(" %10.1f %10.1f", 100.0 * rate / summary.rays_per_s[raw],
+                    100.0 * cpu_rate / summary.rays_per_cpu_s[raw]);
+      }
+      std::printf("\n");
+    }
+  }
+  for (const auto& [name, q] : summary.quality) {
+    std::printf("\nAO quality on %s: RMS error against a 4096-ray reference\n", name.c_str());
+    std::printf("  %-6s %12s %12s %8s\n", "rays", "stratified", "random", "ratio");
+    std::printf("  %-6d %12.5f %12.5f %8.2f\n", 64, q[0], q[1], q[1] / q[0]);
+    std::printf("  %-6d %12.5f %12.5f %8.2f\n", 256, q[2], q[3], q[3] / q[2]);
+    std::printf("  error falls %.2fx from 64 to 256 rays stratified, %.2fx random (random: 2x)\n",
+                q[0] / q[2], q[1] / q[3]);
+  }
+  for (const auto& [name, note] : summary.notes)
+    std::printf("\n%s: %s\n", name.c_str(), note.c_str());
+}
+
+}  // namespace
+}  // namespace countershade
+
+int main(int argc, char** argv) {
+  using namespace countershade;
+  // Our own flags first; the rest goes to Google Benchmark.
+  std::vector<char*> rest{argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--threads=", 10) == 0) {
+      config.threads = std::atoi(argv[i] + 10);
+    } else if (std::strncmp(argv[i], "--rays=", 7) == 0) {
+      config.rays = std::atoi(argv[i] + 7);
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  int rest_count = static_cast<int>(rest.size());
+  benchmark::Initialize(&rest_count, rest.data());
+
+  std::vector<std::unique_ptr<BenchMesh>> meshes;
+  // About a million vertices: 6 * 408^2 cube-sphere grid points, with fine bumps.
+  meshes.push_back(
+      make_bench_mesh("bumpy_sphere_1M", testing::make_bumpy_cube_sphere(1.0, 408, 0.02, 60.0)));
+  register_mesh(meshes.back().get(), false);
+  const auto bunny = shared_meshes() / "stanford-bunny.obj";
+  if (std::filesystem::exists(bunny)) {
+    meshes.push_back(make_bench_mesh("bunny", read_mesh(bunny).mesh));
+    register_mesh(meshes.back().get(), true);
+  } else {
+    summary.notes["bunny"] = "skipped: " + bunny.string() + " not found";
+  }
+
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  print_summary(meshes);
+  return 0;
+}
