@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "engine/ambient_occlusion.h"
+#include "engine/ao/ao_test_support.h"
 #include "engine/mesh_reader.h"
 #include "engine/ray_scene.h"
 #include "engine/thread_budget.h"
@@ -84,11 +85,7 @@ std::unique_ptr<BenchMesh> make_bench_mesh(std::string name, TriangleMesh mesh) 
 
 AoOptions ao_options(int rays = config.rays, std::uint64_t seed = 1,
                      SampleSequence sequence = SampleSequence::stratified) {
-  AoOptions o;
-  o.rays = rays;
-  o.seed = seed;
-  o.sequence = sequence;
-  return o;
+  return testing::ao_options(rays, seed, sequence);
 }
 
 RunControl run_control() {
@@ -110,6 +107,24 @@ struct StoredRays {
   std::size_t count = 0;
 };
 
+// A vertex's rays as packets of N (RTCRay16 or RTCRay8), the tail lanes marked invalid.
+template <std::size_t N, typename Packet>
+void store_packets(const std::vector<AoRay>& rays, std::vector<Packet>& packets,
+                   std::vector<std::array<int, N>>& valid_masks) {
+  for (std::size_t base = 0; base < rays.size(); base += N) {
+    Packet& p = packets.emplace_back();
+    std::array<int, N>& valid = valid_masks.emplace_back();
+    std::memset(&p, 0, sizeof p);
+    for (std::size_t l = 0; l < N; ++l) {
+      valid[l] = base + l < rays.size() ? -1 : 0;
+      const AoRay& r = rays[std::min(base + l, rays.size() - 1)];
+      p.org_x[l] = r.origin.x, p.org_y[l] = r.origin.y, p.org_z[l] = r.origin.z;
+      p.dir_x[l] = r.direction.x, p.dir_y[l] = r.direction.y, p.dir_z[l] = r.direction.z;
+      p.tnear[l] = r.tnear, p.tfar[l] = kInf, p.mask[l] = ~0u;
+    }
+  }
+}
+
 StoredRays store_rays(const BenchMesh& m, const RayScene& scene) {
   StoredRays s;
   const AoOptions options = ao_options();
@@ -118,31 +133,9 @@ StoredRays store_rays(const BenchMesh& m, const RayScene& scene) {
         ambient_occlusion_rays(scene, m.sample_positions[i], m.sample_normals[i], i, options);
     s.first_packet.push_back(s.packets.size());
     s.first_single.push_back(s.single.size());
-    for (std::size_t base = 0; base < rays.size(); base += 16) {
-      RTCRay16& p = s.packets.emplace_back();
-      std::array<int, 16>& valid = s.valid.emplace_back();
-      std::memset(&p, 0, sizeof p);
-      for (std::size_t l = 0; l < 16; ++l) {
-        valid[l] = base + l < rays.size() ? -1 : 0;
-        const AoRay& r = rays[std::min(base + l, rays.size() - 1)];
-        p.org_x[l] = r.origin.x, p.org_y[l] = r.origin.y, p.org_z[l] = r.origin.z;
-        p.dir_x[l] = r.direction.x, p.dir_y[l] = r.direction.y, p.dir_z[l] = r.direction.z;
-        p.tnear[l] = r.tnear, p.tfar[l] = kInf, p.mask[l] = ~0u;
-      }
-    }
+    store_packets(rays, s.packets, s.valid);
     s.first_packet8.push_back(s.packets8.size());
-    for (std::size_t base = 0; base < rays.size(); base += 8) {
-      RTCRay8& p = s.packets8.emplace_back();
-      std::array<int, 8>& valid = s.valid8.emplace_back();
-      std::memset(&p, 0, sizeof p);
-      for (std::size_t l = 0; l < 8; ++l) {
-        valid[l] = base + l < rays.size() ? -1 : 0;
-        const AoRay& r = rays[std::min(base + l, rays.size() - 1)];
-        p.org_x[l] = r.origin.x, p.org_y[l] = r.origin.y, p.org_z[l] = r.origin.z;
-        p.dir_x[l] = r.direction.x, p.dir_y[l] = r.direction.y, p.dir_z[l] = r.direction.z;
-        p.tnear[l] = r.tnear, p.tfar[l] = kInf, p.mask[l] = ~0u;
-      }
-    }
+    store_packets(rays, s.packets8, s.valid8);
     for (const AoRay& r : rays) {
       RTCRay& one = s.single.emplace_back();
       std::memset(&one, 0, sizeof one);
@@ -319,11 +312,7 @@ void bm_quality(benchmark::State& state, BenchMesh* m) {
       for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
         const auto ao = ambient_occlusion(*m->scene, m->mesh.positions, m->normals,
                                           ao_options(rays, 1, seq), run_control());
-        double squares = 0;
-        for (std::size_t v = 0; v < ao.size(); ++v) {
-          squares += (double(ao[v]) - reference[v]) * (double(ao[v]) - reference[v]);
-        }
-        rms[slot++] = std::sqrt(squares / static_cast<double>(ao.size()));
+        rms[slot++] = testing::rms_difference(ao, reference);
       }
     }
   }

@@ -17,18 +17,10 @@
 namespace countershade {
 namespace {
 
+using testing::ao_options;
 using testing::AoFixtureMesh;
 using testing::binomial_sigma;
 using testing::rms_difference;
-
-AoOptions with_rays(int rays, std::uint64_t seed = 1,
-                    SampleSequence sequence = SampleSequence::stratified) {
-  AoOptions o;
-  o.rays = rays;
-  o.seed = seed;
-  o.sequence = sequence;
-  return o;
-}
 
 Lighting directional_light(Vec3f direction, double spread_deg) {
   Lighting l;
@@ -42,7 +34,7 @@ TEST(AmbientOcclusion, OpenPlaneIsExactlyOne) {
   const AoFixtureMesh plane(testing::make_plane(10.0, 16));
   for (const int rays : {1, 37, 256}) {
     for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
-      for (const float a : plane.ao(with_rays(rays, 3, seq))) ASSERT_EQ(a, 1.0f) << rays;
+      for (const float a : plane.ao(ao_options(rays, 3, seq))) ASSERT_EQ(a, 1.0f) << rays;
     }
   }
 }
@@ -51,9 +43,9 @@ TEST(AmbientOcclusion, ConvexSphereIsOneAndInwardSphereIsZero) {
   // A convex polyhedron never occludes its own vertices' hemispheres; seen from inside, a
   // closed surface blocks every ray.
   const AoFixtureMesh outward(testing::make_icosphere(1.0, 3));
-  for (const float a : outward.ao(with_rays(64))) ASSERT_EQ(a, 1.0f);
+  for (const float a : outward.ao(ao_options(64))) ASSERT_EQ(a, 1.0f);
   const AoFixtureMesh inward(testing::make_icosphere(1.0, 3, /*inward=*/true));
-  for (const float a : inward.ao(with_rays(64))) ASSERT_EQ(a, 0.0f);
+  for (const float a : inward.ao(ao_options(64))) ASSERT_EQ(a, 0.0f);
 }
 
 TEST(AmbientOcclusion, PitBottomSeesItsOpening) {
@@ -71,7 +63,7 @@ TEST(AmbientOcclusion, PitBottomSeesItsOpening) {
     double squares = 0;
     constexpr int kSeeds = 8;
     for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
-      const double a = pit.ao_at(centre, with_rays(kRays, seed));
+      const double a = pit.ao_at(centre, ao_options(kRays, seed));
       // The lattice's radial strata each hold 1/k of the cosine-weighted measure, and the
       // opening is round, so only the stratum through its rim can be counted wrong: the error
       // is at most 1/k (plus the polygon's 2e-5), far below the 4 sigma of independent rays.
@@ -91,7 +83,7 @@ TEST(AmbientOcclusion, FloorAtTheFootOfAWallIsHalfLit) {
   ASSERT_EQ(scene.normals[foot], (Vec3f{0.0f, 0.0f, 1.0f}));
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
     // Rays around the wall's edges add a share of the order of gap / side = 1e-4.
-    EXPECT_NEAR(scene.ao_at(foot, with_rays(kRays, seed)), 0.5, 4 * binomial_sigma(0.5, kRays));
+    EXPECT_NEAR(scene.ao_at(foot, ao_options(kRays, seed)), 0.5, 4 * binomial_sigma(0.5, kRays));
   }
 }
 
@@ -100,7 +92,7 @@ class AoConvergence : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     mesh_ = new AoFixtureMesh(testing::make_bumpy_sphere(1.0, 4, 0.12, 14.0));
-    reference_ = new std::vector<float>(mesh_->ao(with_rays(4096, 1000)));
+    reference_ = new std::vector<float>(mesh_->ao(ao_options(4096, 1000)));
   }
   static void TearDownTestSuite() {
     delete reference_;
@@ -110,7 +102,7 @@ class AoConvergence : public ::testing::Test {
     // Pooled over seeds, so that one lucky seed cannot decide.
     double squares = 0;
     for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-      const double e = rms_difference(mesh_->ao(with_rays(rays, seed, sequence)), *reference_);
+      const double e = rms_difference(mesh_->ao(ao_options(rays, seed, sequence)), *reference_);
       squares += e * e;
     }
     return std::sqrt(squares / 3);
@@ -149,10 +141,10 @@ TEST(AmbientOcclusion, DeterministicForASeedWhateverTheThreads) {
   two.threads = 2;
   four.threads = 4;
   for (const auto seq : {SampleSequence::stratified, SampleSequence::random}) {
-    const auto a = bumpy.ao(with_rays(64, 7, seq), one);
-    EXPECT_EQ(a, bumpy.ao(with_rays(64, 7, seq), two));
-    EXPECT_EQ(a, bumpy.ao(with_rays(64, 7, seq), four));
-    EXPECT_NE(a, bumpy.ao(with_rays(64, 8, seq), two));
+    const auto a = bumpy.ao(ao_options(64, 7, seq), one);
+    EXPECT_EQ(a, bumpy.ao(ao_options(64, 7, seq), two));
+    EXPECT_EQ(a, bumpy.ao(ao_options(64, 7, seq), four));
+    EXPECT_NE(a, bumpy.ao(ao_options(64, 8, seq), two));
   }
 }
 
@@ -162,7 +154,7 @@ TEST(AmbientOcclusion, StopTokenCancels) {
   before.request_stop();
   RunControl control;
   control.stop = before.get_token();
-  EXPECT_THROW(bumpy.ao(with_rays(64), control), Cancelled);
+  EXPECT_THROW(bumpy.ao(ao_options(64), control), Cancelled);
 
   // A stop requested part-way is honoured within a few thousand rays.
   std::stop_source during;
@@ -173,7 +165,7 @@ TEST(AmbientOcclusion, StopTokenCancels) {
     last = fraction;
     if (fraction > 0.1) during.request_stop();
   };
-  EXPECT_THROW(bumpy.ao(with_rays(256), midway), Cancelled);
+  EXPECT_THROW(bumpy.ao(ao_options(256), midway), Cancelled);
   EXPECT_LT(last, 0.5);
 }
 
@@ -185,7 +177,7 @@ TEST(AmbientOcclusion, ReportsProgressInOrderToCompletion) {
     EXPECT_EQ(stage, Stage::ambient_occlusion);
     seen.push_back(fraction);
   };
-  bumpy.ao(with_rays(64), control);
+  bumpy.ao(ao_options(64), control);
   ASSERT_GE(seen.size(), 3u);
   EXPECT_EQ(seen.front(), 0.0);
   EXPECT_EQ(seen.back(), 1.0);
@@ -193,7 +185,7 @@ TEST(AmbientOcclusion, ReportsProgressInOrderToCompletion) {
 }
 
 TEST(AmbientOcclusion, TopLightingOnPlanes) {
-  AoOptions o = with_rays(1024);
+  AoOptions o = ao_options(1024);
   o.lighting.model = Lighting::Model::top;
   const AoFixtureMesh plane(testing::make_plane(10.0, 8));
   for (const float a : plane.ao(o)) ASSERT_EQ(a, 1.0f);
@@ -212,11 +204,11 @@ TEST(AmbientOcclusion, DirectionalLightGivesTheCosine) {
   const AoFixtureMesh plane(testing::make_plane(10.0, 8));
   for (const double angle_deg : {0.0, 20.0, 40.0, 60.0}) {
     const double t = angle_deg * std::numbers::pi / 180.0;
-    AoOptions o = with_rays(256);
+    AoOptions o = ao_options(256);
     o.lighting = directional_light(Vec3f{float(std::sin(t)), 0.0f, float(std::cos(t))}, 20.0);
     for (const float a : plane.ao(o)) ASSERT_NEAR(a, std::cos(t), 2e-3) << angle_deg;
   }
-  AoOptions below = with_rays(64);
+  AoOptions below = ao_options(64);
   below.lighting = directional_light(Vec3f{0.0f, 0.3f, -1.0f}, 10.0);
   for (const float a : plane.ao(below)) ASSERT_EQ(a, 0.0f);
 }
@@ -224,7 +216,7 @@ TEST(AmbientOcclusion, DirectionalLightGivesTheCosine) {
 TEST(AmbientOcclusion, WallShadowsADirectionalLight) {
   const AoFixtureMesh scene(testing::make_floor_and_wall(10.0, 32));
   const std::size_t foot = testing::nearest_vertex(scene.mesh, Vec3f{-2.0f, 0.0f, 0.0f});
-  AoOptions o = with_rays(256);
+  AoOptions o = ao_options(256);
   o.lighting = directional_light(Vec3f{1.0f, 0.0f, 1.0f}, 15.0);  // from behind the wall
   EXPECT_EQ(scene.ao_at(foot, o), 0.0f);
   o.lighting = directional_light(Vec3f{-1.0f, 0.0f, 1.0f}, 15.0);  // from the open side
@@ -234,12 +226,12 @@ TEST(AmbientOcclusion, WallShadowsADirectionalLight) {
 TEST(AmbientOcclusion, ListedRaysReproduceTheEstimate) {
   // The rays the benchmark traces by itself are the ones the engine casts.
   const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 3, 0.15, 12.0));
-  AoOptions top = with_rays(100, 4);
+  AoOptions top = ao_options(100, 4);
   top.lighting.model = Lighting::Model::top;
-  AoOptions cone = with_rays(48, 5);
+  AoOptions cone = ao_options(48, 5);
   cone.lighting = directional_light(Vec3f{0.3f, -0.2f, 1.0f}, 40.0);
   for (const AoOptions& o :
-       {with_rays(64, 3), with_rays(64, 3, SampleSequence::random), top, cone}) {
+       {ao_options(64, 3), ao_options(64, 3, SampleSequence::random), top, cone}) {
     const auto ao = bumpy.ao(o);
     for (std::size_t v = 0; v < bumpy.mesh.vertex_count(); v += 7) {
       const auto rays =
@@ -261,13 +253,13 @@ TEST(AmbientOcclusion, IsolatedVertexIsLitAndBadInputsThrow) {
   const AoFixtureMesh plane(testing::make_plane(10.0, 4));
   const std::vector<Vec3f> points{Vec3f{0.0f, 0.0f, -1.0f}};
   const std::vector<Vec3f> zero{Vec3f{}};
-  EXPECT_EQ(ambient_occlusion(plane.scene, points, zero, with_rays(16))[0], 1.0f);
-  EXPECT_THROW(ambient_occlusion(plane.scene, plane.mesh.positions, zero, with_rays(16)), Error);
-  EXPECT_THROW(plane.ao(with_rays(0)), Error);
-  AoOptions dark = with_rays(16);
+  EXPECT_EQ(ambient_occlusion(plane.scene, points, zero, ao_options(16))[0], 1.0f);
+  EXPECT_THROW(ambient_occlusion(plane.scene, plane.mesh.positions, zero, ao_options(16)), Error);
+  EXPECT_THROW(plane.ao(ao_options(0)), Error);
+  AoOptions dark = ao_options(16);
   dark.lighting = directional_light(Vec3f{}, 10.0);
   EXPECT_THROW(plane.ao(dark), Error);
-  EXPECT_TRUE(ambient_occlusion(plane.scene, {}, {}, with_rays(16)).empty());
+  EXPECT_TRUE(ambient_occlusion(plane.scene, {}, {}, ao_options(16)).empty());
 }
 
 }  // namespace

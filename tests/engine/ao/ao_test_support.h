@@ -31,6 +31,15 @@ struct AoFixtureMesh {
   RayScene scene;
 };
 
+inline AoOptions ao_options(int rays, std::uint64_t seed = 1,
+                            SampleSequence sequence = SampleSequence::stratified) {
+  AoOptions o;
+  o.rays = rays;
+  o.seed = seed;
+  o.sequence = sequence;
+  return o;
+}
+
 inline double rms_difference(std::span<const float> a, std::span<const float> b) {
   double sum = 0;
   for (std::size_t i = 0; i < a.size(); ++i) sum += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
