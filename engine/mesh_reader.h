@@ -12,6 +12,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "engine/mesh.h"
 #include "engine/run_control.h"
@@ -36,12 +37,16 @@ struct MeshHeader {
 /// Recognises the format (content first, extension as a hint) and parses the header only.
 /// Throws MeshFormatError when the file is not a mesh this engine reads.
 MeshHeader probe_mesh(const std::filesystem::path& path);
+/// The same for a file held in memory; source_name names it in errors and its extension is
+/// the format hint.
+MeshHeader probe_mesh(std::span<const std::byte> bytes, std::string_view source_name);
 
 struct ReadStats {
   MeshFormat format;
   std::size_t polygons_read = 0;       // faces or strips as stored in the file
   std::size_t triangles_produced = 0;  // after triangulation, before preparation
   std::size_t vertices_welded = 0;     // STL: duplicates merged into shared vertices
+  std::size_t faces_skipped = 0;       // faces with fewer than three corners (no area)
   bool had_colors = false;
 };
 
@@ -56,5 +61,17 @@ ReadResult read_mesh(const std::filesystem::path& path, const RunControl& contro
 /// Reads a mesh held in memory; source_name is used in error messages (fuzzing, uploads).
 ReadResult read_mesh(std::span<const std::byte> bytes, MeshFormat format,
                      std::string_view source_name, const RunControl& control = {});
+
+/// A per-vertex scalar property of a PLY file besides position and colour (e.g. "ao").
+struct VertexFieldValues {
+  std::string name;
+  std::vector<float> values;  // one per vertex
+};
+
+/// Reads a PLY file and also returns its other scalar vertex properties, in file order: the
+/// fields write_ply adds for inspection, or a scanner's "confidence". For tools and tests.
+ReadResult read_ply_with_fields(const std::filesystem::path& path,
+                                std::vector<VertexFieldValues>& fields,
+                                const RunControl& control = {});
 
 }  // namespace countershade

@@ -1,0 +1,104 @@
+// Draco reading: a mesh encoded by libdraco's own encoder inside the test, with and without
+// per-vertex colours, decoded back with connectivity.
+
+#include <draco/compression/encode.h>
+#include <draco/mesh/triangle_soup_mesh_builder.h>
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "engine/mesh_reader.h"
+#include "io_test_support.h"
+#include "support/test_meshes.h"
+
+namespace countershade::testing {
+namespace {
+
+std::string encode_with_draco(const TriangleMesh& mesh) {
+  draco::TriangleSoupMeshBuilder builder;
+  builder.Start(static_cast<int>(mesh.triangle_count()));
+  const int position =
+      builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  const int colour = mesh.has_colors() ? builder.AddAttribute(draco::GeometryAttribute::COLOR, 3,
+                                                              draco::DT_UINT8, true)
+                                       : -1;
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const Triangle& tri = mesh.triangles[t];
+    const draco::FaceIndex face(static_cast<std::uint32_t>(t));
+    builder.SetAttributeValuesForFace(position, face, &mesh.positions[tri[0]],
+                                      &mesh.positions[tri[1]], &mesh.positions[tri[2]]);
+    if (colour >= 0) {
+      std::uint8_t rgb[3][3];
+      for (int c = 0; c < 3; ++c) {
+        const Color3f& col = mesh.colors[tri[c]];
+        rgb[c][0] = byte_of(col.r);
+        rgb[c][1] = byte_of(col.g);
+        rgb[c][2] = byte_of(col.b);
+      }
+      builder.SetAttributeValuesForFace(colour, face, rgb[0], rgb[1], rgb[2]);
+    }
+  }
+  const std::unique_ptr<draco::Mesh> draco_mesh = builder.Finalize();
+  EXPECT_TRUE(draco_mesh);
+  draco::Encoder encoder;
+  encoder.SetSpeedOptions(5, 5);
+  draco::EncoderBuffer buffer;
+  const draco::Status status = encoder.EncodeMeshToBuffer(*draco_mesh, &buffer);
+  EXPECT_TRUE(status.ok()) << status.error_msg_string();
+  return std::string(buffer.data(), buffer.size());
+}
+
+/// Draco reorders vertices and faces: compare the sets of triangles by corner positions, with
+/// each triangle rotated to start at its smallest corner (orientation is kept).
+using Corners = std::array<std::array<float, 3>, 3>;
+std::map<Corners, Color3f> triangles_by_position(const TriangleMesh& mesh) {
+  std::map<Corners, Color3f> result;
+  for (const Triangle& t : mesh.triangles) {
+    Corners corners;
+    for (int c = 0; c < 3; ++c) {
+      const Vec3f& p = mesh.positions[t[c]];
+      corners[c] = {p.x, p.y, p.z};
+    }
+    const auto first = std::min_element(corners.begin(), corners.end()) - corners.begin();
+    std::rotate(corners.begin(), corners.begin() + first, corners.end());
+    result[corners] = mesh.has_colors() ? mesh.colors[t[0]] : Color3f{};
+  }
+  return result;
+}
+
+TEST(DracoReader, DecodesWhatDracosEncoderWrote) {
+  const TriangleMesh mesh = make_icosphere(4.0, 3);
+  const std::string data = encode_with_draco(mesh);
+  ASSERT_TRUE(sniff_format(bytes_of(data)) == MeshFormat::drc);
+  const ReadResult read = read_text(data, MeshFormat::drc);
+  EXPECT_EQ(read.stats.format, MeshFormat::drc);
+  EXPECT_EQ(read.mesh.triangle_count(), mesh.triangle_count());
+  // Positions are shared again (connectivity), not one copy per corner.
+  EXPECT_EQ(read.mesh.vertex_count(), mesh.vertex_count());
+  const auto expected = triangles_by_position(mesh);
+  const auto actual = triangles_by_position(read.mesh);
+  EXPECT_EQ(actual.size(), expected.size());
+  for (const auto& [corners, colour] : expected) EXPECT_TRUE(actual.count(corners));
+}
+
+TEST(DracoReader, ReadsPerVertexColours) {
+  const TriangleMesh mesh = with_colors(make_icosphere(4.0, 2));
+  ScratchDir dir;
+  write_bytes(dir / "scan.drc", encode_with_draco(mesh));
+  const ReadResult read = read_mesh(dir / "scan.drc");
+  ASSERT_TRUE(read.mesh.has_colors());
+  EXPECT_TRUE(read.stats.had_colors);
+  for (std::size_t v = 0; v < read.mesh.vertex_count(); ++v) {
+    const std::size_t original = nearest_vertex(mesh, read.mesh.positions[v]);
+    ASSERT_EQ(mesh.positions[original], read.mesh.positions[v]);
+    EXPECT_NEAR(read.mesh.colors[v].g, mesh.colors[original].g, 0.5 / 255);
+  }
+  EXPECT_EQ(probe_mesh(dir / "scan.drc").format, MeshFormat::drc);
+}
+
+TEST(DracoReader, RejectsGarbageAfterTheMagic) {
+  expect_format_error([] { read_text("DRACO\x02\x02\x01\x01garbage", MeshFormat::drc); }, "Draco");
+}
+
+}  // namespace
+}  // namespace countershade::testing
