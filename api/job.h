@@ -1,0 +1,57 @@
+#pragma once
+// A job as the API shows it (GET /api/v1/jobs/{id}). Durations are in seconds, sizes in
+// bytes, progress is a fraction in [0, 1], timestamps are RFC 3339 UTC strings in JSON and
+// milliseconds since the Unix epoch in C++.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+namespace countershade::api {
+
+enum class JobState { queued, running, succeeded, failed, canceled };
+
+std::string_view to_string(JobState state);
+/// The state a lower-case name denotes, if any.
+std::optional<JobState> job_state_from_string(std::string_view name);
+/// succeeded, failed and canceled never change again.
+bool is_terminal(JobState state);
+
+struct JobError {
+  std::string code;     // stable, machine-readable ("unreadable_mesh", "does_not_fit", ...)
+  std::string message;  // for people; names the file position or parameter
+};
+
+struct Job {
+  std::string id;  // 32 lower-case hex digits
+  JobState state = JobState::queued;
+  std::string stage;                           // engine stage while running, "" otherwise
+  double progress = 0;                         // of the current stage
+  std::optional<std::int64_t> queue_position;  // 0 = next to run; only while queued
+  std::string filename;                        // as uploaded, sanitised
+  std::string format;                          // "ply", "obj", ...
+  std::uint64_t size_bytes = 0;
+  std::optional<std::uint64_t> vertex_count;  // as the file's header declares
+  std::optional<std::uint64_t> face_count;
+  std::string sha256;                                // hex of the stored upload
+  nlohmann::json params = nlohmann::json::object();  // as applied (every key)
+  nlohmann::json report;                             // the engine's report; null until succeeded
+  std::optional<JobError> error;
+  bool cancel_requested = false;
+  int attempts = 0;  // runs started (restarts count again)
+  std::int64_t created_at_ms = 0;
+  std::optional<std::int64_t> started_at_ms;
+  std::optional<std::int64_t> finished_at_ms;
+};
+
+/// Milliseconds since the epoch as "2026-12-13T10:00:00.123Z", and back (throws on bad text).
+std::string format_timestamp(std::int64_t ms);
+std::int64_t parse_timestamp(std::string_view text);
+
+void to_json(nlohmann::json& json, const Job& job);
+void from_json(const nlohmann::json& json, Job& job);
+
+}  // namespace countershade::api

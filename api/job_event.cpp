@@ -1,0 +1,70 @@
+#include "api/job_event.h"
+
+#include <stdexcept>
+
+namespace countershade::api {
+
+std::string_view to_string(JobEventType type) {
+  return type == JobEventType::state ? "state" : "progress";
+}
+
+void to_json(nlohmann::json& json, const JobEvent& event) {
+  json = nlohmann::json{{"id", sse_id(event)},
+                        {"type", to_string(event.type)},
+                        {"job_id", event.job_id},
+                        {"state", to_string(event.state)},
+                        {"stage", event.stage},
+                        {"progress", event.progress},
+                        {"at", format_timestamp(event.at_ms)}};
+  json["error"] =
+      event.error ? nlohmann::json{{"code", event.error->code}, {"message", event.error->message}}
+                  : nlohmann::json(nullptr);
+}
+
+void from_json(const nlohmann::json& json, JobEvent& event) {
+  const auto id = json.at("id").get<std::string>();
+  const auto state_id = state_id_of(id);
+  if (!state_id) throw std::invalid_argument("bad event id " + id);
+  event.id = *state_id;
+  const auto dot = id.find('.');
+  event.progress_index =
+      dot == std::string::npos ? 0 : static_cast<std::uint32_t>(std::stoul(id.substr(dot + 1)));
+  event.type =
+      json.at("type").get<std::string>() == "state" ? JobEventType::state : JobEventType::progress;
+  event.job_id = json.at("job_id").get<std::string>();
+  const auto state = job_state_from_string(json.at("state").get<std::string>());
+  if (!state) throw std::invalid_argument("unknown job state");
+  event.state = *state;
+  event.stage = json.at("stage").get<std::string>();
+  event.progress = json.at("progress").get<double>();
+  event.at_ms = parse_timestamp(json.at("at").get<std::string>());
+  event.error.reset();
+  if (json.contains("error") && !json.at("error").is_null()) {
+    event.error = JobError{json.at("error").at("code").get<std::string>(),
+                           json.at("error").at("message").get<std::string>()};
+  }
+}
+
+std::string sse_id(const JobEvent& event) {
+  std::string id = std::to_string(event.id);
+  if (event.progress_index != 0) id += "." + std::to_string(event.progress_index);
+  return id;
+}
+
+std::optional<std::uint64_t> state_id_of(std::string_view last_event_id) {
+  const auto digits = last_event_id.substr(0, last_event_id.find('.'));
+  if (digits.empty() || digits.size() > 18) return std::nullopt;
+  std::uint64_t value = 0;
+  for (const char c : digits) {
+    if (c < '0' || c > '9') return std::nullopt;
+    value = value * 10 + static_cast<std::uint64_t>(c - '0');
+  }
+  return value;
+}
+
+std::string to_sse(const JobEvent& event) {
+  return "id: " + sse_id(event) + "\nevent: " + std::string(to_string(event.type)) +
+         "\ndata: " + nlohmann::json(event).dump() + "\n\n";
+}
+
+}  // namespace countershade::api

@@ -1,0 +1,29 @@
+#pragma once
+// An error answered to a client: the HTTP status and the API's error document. Handlers throw
+// it; the router turns it into a response in one place.
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include <boost/beast/http/status.hpp>
+
+#include "api/error_body.h"
+
+namespace countershade::server {
+
+class ApiError : public std::runtime_error {
+ public:
+  ApiError(boost::beast::http::status status, std::string code, const std::string& message,
+           std::optional<std::string> field = std::nullopt)
+      : std::runtime_error(message), status_(status), body_{std::move(code), message, field} {}
+
+  boost::beast::http::status status() const { return status_; }
+  const api::ErrorBody& body() const { return body_; }
+
+ private:
+  boost::beast::http::status status_;
+  api::ErrorBody body_;
+};
+
+}  // namespace countershade::server

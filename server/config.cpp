@@ -1,0 +1,178 @@
+#include "server/config.h"
+
+#include <fstream>
+#include <set>
+
+#include <boost/asio/ip/address.hpp>
+
+namespace countershade::server {
+namespace {
+
+template <typename T>
+T get_number(const nlohmann::json& value, const std::string& key, T min, T max) {
+  if (!value.is_number_integer()) throw ConfigError(key + ": expected an integer");
+  const auto number = value.get<std::int64_t>();
+  if (number < static_cast<std::int64_t>(min) || number > static_cast<std::int64_t>(max)) {
+    throw ConfigError(key + ": out of range " + std::to_string(min) + " .. " + std::to_string(max));
+  }
+  return static_cast<T>(number);
+}
+
+std::chrono::seconds get_seconds(const nlohmann::json& value, const std::string& key) {
+  return std::chrono::seconds(get_number<std::int64_t>(value, key, 1, 24 * 3600));
+}
+
+std::string get_string(const nlohmann::json& value, const std::string& key) {
+  if (!value.is_string()) throw ConfigError(key + ": expected a string");
+  return value.get<std::string>();
+}
+
+int parse_int_flag(const std::string& flag, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const int value = std::stoi(text, &used);
+    if (used == text.size()) return value;
+  } catch (const std::exception&) {
+  }
+  throw ConfigError(flag + ": expected an integer, got '" + text + "'");
+}
+
+}  // namespace
+
+void parse_listen(const std::string& text, std::string& host, std::uint16_t& port) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos) throw ConfigError("listen: expected HOST:PORT, got " + text);
+  host = text.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  const auto port_number = parse_int_flag("listen", text.substr(colon + 1));
+  if (port_number < 0 || port_number > 65535) throw ConfigError("listen: bad port in " + text);
+  port = static_cast<std::uint16_t>(port_number);
+  boost::system::error_code ec;
+  boost::asio::ip::make_address(host, ec);
+  if (ec && host != "localhost") throw ConfigError("listen: not an IP address: " + host);
+}
+
+bool is_loopback(const std::string& host) {
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(host, ec);
+  return !ec && address.is_loopback();
+}
+
+void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
+  if (!json.is_object()) throw ConfigError("the config must be a JSON object");
+  for (const auto& [key, value] : json.items()) {
+    // Keys starting with "//" are comments (JSON has none).
+    if (key.rfind("//", 0) == 0) continue;
+    if (key == "listen") {
+      parse_listen(get_string(value, key), config.listen_host, config.listen_port);
+    } else if (key == "data_dir") {
+      config.data_dir = get_string(value, key);
+    } else if (key == "workers") {
+      config.workers = get_number<int>(value, key, 1, 64);
+    } else if (key == "engine_threads") {
+      config.engine_threads = get_number<int>(value, key, 0, 1024);
+    } else if (key == "io_threads") {
+      config.io_threads = get_number<int>(value, key, 1, 64);
+    } else if (key == "queue_capacity") {
+      config.queue_capacity = get_number<std::size_t>(value, key, 1, 1'000'000);
+    } else if (key == "upload_limit_bytes") {
+      config.upload_limit_bytes = get_number<std::uint64_t>(value, key, 1, 1ull << 40);
+    } else if (key == "request_body_limit_bytes") {
+      config.request_body_limit_bytes = get_number<std::size_t>(value, key, 1024, 1 << 24);
+    } else if (key == "tokens") {
+      if (!value.is_array()) throw ConfigError("tokens: expected an array of strings");
+      config.tokens.clear();
+      for (const auto& token : value) {
+        auto text = get_string(token, key);
+        if (text.size() < 16) throw ConfigError("tokens: each token needs 16 characters or more");
+        config.tokens.push_back(std::move(text));
+      }
+    } else if (key == "header_timeout_seconds") {
+      config.header_timeout = get_seconds(value, key);
+    } else if (key == "idle_timeout_seconds") {
+      config.idle_timeout = get_seconds(value, key);
+    } else if (key == "upload_stall_timeout_seconds") {
+      config.upload_stall_timeout = get_seconds(value, key);
+    } else if (key == "retry_after_seconds") {
+      config.retry_after = get_seconds(value, key);
+    } else if (key == "sse_heartbeat_seconds") {
+      config.sse_heartbeat = get_seconds(value, key);
+    } else if (key == "printers") {
+      if (!value.is_array()) throw ConfigError("printers: expected an array");
+      config.printers = value;
+    } else {
+      throw ConfigError("unknown key '" + key + "'");
+    }
+  }
+}
+
+void apply_config_file(ServerConfig& config, const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw ConfigError(file.string() + ": cannot open");
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(file.string() + ": " + e.what());
+  }
+  try {
+    apply_config_json(config, json);
+  } catch (const ConfigError& e) {
+    throw ConfigError(file.string() + ": " + e.what());
+  }
+}
+
+ServerConfig config_from_command_line(int argc, const char* const argv[]) {
+  ServerConfig config;
+  std::vector<std::pair<std::string, std::string>> flags;
+  for (int i = 1; i < argc; ++i) {
+    std::string flag = argv[i];
+    std::string value;
+    if (const auto eq = flag.find('='); eq != std::string::npos) {
+      value = flag.substr(eq + 1);
+      flag = flag.substr(0, eq);
+    } else {
+      if (i + 1 >= argc) throw ConfigError(flag + ": needs a value");
+      value = argv[++i];
+    }
+    flags.emplace_back(flag, value);
+  }
+  // The file comes first whatever the order on the command line, so flags override it.
+  for (const auto& [flag, value] : flags) {
+    if (flag == "--config") apply_config_file(config, value);
+  }
+  for (const auto& [flag, value] : flags) {
+    if (flag == "--config") {
+      continue;
+    } else if (flag == "--listen") {
+      parse_listen(value, config.listen_host, config.listen_port);
+    } else if (flag == "--data-dir") {
+      config.data_dir = value;
+    } else if (flag == "--workers") {
+      config.workers = parse_int_flag(flag, value);
+    } else if (flag == "--token") {
+      config.tokens.push_back(value);
+    } else {
+      throw ConfigError("unknown flag " + flag +
+                        " (use --config FILE --listen HOST:PORT --data-dir DIR --workers N)");
+    }
+  }
+  validate(config);
+  return config;
+}
+
+void validate(const ServerConfig& config) {
+  if (config.workers < 1) throw ConfigError("workers: at least 1");
+  if (!is_loopback(config.listen_host) && config.tokens.empty()) {
+    throw ConfigError("listen: " + config.listen_host +
+                      " is not a loopback address, so API tokens are required (\"tokens\")");
+  }
+  for (const auto& token : config.tokens) {
+    if (token.size() < 16) throw ConfigError("tokens: each token needs 16 characters or more");
+  }
+}
+
+}  // namespace countershade::server

@@ -1,0 +1,57 @@
+#pragma once
+// The server's settings: built-in defaults, then a JSON config file, then command-line flags.
+// Durations carry their unit in the name; sizes are bytes. Unknown keys are an error, so a
+// typo in a config file never silently falls back to a default.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace countershade::server {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ServerConfig {
+  std::string listen_host = "127.0.0.1";
+  std::uint16_t listen_port = 8080;  // 0 = any free port (tests)
+  std::filesystem::path data_dir = "./var";
+  int workers = 1;                  // jobs run at once
+  int engine_threads = 0;           // threads per job; 0 = all hardware threads
+  int io_threads = 2;               // Beast sessions
+  std::size_t queue_capacity = 64;  // queued jobs before POST answers 503
+  std::uint64_t upload_limit_bytes = 1ull << 30;
+  std::size_t request_body_limit_bytes = 64 * 1024;   // every request but an upload
+  std::vector<std::string> tokens;                    // empty: no auth (loopback only)
+  std::chrono::seconds header_timeout{30};            // to receive a request's header
+  std::chrono::seconds idle_timeout{60};              // keep-alive connection without a request
+  std::chrono::seconds upload_stall_timeout{60};      // an upload without any byte arriving
+  std::chrono::seconds retry_after{30};               // told to clients on 503
+  std::chrono::seconds sse_heartbeat{15};             // comment lines on an idle event stream
+  nlohmann::json printers = nlohmann::json::array();  // for the spooler (printer/), as given
+
+  bool auth_required() const { return !tokens.empty(); }
+};
+
+/// Applies the keys of a config document (see deploy/countershade-server.example.json).
+void apply_config_json(ServerConfig& config, const nlohmann::json& json);
+/// Reads and applies a config file; throws ConfigError naming the file and the key.
+void apply_config_file(ServerConfig& config, const std::filesystem::path& file);
+/// Defaults, then --config FILE, then the other flags (--listen HOST:PORT, --data-dir DIR,
+/// --workers N, --token T); then checks: a non-loopback listen address requires tokens.
+ServerConfig config_from_command_line(int argc, const char* const argv[]);
+/// Throws ConfigError when the settings cannot work together.
+void validate(const ServerConfig& config);
+
+/// "127.0.0.1:8080", "[::1]:0", "0.0.0.0:80" into host and port.
+void parse_listen(const std::string& text, std::string& host, std::uint16_t& port);
+bool is_loopback(const std::string& host);
+
+}  // namespace countershade::server

@@ -1,0 +1,186 @@
+#include "server/http_session.h"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/beast/core/string.hpp>
+
+#include "server/event_stream.h"
+#include "server/log.h"
+
+namespace countershade::server {
+namespace {
+
+namespace beast = boost::beast;
+namespace net = boost::asio;
+
+constexpr std::size_t kHeaderLimitBytes = 16 * 1024;
+
+}  // namespace
+
+HttpSession::HttpSession(net::ip::tcp::socket&& socket, const SessionContext& context)
+    : stream_(std::move(socket)), context_(context) {}
+
+void HttpSession::run() {
+  // On the connection's strand from the first operation on.
+  net::dispatch(stream_.get_executor(),
+                beast::bind_front_handler(&HttpSession::read_header, shared_from_this()));
+}
+
+void HttpSession::read_header() {
+  header_parser_.emplace();
+  header_parser_->header_limit(kHeaderLimitBytes);
+  stream_.expires_after(first_request_ ? context_.config.header_timeout
+                                       : context_.config.idle_timeout);
+  first_request_ = false;
+  http::async_read_header(stream_, buffer_, *header_parser_,
+                          beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+}
+
+void HttpSession::on_header(beast::error_code ec, std::size_t) {
+  if (ec == http::error::end_of_stream) return close();
+  if (ec == http::error::header_limit) {
+    return answer_error(ApiError(http::status::request_header_fields_too_large, "header_too_large",
+                                 "the request header is too large"),
+                        false);
+  }
+  if (ec) {
+    if (ec != beast::error::timeout && ec != net::error::operation_aborted &&
+        ec != net::error::connection_reset) {
+      answer_error(ApiError(http::status::bad_request, "bad_request", ec.message()), false);
+    }
+    return;
+  }
+  version_ = header_parser_->get().version();
+  stream_.expires_after(context_.config.header_timeout);
+  const auto kind = context_.router.match(header_parser_->get());
+  if (kind == RouteKind::upload) return start_upload();
+  read_small_body();
+}
+
+void HttpSession::read_small_body() {
+  small_parser_.emplace(std::move(*header_parser_));
+  small_parser_->body_limit(context_.config.request_body_limit_bytes);
+  http::async_read(stream_, buffer_, *small_parser_,
+                   beast::bind_front_handler(&HttpSession::on_small_body, shared_from_this()));
+}
+
+void HttpSession::on_small_body(beast::error_code ec, std::size_t) {
+  if (ec == http::error::body_limit) {
+    return answer_error(ApiError(http::status::payload_too_large, "body_too_large",
+                                 "the request body is too large"),
+                        false);
+  }
+  if (ec) return close();
+  auto result = context_.router.handle(small_parser_->release());
+  small_parser_.reset();
+  if (auto* start = std::get_if<EventStreamStart>(&result)) {
+    std::make_shared<EventStream>(std::move(stream_), context_.service, start->job_id,
+                                  start->after_state_event, context_.config.sse_heartbeat)
+        ->run();
+    return;
+  }
+  std::visit(
+      [this](auto&& response) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(response)>, EventStreamStart>) {
+          write(std::move(response));
+        }
+      },
+      result);
+}
+
+void HttpSession::start_upload() {
+  try {
+    upload_.emplace(context_.router.begin_upload(header_parser_->get()));
+  } catch (const ApiError& error) {
+    // Answered from the headers alone: the body is never read, so the connection closes.
+    return answer_error(error, false);
+  }
+  const bool expects_continue =
+      beast::iequals(header_parser_->get()[http::field::expect], "100-continue");
+  upload_parser_.emplace(std::move(*header_parser_));
+  upload_parser_->body_limit(context_.config.upload_limit_bytes);
+  chunk_ = std::make_unique<std::array<char, 64 * 1024>>();
+  if (!expects_continue) return read_upload_chunk();
+  auto go_on = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
+                                                                  upload_parser_->get().version());
+  http::async_write(stream_, *go_on,
+                    [self = shared_from_this(), go_on](beast::error_code ec, std::size_t) {
+                      if (ec) {
+                        self->upload_.reset();
+                        return self->close();
+                      }
+                      self->read_upload_chunk();
+                    });
+}
+
+void HttpSession::read_upload_chunk() {
+  auto& body = upload_parser_->get().body();
+  body.data = chunk_->data();
+  body.size = chunk_->size();
+  // The timeout tracks progress: it restarts with every chunk, whatever the upload's size.
+  stream_.expires_after(context_.config.upload_stall_timeout);
+  http::async_read(stream_, buffer_, *upload_parser_,
+                   beast::bind_front_handler(&HttpSession::on_upload_chunk, shared_from_this()));
+}
+
+void HttpSession::on_upload_chunk(beast::error_code ec, std::size_t) {
+  if (ec == http::error::need_buffer) ec = {};
+  if (ec == http::error::body_limit) {
+    upload_.reset();
+    return answer_error(ApiError(http::status::payload_too_large, "upload_too_large",
+                                 "the upload is over the limit of " +
+                                     std::to_string(context_.config.upload_limit_bytes) + " bytes",
+                                 "Content-Length"),
+                        false);
+  }
+  if (ec) {
+    log_line("info", "upload " + upload_->job_id + ": connection lost: " + ec.message());
+    upload_.reset();
+    return close();
+  }
+  const auto received = chunk_->size() - upload_parser_->get().body().size;
+  try {
+    upload_->receiver->feed(std::string_view(chunk_->data(), received));
+  } catch (const ApiError& error) {
+    upload_.reset();
+    return answer_error(error, false);
+  } catch (const std::exception& e) {
+    log_line("error", "upload " + upload_->job_id + ": " + e.what());
+    upload_.reset();
+    return answer_error(ApiError(http::status::insufficient_storage, "io_error", e.what()), false);
+  }
+  if (!upload_parser_->is_done()) return read_upload_chunk();
+  stream_.expires_after(context_.config.header_timeout);
+  auto response = context_.router.finish_upload(std::move(*upload_), upload_parser_->get());
+  upload_.reset();
+  chunk_.reset();
+  write(std::move(response));
+}
+
+void HttpSession::answer_error(const ApiError& error, bool keep_alive) {
+  write(context_.router.error_response(error, version_, keep_alive));
+}
+
+template <typename Response>
+void HttpSession::write(Response&& response) {
+  context_.metrics.count_response(response.result_int());
+  auto message = std::make_shared<std::decay_t<Response>>(std::forward<Response>(response));
+  response_ = message;
+  const bool close_after = message->need_eof();
+  http::async_write(
+      stream_, *message,
+      beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), close_after));
+}
+
+void HttpSession::on_write(bool close_after, beast::error_code ec, std::size_t) {
+  response_.reset();
+  if (ec) return;
+  if (close_after) return close();
+  read_header();
+}
+
+void HttpSession::close() {
+  beast::error_code ignored;
+  stream_.socket().shutdown(net::ip::tcp::socket::shutdown_send, ignored);
+}
+
+}  // namespace countershade::server

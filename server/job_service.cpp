@@ -1,0 +1,308 @@
+#include "server/job_service.h"
+
+#include <cerrno>
+#include <system_error>
+
+#include "engine/errors.h"
+#include "server/error_mapping.h"
+#include "server/job_id.h"
+#include "server/log.h"
+#include "server/upload_file.h"
+
+namespace countershade::server {
+namespace {
+
+namespace http = boost::beast::http;
+using api::JobState;
+
+ApiError not_found(const std::string& id) {
+  return ApiError(http::status::not_found, "not_found", "no job " + id);
+}
+
+}  // namespace
+
+JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics)
+    : config_(config),
+      engine_(engine),
+      metrics_(metrics),
+      store_((std::filesystem::create_directories(config.data_dir),
+              config.data_dir / "countershade.db")),
+      queue_(config.queue_capacity, config.workers,
+             [this](const std::string& id, std::stop_token stop) { run_job(id, stop); }) {}
+
+JobService::~JobService() {
+  stop();
+}
+
+void JobService::start() {
+  // Bodies of uploads a previous run was receiving were never answered 201: drop them.
+  std::filesystem::remove_all(config_.data_dir / "uploads");
+  std::filesystem::create_directories(config_.data_dir / "uploads");
+  std::filesystem::create_directories(config_.data_dir / "jobs");
+  for (const auto& id : store_.ids_in_state(JobState::running)) {
+    const auto job = store_.find(id);
+    if (job && job->cancel_requested) {
+      publish(
+          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
+    } else {
+      publish(store_.transition(id, {JobState::running}, {.to = JobState::queued}));
+      log_line("info", "job " + id + ": was running at the last stop, queued again");
+    }
+  }
+  for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+}
+
+void JobService::stop() {
+  queue_.stop();
+}
+
+std::filesystem::path JobService::job_dir(const std::string& id) const {
+  return config_.data_dir / "jobs" / id;
+}
+
+std::filesystem::path JobService::upload_path(const std::string& job_id) const {
+  return config_.data_dir / "uploads" / (job_id + ".part");
+}
+
+nlohmann::json JobService::check_params(const nlohmann::json& request) {
+  try {
+    return engine_.apply_params(request);
+  } catch (...) {
+    throw_as_api_error(std::current_exception());
+  }
+}
+
+api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& request_params,
+                            const std::optional<std::string>& expected_sha256,
+                            JobQueue::Reservation reservation) {
+  const auto dir = job_dir(upload.job_id);
+  try {
+    if (expected_sha256 && *expected_sha256 != upload.sha256) {
+      throw ApiError(http::status::unprocessable_entity, "checksum_mismatch",
+                     "the upload's SHA-256 is " + upload.sha256 + ", not the expected " +
+                         *expected_sha256 + " (truncated or altered in transit?)",
+                     "sha256");
+    }
+    api::Job job;
+    job.id = upload.job_id;
+    job.filename = upload.filename;
+    job.size_bytes = upload.size_bytes;
+    job.sha256 = upload.sha256;
+    job.params = check_params(request_params);
+    MeshHeader header;
+    std::filesystem::path input;
+    try {
+      const auto format = engine_.recognise(upload.path, upload.filename);
+      job.format = std::string(format_name(format));
+      std::filesystem::create_directories(dir);
+      input = dir / ("input." + job.format);
+      std::filesystem::rename(upload.path, input);
+      fsync_directory(dir);
+      fsync_directory(dir.parent_path());
+      header = engine_.probe(input);
+    } catch (const ApiError&) {
+      throw;
+    } catch (...) {
+      throw_as_api_error(std::current_exception());
+    }
+    job.vertex_count = header.vertex_count;
+    job.face_count = header.face_count;
+    job.created_at_ms = now_ms();
+    const auto event = store_.insert(job, request_params);
+    queue_.submit(std::move(reservation), job.id);
+    log_line("info", "job " + job.id + ": accepted " + job.filename + " (" + job.format + ", " +
+                         std::to_string(job.size_bytes) + " bytes)");
+    publish(event);
+    return get(job.id).value_or(job);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(upload.path, ignored);
+    std::filesystem::remove_all(dir, ignored);
+    throw;
+  }
+}
+
+std::optional<api::Job> JobService::get(const std::string& id) {
+  if (!is_valid_job_id(id)) return std::nullopt;
+  auto job = store_.find(id);
+  if (!job) return job;
+  if (job->state == JobState::queued) {
+    if (const auto position = queue_.position(id)) job->queue_position = *position;
+  } else if (job->state == JobState::running) {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(id); it != live_.end()) {
+      job->stage = it->second.stage;
+      job->progress = it->second.progress;
+    }
+    job->cancel_requested |= user_canceled_.contains(id);
+  } else if (job->state == JobState::succeeded) {
+    job->progress = 1;
+  }
+  return job;
+}
+
+api::JobListPage JobService::list(std::optional<JobState> state, std::optional<std::string> cursor,
+                                  int limit) {
+  try {
+    return store_.list(state, std::move(cursor), limit);
+  } catch (const std::invalid_argument&) {
+    throw ApiError(http::status::bad_request, "bad_cursor",
+                   "the cursor is not one this server gave", "cursor");
+  }
+}
+
+api::Job JobService::cancel(const std::string& id) {
+  auto job = get(id);
+  if (!job) throw not_found(id);
+  if (api::is_terminal(job->state)) {
+    throw ApiError(http::status::conflict, "wrong_state",
+                   "job " + id + " is already " + std::string(api::to_string(job->state)));
+  }
+  if (queue_.remove_queued(id)) {
+    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    log_line("info", "job " + id + ": canceled while queued");
+    return get(id).value();
+  }
+  // Running (or just taken by a worker): the engine stops at its next checkpoint.
+  store_.set_cancel_requested(id);
+  {
+    std::lock_guard lock(live_mutex_);
+    user_canceled_.insert(id);
+  }
+  queue_.request_stop(id);
+  log_line("info", "job " + id + ": cancel requested");
+  return get(id).value();
+}
+
+std::filesystem::path JobService::result_file(const std::string& id, const std::string& name) {
+  const auto job = get(id);
+  if (!job) throw not_found(id);
+  if (job->state != JobState::succeeded) {
+    throw ApiError(http::status::conflict, "wrong_state",
+                   "job " + id + " is " + std::string(api::to_string(job->state)) +
+                       "; results exist once it has succeeded");
+  }
+  return job_dir(id) / name;
+}
+
+Gauges JobService::gauges() {
+  return {store_.count_by_state(), queue_.depth(), queue_.running(), hub_.listener_count()};
+}
+
+void JobService::publish(const std::optional<api::JobEvent>& event) {
+  if (!event) return;
+  {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(event->job_id); it != live_.end()) {
+      it->second.state_event = event->id;
+      it->second.progress_index = 0;
+    }
+  }
+  hub_.publish(*event);
+}
+
+void JobService::finish_stage(Live& live) {
+  if (live.stage.empty()) return;
+  const double seconds = static_cast<double>(now_ms() - live.stage_started_ms) / 1000.0;
+  metrics_.observe_stage_seconds(live.stage, seconds);
+  if (live.stage == "ambient_occlusion" && seconds > 0 && live.ao_rays > 0) {
+    metrics_.observe_rays_per_second(live.ao_rays / seconds);
+  }
+}
+
+void JobService::on_progress(const std::string& id, const std::string& stage, double fraction) {
+  api::JobEvent event;
+  {
+    std::lock_guard lock(live_mutex_);
+    auto& live = live_[id];
+    const bool new_stage = stage != live.stage;
+    if (new_stage) {
+      finish_stage(live);
+      live.stage = stage;
+      live.stage_started_ms = now_ms();
+      live.last_published = -1;
+    }
+    live.progress = fraction;
+    // At most one event per 1 % of a stage, plus its start and end.
+    if (!new_stage && fraction < 1.0 && fraction - live.last_published < 0.01) return;
+    live.last_published = fraction;
+    event.id = live.state_event;
+    event.progress_index = ++live.progress_index;
+  }
+  event.type = api::JobEventType::progress;
+  event.job_id = id;
+  event.state = JobState::running;
+  event.stage = stage;
+  event.progress = fraction;
+  event.at_ms = now_ms();
+  hub_.publish(event);
+}
+
+void JobService::run_job(const std::string& id, std::stop_token stop) {
+  const auto job = store_.find(id);
+  if (!job || job->state != JobState::queued) return;
+  if (job->cancel_requested) {
+    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    return;
+  }
+  {
+    std::lock_guard lock(live_mutex_);
+    live_[id] = Live{};
+    const auto rays = job->params.value("rays", 0);
+    live_[id].ao_rays =
+        static_cast<double>(rays) * static_cast<double>(job->vertex_count.value_or(0));
+  }
+  publish(
+      store_.transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
+  if (job->attempts == 0) {
+    metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job->created_at_ms) / 1000.0);
+  }
+  log_line("info", "job " + id + ": running (attempt " + std::to_string(job->attempts + 1) + ")");
+
+  RunControl control;
+  control.stop = stop;
+  control.threads = config_.engine_threads;
+  control.on_progress = [this, &id](Stage stage, double fraction) {
+    on_progress(id, std::string(stage_name(stage)), fraction);
+  };
+  const auto input = job_dir(id) / ("input." + job->format);
+  std::optional<api::JobEvent> event;
+  try {
+    auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
+    event =
+        store_.transition(id, {JobState::running},
+                          {.to = JobState::succeeded, .report = std::move(report), .finish = true});
+    log_line("info", "job " + id + ": succeeded");
+  } catch (...) {
+    const auto error = job_error_from(std::current_exception());
+    bool user_cancel = false;
+    {
+      std::lock_guard lock(live_mutex_);
+      user_cancel = user_canceled_.contains(id);
+    }
+    if (error.code == "canceled" && !user_cancel) {
+      // Stopped by a server shutdown: the job runs again at the next start.
+      event = store_.transition(id, {JobState::running}, {.to = JobState::queued});
+      log_line("info", "job " + id + ": interrupted by shutdown, queued for the next start");
+    } else if (error.code == "canceled") {
+      event =
+          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
+      log_line("info", "job " + id + ": canceled while running");
+    } else {
+      event = store_.transition(id, {JobState::running},
+                                {.to = JobState::failed, .error = error, .finish = true});
+      log_line("warning", "job " + id + ": failed: " + error.code + ": " + error.message);
+    }
+  }
+  {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(id); it != live_.end()) {
+      finish_stage(it->second);
+      live_.erase(it);
+    }
+    user_canceled_.erase(id);
+  }
+  publish(event);
+}
+
+}  // namespace countershade::server

@@ -1,0 +1,106 @@
+#pragma once
+// The job service: what the HTTP layer asks for, independent of HTTP. Owns the store, the
+// queue and the event hub; runs jobs on the queue's workers through the JobEngine.
+//
+// Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
+// received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
+// report.json once the job succeeded.
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "api/job.h"
+#include "api/job_list.h"
+#include "server/config.h"
+#include "server/event_hub.h"
+#include "server/job_engine.h"
+#include "server/job_queue.h"
+#include "server/job_store.h"
+#include "server/metrics.h"
+
+namespace countershade::server {
+
+/// A received upload, fsynced, in uploads/.
+struct UploadedFile {
+  std::string job_id;
+  std::filesystem::path path;
+  std::string filename;  // sanitised base name
+  std::uint64_t size_bytes = 0;
+  std::string sha256;
+};
+
+class JobService {
+ public:
+  JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics);
+  ~JobService();
+  JobService(const JobService&) = delete;
+  JobService& operator=(const JobService&) = delete;
+
+  /// Re-queues jobs a previous run left running, queues the queued ones, starts the workers.
+  void start();
+  /// Stops the running jobs (they go back to queued) and waits for the workers.
+  void stop();
+
+  /// A queue slot for an upload about to be read; nullopt when full (503).
+  std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }
+  /// The params as applied; throws ApiError 400 naming the field.
+  nlohmann::json check_params(const nlohmann::json& request);
+  std::filesystem::path upload_path(const std::string& job_id) const;
+  /// Recognises and probes the upload, verifies the checksum, stores the job durably and
+  /// queues it. Throws ApiError (400, 415, 422); removes the upload on any failure.
+  api::Job create(const UploadedFile& upload, const nlohmann::json& request_params,
+                  const std::optional<std::string>& expected_sha256,
+                  JobQueue::Reservation reservation);
+
+  /// With live stage, progress and queue position.
+  std::optional<api::Job> get(const std::string& id);
+  api::JobListPage list(std::optional<api::JobState> state, std::optional<std::string> cursor,
+                        int limit);
+  /// Cancels a queued job at once, or asks a running one to stop. Throws ApiError 404/409.
+  api::Job cancel(const std::string& id);
+  /// A result file of a succeeded job (result.wrl, result.ply, report.json); throws
+  /// ApiError 404 (unknown) or 409 (not succeeded).
+  std::filesystem::path result_file(const std::string& id, const std::string& name);
+
+  std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) {
+    return store_.events_after(id, after);
+  }
+  EventHub& events() { return hub_; }
+  Gauges gauges();
+
+ private:
+  struct Live {
+    std::string stage;
+    double progress = 0;
+    std::uint64_t state_event = 0;
+    std::uint32_t progress_index = 0;
+    double last_published = -1;
+    std::int64_t stage_started_ms = 0;
+    double ao_rays = 0;  // rays x vertices, for the rays-per-second gauge
+  };
+
+  void run_job(const std::string& id, std::stop_token stop);
+  void on_progress(const std::string& id, const std::string& stage, double fraction);
+  void finish_stage(Live& live);
+  void publish(const std::optional<api::JobEvent>& event);
+  std::filesystem::path job_dir(const std::string& id) const;
+
+  const ServerConfig& config_;
+  JobEngine& engine_;
+  Metrics& metrics_;
+  JobStore store_;
+  EventHub hub_;
+  std::mutex live_mutex_;
+  std::map<std::string, Live> live_;
+  std::set<std::string> user_canceled_;
+  JobQueue queue_;  // last: its workers use everything above
+};
+
+}  // namespace countershade::server

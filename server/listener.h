@@ -1,0 +1,36 @@
+#pragma once
+// Accepts connections and starts a session on its own strand for each. The accept loop never
+// stops on an error: it logs and accepts again, backing off when out of file descriptors.
+
+#include <memory>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/beast/core/error.hpp>
+
+#include "server/session_context.h"
+
+namespace countershade::server {
+
+class Listener : public std::enable_shared_from_this<Listener> {
+ public:
+  /// Binds and listens; throws boost::system::system_error when the address is unusable.
+  Listener(boost::asio::io_context& ioc, const boost::asio::ip::tcp::endpoint& endpoint,
+           const SessionContext& context);
+  void run();
+  /// Stops accepting (from any thread).
+  void stop();
+  boost::asio::ip::tcp::endpoint local_endpoint() const { return acceptor_.local_endpoint(); }
+
+ private:
+  void accept();
+  void on_accept(boost::beast::error_code ec, boost::asio::ip::tcp::socket socket);
+
+  boost::asio::io_context& ioc_;
+  boost::asio::ip::tcp::acceptor acceptor_;
+  boost::asio::steady_timer backoff_;
+  const SessionContext& context_;
+};
+
+}  // namespace countershade::server

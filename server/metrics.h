@@ -1,0 +1,47 @@
+#pragma once
+// Counters for GET /metrics in the Prometheus text format (version 0.0.4). Updated from any
+// thread with atomics or a short lock; rendered on a scrape with the store's counts.
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "api/job.h"
+
+namespace countershade::server {
+
+struct Gauges {
+  std::vector<std::pair<api::JobState, std::int64_t>> jobs_by_state;
+  std::size_t queue_depth = 0;
+  std::size_t jobs_running = 0;
+  std::size_t event_streams = 0;
+};
+
+class Metrics {
+ public:
+  void count_upload_bytes(std::uint64_t bytes) { upload_bytes_ += bytes; }
+  void count_response(unsigned status);
+  void observe_queue_seconds(double seconds);
+  void observe_stage_seconds(const std::string& stage, double seconds);
+  void observe_rays_per_second(double rays_per_second) { rays_per_second_ = rays_per_second; }
+
+  std::string render(const Gauges& gauges) const;
+
+ private:
+  struct Sum {
+    double seconds = 0;
+    std::uint64_t count = 0;
+  };
+  std::atomic<std::uint64_t> upload_bytes_{0};
+  std::atomic<double> rays_per_second_{0};
+  mutable std::mutex mutex_;
+  std::map<unsigned, std::uint64_t> responses_;
+  Sum queue_;
+  std::map<std::string, Sum> stages_;
+};
+
+}  // namespace countershade::server

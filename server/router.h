@@ -1,0 +1,83 @@
+#pragma once
+// HTTP policy, outside the I/O classes: the route table and request handling as plain
+// functions from a request to a response. Sessions call match() on a request's header to
+// learn how to read its body (an upload streams; everything else is read whole, small), then
+// handle() or the upload pair begin_upload()/finish_upload().
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include <boost/beast/http.hpp>
+
+#include "server/api_error.h"
+#include "server/auth.h"
+#include "server/config.h"
+#include "server/job_queue.h"
+#include "server/job_service.h"
+#include "server/upload_receiver.h"
+#include "server/url.h"
+
+namespace countershade::server {
+
+namespace http = boost::beast::http;
+
+using StringResponse = http::response<http::string_body>;
+using FileResponse = http::response<http::file_body>;
+/// The session hands its stream to an EventStream for this job.
+struct EventStreamStart {
+  std::string job_id;
+  std::uint64_t after_state_event = 0;
+};
+using RouteResult = std::variant<StringResponse, FileResponse, EventStreamStart>;
+
+enum class RouteKind { plain, upload };
+
+struct RouteInfo {
+  http::verb method;
+  std::string_view pattern;  // "/api/v1/jobs/{id}" as in openapi.yaml
+  RouteKind kind;
+  bool needs_auth;
+};
+
+/// Every route served, for the OpenAPI cross-check.
+const std::vector<RouteInfo>& routes();
+
+/// An upload whose headers passed: reserved queue slot, receiver for the body.
+struct UploadStart {
+  std::string job_id;
+  JobQueue::Reservation reservation;
+  std::unique_ptr<UploadReceiver> receiver;
+};
+
+class Router {
+ public:
+  Router(const ServerConfig& config, JobService& service, Metrics& metrics);
+
+  /// The route a request's method and target name, if any.
+  std::optional<RouteKind> match(const http::request_header<>& header) const;
+  RouteResult handle(const http::request<http::string_body>& request);
+
+  /// Auth, headers and a queue slot, before any body byte. Throws ApiError.
+  UploadStart begin_upload(const http::request<http::empty_body>& header);
+  /// The body has been fed to start.receiver; stores and queues the job: 201 or an error.
+  StringResponse finish_upload(UploadStart start, const http::request<http::buffer_body>& header);
+
+  /// The response for an error, in the API's format.
+  StringResponse error_response(const ApiError& error, unsigned version, bool keep_alive) const;
+
+ private:
+  RouteResult dispatch(const http::request<http::string_body>& request, const Target& target);
+  void require_auth(const http::request_header<>& header) const;
+
+  const ServerConfig& config_;
+  JobService& service_;
+  Metrics& metrics_;
+  Authenticator auth_;
+};
+
+}  // namespace countershade::server

@@ -1,0 +1,57 @@
+#include "server/server.h"
+
+#include "server/listener.h"
+#include "server/log.h"
+
+namespace countershade::server {
+
+namespace net = boost::asio;
+
+Server::Server(ServerConfig config, std::unique_ptr<JobEngine> engine)
+    : config_(std::move(config)),
+      engine_(std::move(engine)),
+      service_(std::make_unique<JobService>(config_, *engine_, metrics_)),
+      router_(std::make_unique<Router>(config_, *service_, metrics_)),
+      context_(
+          std::make_unique<SessionContext>(SessionContext{config_, *router_, *service_, metrics_})),
+      ioc_(config_.io_threads),
+      work_(net::make_work_guard(ioc_)) {}
+
+Server::~Server() {
+  stop();
+}
+
+void Server::start() {
+  service_->start();
+  const net::ip::tcp::endpoint endpoint(
+      net::ip::make_address(config_.listen_host == "localhost" ? "127.0.0.1" : config_.listen_host),
+      config_.listen_port);
+  listener_ = std::make_shared<Listener>(ioc_, endpoint, *context_);
+  port_ = listener_->local_endpoint().port();
+  listener_->run();
+  for (int i = 0; i < config_.io_threads; ++i) threads_.emplace_back([this] { ioc_.run(); });
+  log_line("info", "listening on " + url() + ", data dir " + config_.data_dir.string() + ", " +
+                       std::to_string(config_.workers) + " worker(s), auth " +
+                       (config_.auth_required() ? "on" : "off"));
+}
+
+void Server::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  if (listener_) listener_->stop();
+  // Running jobs stop at their next checkpoint and go back to queued.
+  service_->stop();
+  work_.reset();
+  ioc_.stop();
+  for (auto& thread : threads_) thread.join();
+  threads_.clear();
+  log_line("info", "stopped");
+}
+
+std::string Server::url() const {
+  const bool v6 = config_.listen_host.find(':') != std::string::npos;
+  return "http://" + (v6 ? "[" + config_.listen_host + "]" : config_.listen_host) + ":" +
+         std::to_string(port_);
+}
+
+}  // namespace countershade::server
