@@ -6,7 +6,13 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET GLOBAL sqlite3)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET GLOBAL libusb-1.0)
 
 add_library(printer STATIC
-  sqlite_database.cpp)
+  backend.cpp
+  device_id.cpp
+  hotfolder_backend.cpp
+  printer_config.cpp
+  spooler.cpp
+  sqlite_database.cpp
+  usb_backend.cpp)
 add_library(countershade::printer ALIAS printer)
 target_include_directories(printer PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(printer PRIVATE ${COUNTERSHADE_WARNINGS})

@@ -1,0 +1,68 @@
+#pragma once
+// Printers by name: a CUPS-style device URI and a model. Two kinds of URI:
+//   hotfolder:/srv/zprint/in[?pickup_timeout_s=120]      a folder a printer's software watches
+//   usb://1a2b:0450[?serial=S][&interface=N]               a USB printer-class device by VID:PID
+//   usb://Z%20Corporation/ZPrinter%20450[?serial=S]       ... or by the 1284 device ID's MFG/MDL
+// From JSON: {"printers": [{"name": "lab-z450", "uri": "hotfolder:/srv/zprint/in",
+// "model": "z450"}]} and from "NAME=URI" command-line strings (model z450). Errors are
+// ParamError naming the field ("printers[1].uri") or the argument.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "engine/print_estimate.h"
+
+namespace countershade::printer {
+
+struct HotFolderUri {
+  std::filesystem::path folder;  // absolute
+  /// Wait this long for the consumer to take the file; zero: done once it is in the folder.
+  std::chrono::seconds pickup_timeout{0};
+};
+
+struct UsbUri {
+  std::optional<std::uint16_t> vendor_id, product_id;  // both or neither
+  std::string manufacturer, model;                     // 1284 MFG/MDL, when matched by name
+  std::string serial;                                  // empty: any
+  std::optional<int> interface_number;                 // empty: the first printer interface
+};
+
+using DeviceUri = std::variant<HotFolderUri, UsbUri>;
+
+/// Throws ParamError(field, ...) for anything it cannot use.
+DeviceUri parse_device_uri(std::string_view uri, const std::string& field = "uri");
+
+struct PrinterConfig {
+  std::string name;
+  std::string uri;  // as configured
+  DeviceUri device;
+  PrinterModel model;
+};
+
+/// A model by name; only "z450" is known. Throws ParamError(field).
+PrinterModel printer_model(std::string_view name, const std::string& field = "model");
+
+/// Names are 1..64 characters of [A-Za-z0-9._-], so they are safe in URLs and file names.
+void check_printer_name(std::string_view name, const std::string& field = "name");
+
+/// "NAME=URI" as given to --printer.
+PrinterConfig parse_printer_argument(std::string_view argument);
+
+/// The "printers" array of a config object (absent: none). Duplicate names are an error.
+std::vector<PrinterConfig> parse_printers(const nlohmann::json& config);
+
+/// Reads a JSON config file and parses its "printers". Throws IoError / ParamError.
+std::vector<PrinterConfig> load_printers_file(const std::filesystem::path& file);
+
+/// Adds or replaces (by name) printers from the command line over those of a config file.
+void merge_printers(std::vector<PrinterConfig>& into, std::vector<PrinterConfig> more);
+
+}  // namespace countershade::printer

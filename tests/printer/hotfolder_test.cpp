@@ -1,0 +1,344 @@
+#include "printer/hotfolder_backend.h"
+
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "printer/spooler.h"
+#include "test_dirs.h"
+
+namespace cp = countershade::printer;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::string read_all(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::vector<std::string> visible_files(const fs::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& item : fs::directory_iterator(folder)) {
+    const std::string name = item.path().filename().string();
+    if (item.is_regular_file() && name[0] != '.') names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// What a printer's software does with a watched folder: take each print (with its ticket) and
+// move both to processed/, or reject it by renaming it to NAME.failed.
+class Consumer {
+ public:
+  struct Taken {
+    std::string name;
+    std::size_t size = 0;
+    bool ticket_present = false;
+    nlohmann::json ticket;
+  };
+
+  Consumer(fs::path folder, bool reject = false) : folder_(std::move(folder)), reject_(reject) {
+    fs::create_directories(folder_ / "processed");
+    thread_ = std::jthread([this](std::stop_token stop) { run(stop); });
+  }
+
+  std::vector<Taken> taken() const {
+    std::lock_guard lock(mutex_);
+    return taken_;
+  }
+  bool wait_for_count(std::size_t n, std::chrono::milliseconds timeout) const {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (taken().size() >= n) return true;
+      std::this_thread::sleep_for(5ms);
+    }
+    return taken().size() >= n;
+  }
+
+ private:
+  void run(std::stop_token stop) {
+    while (!stop.stop_requested()) {
+      std::error_code ec;
+      for (const auto& item : fs::directory_iterator(folder_, ec)) {
+        const fs::path path = item.path();
+        if (path.filename().string()[0] == '.' || path.extension() != ".wrl") continue;
+        Taken t;
+        t.name = path.filename().string();
+        t.size = fs::file_size(path, ec);
+        const fs::path ticket = fs::path(path).replace_extension(".json");
+        t.ticket_present = fs::exists(ticket);
+        if (t.ticket_present) t.ticket = nlohmann::json::parse(read_all(ticket), nullptr, false);
+        {
+          // Recorded before the move, so the spooler cannot see the hand-over first.
+          std::lock_guard lock(mutex_);
+          taken_.push_back(std::move(t));
+        }
+        if (reject_) {
+          fs::rename(path, path.string() + ".failed", ec);
+        } else {
+          fs::rename(path, folder_ / "processed" / path.filename(), ec);
+          if (!ec) fs::rename(ticket, folder_ / "processed" / ticket.filename(), ec);
+        }
+        if (ec) {
+          // The spooler withdrew it first: not taken after all.
+          std::lock_guard lock(mutex_);
+          taken_.pop_back();
+        }
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+  }
+
+  fs::path folder_;
+  bool reject_;
+  mutable std::mutex mutex_;
+  std::vector<Taken> taken_;
+  std::jthread thread_;
+};
+
+class HotFolderTest : public countershade::testing::TempDirTest {
+ protected:
+  void SetUp() override {
+    TempDirTest::SetUp();
+    folder_ = dir_ / "in";
+    fs::create_directories(folder_);
+  }
+  cp::SpoolerOptions options(cp::HotFolderOptions hot = {}) {
+    cp::SpoolerOptions o;
+    o.database = dir_ / "spool.db";
+    o.initial_backoff = 30ms;
+    o.max_backoff = 100ms;
+    if (hot.before_rename) {
+      o.backend_factory = [hot](const cp::PrinterConfig& p) {
+        return std::make_unique<cp::HotFolderBackend>(std::get<cp::HotFolderUri>(p.device), hot);
+      };
+    }
+    return o;
+  }
+  std::vector<cp::PrinterConfig> printer(const std::string& query = "") {
+    return {cp::parse_printer_argument("lab=hotfolder:" + folder_.string() + query)};
+  }
+  cp::SpoolEntry finish(cp::Spooler& spooler, std::int64_t id, std::chrono::seconds limit = 10s) {
+    return spooler.wait(id, std::chrono::steady_clock::now() + limit).value_or(cp::SpoolEntry{});
+  }
+
+  fs::path folder_;
+};
+
+TEST_F(HotFolderTest, ConsumerTakesPrintWithTicket) {
+  Consumer consumer(folder_);
+  cp::Spooler spooler(printer("?pickup_timeout_s=10"), options());
+  spooler.start();
+  const std::string body(300'000, 'v');
+  const auto ticket = cp::make_ticket({.job_id = "job/1",
+                                       .part_name = "bunny",
+                                       .size_x_mm = 50,
+                                       .size_y_mm = 40,
+                                       .size_z_mm = 30,
+                                       .layers = 295,
+                                       .layer_mm = 0.102,
+                                       .estimated_minutes = 89.4,
+                                       .params = {{"strength", 0.5}}});
+  const auto entry = spooler.submit("job/1", "lab", write_file("bunny.wrl", body), ticket);
+  const auto done = finish(spooler, entry.id);
+  EXPECT_EQ(done.state, cp::SpoolState::completed) << done.last_error;
+  EXPECT_EQ(done.last_error, "moved to processed/");
+  const auto taken = consumer.taken();
+  ASSERT_EQ(taken.size(), 1u);
+  EXPECT_EQ(taken[0].name, "job_1." + std::to_string(entry.id) + ".wrl");
+  EXPECT_EQ(taken[0].size, body.size());
+  ASSERT_TRUE(taken[0].ticket_present);  // the ticket is in place before the print appears
+  EXPECT_EQ(taken[0].ticket["job_id"], "job/1");
+  EXPECT_EQ(taken[0].ticket["layers"], 295);
+  EXPECT_EQ(taken[0].ticket["size_mm"], nlohmann::json({50.0, 40.0, 30.0}));
+  EXPECT_EQ(taken[0].ticket["spool_entry"], entry.id);
+  EXPECT_TRUE(visible_files(folder_).empty());
+}
+
+TEST_F(HotFolderTest, WithoutPickupTimeoutDeliveryCompletes) {
+  cp::Spooler spooler(printer(), options());
+  spooler.start();
+  const auto entry = spooler.submit("job-2", "lab", write_file("p.wrl", "#VRML V2.0 utf8\n"));
+  EXPECT_EQ(finish(spooler, entry.id).state, cp::SpoolState::completed);
+  const std::string base = "job-2." + std::to_string(entry.id);
+  EXPECT_EQ(visible_files(folder_), (std::vector<std::string>{base + ".json", base + ".wrl"}));
+  EXPECT_EQ(read_all(folder_ / (base + ".wrl")), "#VRML V2.0 utf8\n");
+}
+
+TEST_F(HotFolderTest, RejectionByFailedRenameFails) {
+  Consumer consumer(folder_, /*reject=*/true);
+  cp::Spooler spooler(printer("?pickup_timeout_s=10"), options());
+  spooler.start();
+  const auto done = finish(spooler, spooler.submit("job-3", "lab", write_file("p.wrl", "x")).id);
+  EXPECT_EQ(done.state, cp::SpoolState::failed);
+  EXPECT_NE(done.last_error.find(".failed"), std::string::npos) << done.last_error;
+  EXPECT_EQ(done.attempts, 1);
+}
+
+TEST_F(HotFolderTest, MissingFolderIsRetriedUntilItIsBack) {
+  fs::remove_all(folder_);
+  cp::Spooler spooler(printer(), options());
+  spooler.start();
+  const auto entry = spooler.submit("job-4", "lab", write_file("p.wrl", "x"));
+  // Offline while the folder is gone (a removed mount, an unplugged share).
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (spooler.printers().at(0).state != cp::PrinterState::offline &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_EQ(spooler.printers().at(0).state, cp::PrinterState::offline);
+  EXPECT_NE(spooler.printers().at(0).last_error.find("is not there"), std::string::npos);
+  fs::create_directories(folder_);
+  const auto done = finish(spooler, entry.id);
+  EXPECT_EQ(done.state, cp::SpoolState::completed);
+  EXPECT_GE(done.attempts, 2);
+  EXPECT_EQ(visible_files(folder_).size(), 2u);
+}
+
+TEST_F(HotFolderTest, NotPickedUpInTimeIsWithdrawnAndRetried) {
+  cp::Spooler spooler(printer("?pickup_timeout_s=1"), options());
+  spooler.start();
+  const auto entry = spooler.submit("job-5", "lab", write_file("p.wrl", "x"));
+  // The first attempt times out after a second and withdraws its files; then a consumer
+  // appears and the resend is taken, once.
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (spooler.get(entry.id)->attempts < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(10ms);
+  }
+  Consumer consumer(folder_);
+  const auto done = finish(spooler, entry.id);
+  EXPECT_EQ(done.state, cp::SpoolState::completed) << done.last_error;
+  EXPECT_EQ(consumer.taken().size(), 1u);
+}
+
+TEST_F(HotFolderTest, CancelWhileWaitingWithdrawsTheFile) {
+  cp::Spooler spooler(printer("?pickup_timeout_s=30"), options());
+  spooler.start();
+  const auto entry = spooler.submit("job-6", "lab", write_file("p.wrl", "x"));
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (visible_files(folder_).size() < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_EQ(visible_files(folder_).size(), 2u);
+  spooler.cancel(entry.id);
+  const auto done = finish(spooler, entry.id);
+  EXPECT_EQ(done.state, cp::SpoolState::canceled);
+  EXPECT_TRUE(visible_files(folder_).empty());
+}
+
+TEST_F(HotFolderTest, ResendReplacesInsteadOfDoubling) {
+  cp::HotFolderBackend backend(std::get<cp::HotFolderUri>(printer()[0].device));
+  cp::SendRequest request;
+  request.entry_id = 7;
+  request.job_id = "job-7";
+  request.print_file = write_file("p.wrl", "first");
+  EXPECT_EQ(backend.send(request, {}).status, cp::SendStatus::ok);
+  request.attempt = 2;
+  request.print_file = write_file("p.wrl", "second");
+  EXPECT_EQ(backend.send(request, {}).status, cp::SendStatus::ok);
+  EXPECT_EQ(visible_files(folder_), (std::vector<std::string>{"job-7.7.json", "job-7.7.wrl"}));
+  EXPECT_EQ(read_all(folder_ / "job-7.7.wrl"), "second");
+  // Once the consumer has it in processed/, a resend does not deliver it again.
+  fs::create_directories(folder_ / "processed");
+  fs::rename(folder_ / "job-7.7.wrl", folder_ / "processed" / "job-7.7.wrl");
+  fs::remove(folder_ / "job-7.7.json");
+  request.attempt = 3;
+  EXPECT_EQ(backend.send(request, {}).status, cp::SendStatus::ok);
+  EXPECT_TRUE(visible_files(folder_).empty());
+}
+
+TEST_F(HotFolderTest, UnreadablePrintFileFails) {
+  cp::HotFolderBackend backend(std::get<cp::HotFolderUri>(printer()[0].device));
+  cp::SendRequest request;
+  request.entry_id = 1;
+  request.job_id = "j";
+  request.print_file = dir_ / "missing.wrl";
+  const auto outcome = backend.send(request, {});
+  EXPECT_EQ(outcome.status, cp::SendStatus::failed);
+  EXPECT_TRUE(visible_files(folder_).empty());
+}
+
+TEST_F(HotFolderTest, PermissionDeniedFailsWithTheOsError) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root bypasses directory permissions";
+  fs::permissions(folder_, fs::perms::owner_read | fs::perms::owner_exec);
+  cp::HotFolderBackend backend(std::get<cp::HotFolderUri>(printer()[0].device));
+  cp::SendRequest request;
+  request.entry_id = 1;
+  request.job_id = "j";
+  request.print_file = write_file("p.wrl", "x");
+  const auto outcome = backend.send(request, {});
+  fs::permissions(folder_, fs::perms::owner_all);
+  EXPECT_EQ(outcome.status, cp::SendStatus::failed);
+  EXPECT_NE(outcome.message.find("Permission denied"), std::string::npos) << outcome.message;
+  EXPECT_TRUE(visible_files(folder_).empty());
+}
+
+// A writer killed -9 between writing and renaming leaves no visible file, and the restarted
+// spool delivers the print exactly once.
+TEST_F(HotFolderTest, CrashBetweenWriteAndRenameThenExactlyOnce) {
+  const auto print_file = write_file("part.wrl", std::string(2'000'000, 'p'));
+  int seam[2];
+  ASSERT_EQ(::pipe(seam), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(seam[0]);
+    try {
+      cp::HotFolderOptions hot;
+      hot.before_rename = [&](const fs::path&) {
+        const char ready = 'x';
+        (void)!::write(seam[1], &ready, 1);
+        for (;;) ::pause();  // wait here for the parent's SIGKILL
+      };
+      cp::Spooler spooler(printer(), options(hot));
+      spooler.submit("job-crash", "lab", print_file);
+      spooler.start();
+      ::sleep(30);
+    } catch (...) {
+    }
+    ::_exit(1);
+  }
+  ::close(seam[1]);
+  pollfd ready{seam[0], POLLIN, 0};
+  const int polled = ::poll(&ready, 1, 20'000);
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ::close(seam[0]);
+  ASSERT_EQ(polled, 1) << "the child never reached the seam";
+  ASSERT_TRUE(WIFSIGNALED(status));
+
+  EXPECT_TRUE(visible_files(folder_).empty());  // only hidden temporaries, if anything
+
+  Consumer consumer(folder_);
+  cp::Spooler spooler(printer("?pickup_timeout_s=10"), options());
+  const auto entries = spooler.list();
+  ASSERT_EQ(entries.size(), 1u);
+  EXPECT_EQ(entries[0].state, cp::SpoolState::sending);  // as the crash left it
+  spooler.start();
+  const auto done = finish(spooler, entries[0].id);
+  EXPECT_EQ(done.state, cp::SpoolState::completed) << done.last_error;
+  EXPECT_EQ(done.attempts, 2);
+  spooler.stop();
+  std::this_thread::sleep_for(50ms);  // give a double, if there were one, time to show
+  const auto taken = consumer.taken();
+  ASSERT_EQ(taken.size(), 1u);
+  EXPECT_EQ(taken[0].size, 2'000'000u);
+  // The dead attempt's temporary was cleaned up.
+  for (const auto& item : fs::directory_iterator(folder_)) {
+    EXPECT_FALSE(item.is_regular_file()) << item.path();
+  }
+}
+
+}  // namespace

@@ -1,0 +1,101 @@
+#include "printer/printer_config.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/errors.h"
+
+namespace cp = countershade::printer;
+using countershade::ParamError;
+
+namespace {
+
+std::string field_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ParamError& e) {
+    return e.key();
+  }
+  return "<no error>";
+}
+
+TEST(PrinterConfig, HotFolderUri) {
+  const auto device = cp::parse_device_uri("hotfolder:/srv/zprint/in");
+  const auto& folder = std::get<cp::HotFolderUri>(device);
+  EXPECT_EQ(folder.folder, "/srv/zprint/in");
+  EXPECT_EQ(folder.pickup_timeout.count(), 0);
+  const auto waiting = std::get<cp::HotFolderUri>(
+      cp::parse_device_uri("hotfolder:///srv/z%20print/?pickup_timeout_s=90"));
+  EXPECT_EQ(waiting.folder, "/srv/z print/");
+  EXPECT_EQ(waiting.pickup_timeout.count(), 90);
+  EXPECT_THROW(cp::parse_device_uri("hotfolder:relative/path"), ParamError);
+  EXPECT_THROW(cp::parse_device_uri("hotfolder:/x?wait=3"), ParamError);
+  EXPECT_THROW(cp::parse_device_uri("hotfolder:/x?pickup_timeout_s=-1"), ParamError);
+}
+
+TEST(PrinterConfig, UsbUri) {
+  const auto by_id = std::get<cp::UsbUri>(cp::parse_device_uri("usb://1A2b:0450?serial=Z450-0001"));
+  EXPECT_EQ(by_id.vendor_id, 0x1a2b);
+  EXPECT_EQ(by_id.product_id, 0x0450);
+  EXPECT_EQ(by_id.serial, "Z450-0001");
+  const auto by_name = std::get<cp::UsbUri>(
+      cp::parse_device_uri("usb://Z%20Corporation/ZPrinter%20450?interface=1"));
+  EXPECT_EQ(by_name.manufacturer, "Z Corporation");
+  EXPECT_EQ(by_name.model, "ZPrinter 450");
+  EXPECT_EQ(by_name.interface_number, 1);
+  EXPECT_FALSE(by_name.vendor_id);
+  for (const char* bad : {"usb:1a2b:0450", "usb://1a2b", "usb://xyz:0450", "usb://12345:1",
+                          "usb://1a2b:0450?colour=red", "usb://A/", "usb://%zz/M", "usb://A%2"}) {
+    EXPECT_THROW(cp::parse_device_uri(bad), ParamError) << bad;
+  }
+  EXPECT_EQ(field_of([] { cp::parse_device_uri("ipp://host/printer", "printers[0].uri"); }),
+            "printers[0].uri");
+}
+
+TEST(PrinterConfig, CommandLineArgument) {
+  const auto p = cp::parse_printer_argument("lab-z450=hotfolder:/srv/zprint/in");
+  EXPECT_EQ(p.name, "lab-z450");
+  EXPECT_EQ(p.uri, "hotfolder:/srv/zprint/in");
+  EXPECT_EQ(p.model.name, "z450");
+  EXPECT_GT(p.model.volume.z_mm, 0);
+  EXPECT_EQ(field_of([] { cp::parse_printer_argument("no-equals-sign"); }), "--printer");
+  EXPECT_EQ(field_of([] { cp::parse_printer_argument("bad name=hotfolder:/x"); }), "--printer");
+  EXPECT_EQ(field_of([] { cp::parse_printer_argument("=hotfolder:/x"); }), "--printer");
+}
+
+TEST(PrinterConfig, JsonNamesTheFailingField) {
+  const auto ok = cp::parse_printers(nlohmann::json::parse(R"({"printers": [
+      {"name": "lab-z450", "uri": "hotfolder:/srv/zprint/in", "model": "z450"},
+      {"name": "usb-z450", "uri": "usb://1a2b:0450"}]})"));
+  ASSERT_EQ(ok.size(), 2u);
+  EXPECT_EQ(ok[1].model.name, "z450");
+  EXPECT_TRUE(cp::parse_printers(nlohmann::json::object()).empty());
+  const auto field = [](const char* text) {
+    return field_of([&] { cp::parse_printers(nlohmann::json::parse(text)); });
+  };
+  EXPECT_EQ(field(R"({"printers": {}})"), "printers");
+  EXPECT_EQ(field(R"({"printers": [7]})"), "printers[0]");
+  EXPECT_EQ(field(R"({"printers": [{"uri": "hotfolder:/x"}]})"), "printers[0].name");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": 3}]})"), "printers[0].uri");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "lpd://x"}]})"), "printers[0].uri");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "model": "z650"}]})"),
+            "printers[0].model");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "colour": 1}]})"),
+            "printers[0].colour");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x"},
+                                   {"name": "a", "uri": "hotfolder:/y"}]})"),
+            "printers[1].name");
+}
+
+TEST(PrinterConfig, CommandLineReplacesConfigByName) {
+  std::vector<cp::PrinterConfig> printers = {cp::parse_printer_argument("a=hotfolder:/one"),
+                                             cp::parse_printer_argument("b=hotfolder:/two")};
+  cp::merge_printers(printers, {cp::parse_printer_argument("a=usb://1a2b:0450"),
+                                cp::parse_printer_argument("c=hotfolder:/three")});
+  ASSERT_EQ(printers.size(), 3u);
+  EXPECT_EQ(printers[0].uri, "usb://1a2b:0450");
+  EXPECT_EQ(printers[2].name, "c");
+}
+
+}  // namespace
