@@ -28,21 +28,23 @@ FaceFault classify(const TriangleMesh& mesh, const Triangle& t) {
 /// Marks every face whose vertex set equals an earlier face's (in either winding). Faces are
 /// bucketed by their smallest vertex, so only the few faces around one vertex are compared.
 void mark_duplicates(const TriangleMesh& mesh, std::vector<FaceFault>& faults) {
-  // Each face's vertices in increasing order; faulty faces collapse onto one vertex.
-  std::vector<Triangle> sorted(mesh.triangle_count());
+  // Each face's vertices in increasing order, and the faces filed under their smallest
+  // vertex only (a face with one vertex thrice is listed once).
+  std::vector<Triangle> sorted(mesh.triangle_count()), key_only(mesh.triangle_count());
   for (std::size_t f = 0; f < mesh.triangle_count(); ++f) {
     Triangle t = mesh.triangles[f];
     std::sort(t.begin(), t.end());
-    sorted[f] = faults[f] == FaceFault::none ? t : Triangle{t[0], t[0], t[0]};
+    sorted[f] = t;
+    key_only[f] = {t[0], t[0], t[0]};
   }
-  const VertexFaces by_min = build_vertex_faces(mesh.vertex_count(), sorted);
+  const VertexFaces by_min = build_vertex_faces(mesh.vertex_count(), key_only);
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, mesh.vertex_count(), 4096), [&](const auto& range) {
         std::vector<std::uint32_t> bucket;
         for (std::size_t v = range.begin(); v != range.end(); ++v) {
           bucket.clear();
           for (const std::uint32_t f : by_min.faces_of(static_cast<std::uint32_t>(v)))
-            if (faults[f] == FaceFault::none && sorted[f][0] == v) bucket.push_back(f);
+            if (faults[f] == FaceFault::none) bucket.push_back(f);
           if (bucket.size() < 2) continue;
           // Stable by face index, so the first occurrence is the one kept.
           std::stable_sort(bucket.begin(), bucket.end(),
@@ -54,28 +56,93 @@ void mark_duplicates(const TriangleMesh& mesh, std::vector<FaceFault>& faults) {
       });
 }
 
-/// Faces a halfedge structure refuses. OpenMesh would refuse them too (and print a line per
-/// face); testing its own conditions first keeps the log quiet: a face is refused at a vertex
-/// that is no longer on a boundary (complex vertex) or along a halfedge that already has a
-/// face (complex edge: a third face on an edge, or a flipped neighbour).
-std::size_t count_halfedge_refusals(const TriangleMesh& mesh) {
-  using HalfedgeMesh = OpenMesh::TriMesh_ArrayKernelT<>;
+/// Flags the vertices whose faces form more than one fan (a bow-tie or a pinch): the links
+/// of their faces -- the edges opposite them -- do not join into one path or cycle.
+void mark_split_fans(const TriangleMesh& mesh, const VertexFaces& around,
+                     std::vector<std::uint8_t>& flagged) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.vertex_count(), 4096),
+                    [&](const auto& range) {
+                      std::vector<std::uint32_t> link, parent;
+                      for (std::size_t v = range.begin(); v != range.end(); ++v) {
+                        if (flagged[v]) continue;
+                        link.clear();
+                        parent.clear();
+                        auto local = [&](std::uint32_t w) {
+                          const auto it = std::find(link.begin(), link.end(), w);
+                          if (it != link.end())
+                            return static_cast<std::uint32_t>(it - link.begin());
+                          link.push_back(w);
+                          parent.push_back(static_cast<std::uint32_t>(parent.size()));
+                          return static_cast<std::uint32_t>(link.size() - 1);
+                        };
+                        auto root = [&](std::uint32_t x) {
+                          while (parent[x] != x) x = parent[x] = parent[parent[x]];
+                          return x;
+                        };
+                        const auto vertex = static_cast<std::uint32_t>(v);
+                        for (const std::uint32_t f : around.faces_of(vertex)) {
+                          const Triangle& t = mesh.triangles[f];
+                          const int k = t[0] == vertex ? 0 : (t[1] == vertex ? 1 : 2);
+                          const std::uint32_t a = local(t[(k + 1) % 3]), b = local(t[(k + 2) % 3]);
+                          parent[root(a)] = root(b);
+                        }
+                        std::size_t roots = 0;
+                        for (std::uint32_t i = 0; i < parent.size(); ++i) roots += root(i) == i;
+                        if (roots > 1) flagged[v] = 1;
+                      }
+                    });
+}
+
+using HalfedgeMesh = OpenMesh::TriMesh_ArrayKernelT<>;
+
+/// Whether OpenMesh's add_face would accept the triangle, by its own three tests in its own
+/// order, so that refusals are counted without it printing a line for each: every vertex
+/// must still be on a boundary (else "complex vertex"); no halfedge of the face may have a
+/// face already (else "complex edge": a third face on an edge, or a flipped neighbour); and
+/// where two consecutive halfedges exist but are not linked, the fan between them must have
+/// another boundary gap to move into (else "patch re-linking failed").
+bool halfedge_mesh_accepts(const HalfedgeMesh& he, const OpenMesh::VertexHandle (&v)[3]) {
+  OpenMesh::HalfedgeHandle h[3];
+  for (int i = 0; i < 3; ++i)
+    if (!he.is_boundary(v[i])) return false;
+  for (int i = 0; i < 3; ++i) {
+    h[i] = he.find_halfedge(v[i], v[(i + 1) % 3]);
+    if (h[i].is_valid() && !he.is_boundary(h[i])) return false;
+  }
+  for (int i = 0; i < 3; ++i) {
+    const OpenMesh::HalfedgeHandle inner_prev = h[i], inner_next = h[(i + 1) % 3];
+    if (!inner_prev.is_valid() || !inner_next.is_valid()) continue;
+    if (he.next_halfedge_handle(inner_prev) == inner_next) continue;
+    OpenMesh::HalfedgeHandle gap = he.opposite_halfedge_handle(inner_next);
+    do gap = he.opposite_halfedge_handle(he.next_halfedge_handle(gap));
+    while (!he.is_boundary(gap));
+    if (gap == inner_prev) return false;
+  }
+  return true;
+}
+
+/// Faces a halfedge structure refuses, counted by building an OpenMesh TriMesh of the given
+/// faces in order (each vertex added when a face first uses it).
+std::size_t count_halfedge_refusals(const TriangleMesh& mesh,
+                                    std::span<const std::uint32_t> faces) {
+  constexpr int none = -1;
+  std::vector<int> handle(mesh.vertex_count(), none);
   HalfedgeMesh he;
-  he.reserve(mesh.vertex_count(), 3 * mesh.triangle_count() / 2 + 3, mesh.triangle_count());
-  for (const Vec3f& p : mesh.positions) he.add_vertex(HalfedgeMesh::Point(p.x, p.y, p.z));
+  he.reserve(std::min(mesh.vertex_count(), 3 * faces.size()), 3 * faces.size() / 2 + 3,
+             faces.size());
+  auto vertex = [&](std::uint32_t v) {
+    if (handle[v] == none) {
+      const Vec3f& p = mesh.positions[v];
+      handle[v] = he.add_vertex(HalfedgeMesh::Point(p.x, p.y, p.z)).idx();
+    }
+    return OpenMesh::VertexHandle(handle[v]);
+  };
 
   std::size_t refused = 0;
-  for (const Triangle& t : mesh.triangles) {
-    const OpenMesh::VertexHandle v[3] = {OpenMesh::VertexHandle(static_cast<int>(t[0])),
-                                         OpenMesh::VertexHandle(static_cast<int>(t[1])),
-                                         OpenMesh::VertexHandle(static_cast<int>(t[2]))};
-    bool acceptable = true;
-    for (int i = 0; i < 3 && acceptable; ++i) {
-      if (!he.is_boundary(v[i])) acceptable = false;
-      const auto h = he.find_halfedge(v[i], v[(i + 1) % 3]);
-      if (h.is_valid() && !he.is_boundary(h)) acceptable = false;
-    }
-    if (!acceptable || !he.add_face(v[0], v[1], v[2]).is_valid()) ++refused;
+  for (const std::uint32_t f : faces) {
+    const Triangle& t = mesh.triangles[f];
+    const OpenMesh::VertexHandle v[3] = {vertex(t[0]), vertex(t[1]), vertex(t[2])};
+    if (!halfedge_mesh_accepts(he, v) || !he.add_face(v[0], v[1], v[2]).is_valid()) ++refused;
   }
   return refused;
 }
@@ -153,15 +220,27 @@ PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control, NormalWe
   mesh = TriangleMesh{};  // the input copy is no longer needed; give its memory back early
   progress.advance(1);
 
-  out.normals = vertex_normals(clean, weighting);
-  out.adjacency = build_vertex_adjacency(clean.vertex_count(), clean.triangles);
+  const VertexFaces around = build_vertex_faces(clean.vertex_count(), clean.triangles);
+  out.normals = vertex_normals(clean, around, weighting);
+  MeshTopology topology = analyse_topology(clean.vertex_count(), clean.triangles);
+  out.adjacency = std::move(topology.adjacency);
+  report.boundary_edges = topology.edges.boundary_edges;
+  report.non_manifold_edges = topology.edges.non_manifold_edges;
   progress.advance(1);
 
-  const EdgeStatistics edges = edge_statistics(clean.vertex_count(), clean.triangles);
-  report.boundary_edges = edges.boundary_edges;
-  report.non_manifold_edges = edges.non_manifold_edges;
-  report.connected_components = connected_components(out.adjacency);
-  report.non_manifold_faces = count_halfedge_refusals(clean);
+  // The halfedge check, on the components that are not plainly an oriented manifold.
+  const Components components = label_components(out.adjacency);
+  report.connected_components = components.count;
+  std::vector<std::uint8_t>& suspicious = topology.on_complex_edge;
+  mark_split_fans(clean, around, suspicious);
+  std::vector<std::uint8_t> checked_component(components.count, 0);
+  for (std::size_t v = 0; v < clean.vertex_count(); ++v)
+    if (suspicious[v]) checked_component[components.label[v]] = 1;
+  std::vector<std::uint32_t> checked_faces;
+  for (std::size_t f = 0; f < clean.triangle_count(); ++f)
+    if (checked_component[components.label[clean.triangles[f][0]]])
+      checked_faces.push_back(static_cast<std::uint32_t>(f));
+  report.non_manifold_faces = count_halfedge_refusals(clean, checked_faces);
   progress.advance(1);
   progress.finish();
   return out;

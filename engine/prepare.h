@@ -3,6 +3,12 @@
 // vertices (keeping the order of the remaining vertices, so results map back onto the scan),
 // computes vertex normals and the vertex adjacency, and reports what it found. Faces that a
 // halfedge structure (OpenMesh) refuses -- complex edges -- are counted, never dropped.
+//
+// OpenMesh is only asked about the connected components that have a complex edge (more
+// than two faces, or two faces running the same way along it) or a vertex whose faces form
+// more than one fan: a component that is an oriented manifold is accepted whole in any face
+// order, and building a halfedge mesh of a clean million-vertex scan would cost more than
+// all the rest of this step together.
 
 #include <cstddef>
 #include <cstdint>
@@ -41,5 +47,8 @@ PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control = {},
 
 /// Unit vertex normals from the faces around each vertex.
 std::vector<Vec3f> vertex_normals(const TriangleMesh& mesh, NormalWeighting weighting);
+/// The same, reusing the faces around each vertex when they are already at hand.
+std::vector<Vec3f> vertex_normals(const TriangleMesh& mesh, const VertexFaces& around,
+                                  NormalWeighting weighting);
 
 }  // namespace countershade

@@ -42,8 +42,9 @@ void check_field(std::size_t field, std::size_t vertices, const char* what) {
 }
 
 /// Relative residual, in the Jacobi preconditioner's norm, at which CG stops. The blurred AO
-/// is needed to about 1e-4 (an 8-bit grey step after normalisation); this is far below it.
-constexpr double cg_tolerance = 1e-7;
+/// is needed to about 1e-4 (an 8-bit grey step after normalisation); with the condition of
+/// M + tau L at most about 10 on print-sized meshes this leaves errors near 1e-5.
+constexpr double cg_tolerance = 1e-6;
 constexpr int cg_max_iterations = 2000;
 
 }  // namespace
@@ -121,57 +122,60 @@ std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radi
   if (radius_mm == 0.0 || n == 0) return {field.begin(), field.end()};
 
   const double tau = radius_mm * radius_mm / 2.0 / substeps;
-  std::vector<double> inverse_diagonal(n);
-  for (std::size_t i = 0; i < n; ++i) inverse_diagonal[i] = 1.0 / (mass[i] + tau * L.diagonal[i]);
-  // y = (M + tau L) x, and the sum of x . y over the rows.
-  auto multiply = [&](const std::vector<double>& x, std::vector<double>& y) {
-    return blocked_sum(n, [&](std::size_t begin, std::size_t end) {
-      double xy = 0.0;
-      for (std::size_t i = begin; i < end; ++i) {
-        const std::uint32_t* col = L.pattern.neighbors.data() + L.pattern.offsets[i];
-        const float* w = L.weights.data() + L.pattern.offsets[i];
-        const std::uint32_t count = L.pattern.offsets[i + 1] - L.pattern.offsets[i];
-        double off = 0.0;
-        for (std::uint32_t e = 0; e < count; ++e) off += w[e] * x[col[e]];
-        y[i] = (mass[i] + tau * L.diagonal[i]) * x[i] - tau * off;
-        xy += x[i] * y[i];
-      }
-      return xy;
-    });
+  std::vector<double> diagonal(n), inverse_diagonal(n);
+  double total_mass = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    diagonal[i] = mass[i] + tau * L.diagonal[i];
+    inverse_diagonal[i] = 1.0 / diagonal[i];
+    total_mass += mass[i];
+  }
+  // Row i of L x without its diagonal part: sum_j w_ij x_j.
+  auto coupled = [&](const std::vector<double>& x, std::size_t i) {
+    const std::uint32_t* col = L.pattern.neighbors.data() + L.pattern.offsets[i];
+    const float* w = L.weights.data() + L.pattern.offsets[i];
+    const std::uint32_t count = L.pattern.offsets[i + 1] - L.pattern.offsets[i];
+    double sum = 0.0;
+    for (std::uint32_t e = 0; e < count; ++e) sum += w[e] * x[col[e]];
+    return sum;
   };
 
-  std::vector<double> x(field.begin(), field.end()), b(n), r(n), p(n), q(n);
+  std::vector<double> x(field.begin(), field.end()), r(n), p(n), q(n);
   StageProgress progress(control, Stage::scattering, substeps);
   with_thread_budget(control.threads, [&] {
     for (int step = 0; step < substeps; ++step) {
-      // Right-hand side M u_prev; the previous step's solution is also the starting guess.
-      blocked_for(n, [&](std::size_t begin, std::size_t end) {
-        for (std::size_t i = begin; i < end; ++i) b[i] = mass[i] * x[i];
-      });
-      const double b_norm = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
-        double s = 0.0;
-        for (std::size_t i = begin; i < end; ++i) s += b[i] * b[i] * inverse_diagonal[i];
-        return s;
-      });
-      multiply(x, q);
+      // The right-hand side is M u_prev and u_prev the starting guess, so the first residual
+      // is exactly -tau L u_prev: no cancellation, and a constant field needs no iteration.
       double rz = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
         double s = 0.0;
         for (std::size_t i = begin; i < end; ++i) {
-          r[i] = b[i] - q[i];
+          r[i] = -tau * (L.diagonal[i] * x[i] - coupled(x, i));
           p[i] = inverse_diagonal[i] * r[i];
           s += r[i] * p[i];
         }
         return s;
       });
+      const double b_norm = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
+        double s = 0.0;
+        for (std::size_t i = begin; i < end; ++i)
+          s += mass[i] * x[i] * mass[i] * x[i] * inverse_diagonal[i];
+        return s;
+      });
       const double stop = cg_tolerance * cg_tolerance * b_norm;
-      int iteration = 0;
-      while (rz > stop) {
-        if (++iteration > cg_max_iterations)
+      for (int iteration = 1; rz > stop; ++iteration) {
+        if (iteration > cg_max_iterations)
           throw SolverError("heat diffusion: conjugate gradients did not converge in " +
                             std::to_string(cg_max_iterations) + " iterations (relative residual " +
                             std::to_string(std::sqrt(rz / b_norm)) + ")");
         control.checkpoint();
-        const double alpha = rz / multiply(p, q);
+        const double pq = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
+          double s = 0.0;
+          for (std::size_t i = begin; i < end; ++i) {
+            q[i] = diagonal[i] * p[i] - tau * coupled(p, i);
+            s += p[i] * q[i];
+          }
+          return s;
+        });
+        const double alpha = rz / pq;
         const double rz_next = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
           double s = 0.0;
           for (std::size_t i = begin; i < end; ++i) {
@@ -188,6 +192,19 @@ std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radi
           for (std::size_t i = begin; i < end; ++i) p[i] = inverse_diagonal[i] * r[i] + beta * p[i];
         });
       }
+      // sum(M x) = sum((M + tau L) x) = sum(b - r), since L's columns sum to zero: shifting by
+      // the mean residual per unit area restores the area-weighted mean to rounding, whatever
+      // the stopping tolerance left.
+      const double shift = blocked_sum(n,
+                                       [&](std::size_t begin, std::size_t end) {
+                                         double s = 0.0;
+                                         for (std::size_t i = begin; i < end; ++i) s += r[i];
+                                         return s;
+                                       }) /
+                           total_mass;
+      blocked_for(n, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) x[i] += shift;
+      });
       progress.advance(1);
     }
     return 0;

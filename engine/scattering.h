@@ -38,7 +38,7 @@ std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency,
 /// serves several fields or radii (the previews blur many fields on one mesh).
 ///
 /// The scheme: K = substeps backward Euler steps of tau = t / K, each (M + tau L) u = M u_prev
-/// solved by conjugate gradients with a Jacobi preconditioner (relative residual 1e-7 in the
+/// solved by conjugate gradients with a Jacobi preconditioner (relative residual 1e-6 in the
 /// preconditioner's norm), warm-started from u_prev. An eigenmode L phi = lambda M phi is
 /// damped by (1 + t lambda / K)^-K instead of the exact exp(-t lambda); the absolute error of
 /// that factor is at most about 0.27 / K (at t lambda = 2), 3.4 % for K = 8, and it vanishes

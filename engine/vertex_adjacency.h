@@ -40,15 +40,35 @@ VertexFaces build_vertex_faces(std::size_t vertex_count, std::span<const Triangl
 
 /// How many faces meet at each undirected edge, summarised.
 struct EdgeStatistics {
-  std::size_t edges = 0;               // distinct undirected edges
-  std::size_t boundary_edges = 0;      // exactly one face
-  std::size_t non_manifold_edges = 0;  // more than two faces
+  std::size_t edges = 0;                  // distinct undirected edges
+  std::size_t boundary_edges = 0;         // exactly one face
+  std::size_t non_manifold_edges = 0;     // more than two faces
+  std::size_t orientation_conflicts = 0;  // two faces that run the same way along the edge
 };
 
-/// From a per-vertex bucketed edge list (no global sort), so it is cheap on big scans.
+/// The adjacency and the edge statistics from one pass over the faces: each edge is filed
+/// once per face under its smaller vertex (a counting sort, no global sort), so the run of a
+/// neighbour in a bucket is the edge's face count, and the sorted symmetric CSR is filled
+/// from the unique edges in vertex order without sorting its rows.
+struct MeshTopology {
+  VertexAdjacency adjacency;
+  EdgeStatistics edges;
+  /// 1 for the vertices of an edge a halfedge structure cannot hold (more than two faces,
+  /// or an orientation conflict), else 0.
+  std::vector<std::uint8_t> on_complex_edge;
+};
+
+MeshTopology analyse_topology(std::size_t vertex_count, std::span<const Triangle> triangles);
+
 EdgeStatistics edge_statistics(std::size_t vertex_count, std::span<const Triangle> triangles);
 
+struct Components {
+  std::size_t count = 0;
+  std::vector<std::uint32_t> label;  // per vertex, 0 .. count - 1 in order of first vertex
+};
+
 /// Connected components of the adjacency graph; a vertex without neighbours is its own one.
+Components label_components(const VertexAdjacency& adjacency);
 std::size_t connected_components(const VertexAdjacency& adjacency);
 
 }  // namespace countershade

@@ -11,7 +11,11 @@
 namespace countershade {
 
 std::vector<Vec3f> vertex_normals(const TriangleMesh& mesh, NormalWeighting weighting) {
-  const VertexFaces around = build_vertex_faces(mesh.vertex_count(), mesh.triangles);
+  return vertex_normals(mesh, build_vertex_faces(mesh.vertex_count(), mesh.triangles), weighting);
+}
+
+std::vector<Vec3f> vertex_normals(const TriangleMesh& mesh, const VertexFaces& around,
+                                  NormalWeighting weighting) {
   std::vector<Vec3f> normals(mesh.vertex_count());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.vertex_count(), 2048),
                     [&](const auto& range) {

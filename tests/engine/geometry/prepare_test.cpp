@@ -95,6 +95,37 @@ TEST(Prepare, FlippedNeighbourIsRefusedByHalfedgeStructure) {
   EXPECT_EQ(p.mesh.triangle_count(), 2u);
 }
 
+TEST(Prepare, FaceAtAClosedFanIsRefusedAsAComplexVertex) {
+  // The centre of a 2 x 2 grid is surrounded by its faces; one more face at it, added last,
+  // finds it no longer on a boundary.
+  TriangleMesh m = testing::make_plane(2.0, 2);
+  m.positions.push_back({0.5f, 0.5f, 1});
+  m.positions.push_back({-0.5f, 0.5f, 1});
+  m.triangles.push_back({4, 9, 10});
+  const PreparedMesh p = prepare_mesh(m);
+  EXPECT_EQ(p.report.non_manifold_faces, 1u);
+  EXPECT_EQ(p.report.non_manifold_edges, 0u);
+  EXPECT_EQ(p.mesh.triangle_count(), 9u);
+}
+
+TEST(Prepare, BowTieIsAcceptedByTheHalfedgeStructure) {
+  // Two triangles sharing only vertex 0: a split fan, but both faces fit a halfedge mesh.
+  TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {-1, 0, 0}, {-1, -1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 3, 4}};
+  const PreparedMesh p = prepare_mesh(m);
+  EXPECT_EQ(p.report.non_manifold_faces, 0u);
+  EXPECT_EQ(p.report.connected_components, 1u);
+}
+
+TEST(Prepare, ShuffledManifoldHasNoRefusals) {
+  TriangleMesh m = testing::make_icosphere(1.0, 3);
+  // A fixed scramble of the face order: halfedge insertion order must not matter.
+  for (std::size_t i = m.triangles.size() - 1; i > 0; --i)
+    std::swap(m.triangles[i], m.triangles[(i * 7919u + 13u) % (i + 1)]);
+  EXPECT_EQ(prepare_mesh(m).report.non_manifold_faces, 0u);
+}
+
 TEST(Prepare, CountsComponentsAndBoundaries) {
   TriangleMesh a = testing::make_box(1, 1, 1, 2);
   const TriangleMesh b = testing::make_plane(1.0, 3);

@@ -90,12 +90,24 @@ TEST(EdgeStatistics, ClosedOpenAndFin) {
   EXPECT_EQ(s.edges, 7u);
   EXPECT_EQ(s.boundary_edges, 6u);
   EXPECT_EQ(s.non_manifold_edges, 1u);
+  EXPECT_EQ(s.orientation_conflicts, 0u);
+}
+
+TEST(MeshTopology, FlagsTheVerticesOfComplexEdges) {
+  // Edge (1, 2) has two faces running the same way; edge (0, 1) of the second part has three.
+  const std::vector<Triangle> faces{{0, 1, 2}, {3, 1, 2}, {4, 5, 6}, {5, 4, 7}, {4, 5, 8}};
+  const MeshTopology t = analyse_topology(9, faces);
+  EXPECT_EQ(t.edges.orientation_conflicts, 1u);
+  EXPECT_EQ(t.edges.non_manifold_edges, 1u);
+  EXPECT_THAT(t.on_complex_edge, ElementsAre(0, 1, 1, 0, 1, 1, 0, 0, 0));
 }
 
 TEST(ConnectedComponents, CountsPiecesAndIsolatedVertices) {
   const std::vector<Triangle> faces{{0, 1, 2}, {3, 4, 5}, {4, 5, 6}};
   EXPECT_EQ(connected_components(build_vertex_adjacency(7, faces)), 2u);
   EXPECT_EQ(connected_components(build_vertex_adjacency(8, faces)), 3u);
+  EXPECT_THAT(label_components(build_vertex_adjacency(8, faces)).label,
+              ElementsAre(0, 0, 0, 1, 1, 1, 1, 2));
 }
 
 }  // namespace
