@@ -46,11 +46,12 @@ MeshHeader probe_stl(const ParseInput& input);
 MeshHeader probe_drc(const ParseInput& input);
 
 /// Stage::read progress measured in bytes parsed; at() is cheap enough to call per element.
-/// Cancellation is checked whenever progress is reported, about every MiB of input.
+/// Cancellation is checked every 256 KiB of input (well under a millisecond of parsing) and
+/// once more before the result is handed back.
 class ReadProgress {
  public:
   ReadProgress(const RunControl& control, std::size_t total_bytes)
-      : progress_(control, Stage::read, total_bytes) {}
+      : control_(control), progress_(control, Stage::read, total_bytes) {}
 
   void at(std::size_t offset) {
     if (offset >= reported_ + kStepBytes) {
@@ -58,10 +59,14 @@ class ReadProgress {
       reported_ = offset;
     }
   }
-  void finish() { progress_.finish(); }
+  void finish() {
+    control_.checkpoint();
+    progress_.finish();
+  }
 
  private:
-  static constexpr std::size_t kStepBytes = std::size_t{1} << 20;
+  static constexpr std::size_t kStepBytes = std::size_t{256} << 10;
+  const RunControl& control_;
   StageProgress progress_;
   std::size_t reported_ = 0;
 };

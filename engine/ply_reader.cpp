@@ -380,7 +380,7 @@ class BinarySource {
     const std::size_t item = type_size(property.type);
     if (static_cast<std::uint64_t>(count) > cursor_.remaining() / item) {
       fail("list of " + std::to_string(count) + " items of property '" + property.name +
-           "' runs past the end of the file");
+           "' runs past the end of the file (truncated)");
     }
     return static_cast<std::uint64_t>(count);
   }
@@ -441,7 +441,7 @@ class AsciiSource {
     const std::size_t left = body_size() - scan_.offset() + 1;
     if (static_cast<std::uint64_t>(count) > left / 2) {
       fail("list of " + std::to_string(count) + " items of property '" + property.name +
-           "' runs past the end of the file");
+           "' runs past the end of the file (truncated)");
     }
     return static_cast<std::uint64_t>(count);
   }
