@@ -63,8 +63,10 @@ TEST(HeatDiffusion, VertexAreasSumToTheSurfaceArea) {
 // The l = 1 harmonic f = z on a sphere of radius R is an eigenfunction of the Laplace-Beltrami
 // operator with lambda = 2 / R^2. With K backward Euler substeps over t = radius^2 / 2 the
 // scheme damps it by (1 + t lambda / K)^-K, not by the exact exp(-t lambda): at t lambda = 1,
-// 0.390 against 0.368. The discrete eigenvalue of the cotangent Laplacian on a level-5
-// icosphere is within a few 1e-4 of 2 / R^2, so 0.5 % separates the two answers clearly.
+// 0.390 against 0.368. On an icosphere z stays an eigenvector of the lumped cotangent
+// operator with an eigenvalue within about 1e-7 of 2 / R^2 (measured: amplitude within 3e-7
+// of the scheme's factor), so 1e-4 is a tight tolerance that still separates the two
+// answers (6 % apart) by a factor of 600.
 TEST(HeatDiffusion, DampsTheFirstSphericalHarmonicByTheSchemesFactor) {
   const double R = 10.0;
   const TriangleMesh sphere = testing::make_icosphere(R, 5);
@@ -85,7 +87,7 @@ TEST(HeatDiffusion, DampsTheFirstSphericalHarmonicByTheSchemesFactor) {
     for (std::size_t v = 0; v < f.size(); ++v)
       residual = std::max(residual, std::abs(u[v] - amplitude * f[v]));
     const double expected = HeatDiffusion::damping_factor(lambda, radius);
-    EXPECT_NEAR(amplitude, expected, 0.005 * expected) << "radius " << radius;
+    EXPECT_NEAR(amplitude, expected, 1e-4 * expected) << "radius " << radius;
     EXPECT_LT(residual, 1e-3) << "the field stays a multiple of z";
   }
   const double t = R * R / 2;
@@ -118,8 +120,9 @@ TEST(HeatDiffusion, MatchesTheGaussianOfSigmaRadiusInThePlane) {
 
 // One shape at two resolutions: the level-4 icosphere's vertices are the first ones of the
 // level-5 sphere, at the same places. Radius 1 mm on a 10 mm sphere (edges 0.66 and 0.33 mm).
-// The heat blur agrees there to 0.01 on a field of range 1; eq. 1 with a fixed iteration
-// count blurs the dense mesh far less and misses by more than 0.05.
+// The heat blur agrees there to within 0.02 on a field of range 1 (measured 0.009, while the
+// blur itself changes the field by up to 0.29); eq. 1 with a fixed iteration count blurs the
+// dense mesh far less and misses by 0.23.
 TEST(HeatDiffusion, SameShapeAtTwoResolutionsGivesTheSameField) {
   const TriangleMesh coarse = testing::make_icosphere(10.0, 4);
   const TriangleMesh fine = testing::make_icosphere(10.0, 5);
@@ -132,7 +135,7 @@ TEST(HeatDiffusion, SameShapeAtTwoResolutionsGivesTheSameField) {
     worst = std::max(worst, double(std::abs(uc[v] - uf[v])));
     change = std::max(change, double(std::abs(uc[v] - fc[v])));
   }
-  EXPECT_LT(worst, 0.01);
+  EXPECT_LT(worst, 0.02);
   EXPECT_GT(change, 0.1)
       << "the blur must actually do something for the comparison to mean anything";
 
@@ -143,7 +146,7 @@ TEST(HeatDiffusion, SameShapeAtTwoResolutionsGivesTheSameField) {
   double laplacian_worst = 0;
   for (std::size_t v = 0; v < coarse.vertex_count(); ++v)
     laplacian_worst = std::max(laplacian_worst, double(std::abs(lc[v] - lf[v])));
-  EXPECT_GT(laplacian_worst, 0.05);
+  EXPECT_GT(laplacian_worst, 0.1);
 }
 
 TEST(HeatDiffusion, StaysWithinTheInputRangeAndIsIndependentOfThreads) {
