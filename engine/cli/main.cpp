@@ -23,6 +23,7 @@ constexpr const char* kUsage = R"(usage:
       outputs:   --report FILE.json  --fields FILE.ply
       other:     --params FILE.json  --seed N  --threads N  --quiet
   countershade info INPUT [--height-mm H] [--layer-mm L] [--json]
+  countershade preview INPUT -o FILE.png --kind plain|enhanced|opaque|color [--view front|back|left|right|top|x,y,z] [--size 512] [--score] [enhance options]
   countershade printers [--config FILE] [--printer NAME=URI]
   countershade print RESULT.wrl --printer NAME [--config FILE]
 
@@ -39,6 +40,7 @@ int dispatch(std::string_view command, countershade::cli::Args rest) {
   using namespace countershade::cli;
   if (command == "enhance") return run_enhance(rest);
   if (command == "info") return run_info(rest);
+  if (command == "preview") return run_preview(rest);
 #if defined(COUNTERSHADE_WITH_PRINTER)
   if (command == "printers") return run_printers(rest);
   if (command == "print") return run_print(rest);
