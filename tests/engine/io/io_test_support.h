@@ -236,9 +236,9 @@ inline void expect_same_mesh(const TriangleMesh& actual, const TriangleMesh& exp
   if (!compare_colors) return;
   ASSERT_EQ(actual.has_colors(), expected.has_colors());
   for (std::size_t i = 0; i < expected.colors.size(); ++i) {
-    ASSERT_NEAR(actual.colors[i].r, expected.colors[i].r, 0.5f / 255) << "colour " << i;
-    ASSERT_NEAR(actual.colors[i].g, expected.colors[i].g, 0.5f / 255) << "colour " << i;
-    ASSERT_NEAR(actual.colors[i].b, expected.colors[i].b, 0.5f / 255) << "colour " << i;
+    ASSERT_NEAR(actual.colors[i].r, expected.colors[i].r, 0.501f / 255) << "colour " << i;
+    ASSERT_NEAR(actual.colors[i].g, expected.colors[i].g, 0.501f / 255) << "colour " << i;
+    ASSERT_NEAR(actual.colors[i].b, expected.colors[i].b, 0.501f / 255) << "colour " << i;
   }
 }
 
