@@ -8,6 +8,7 @@ pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET GLOBAL libusb-1.0)
 add_library(printer STATIC
   backend.cpp
   device_id.cpp
+  job_ticket.cpp
   hotfolder_backend.cpp
   printer_config.cpp
   spooler.cpp

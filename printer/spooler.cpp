@@ -156,19 +156,6 @@ nlohmann::json to_json(const PrinterStatus& s) {
           {"queue_length", s.queue_length}};
 }
 
-nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model) {
-  nlohmann::json t = {{"job_id", info.job_id}, {"part_name", info.part_name}};
-  if (info.size_x_mm && info.size_y_mm && info.size_z_mm) {
-    t["size_mm"] = {*info.size_x_mm, *info.size_y_mm, *info.size_z_mm};
-  }
-  if (info.layers) t["layers"] = *info.layers;
-  if (info.layer_mm) t["layer_mm"] = *info.layer_mm;
-  if (info.estimated_minutes) t["estimated_minutes"] = *info.estimated_minutes;
-  t["params"] = info.params;
-  t["printer_model"] = model.name;
-  return t;
-}
-
 // ---- Implementation -----------------------------------------------------------------------
 
 struct Spooler::Impl {

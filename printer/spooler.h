@@ -36,6 +36,7 @@
 
 #include "engine/errors.h"
 #include "printer/backend.h"
+#include "printer/job_ticket.h"
 #include "printer/printer_config.h"
 
 namespace countershade::printer {
@@ -148,18 +149,5 @@ class Spooler {
  private:
   std::unique_ptr<Impl> impl_;
 };
-
-struct TicketInfo {
-  std::string job_id;
-  std::string part_name;
-  std::optional<double> size_x_mm, size_y_mm, size_z_mm;
-  std::optional<long> layers;
-  std::optional<double> layer_mm;
-  std::optional<double> estimated_minutes;
-  nlohmann::json params = nlohmann::json::object();
-};
-/// The job ticket: {"job_id", "part_name", "size_mm": [x, y, z], "layers", "layer_mm",
-/// "estimated_minutes", "params", "printer_model"} (absent values are left out).
-nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model = z450());
 
 }  // namespace countershade::printer

@@ -149,6 +149,7 @@ TEST_F(HotFolderTest, ConsumerTakesPrintWithTicket) {
                                        .layers = 295,
                                        .layer_mm = 0.102,
                                        .estimated_minutes = 89.4,
+                                       .drying_minutes = 90,
                                        .params = {{"strength", 0.5}}});
   const auto entry = spooler.submit("job/1", "lab", write_file("bunny.wrl", body), ticket);
   const auto done = finish(spooler, entry.id);
