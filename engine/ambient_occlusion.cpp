@@ -18,6 +18,8 @@ namespace countershade {
 namespace {
 
 constexpr int kPacket = 16;
+// Rays per rtcOccluded1M call: a whole default bundle, small enough for the stack (12 KiB).
+constexpr int kStreamBlock = 256;
 // Progress and cancellation are checked after at least this many rays of one worker.
 constexpr std::size_t kRaysPerCheck = 4096;
 // Floor of the ray offset relative to a vertex's largest coordinate (2^-18, about 32 float
@@ -28,6 +30,7 @@ constexpr float kOffsetPerMagnitude = 1.0f / 262144.0f;
 // is weighted, and what an unoccluded surface facing the light would collect.
 struct Setup {
   Lighting::Model model;
+  AoOptions::Tracing tracing;
   bool random;
   LatticeDirections lattice;
   Frame light_frame;  // directional: the cone's frame; other models use the vertex normal's
@@ -76,21 +79,26 @@ struct Bundle {
   int rays;
   float normaliser;  // the weight an unoccluded surface facing the light collects
 
-  // Directions and weights of rays [base, base + 16) in a packet; returns the active lanes.
+  // Ray j's world direction, and its weight (0 for a ray not worth casting).
+  float direction(int j, Vec3f& d) const {
+    float x, y, z;
+    source(j, x, y, z);
+    d = frame.to_world(x, y, z);
+    float w = 1.0f;
+    if constexpr (M == Lighting::Model::top) {
+      w = std::max(d.z, 0.0f);
+    } else if constexpr (M == Lighting::Model::directional) {
+      w = std::max(dot(n, d), 0.0f) / z;
+    }
+    return j < rays ? w : 0.0f;
+  }
+
+  // Rays [base, base + 16) in a packet; returns the active lanes.
   int fill(int base, RTCRay16& ray, int* valid, float* weight) const {
     int active = 0;
     for (int l = 0; l < kPacket; ++l) {
-      const int j = base + l;
-      float x, y, z;
-      source(j, x, y, z);
-      const Vec3f d = frame.to_world(x, y, z);
-      float w = 1.0f;
-      if constexpr (M == Lighting::Model::top) {
-        w = std::max(d.z, 0.0f);
-      } else if constexpr (M == Lighting::Model::directional) {
-        w = std::max(dot(n, d), 0.0f) / z;
-      }
-      w = j < rays ? w : 0.0f;
+      Vec3f d;
+      const float w = direction(base + l, d);
       ray.dir_x[l] = d.x;
       ray.dir_y[l] = d.y;
       ray.dir_z[l] = d.z;
@@ -100,6 +108,31 @@ struct Bundle {
       active += w > 0.0f;
     }
     return active;
+  }
+
+  // The weighted rays among [base, end) as single rays, in order; returns how many.
+  int fill(int base, int end, RTCRay* ray, float* weight) const {
+    int n = 0;
+    for (int j = base; j < end; ++j) {
+      Vec3f d;
+      const float w = direction(j, d);
+      RTCRay& r = ray[n];
+      r.org_x = origin.x;
+      r.org_y = origin.y;
+      r.org_z = origin.z;
+      r.tnear = tnear;
+      r.dir_x = d.x;
+      r.dir_y = d.y;
+      r.dir_z = d.z;
+      r.time = 0.0f;
+      r.tfar = std::numeric_limits<float>::infinity();
+      r.mask = ~0u;
+      r.id = static_cast<unsigned>(j);
+      r.flags = 0;
+      weight[n] = w;
+      n += w > 0.0f;
+    }
+    return n;
   }
 
   // The fields every packet of this bundle shares.
@@ -148,8 +181,9 @@ bool with_bundle(const Setup& setup, std::size_t v, const Vec3f& p, const Vec3f&
   return true;
 }
 
-// Accessibility of one vertex: its bundle in packets of 16, the visible weight divided by the
-// normaliser (see the header for the estimators).
+// Accessibility of one vertex: the visible weight of its bundle divided by the normaliser
+// (see the header for the estimators). Rays go to Embree as one stream per block of the bundle
+// (rtcOccluded1M, which sorts them by octant into coherent groups) or as packets of 16.
 template <Lighting::Model M>
 float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3f& p,
                    const Vec3f& normal) {
@@ -157,16 +191,27 @@ float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3
   with_bundle<M>(setup, v, p, normal, [&](const auto& bundle) {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
-    alignas(64) RTCRay16 ray;
-    alignas(64) int valid[kPacket];
-    float weight[kPacket];
-    bundle.start(ray);
     float lit = 0.0f;
-    for (int base = 0; base < bundle.rays; base += kPacket) {
-      if (bundle.fill(base, ray, valid, weight) == 0) continue;
-      rtcOccluded16(valid, scene, &context, &ray);
-      // A hit sets tfar to -inf; inactive lanes keep +inf and weigh nothing.
-      for (int l = 0; l < kPacket; ++l) lit += ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+    if (setup.tracing == AoOptions::Tracing::stream) {
+      alignas(64) RTCRay rays[kStreamBlock];
+      float weight[kStreamBlock];
+      for (int base = 0; base < bundle.rays; base += kStreamBlock) {
+        const int n = bundle.fill(base, std::min(base + kStreamBlock, bundle.rays), rays, weight);
+        rtcOccluded1M(scene, &context, rays, static_cast<unsigned>(n), sizeof(RTCRay));
+        // A hit sets tfar to -inf.
+        for (int i = 0; i < n; ++i) lit += rays[i].tfar >= 0.0f ? weight[i] : 0.0f;
+      }
+    } else {
+      alignas(64) RTCRay16 ray;
+      alignas(64) int valid[kPacket];
+      float weight[kPacket];
+      bundle.start(ray);
+      for (int base = 0; base < bundle.rays; base += kPacket) {
+        if (bundle.fill(base, ray, valid, weight) == 0) continue;
+        rtcOccluded16(valid, scene, &context, &ray);
+        // Inactive lanes keep tfar = +inf and weigh nothing.
+        for (int l = 0; l < kPacket; ++l) lit += ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+      }
     }
     value = std::clamp(lit / bundle.normaliser, 0.0f, 1.0f);
   });
@@ -215,6 +260,7 @@ Setup make_setup(const RayScene& scene, const AoOptions& options) {
   const double spread_rad = std::clamp(light.spread_deg, 0.0, 90.0) * std::numbers::pi / 180.0;
   const float max_sin = directional ? static_cast<float>(std::sin(spread_rad)) : 1.0f;
   return Setup{light.model,
+               options.tracing,
                options.sequence == SampleSequence::random,
                LatticeDirections(options.rays, max_sin),
                frame_around(light_dir),
@@ -263,20 +309,11 @@ std::vector<AoRay> ambient_occlusion_rays(const RayScene& scene, const Vec3f& po
                                           const AoOptions& options) {
   const Setup setup = make_setup(scene, options);
   std::vector<AoRay> rays;
-  // The packets the run would fill, read back lane by lane.
   const auto collect = [&](const auto& bundle) {
-    alignas(64) RTCRay16 ray;
-    alignas(64) int valid[kPacket];
-    float weight[kPacket];
-    bundle.start(ray);
-    for (int base = 0; base < bundle.rays; base += kPacket) {
-      bundle.fill(base, ray, valid, weight);
-      for (int l = 0; l < kPacket; ++l) {
-        if (!valid[l]) continue;
-        rays.push_back({Vec3f{ray.org_x[l], ray.org_y[l], ray.org_z[l]},
-                        Vec3f{ray.dir_x[l], ray.dir_y[l], ray.dir_z[l]}, ray.tnear[l],
-                        weight[l] / bundle.normaliser});
-      }
+    for (int j = 0; j < bundle.rays; ++j) {
+      Vec3f d;
+      const float w = bundle.direction(j, d);
+      if (w > 0.0f) rays.push_back({bundle.origin, d, bundle.tnear, w / bundle.normaliser});
     }
   };
   switch (setup.model) {

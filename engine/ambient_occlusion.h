@@ -59,6 +59,11 @@ struct AoOptions {
   SampleSequence sequence = SampleSequence::stratified;
   /// Ray origin offset along the normal and tnear, as a fraction of the scene extent.
   double offset_fraction = 1e-5;
+  /// How a vertex's rays go to Embree: as rtcOccluded1M streams (Embree groups them by
+  /// octant) or as rtcOccluded16 packets. Same rays, same result; the default is what
+  /// tests/benchmarks/ao_bench.cpp measured faster.
+  enum class Tracing { stream, packets };
+  Tracing tracing = Tracing::stream;
 };
 
 /// Accessibility per vertex in [0, 1]. normals must be unit and one per position. Reports

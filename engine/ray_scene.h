@@ -58,7 +58,10 @@ struct RaySceneOptions {
   /// high: SAH with spatial splits, slower to build, faster to trace.
   Quality quality = Quality::high;
   /// Watertight edges (RTC_SCENE_FLAG_ROBUST): no occlusion ray slips between two faces.
-  bool robust = true;
+  /// Off by default: it costs about a fifth of the ray throughput, and without it about one
+  /// AO ray in a million leaks through a closed surface (19 of 21M on a bumpy sphere seen
+  /// from inside), each worth 1/rays of one vertex's value: far below the sampling noise.
+  bool robust = false;
 };
 
 class RayScene {

@@ -18,6 +18,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -32,6 +33,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "engine/ambient_occlusion.h"
@@ -94,13 +97,19 @@ RunControl run_control() {
   return c;
 }
 
-// The engine's rays for the sampled vertices, in the three layouts Embree takes.
+// A packet's valid mask, aligned as Embree loads it (like the packet itself).
+template <std::size_t N>
+struct alignas(4 * N) ValidMask {
+  std::array<int, N> lanes;
+};
+
+// The engine's rays for the sampled vertices, in the layouts Embree takes.
 struct StoredRays {
   std::vector<RTCRay16> packets;
-  std::vector<std::array<int, 16>> valid;
+  std::vector<ValidMask<16>> valid;
   std::vector<std::size_t> first_packet;  // per vertex, and one past the end
   std::vector<RTCRay8> packets8;
-  std::vector<std::array<int, 8>> valid8;
+  std::vector<ValidMask<8>> valid8;
   std::vector<std::size_t> first_packet8;
   std::vector<RTCRay> single;
   std::vector<std::size_t> first_single;
@@ -110,10 +119,10 @@ struct StoredRays {
 // A vertex's rays as packets of N (RTCRay16 or RTCRay8), the tail lanes marked invalid.
 template <std::size_t N, typename Packet>
 void store_packets(const std::vector<AoRay>& rays, std::vector<Packet>& packets,
-                   std::vector<std::array<int, N>>& valid_masks) {
+                   std::vector<ValidMask<N>>& valid_masks) {
   for (std::size_t base = 0; base < rays.size(); base += N) {
     Packet& p = packets.emplace_back();
-    std::array<int, N>& valid = valid_masks.emplace_back();
+    std::array<int, N>& valid = valid_masks.emplace_back().lanes;
     std::memset(&p, 0, sizeof p);
     for (std::size_t l = 0; l < N; ++l) {
       valid[l] = base + l < rays.size() ? -1 : 0;
@@ -151,7 +160,7 @@ StoredRays store_rays(const BenchMesh& m, const RayScene& scene) {
   return s;
 }
 
-enum class RawKind { packet16, packet8, stream1M, single1 };
+enum class RawKind { packet16, packet8, stream16M, stream1M, single1 };
 
 // One pass over the stored rays, parallel over vertices like the engine; returns the hits.
 // The only work besides Embree's is restoring tfar, which a hit sets to -inf.
@@ -171,14 +180,28 @@ std::size_t trace_stored(RTCScene scene, StoredRays& s, RawKind kind,
               for (std::size_t p = s.first_packet8[v]; p != s.first_packet8[v + 1]; ++p) {
                 RTCRay8& ray = s.packets8[p];
                 for (int l = 0; l < 8; ++l) ray.tfar[l] = kInf;
-                rtcOccluded8(s.valid8[p].data(), scene, &context, &ray);
+                rtcOccluded8(s.valid8[p].lanes.data(), scene, &context, &ray);
                 for (int l = 0; l < 8; ++l) hits += ray.tfar[l] < 0.0f;
+              }
+            } else if (kind == RawKind::stream16M) {
+              // The vertex's packets as one SOA stream; Embree skips rays with tfar < tnear
+              // (the tail lanes) and sorts the rest by octant.
+              const std::size_t first = s.first_packet[v], n = s.first_packet[v + 1] - first;
+              for (std::size_t p = first; p != first + n; ++p) {
+                for (int l = 0; l < 16; ++l)
+                  s.packets[p].tfar[l] = s.valid[p].lanes[l] ? kInf : -kInf;
+              }
+              rtcOccludedNM(scene, &context, reinterpret_cast<RTCRayN*>(&s.packets[first]), 16,
+                            static_cast<unsigned>(n), sizeof(RTCRay16));
+              for (std::size_t p = first; p != first + n; ++p) {
+                for (int l = 0; l < 16; ++l)
+                  hits += s.valid[p].lanes[l] && s.packets[p].tfar[l] < 0.0f;
               }
             } else if (kind == RawKind::packet16) {
               for (std::size_t p = s.first_packet[v]; p != s.first_packet[v + 1]; ++p) {
                 RTCRay16& ray = s.packets[p];
                 for (int l = 0; l < 16; ++l) ray.tfar[l] = kInf;
-                rtcOccluded16(s.valid[p].data(), scene, &context, &ray);
+                rtcOccluded16(s.valid[p].lanes.data(), scene, &context, &ray);
                 for (int l = 0; l < 16; ++l) hits += ray.tfar[l] < 0.0f;
               }
             } else {
@@ -203,12 +226,20 @@ std::size_t trace_stored(RTCScene scene, StoredRays& s, RawKind kind,
 struct Summary {
   std::map<std::string, double> rays_per_s, rays_per_cpu_s;  // "mesh/kind"
   std::vector<std::string> order;
+  // Paired runs: per mesh, (pass, best rays/s, best rays/cpu-s) in the order run.
+  std::map<std::string, std::vector<std::tuple<std::string, double, double>>> paired;
+  void record_paired(const std::string& mesh, const std::string& pass, double per_s,
+                     double per_cpu_s) {
+    paired[mesh].emplace_back(pass, per_s, per_cpu_s);
+  }
   std::map<std::string, std::array<double, 4>> quality;  // strat64, random64, strat256, random256
   std::map<std::string, std::string> notes;
+  // Keeps the best of repeated runs (--benchmark_repetitions): on a shared machine the
+  // fastest run is the one least disturbed by other work.
   void record(const std::string& key, double per_s, double per_cpu_s) {
     if (!rays_per_s.count(key)) order.push_back(key);
-    rays_per_s[key] = per_s;
-    rays_per_cpu_s[key] = per_cpu_s;
+    rays_per_s[key] = std::max(rays_per_s[key], per_s);
+    rays_per_cpu_s[key] = std::max(rays_per_cpu_s[key], per_cpu_s);
   }
 };
 Summary summary;
@@ -279,26 +310,66 @@ void bm_raw(benchmark::State& state, BenchMesh* m, const RawCase& c) {
   report_rate(state, m->name + "/" + c.label, rays, clock);
 }
 
-void bm_engine(benchmark::State& state, BenchMesh* m, bool all_vertices) {
-  const auto& positions = all_vertices ? m->mesh.positions : m->sample_positions;
-  const auto& normals = all_vertices ? m->normals : m->sample_normals;
-  const AoOptions options = ao_options();
+std::vector<float> engine_pass(const BenchMesh& m, bool all_vertices, AoOptions::Tracing tracing) {
+  AoOptions options = ao_options();
+  options.tracing = tracing;
+  return ambient_occlusion(*m.scene, all_vertices ? m.mesh.positions : m.sample_positions,
+                           all_vertices ? m.normals : m.sample_normals, options, run_control());
+}
+
+void bm_engine(benchmark::State& state, BenchMesh* m, bool all_vertices,
+               AoOptions::Tracing tracing) {
+  const double rays_per_pass =
+      static_cast<double>(all_vertices ? m->mesh.vertex_count() : m->sample_positions.size()) *
+      config.rays;
   double rays = 0;
   Stopwatch clock;
   for (auto _ : state) {
-    clock.time([&] {
-      benchmark::DoNotOptimize(
-          ambient_occlusion(*m->scene, positions, normals, options, run_control()));
-    });
-    rays += static_cast<double>(positions.size()) * options.rays;
+    clock.time([&] { benchmark::DoNotOptimize(engine_pass(*m, all_vertices, tracing)); });
+    rays += rays_per_pass;
   }
-  const std::string key = m->name + (all_vertices ? "/engine, every vertex" : "/engine");
-  report_rate(state, key, rays, clock);
-  const std::string raw = m->name + "/raw rtcOccluded16";
-  if (summary.rays_per_s.count(raw)) {
-    state.counters["vs_raw16"] = rays / clock.wall / summary.rays_per_s[raw];
-    state.counters["vs_raw16_cpu"] = rays / clock.cpu / summary.rays_per_cpu_s[raw];
+  const char* how = tracing == AoOptions::Tracing::stream ? "" : ", rtcOccluded16 packets";
+  report_rate(state, m->name + (all_vertices ? "/engine, every vertex" : "/engine") + how, rays,
+              clock);
+}
+
+// Raw and engine passes over the same rays taken in turns, so that all of them share the
+// machine's conditions (other jobs, clock changes) alike: the fair ratio on a busy machine.
+void bm_paired(benchmark::State& state, BenchMesh* m) {
+  StoredRays stored = store_rays(*m, *m->scene);
+  const double rays = static_cast<double>(stored.count);
+  const auto incoherent = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  const std::vector<std::pair<std::string, std::function<void()>>> passes{
+      {"raw rtcOccluded16",
+       [&] { trace_stored(m->scene->handle(), stored, RawKind::packet16, incoherent, true); }},
+      {"raw rtcOccluded1M",
+       [&] { trace_stored(m->scene->handle(), stored, RawKind::stream1M, incoherent, true); }},
+      {"engine", [&] { engine_pass(*m, false, AoOptions::Tracing::stream); }},
+      {"engine, rtcOccluded16 packets",
+       [&] { engine_pass(*m, false, AoOptions::Tracing::packets); }},
+  };
+  std::vector<Stopwatch> total(passes.size());
+  std::vector<double> best_wall(passes.size(), 1e30), best_cpu(passes.size(), 1e30);
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < passes.size(); ++i) {
+      Stopwatch one;
+      one.time(passes[i].second);
+      best_wall[i] = std::min(best_wall[i], one.wall);
+      best_cpu[i] = std::min(best_cpu[i], one.cpu);
+      total[i].wall += one.wall;
+      total[i].cpu += one.cpu;
+    }
   }
+  for (std::size_t i = 0; i < passes.size(); ++i) {
+    summary.record_paired(m->name, passes[i].first, rays / best_wall[i], rays / best_cpu[i]);
+  }
+  // The limit is the faster raw entry point; the engine is held to it.
+  const double raw_wall = std::min(best_wall[0], best_wall[1]);
+  const double raw_cpu = std::min(best_cpu[0], best_cpu[1]);
+  state.counters["raw_Mrays_per_s"] = rays / raw_wall / 1e6;
+  state.counters["engine_Mrays_per_s"] = rays / best_wall[2] / 1e6;
+  state.counters["engine_vs_raw"] = raw_wall / best_wall[2];
+  state.counters["engine_vs_raw_cpu"] = raw_cpu / best_cpu[2];
 }
 
 void bm_quality(benchmark::State& state, BenchMesh* m) {
@@ -341,6 +412,8 @@ void register_mesh(BenchMesh* m, bool quality) {
   raw("BM_Raw_rtcOccluded16", variant("raw rtcOccluded16", same));
   raw("BM_Raw_rtcOccluded8",
       variant("raw rtcOccluded8", [](RawCase& c) { c.kind = RawKind::packet8; }));
+  raw("BM_Raw_rtcOccludedNM",
+      variant("raw rtcOccludedNM, N=16", [](RawCase& c) { c.kind = RawKind::stream16M; }));
   raw("BM_Raw_rtcOccluded1M",
       variant("raw rtcOccluded1M", [](RawCase& c) { c.kind = RawKind::stream1M; }));
   raw("BM_Raw_rtcOccluded1",
@@ -353,15 +426,24 @@ void register_mesh(BenchMesh* m, bool quality) {
   raw("BM_Raw_rtcOccluded16_medium_build",
       variant("raw rtcOccluded16, MEDIUM build",
               [](RawCase& c) { c.scene.quality = RaySceneOptions::Quality::medium; }));
-  raw("BM_Raw_rtcOccluded16_not_robust",
-      variant("raw rtcOccluded16, not ROBUST", [](RawCase& c) { c.scene.robust = false; }));
-  benchmark::RegisterBenchmark(("BM_Engine_AO" + tag).c_str(), bm_engine, m, false)
+  raw("BM_Raw_rtcOccluded16_robust",
+      variant("raw rtcOccluded16, ROBUST scene", [](RawCase& c) { c.scene.robust = true; }));
+  const auto stream = AoOptions::Tracing::stream, packets = AoOptions::Tracing::packets;
+  benchmark::RegisterBenchmark(("BM_Engine_AO" + tag).c_str(), bm_engine, m, false, stream)
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
-  benchmark::RegisterBenchmark(("BM_Engine_AO_every_vertex" + tag).c_str(), bm_engine, m, true)
+  benchmark::RegisterBenchmark(("BM_Engine_AO_packets" + tag).c_str(), bm_engine, m, false, packets)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("BM_Engine_AO_every_vertex" + tag).c_str(), bm_engine, m, true,
+                               stream)
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime()
       ->Iterations(1);
+  benchmark::RegisterBenchmark(("BM_Paired_raw_and_engine" + tag).c_str(), bm_paired, m)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(5);
   if (quality) {
     benchmark::RegisterBenchmark(("BM_AO_quality/" + m->name).c_str(), bm_quality, m)
         ->Unit(benchmark::kSecond)
@@ -392,6 +474,19 @@ void print_summary(const std::vector<std::unique_ptr<BenchMesh>>& meshes) {
       }
       std::printf("\n");
     }
+  }
+  for (const auto& [name, rows] : summary.paired) {
+    std::printf("\n%s, paired (passes over the same rays taken in turns, best of each):\n",
+                name.c_str());
+    const double raw = std::max(std::get<1>(rows[0]), std::get<1>(rows[1]));
+    const double raw_cpu = std::max(std::get<2>(rows[0]), std::get<2>(rows[1]));
+    std::printf("  %-36s %14s %14s %10s %10s\n", "", "M rays/s", "M rays/cpu-s", "% raw",
+                "% raw cpu");
+    for (const auto& [pass, per_s, per_cpu_s] : rows) {
+      std::printf("  %-36s %14.2f %14.2f %10.1f %10.1f\n", pass.c_str(), per_s / 1e6,
+                  per_cpu_s / 1e6, 100.0 * per_s / raw, 100.0 * per_cpu_s / raw_cpu);
+    }
+    std::printf("  (%% raw: against the faster raw entry point)\n");
   }
   for (const auto& [name, q] : summary.quality) {
     std::printf("\nAO quality on %s: RMS error against a 4096-ray reference\n", name.c_str());

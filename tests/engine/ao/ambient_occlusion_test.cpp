@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 #include <stop_token>
+#include <utility>
 #include <vector>
 
 #include "ao_test_support.h"
@@ -44,8 +45,22 @@ TEST(AmbientOcclusion, ConvexSphereIsOneAndInwardSphereIsZero) {
   // closed surface blocks every ray.
   const AoFixtureMesh outward(testing::make_icosphere(1.0, 3));
   for (const float a : outward.ao(ao_options(64))) ASSERT_EQ(a, 1.0f);
-  const AoFixtureMesh inward(testing::make_icosphere(1.0, 3, /*inward=*/true));
+  RaySceneOptions watertight;
+  watertight.robust = true;
+  const AoFixtureMesh inward(testing::make_icosphere(1.0, 3, /*inward=*/true), watertight);
   for (const float a : inward.ao(ao_options(64))) ASSERT_EQ(a, 0.0f);
+}
+
+TEST(AmbientOcclusion, DefaultSceneLeaksAlmostNoRays) {
+  // Without RTC_SCENE_FLAG_ROBUST a ray may slip through an edge; the default accepts about
+  // one in a million. Allow 1e-5 here: a leak rate ten times that is a regression.
+  TriangleMesh inside = testing::make_bumpy_sphere(1.0, 5, 0.05, 20.0);
+  for (auto& t : inside.triangles) std::swap(t[1], t[2]);
+  const AoFixtureMesh inward(std::move(inside));
+  const auto ao = inward.ao(ao_options(64));
+  double escaped = 0;
+  for (const float a : ao) escaped += a;  // each leaked ray adds 1/64 to its vertex
+  EXPECT_LT(escaped / ao.size(), 1e-5);
 }
 
 TEST(AmbientOcclusion, PitBottomSeesItsOpening) {
@@ -247,6 +262,22 @@ TEST(AmbientOcclusion, ListedRaysReproduceTheEstimate) {
       EXPECT_NEAR(std::min(lit, 1.0f), ao[v], 1e-5f) << "vertex " << v;
     }
   }
+}
+
+TEST(AmbientOcclusion, StreamsAndPacketsAgree) {
+  // The same rays through two Embree entry points; traversal kernels may differ on a ray that
+  // grazes an edge, so allow a ray's worth of difference and demand agreement on average.
+  const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 4, 0.12, 14.0));
+  AoOptions o = ao_options(128, 2);
+  AoOptions packets = o;
+  packets.tracing = AoOptions::Tracing::packets;
+  const auto a = bumpy.ao(o), b = bumpy.ao(packets);
+  double sum = 0;
+  for (std::size_t v = 0; v < a.size(); ++v) {
+    ASSERT_NEAR(a[v], b[v], 1.01 / o.rays) << v;
+    sum += a[v] - b[v];
+  }
+  EXPECT_LT(std::abs(sum) / a.size(), 1e-4);
 }
 
 TEST(AmbientOcclusion, IsolatedVertexIsLitAndBadInputsThrow) {

@@ -12,10 +12,10 @@
 namespace countershade::testing {
 
 struct AoFixtureMesh {
-  explicit AoFixtureMesh(TriangleMesh m)
+  explicit AoFixtureMesh(TriangleMesh m, const RaySceneOptions& scene_options = {})
       : mesh(std::move(m)),
         normals(area_weighted_normals(mesh)),
-        scene(shared_ray_device(), mesh.positions, mesh.triangles) {}
+        scene(shared_ray_device(), mesh.positions, mesh.triangles, scene_options) {}
 
   std::vector<float> ao(const AoOptions& options, const RunControl& control = {}) const {
     return ambient_occlusion(scene, mesh.positions, normals, options, control);
