@@ -10,6 +10,7 @@
 #include <numbers>
 #include <string>
 
+#include "engine/embree_ray.h"
 #include "engine/errors.h"
 #include "engine/hemisphere_sampling.h"
 #include "engine/thread_budget.h"
@@ -116,19 +117,8 @@ struct Bundle {
     for (int j = base; j < end; ++j) {
       Vec3f d;
       const float w = direction(j, d);
-      RTCRay& r = ray[n];
-      r.org_x = origin.x;
-      r.org_y = origin.y;
-      r.org_z = origin.z;
-      r.tnear = tnear;
-      r.dir_x = d.x;
-      r.dir_y = d.y;
-      r.dir_z = d.z;
-      r.time = 0.0f;
-      r.tfar = std::numeric_limits<float>::infinity();
-      r.mask = ~0u;
-      r.id = static_cast<unsigned>(j);
-      r.flags = 0;
+      ray[n] = make_occlusion_ray(origin, d, tnear, std::numeric_limits<float>::infinity(),
+                                  static_cast<unsigned>(j));
       weight[n] = w;
       n += w > 0.0f;
     }

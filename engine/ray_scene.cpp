@@ -16,6 +16,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "engine/embree_ray.h"
 #include "engine/errors.h"
 
 namespace countershade {
@@ -208,18 +209,7 @@ bool RayScene::occluded(const Vec3f& origin, const Vec3f& direction, float tnear
   if (!scene_) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRay ray{};
-  ray.org_x = origin.x;
-  ray.org_y = origin.y;
-  ray.org_z = origin.z;
-  ray.tnear = tnear;
-  ray.dir_x = direction.x;
-  ray.dir_y = direction.y;
-  ray.dir_z = direction.z;
-  ray.time = 0.0f;
-  ray.tfar = tfar;
-  ray.mask = ~0u;
-  ray.flags = 0;
+  RTCRay ray = make_occlusion_ray(origin, direction, tnear, tfar);
   rtcOccluded1(scene_, &context, &ray);
   // Embree marks a hit by setting tfar to -inf.
   return ray.tfar < 0.0f;

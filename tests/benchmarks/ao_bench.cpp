@@ -39,6 +39,7 @@
 
 #include "engine/ambient_occlusion.h"
 #include "engine/ao/ao_test_support.h"
+#include "engine/embree_ray.h"
 #include "engine/mesh_reader.h"
 #include "engine/ray_scene.h"
 #include "engine/thread_budget.h"
@@ -146,11 +147,7 @@ StoredRays store_rays(const BenchMesh& m, const RayScene& scene) {
     s.first_packet8.push_back(s.packets8.size());
     store_packets(rays, s.packets8, s.valid8);
     for (const AoRay& r : rays) {
-      RTCRay& one = s.single.emplace_back();
-      std::memset(&one, 0, sizeof one);
-      one.org_x = r.origin.x, one.org_y = r.origin.y, one.org_z = r.origin.z;
-      one.dir_x = r.direction.x, one.dir_y = r.direction.y, one.dir_z = r.direction.z;
-      one.tnear = r.tnear, one.tfar = kInf, one.mask = ~0u;
+      s.single.push_back(make_occlusion_ray(r.origin, r.direction, r.tnear, kInf));
     }
     s.count += rays.size();
   }
