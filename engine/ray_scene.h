@@ -18,7 +18,10 @@ namespace countershade {
 
 class RayDevice {
  public:
-  /// threads = 0: Embree's default (all hardware threads) for its builders.
+  /// threads > 0 goes into the device's config string ("threads=N"); 0 keeps Embree's
+  /// default (all hardware threads). Embree's TBB tasking turns an explicit count into a
+  /// process-wide TBB limit, so the shared device keeps the default and each run limits
+  /// itself with a task arena (RunControl::threads) instead.
   explicit RayDevice(int threads = 0);
   ~RayDevice();
   RayDevice(const RayDevice&) = delete;
