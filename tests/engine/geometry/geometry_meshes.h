@@ -4,8 +4,13 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
+#include <optional>
+#include <stop_token>
 
 #include "engine/mesh.h"
+#include "engine/mesh_reader.h"
+#include "engine/run_control.h"
 
 namespace countershade::testing {
 
@@ -94,6 +99,29 @@ inline TriangleMesh make_bumpy_torus(double big_r, double small_r, int nu, int n
       m.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
     }
   return m;
+}
+
+}  // namespace countershade::testing
+
+namespace countershade::testing {
+
+/// The shared Stanford bunny scan (input units: metres), or nothing when ../shared is absent.
+inline std::optional<TriangleMesh> load_bunny() {
+#ifdef COUNTERSHADE_SHARED_MESHES
+  const std::filesystem::path path =
+      std::filesystem::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
+  if (std::filesystem::exists(path)) return read_mesh(path).mesh;
+#endif
+  return std::nullopt;
+}
+
+/// A RunControl whose stop was already requested: the next checkpoint throws Cancelled.
+inline RunControl cancelled_control() {
+  std::stop_source stop;
+  stop.request_stop();
+  RunControl control;
+  control.stop = stop.get_token();
+  return control;
 }
 
 }  // namespace countershade::testing

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "engine/errors.h"
+#include "engine/prepare.h"
+#include "engine/print_size.h"
 #include "engine/scattering.h"
 #include "geometry_meshes.h"
 #include "support/test_meshes.h"
@@ -203,11 +205,35 @@ TEST(HeatDiffusion, ZeroRadiusBadInputProgressAndCancellation) {
   EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
 
-  std::stop_source stop;
-  stop.request_stop();
-  RunControl cancelled;
-  cancelled.stop = stop.get_token();
-  EXPECT_THROW(heat.blur(f, 0.5, cancelled), Cancelled);
+  EXPECT_THROW(heat.blur(f, 0.5, testing::cancelled_control()), Cancelled);
+}
+
+}  // namespace
+}  // namespace countershade
+
+namespace countershade {
+namespace {
+
+TEST(HeatDiffusion, InvariantsOnTheStanfordBunnyAtPrintSize) {
+  const std::optional<TriangleMesh> bunny = testing::load_bunny();
+  if (!bunny) GTEST_SKIP() << "../shared/meshes/stanford-bunny.obj not found; scan tests skipped";
+  PreparedMesh p = prepare_mesh(*bunny);
+  const Placement placement = place_for_print(p.mesh.positions, {});  // 100 mm tall
+  for (Vec3f& q : p.mesh.positions) q = placement.apply(q);
+  const HeatDiffusion heat(p.mesh, p.adjacency);
+
+  const std::vector<float> constant(p.mesh.vertex_count(), 0.8f);
+  for (const float v : heat.blur(constant, 0.5)) EXPECT_NEAR(v, 0.8f, 1e-6f);
+
+  std::vector<float> f(p.mesh.vertex_count());
+  for (std::size_t v = 0; v < f.size(); ++v) f[v] = (v * 2654435761u % 1000) / 999.0f;
+  const double before = weighted_sum(heat.vertex_areas(), f);
+  const std::vector<float> u = heat.blur(f, 0.5);
+  EXPECT_NEAR(weighted_sum(heat.vertex_areas(), u), before, 1e-6 * before);
+  const auto [lo, hi] = std::minmax_element(u.begin(), u.end());
+  EXPECT_GE(*lo, -1e-6f);
+  EXPECT_LE(*hi, 1 + 1e-6f);
+  EXPECT_LT(*hi - *lo, 0.9f) << "noise at the vertex spacing is mostly removed";
 }
 
 }  // namespace

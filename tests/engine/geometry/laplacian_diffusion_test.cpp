@@ -3,6 +3,7 @@
 
 #include "engine/errors.h"
 #include "engine/scattering.h"
+#include "geometry_meshes.h"
 #include "support/test_meshes.h"
 
 namespace countershade {
@@ -68,11 +69,7 @@ TEST(LaplacianDiffusion, ProgressCancellationAndErrors) {
   ASSERT_FALSE(fractions.empty());
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
 
-  std::stop_source stop;
-  stop.request_stop();
-  RunControl cancelled;
-  cancelled.stop = stop.get_token();
-  EXPECT_THROW(laplacian_diffusion(a, f, 5, cancelled), Cancelled);
+  EXPECT_THROW(laplacian_diffusion(a, f, 5, testing::cancelled_control()), Cancelled);
   EXPECT_THROW(laplacian_diffusion(a, std::vector<float>{1, 2}, 1), Error);
   EXPECT_THROW(laplacian_diffusion(a, f, -1), ParamError);
 }

@@ -1,5 +1,6 @@
 #include "engine/prepare.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -162,11 +163,8 @@ TEST(Prepare, ReportsProgressAndHonoursCancellation) {
   ASSERT_FALSE(fractions.empty());
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
 
-  std::stop_source stop;
-  stop.request_stop();
-  RunControl cancelled;
-  cancelled.stop = stop.get_token();
-  EXPECT_THROW(prepare_mesh(testing::make_icosphere(1.0, 2), cancelled), Cancelled);
+  EXPECT_THROW(prepare_mesh(testing::make_icosphere(1.0, 2), testing::cancelled_control()),
+               Cancelled);
 }
 
 TEST(VertexNormals, SphereNormalsPointOutwardForBothWeightings) {
@@ -193,6 +191,32 @@ TEST(VertexNormals, AngleAndAreaWeightingDifferAsDefined) {
   EXPECT_NEAR(angle.z, s, 1e-6f);
   // Areas 8 and 0.5: normal along (0.5, 0, 8).
   EXPECT_NEAR(area.z / area.x, 16.0f, 1e-4f);
+}
+
+}  // namespace
+}  // namespace countershade
+
+namespace countershade {
+namespace {
+
+TEST(Prepare, StanfordBunnyScan) {
+  const std::optional<TriangleMesh> bunny = testing::load_bunny();
+  if (!bunny) GTEST_SKIP() << "../shared/meshes/stanford-bunny.obj not found; scan tests skipped";
+  const PreparedMesh p = prepare_mesh(*bunny);
+  // The scan carries 1113 vertices no face uses; its faces are all valid, one piece with
+  // five holes (223 boundary edges), and an oriented manifold.
+  EXPECT_EQ(p.report.input_vertices, 35947u);
+  EXPECT_EQ(p.report.input_triangles, 69451u);
+  EXPECT_EQ(p.report.unreferenced_vertices_removed, 1113u);
+  EXPECT_EQ(p.report.degenerate_faces_removed + p.report.duplicate_faces_removed, 0u);
+  EXPECT_EQ(p.report.boundary_edges, 223u);
+  EXPECT_EQ(p.report.non_manifold_edges + p.report.non_manifold_faces, 0u);
+  EXPECT_EQ(p.report.connected_components, 1u);
+  ASSERT_EQ(p.source_vertex.size(), p.mesh.vertex_count());
+  EXPECT_TRUE(std::is_sorted(p.source_vertex.begin(), p.source_vertex.end()));
+  for (std::size_t v = 0; v < p.mesh.vertex_count(); v += 97)
+    EXPECT_EQ(p.mesh.positions[v], bunny->positions[p.source_vertex[v]]);
+  for (const Vec3f& n : p.normals) EXPECT_NEAR(norm(n), 1.0f, 1e-5f);
 }
 
 }  // namespace
