@@ -410,14 +410,16 @@ void Spooler::start() {
   }
 }
 
-void Spooler::stop() {
+void Spooler::stop(StopMode mode) {
   {
     std::lock_guard lock(impl_->mutex);
-    if (!impl_->started) {
-      impl_->stopping = true;
-      return;
-    }
     impl_->stopping = true;
+    if (!impl_->started) return;
+    if (mode == StopMode::abort) {
+      for (auto& w : impl_->workers) {
+        if (w->current) w->current_stop.request_stop();
+      }
+    }
   }
   impl_->changed.notify_all();
   for (auto& w : impl_->workers) {

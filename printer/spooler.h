@@ -17,8 +17,9 @@
 //   are sent again, with delivered_before telling the backend what the earlier attempt did; the
 //   hot folder's names make that resend replace rather than double. start() takes an exclusive
 //   lock beside the database, so two processes never run workers on the same spool.
-// - stop() refuses new submissions, lets each running send finish (backends bound their own time),
-//   and joins the workers. The destructor stops. No exception escapes a worker: whatever a backend
+// - stop() refuses new submissions, lets each running send finish (backends bound their own time)
+//   or, with StopMode::abort, stops them at a safe point and keeps their entries pending, and
+//   joins the workers. The destructor stops. No exception escapes a worker: whatever a backend
 //   throws becomes a failed attempt with its message.
 // - Queue time (created -> first send) and run time (first send -> finished) are kept apart.
 //
@@ -124,8 +125,13 @@ class Spooler {
   /// Recovers interrupted entries and starts the workers. Throws SpoolRefused if another process
   /// runs a spooler on the same database.
   void start();
-  /// Stops accepting, waits for running sends, joins the workers. Idempotent.
-  void stop();
+  enum class StopMode {
+    wait,   // running sends finish (their backends bound the time they take)
+    abort,  // running sends are told to stop at their next safe point; their entries go back
+            // to pending and are sent again after the next start()
+  };
+  /// Stops accepting, ends or waits for running sends, joins the workers. Idempotent.
+  void stop(StopMode mode = StopMode::wait);
 
   /// The ticket is the job ticket the backend delivers (hot folder: "<job>.<entry>.json"); see
   /// make_ticket(). The print file must stay in place until the entry is final.

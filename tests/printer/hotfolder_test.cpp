@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/mount.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -129,6 +131,18 @@ class HotFolderTest : public countershade::testing::TempDirTest {
   std::vector<cp::PrinterConfig> printer(const std::string& query = "") {
     return {cp::parse_printer_argument("lab=hotfolder:" + folder_.string() + query)};
   }
+  cp::HotFolderBackend backend() {
+    return cp::HotFolderBackend(std::get<cp::HotFolderUri>(printer()[0].device));
+  }
+  // A request as the spooler would make it, for calling the backend directly.
+  cp::SendRequest request(const std::string& job_id, const std::string& contents,
+                          std::int64_t entry_id = 1) {
+    cp::SendRequest r;
+    r.entry_id = entry_id;
+    r.job_id = job_id;
+    r.print_file = write_file(job_id + "-source.wrl", contents);
+    return r;
+  }
   cp::SpoolEntry finish(cp::Spooler& spooler, std::int64_t id, std::chrono::seconds limit = 10s) {
     return spooler.wait(id, std::chrono::steady_clock::now() + limit).value_or(cp::SpoolEntry{});
   }
@@ -239,33 +253,27 @@ TEST_F(HotFolderTest, CancelWhileWaitingWithdrawsTheFile) {
 }
 
 TEST_F(HotFolderTest, ResendReplacesInsteadOfDoubling) {
-  cp::HotFolderBackend backend(std::get<cp::HotFolderUri>(printer()[0].device));
-  cp::SendRequest request;
-  request.entry_id = 7;
-  request.job_id = "job-7";
-  request.print_file = write_file("p.wrl", "first");
-  EXPECT_EQ(backend.send(request, {}).status, cp::SendStatus::ok);
-  request.attempt = 2;
-  request.print_file = write_file("p.wrl", "second");
-  EXPECT_EQ(backend.send(request, {}).status, cp::SendStatus::ok);
+  auto hot = backend();
+  auto first = request("job-7", "first", 7);
+  EXPECT_EQ(hot.send(first, {}).status, cp::SendStatus::ok);
+  auto second = request("job-7", "second", 7);
+  second.attempt = 2;
+  EXPECT_EQ(hot.send(second, {}).status, cp::SendStatus::ok);
   EXPECT_EQ(visible_files(folder_), (std::vector<std::string>{"job-7.7.json", "job-7.7.wrl"}));
   EXPECT_EQ(read_all(folder_ / "job-7.7.wrl"), "second");
   // Once the consumer has it in processed/, a resend does not deliver it again.
   fs::create_directories(folder_ / "processed");
   fs::rename(folder_ / "job-7.7.wrl", folder_ / "processed" / "job-7.7.wrl");
   fs::remove(folder_ / "job-7.7.json");
-  request.attempt = 3;
-  EXPECT_EQ(backend.send(request, {}).status, cp::SendStatus::ok);
+  second.attempt = 3;
+  EXPECT_EQ(hot.send(second, {}).status, cp::SendStatus::ok);
   EXPECT_TRUE(visible_files(folder_).empty());
 }
 
 TEST_F(HotFolderTest, UnreadablePrintFileFails) {
-  cp::HotFolderBackend backend(std::get<cp::HotFolderUri>(printer()[0].device));
-  cp::SendRequest request;
-  request.entry_id = 1;
-  request.job_id = "j";
-  request.print_file = dir_ / "missing.wrl";
-  const auto outcome = backend.send(request, {});
+  auto missing = request("j", "");
+  missing.print_file = dir_ / "missing.wrl";
+  const auto outcome = backend().send(missing, {});
   EXPECT_EQ(outcome.status, cp::SendStatus::failed);
   EXPECT_TRUE(visible_files(folder_).empty());
 }
@@ -273,16 +281,26 @@ TEST_F(HotFolderTest, UnreadablePrintFileFails) {
 TEST_F(HotFolderTest, PermissionDeniedFailsWithTheOsError) {
   if (::geteuid() == 0) GTEST_SKIP() << "root bypasses directory permissions";
   fs::permissions(folder_, fs::perms::owner_read | fs::perms::owner_exec);
-  cp::HotFolderBackend backend(std::get<cp::HotFolderUri>(printer()[0].device));
-  cp::SendRequest request;
-  request.entry_id = 1;
-  request.job_id = "j";
-  request.print_file = write_file("p.wrl", "x");
-  const auto outcome = backend.send(request, {});
+  const auto outcome = backend().send(request("j", "x"), {});
   fs::permissions(folder_, fs::perms::owner_all);
   EXPECT_EQ(outcome.status, cp::SendStatus::failed);
   EXPECT_NE(outcome.message.find("Permission denied"), std::string::npos) << outcome.message;
   EXPECT_TRUE(visible_files(folder_).empty());
+}
+
+// Disk full: a hot folder on a 256 KiB tmpfs (where the test may mount one) and a 1 MB print.
+TEST_F(HotFolderTest, DiskFullFailsWithTheOsErrorAndLeavesNothing) {
+  if (::mount("tmpfs", folder_.c_str(), "tmpfs", 0, "size=256k") != 0) {
+    GTEST_SKIP() << "cannot mount a small tmpfs here: " << std::strerror(errno);
+  }
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { ::umount2(at.c_str(), MNT_DETACH); }
+  } unmount{folder_};
+  const auto outcome = backend().send(request("big", std::string(1'000'000, 'b')), {});
+  EXPECT_EQ(outcome.status, cp::SendStatus::failed);
+  EXPECT_NE(outcome.message.find("No space left on device"), std::string::npos) << outcome.message;
+  EXPECT_TRUE(fs::is_empty(folder_)) << "no visible or hidden leftovers";
 }
 
 // A writer killed -9 between writing and renaming leaves no visible file, and the restarted

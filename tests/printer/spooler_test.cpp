@@ -233,6 +233,25 @@ TEST_F(SpoolerTest, CancelSendingEntryStopsTheBackend) {
   EXPECT_EQ(done.attempts, 1);
 }
 
+TEST_F(SpoolerTest, AbortingStopKeepsTheRunningEntryForTheNextStart) {
+  script_.hold = true;
+  std::int64_t id = 0;
+  {
+    auto spooler = make();
+    spooler->start();
+    id = spooler->submit("job-1", "lab", write_file("a.wrl", "x")).id;
+    ASSERT_TRUE(script_.wait_in_send(5s));
+    spooler->stop(cp::Spooler::StopMode::abort);  // returns although the backend was holding
+    EXPECT_EQ(spooler->get(id)->state, cp::SpoolState::pending);
+  }
+  script_.release();
+  auto spooler = make();
+  spooler->start();
+  const auto done = finish(*spooler, id);
+  EXPECT_EQ(done.state, cp::SpoolState::completed);
+  EXPECT_EQ(done.attempts, 2);
+}
+
 TEST_F(SpoolerTest, SpoolSurvivesARestart) {
   std::int64_t id = 0;
   {

@@ -2,28 +2,18 @@
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <string>
+
+#include "test_dirs.h"
 
 namespace cs = countershade::sqlite;
 namespace fs = std::filesystem;
 
 namespace {
 
-class SqliteDatabaseTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("cs-sqlite-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+using SqliteDatabaseTest = countershade::testing::TempDirTest;
 
 TEST_F(SqliteDatabaseTest, OpensInWalModeWithFullSync) {
   cs::Database db(dir_ / "a.db");
