@@ -64,6 +64,19 @@ TEST(PngWriter, EmptyImageIsAnIoError) {
   EXPECT_THROW(encode_png(Image(0, 10)), IoError);
 }
 
+TEST(PngWriter, ALibpngErrorBecomesAnIoErrorAndTheNextEncodeWorks) {
+  // libpng refuses rows wider than its user limit (1e6 pixels) in png_set_IHDR: the error
+  // leaves libpng through its longjmp and surfaces here as an exception with its message.
+  try {
+    encode_png(Image(1'000'001, 1));
+    FAIL() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("libpng"), std::string::npos) << e.what();
+  }
+  const Image image = pattern(8, 8);
+  EXPECT_TRUE(*testing::decode_png(encode_png(image)) == image);
+}
+
 TEST(PngWriter, FileHoldsTheEncodedBytesAndNoTemporaryIsLeft) {
   const fs::path dir = scratch_dir("file");
   const Image image = pattern(40, 30);
