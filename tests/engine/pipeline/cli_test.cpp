@@ -138,7 +138,9 @@ TEST_F(CliTest, MalformedInputExitsThreeNamingTheFile) {
 }
 
 TEST_F(CliTest, TooLargeExitsFourNamingTheAxis) {
-  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 2));
+  TriangleMesh spindle = testing::make_icosphere(1.0, 2);
+  for (auto& v : spindle.positions) v.z *= 5.0f;
+  const auto mesh = write_obj("spindle.obj", spindle);
   const Outcome o =
       run({"enhance", mesh, "-o", (dir_ / "o.wrl").string(), "--height-mm", "300", "--rays", "16"});
   EXPECT_EQ(o.exit_code, 4) << o.err;

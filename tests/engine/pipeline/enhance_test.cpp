@@ -117,7 +117,9 @@ TEST(Enhance, ProgressVisitsStagesInOrderAndFinishes) {
   ASSERT_FALSE(seen.empty());
   for (std::size_t i = 1; i < seen.size(); ++i) {
     EXPECT_LE(static_cast<int>(seen[i - 1].first), static_cast<int>(seen[i].first));
-    if (seen[i - 1].first == seen[i].first) EXPECT_LE(seen[i - 1].second, seen[i].second);
+    if (seen[i - 1].first == seen[i].first) {
+      EXPECT_LE(seen[i - 1].second, seen[i].second);
+    }
   }
   bool ao_done = false;
   for (const auto& [s, f] : seen) ao_done |= (s == Stage::ambient_occlusion && f == 1.0);
@@ -141,8 +143,11 @@ TEST(Enhance, ScanColoursNeedAColouredScan) {
 TEST(Enhance, TooTallFailsNamingZ) {
   Params p = quick_params();
   p.height_mm = 250;
+  // A spindle five times taller than wide: at 250 mm only Z exceeds the volume.
+  TriangleMesh spindle = testing::make_icosphere(1.0, 2);
+  for (auto& v : spindle.positions) v.z *= 5.0f;
   try {
-    enhance(testing::make_icosphere(1.0, 2), p);
+    enhance(spindle, p);
     FAIL() << "accepted a 250 mm part";
   } catch (const DoesNotFitError& e) {
     EXPECT_EQ(e.axis(), 'Z');
