@@ -114,7 +114,9 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   });
   control.checkpoint();
 
+  const auto scene_start = Clock::now();
   const RayScene scene(shared_ray_device(), prepared.mesh.positions, prepared.mesh.triangles);
+  timer.add("ray_scene", std::chrono::duration<double>(Clock::now() - scene_start).count());
   const auto ao_start = Clock::now();
   result.ao = timer.run(Stage::ambient_occlusion, [&] {
     return ambient_occlusion(scene, prepared.mesh.positions, prepared.normals, params.ao_options(),
