@@ -336,8 +336,8 @@ struct Spooler::Impl {
     }
     lock.lock();
 
+    record(w, id, outcome);  // if the database fails here, run() puts the entry back
     w.current.reset();
-    record(w, id, outcome);
     announce(id);
   }
 

@@ -24,17 +24,27 @@ namespace {
 namespace fs = std::filesystem;
 using printer::PrinterConfig;
 
+// A config file that cannot be used is bad input (exit 3), whatever the reason.
+class BadConfig : public Error {
+ public:
+  using Error::Error;
+};
+
 struct PrinterFlags {
   std::vector<PrinterConfig> printers;
   std::vector<std::string> names;  // --printer NAME without a URI: the one to print to
 };
 
-// --config FILE and any number of --printer NAME=URI (command line wins by name). A config file
-// that cannot be read or parsed is bad input (exit 3), reported by the caller.
+// --config FILE and any number of --printer NAME=URI (command line wins by name).
 PrinterFlags printer_flags(Arguments& a) {
   PrinterFlags flags;
-  if (const auto config = a.value("--config"))
-    flags.printers = printer::load_printers_file(*config);
+  if (const auto config = a.value("--config")) {
+    try {
+      flags.printers = printer::load_printers_file(*config);
+    } catch (const Error& e) {
+      throw BadConfig(*config + ": " + e.what());
+    }
+  }
   std::vector<PrinterConfig> given;
   while (const auto p = a.value("--printer")) {
     if (p->find('=') == std::string::npos) {
@@ -89,7 +99,7 @@ int run_printers(Args args) {
   PrinterFlags flags;
   try {
     flags = printer_flags(a);
-  } catch (const IoError& e) {
+  } catch (const BadConfig& e) {
     std::fprintf(stderr, "countershade printers: %s\n", e.what());
     return 3;
   }
@@ -155,7 +165,7 @@ int run_print(Args args) {
   PrinterFlags flags;
   try {
     flags = printer_flags(a);
-  } catch (const IoError& e) {
+  } catch (const BadConfig& e) {
     std::fprintf(stderr, "countershade print: %s\n", e.what());
     return 3;
   }

@@ -31,3 +31,13 @@ if(UMOCKDEV_WRAPPER AND UMOCKDEV_FOUND)
 else()
   message(STATUS "printer: umockdev not found, USB backend tests are not built")
 endif()
+
+# The CLI's printers/print subcommands as processes.
+if(TARGET countershade)
+  add_executable(printer_cli_tests print_cli_test.cpp test_dirs.cpp)
+  target_compile_options(printer_cli_tests PRIVATE ${COUNTERSHADE_WARNINGS})
+  target_link_libraries(printer_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_compile_definitions(printer_cli_tests PRIVATE COUNTERSHADE_CLI="$<TARGET_FILE:countershade>")
+  add_dependencies(printer_cli_tests countershade)
+  gtest_discover_tests(printer_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS printer)
+endif()
