@@ -58,8 +58,10 @@ class FlushDenormals {
 /// (tests/benchmarks/ao_bench.cpp); the alternatives exist for that comparison.
 struct RaySceneOptions {
   enum class Quality { medium, high };
-  /// high: SAH with spatial splits, slower to build, faster to trace.
-  Quality quality = Quality::high;
+  /// high: SAH with spatial splits. On AO rays it traced no faster than medium (within 2 %
+  /// on the bunny and a 1M-vertex sphere) and took 3.4x the build time (3.0 against 0.9 CPU
+  /// seconds for 2M triangles), so medium is the default.
+  Quality quality = Quality::medium;
   /// Watertight edges (RTC_SCENE_FLAG_ROBUST): no occlusion ray slips between two faces.
   /// Off by default: it costs about a fifth of the ray throughput, and without it about one
   /// AO ray in a million leaks through a closed surface (19 of 21M on a bumpy sphere seen

@@ -278,29 +278,19 @@ void report_rate(benchmark::State& state, const std::string& key, double rays,
 struct RawCase {
   std::string label;
   RawKind kind = RawKind::packet16;
-  RaySceneOptions scene;
   RTCIntersectContextFlags flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   bool flush_denormals = true;  // as the engine does
 };
 
 void bm_raw(benchmark::State& state, BenchMesh* m, const RawCase& c) {
-  // A scene built with the settings under test (the default one is reused).
-  std::unique_ptr<RayScene> own;
-  const RayScene* scene = m->scene.get();
-  if (c.scene.quality != RaySceneOptions{}.quality || c.scene.robust != RaySceneOptions{}.robust) {
-    const auto start = std::chrono::steady_clock::now();
-    own = std::make_unique<RayScene>(shared_ray_device(), m->mesh.positions, m->mesh.triangles,
-                                     c.scene);
-    state.counters["build_s"] = seconds_since(start);
-    scene = own.get();
-  }
-  StoredRays stored = store_rays(*m, *scene);
+  StoredRays stored = store_rays(*m, *m->scene);
   double rays = 0;
   Stopwatch clock;
   std::size_t hits = 0;
   for (auto _ : state) {
-    clock.time(
-        [&] { hits = trace_stored(scene->handle(), stored, c.kind, c.flags, c.flush_denormals); });
+    clock.time([&] {
+      hits = trace_stored(m->scene->handle(), stored, c.kind, c.flags, c.flush_denormals);
+    });
     rays += static_cast<double>(stored.count);
   }
   state.counters["occluded_share"] = static_cast<double>(hits) / static_cast<double>(stored.count);
@@ -331,21 +321,46 @@ void bm_engine(benchmark::State& state, BenchMesh* m, bool all_vertices,
 }
 
 // Raw and engine passes over the same rays taken in turns, so that all of them share the
-// machine's conditions (other jobs, clock changes) alike: the fair ratio on a busy machine.
+// machine's conditions (other jobs, clock changes) alike: the fair comparison on a busy
+// machine, for the entry points, the scene's build settings and the engine.
 void bm_paired(benchmark::State& state, BenchMesh* m) {
   StoredRays stored = store_rays(*m, *m->scene);
   const double rays = static_cast<double>(stored.count);
+  // Each setting's build, timed in turns too (best CPU time of two).
+  const auto build = [&](RaySceneOptions::Quality quality, bool robust, const char* counter) {
+    RaySceneOptions o;
+    o.quality = quality;
+    o.robust = robust;
+    std::unique_ptr<RayScene> scene;
+    double best = 1e30;
+    for (int i = 0; i < 2; ++i) {
+      const double start = process_cpu_seconds();
+      scene =
+          std::make_unique<RayScene>(shared_ray_device(), m->mesh.positions, m->mesh.triangles, o);
+      best = std::min(best, process_cpu_seconds() - start);
+    }
+    state.counters[counter] = best;
+    return scene;
+  };
+  const auto medium = build(RaySceneOptions::Quality::medium, false, "build_cpu_s_medium");
+  const auto high = build(RaySceneOptions::Quality::high, false, "build_cpu_s_high");
+  const auto robust = build(RaySceneOptions::Quality::medium, true, "build_cpu_s_robust");
   const auto incoherent = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  const auto raw = [&](const RayScene& scene, RawKind kind, bool flush) {
+    return [&, kind, flush] { trace_stored(scene.handle(), stored, kind, incoherent, flush); };
+  };
+  // The first two trace the engine's own (default) scene.
   const std::vector<std::pair<std::string, std::function<void()>>> passes{
-      {"raw rtcOccluded16",
-       [&] { trace_stored(m->scene->handle(), stored, RawKind::packet16, incoherent, true); }},
-      {"raw rtcOccluded1M",
-       [&] { trace_stored(m->scene->handle(), stored, RawKind::stream1M, incoherent, true); }},
+      {"raw rtcOccluded16", raw(*m->scene, RawKind::packet16, true)},
+      {"raw rtcOccluded1M", raw(*m->scene, RawKind::stream1M, true)},
       {"engine", [&] { engine_pass(*m, false, AoOptions::Tracing::stream); }},
       {"engine, rtcOccluded16 packets",
        [&] { engine_pass(*m, false, AoOptions::Tracing::packets); }},
+      {"raw rtcOccluded1M, no FTZ/DAZ", raw(*m->scene, RawKind::stream1M, false)},
+      {"raw rtcOccluded1M, MEDIUM (rebuilt)", raw(*medium, RawKind::stream1M, true)},
+      {"raw rtcOccluded1M, HIGH build", raw(*high, RawKind::stream1M, true)},
+      {"raw rtcOccluded1M, ROBUST scene", raw(*robust, RawKind::stream1M, true)},
   };
-  std::vector<Stopwatch> total(passes.size());
   std::vector<double> best_wall(passes.size(), 1e30), best_cpu(passes.size(), 1e30);
   for (auto _ : state) {
     for (std::size_t i = 0; i < passes.size(); ++i) {
@@ -353,14 +368,12 @@ void bm_paired(benchmark::State& state, BenchMesh* m) {
       one.time(passes[i].second);
       best_wall[i] = std::min(best_wall[i], one.wall);
       best_cpu[i] = std::min(best_cpu[i], one.cpu);
-      total[i].wall += one.wall;
-      total[i].cpu += one.cpu;
     }
   }
   for (std::size_t i = 0; i < passes.size(); ++i) {
     summary.record_paired(m->name, passes[i].first, rays / best_wall[i], rays / best_cpu[i]);
   }
-  // The limit is the faster raw entry point; the engine is held to it.
+  // The limit is the faster raw entry point on the engine's scene; the engine is held to it.
   const double raw_wall = std::min(best_wall[0], best_wall[1]);
   const double raw_cpu = std::min(best_cpu[0], best_cpu[1]);
   state.counters["raw_Mrays_per_s"] = rays / raw_wall / 1e6;
@@ -418,13 +431,6 @@ void register_mesh(BenchMesh* m, bool quality) {
   raw("BM_Raw_rtcOccluded16_coherent", variant("raw rtcOccluded16, coherent flag", [](RawCase& c) {
         c.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
       }));
-  raw("BM_Raw_rtcOccluded16_denormals",
-      variant("raw rtcOccluded16, no FTZ/DAZ", [](RawCase& c) { c.flush_denormals = false; }));
-  raw("BM_Raw_rtcOccluded16_medium_build",
-      variant("raw rtcOccluded16, MEDIUM build",
-              [](RawCase& c) { c.scene.quality = RaySceneOptions::Quality::medium; }));
-  raw("BM_Raw_rtcOccluded16_robust",
-      variant("raw rtcOccluded16, ROBUST scene", [](RawCase& c) { c.scene.robust = true; }));
   const auto stream = AoOptions::Tracing::stream, packets = AoOptions::Tracing::packets;
   benchmark::RegisterBenchmark(("BM_Engine_AO" + tag).c_str(), bm_engine, m, false, stream)
       ->Unit(benchmark::kMillisecond)
