@@ -58,6 +58,11 @@ class BinaryCursor {
     return p;
   }
 
+  /// The unread bytes' start, and advancing over n of them, for callers that checked
+  /// remaining() for a whole record at once.
+  const std::byte* here() const { return bytes_.data() + pos_; }
+  void advance(std::size_t n) { pos_ += n; }
+
   template <typename T>
   T read(std::endian order, std::string_view what) {
     return load<T>(take(sizeof(T), what), order);

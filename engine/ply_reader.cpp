@@ -6,7 +6,9 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "engine/binary_cursor.h"
@@ -331,6 +333,38 @@ PlyHeader parse_header(const ParseInput& input, bool keep_fields) {
   return header;
 }
 
+double load_real(const std::byte* p, PlyType type, std::endian order) {
+  switch (type) {
+    case PlyType::int8:
+      return load<std::int8_t>(p, order);
+    case PlyType::uint8:
+      return load<std::uint8_t>(p, order);
+    case PlyType::int16:
+      return load<std::int16_t>(p, order);
+    case PlyType::uint16:
+      return load<std::uint16_t>(p, order);
+    case PlyType::int32:
+      return load<std::int32_t>(p, order);
+    case PlyType::uint32:
+      return load<std::uint32_t>(p, order);
+    case PlyType::float32:
+      return load<float>(p, order);
+    case PlyType::float64:
+      return load<double>(p, order);
+  }
+  return 0.0;
+}
+
+/// "'vertex' 12: ", the prefix of a message about one element.
+std::string element_context(const PlyElement* element, std::uint64_t index) {
+  return element ? "'" + element->name + "' " + std::to_string(index) + ": " : std::string();
+}
+
+std::string list_past_end(const PlyProperty& property, std::int64_t count) {
+  return "list of " + std::to_string(count) + " items of property '" + property.name +
+         "' runs past the end of the file (truncated)";
+}
+
 /// Values of a binary body. fail() points at the start of the value read last.
 class BinarySource {
  public:
@@ -338,6 +372,10 @@ class BinarySource {
       : cursor_(input.bytes, input.name, offset), order_(order) {}
 
   std::size_t offset() const { return cursor_.offset(); }
+  std::size_t remaining() const { return cursor_.remaining(); }
+  const std::byte* here() const { return cursor_.here(); }
+  std::endian order() const { return order_; }
+  void advance(std::size_t bytes) { cursor_.advance(bytes); }
   void set_context(const PlyElement& element, std::uint64_t index) {
     element_ = &element;
     index_ = index;
@@ -345,33 +383,18 @@ class BinarySource {
 
   double real(PlyType type) {
     value_start_ = cursor_.offset();
-    require(type_size(type));
-    switch (type) {
-      case PlyType::int8:
-        return get<std::int8_t>();
-      case PlyType::uint8:
-        return get<std::uint8_t>();
-      case PlyType::int16:
-        return get<std::int16_t>();
-      case PlyType::uint16:
-        return get<std::uint16_t>();
-      case PlyType::int32:
-        return get<std::int32_t>();
-      case PlyType::uint32:
-        return get<std::uint32_t>();
-      case PlyType::float32:
-        return get<float>();
-      case PlyType::float64:
-        return get<double>();
-    }
-    return 0.0;
+    const std::size_t size = type_size(type);
+    require(size);
+    const std::byte* p = cursor_.here();
+    cursor_.advance(size);
+    return load_real(p, type, order_);
   }
   /// Index and count types are integers (checked in the header); a double holds any of them.
   std::int64_t integer(PlyType type) { return static_cast<std::int64_t>(real(type)); }
   void skip(PlyType type) {
     value_start_ = cursor_.offset();
     require(type_size(type));
-    cursor_.take(type_size(type), "");
+    cursor_.advance(type_size(type));
   }
   /// Reads a list's count and checks that its items fit in the rest of the file.
   std::uint64_t list_count(const PlyProperty& property) {
@@ -379,8 +402,7 @@ class BinarySource {
     if (count < 0) fail("negative list length " + std::to_string(count));
     const std::size_t item = type_size(property.type);
     if (static_cast<std::uint64_t>(count) > cursor_.remaining() / item) {
-      fail("list of " + std::to_string(count) + " items of property '" + property.name +
-           "' runs past the end of the file (truncated)");
+      fail(list_past_end(property, count));
     }
     return static_cast<std::uint64_t>(count);
   }
@@ -393,16 +415,10 @@ class BinarySource {
   }
 
  private:
-  template <typename T>
-  double get() {
-    return static_cast<double>(cursor_.read<T>(order_, ""));
-  }
   void require(std::size_t bytes) {
     if (cursor_.remaining() < bytes) fail("file ends in the middle of the data (truncated)");
   }
-  std::string where() const {
-    return element_ ? "'" + element_->name + "' " + std::to_string(index_) + ": " : std::string();
-  }
+  std::string where() const { return element_context(element_, index_); }
 
   BinaryCursor cursor_;
   std::endian order_;
@@ -410,6 +426,64 @@ class BinarySource {
   const PlyElement* element_ = nullptr;
   std::uint64_t index_ = 0;
 };
+
+/// Values of an element whose properties all have fixed sizes, read straight out of its
+/// records: one bounds check for the whole element instead of one per value.
+class FixedRecordSource {
+ public:
+  FixedRecordSource(const ParseInput& input, BinarySource& body, const PlyElement& element,
+                    std::size_t stride)
+      : name_(input.name),
+        base_(body.here()),
+        base_offset_(body.offset()),
+        stride_(stride),
+        order_(body.order()) {
+    if (element.count > body.remaining() / stride) body.fail("truncated element data");
+  }
+
+  std::size_t offset() const { return base_offset_ + index_ * stride_ + pos_; }
+  void set_context(const PlyElement& element, std::uint64_t index) {
+    element_ = &element;
+    index_ = static_cast<std::size_t>(index);
+    pos_ = 0;
+  }
+  double real(PlyType type) {
+    value_start_ = pos_;
+    const std::byte* p = base_ + index_ * stride_ + pos_;
+    pos_ += type_size(type);
+    return load_real(p, type, order_);
+  }
+  void skip(PlyType type) { pos_ += type_size(type); }
+  std::uint64_t list_count(const PlyProperty&) { throw std::logic_error("list in fixed record"); }
+  void skip_items(const PlyProperty&, std::uint64_t) {}
+
+  [[noreturn]] void fail(const std::string& message) const {
+    throw MeshFormatError(
+        {std::string(name_), std::nullopt, base_offset_ + index_ * stride_ + value_start_},
+        element_context(element_, index_) + message);
+  }
+
+ private:
+  std::string_view name_;
+  const std::byte* base_;
+  std::size_t base_offset_;
+  std::size_t stride_;
+  std::endian order_;
+  std::size_t index_ = 0;
+  std::size_t pos_ = 0;
+  std::size_t value_start_ = 0;
+  const PlyElement* element_ = nullptr;
+};
+
+/// The record size of an element without lists, or 0 when it has lists.
+std::size_t fixed_record_bytes(const PlyElement& element) {
+  std::size_t bytes = 0;
+  for (const PlyProperty& property : element.properties) {
+    if (property.is_list) return 0;
+    bytes += type_size(property.type);
+  }
+  return bytes;
+}
 
 /// Values of an ascii body, blank-separated across lines. fail() points at the current line.
 class AsciiSource {
@@ -439,10 +513,7 @@ class AsciiSource {
     if (count < 0) fail("negative list length " + std::to_string(count));
     // Each item needs at least a digit and a separator.
     const std::size_t left = body_size() - scan_.offset() + 1;
-    if (static_cast<std::uint64_t>(count) > left / 2) {
-      fail("list of " + std::to_string(count) + " items of property '" + property.name +
-           "' runs past the end of the file (truncated)");
-    }
+    if (static_cast<std::uint64_t>(count) > left / 2) fail(list_past_end(property, count));
     return static_cast<std::uint64_t>(count);
   }
   void skip_items(const PlyProperty& property, std::uint64_t count) {
@@ -467,9 +538,7 @@ class AsciiSource {
     return value;
   }
   std::size_t body_size() const { return scan_.size(); }
-  std::string where() const {
-    return element_ ? "'" + element_->name + "' " + std::to_string(index_) + ": " : std::string();
-  }
+  std::string where() const { return element_context(element_, index_); }
 
   TextScanner scan_;
   std::size_t body_offset_;
@@ -503,15 +572,29 @@ std::size_t append_strips(std::vector<Triangle>& triangles, std::span<const std:
 
 class PlyBodyReader {
  public:
-  PlyBodyReader(const PlyHeader& header, std::size_t total_bytes, ReadResult& result,
+  PlyBodyReader(const ParseInput& input, const PlyHeader& header, ReadResult& result,
                 std::vector<VertexFieldValues>* fields)
-      : header_(header), total_bytes_(total_bytes), result_(result), fields_(fields) {}
+      : input_(input),
+        header_(header),
+        total_bytes_(input.bytes.size()),
+        result_(result),
+        fields_(fields) {}
 
   template <typename Source>
   void read(Source& source, ReadProgress& progress) {
     for (const PlyElement& element : header_.elements) {
       // An element without properties stores nothing, however many it declares.
       if (element.properties.empty()) continue;
+      if constexpr (std::is_same_v<Source, BinarySource>) {
+        // Scans store vertices as fixed records; read those without per-value checks.
+        const std::size_t stride = fixed_record_bytes(element);
+        if (element.kind == ElementKind::vertex && stride > 0) {
+          FixedRecordSource records(input_, source, element, stride);
+          read_vertices(records, element, progress);
+          source.advance(static_cast<std::size_t>(element.count) * stride);
+          continue;
+        }
+      }
       switch (element.kind) {
         case ElementKind::vertex:
           read_vertices(source, element, progress);
@@ -620,8 +703,12 @@ class PlyBodyReader {
           }
         }
       }
-      const std::size_t added =
-          strips ? append_strips(triangles, polygon_) : append_fan(triangles, polygon_);
+      std::size_t added = 1;
+      if (!strips && polygon_.size() == 3) {
+        triangles.push_back({polygon_[0], polygon_[1], polygon_[2]});
+      } else {
+        added = strips ? append_strips(triangles, polygon_) : append_fan(triangles, polygon_);
+      }
       if (!strips && added == 0) ++result_.stats.faces_skipped;
       result_.stats.triangles_produced += added;
       ++result_.stats.polygons_read;
@@ -653,6 +740,7 @@ class PlyBodyReader {
   }
 
  private:
+  const ParseInput& input_;
   const PlyHeader& header_;
   std::size_t total_bytes_;
   ReadResult& result_;
@@ -670,7 +758,7 @@ ReadResult read_ply_fields(const ParseInput& input, std::vector<VertexFieldValue
   const PlyHeader header = parse_header(input, fields != nullptr);
   ReadResult result{{}, {MeshFormat::ply}};
   ReadProgress progress(input.control, input.bytes.size());
-  PlyBodyReader reader(header, input.bytes.size(), result, fields);
+  PlyBodyReader reader(input, header, result, fields);
   if (header.binary) {
     BinarySource source(input, header.body_offset, header.order);
     reader.read(source, progress);
