@@ -191,13 +191,18 @@ PrinterConfig parse_printer_argument(std::string_view argument) {
 
 std::vector<PrinterConfig> parse_printers(const nlohmann::json& config) {
   std::vector<PrinterConfig> printers;
-  if (!config.is_object()) throw ParamError("config", "must be a JSON object");
-  const auto it = config.find("printers");
-  if (it == config.end()) return printers;
-  if (!it->is_array()) throw ParamError("printers", "must be an array");
-  for (std::size_t i = 0; i < it->size(); ++i) {
+  const nlohmann::json* list = &config;
+  if (config.is_object()) {
+    const auto it = config.find("printers");
+    if (it == config.end()) return printers;
+    list = &*it;
+  } else if (!config.is_array()) {
+    throw ParamError("config", "must be a JSON object with \"printers\", or their array");
+  }
+  if (!list->is_array()) throw ParamError("printers", "must be an array");
+  for (std::size_t i = 0; i < list->size(); ++i) {
     const std::string at = "printers[" + std::to_string(i) + "]";
-    PrinterConfig printer = parse_printer_object((*it)[i], at);
+    PrinterConfig printer = parse_printer_object((*list)[i], at);
     for (const auto& other : printers) {
       if (other.name == printer.name)
         throw ParamError(at + ".name", "duplicate printer name '" + printer.name + "'");

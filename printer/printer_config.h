@@ -56,7 +56,8 @@ void check_printer_name(std::string_view name, const std::string& field = "name"
 /// "NAME=URI" as given to --printer.
 PrinterConfig parse_printer_argument(std::string_view argument);
 
-/// The "printers" array of a config object (absent: none). Duplicate names are an error.
+/// The "printers" array of a config object (absent: none), or that array itself. Duplicate names
+/// are an error.
 std::vector<PrinterConfig> parse_printers(const nlohmann::json& config);
 
 /// Reads a JSON config file and parses its "printers". Throws IoError / ParamError.

@@ -71,6 +71,11 @@ TEST(PrinterConfig, JsonNamesTheFailingField) {
   ASSERT_EQ(ok.size(), 2u);
   EXPECT_EQ(ok[1].model.name, "z450");
   EXPECT_TRUE(cp::parse_printers(nlohmann::json::object()).empty());
+  // The array alone, as the server's config keeps it.
+  EXPECT_EQ(cp::parse_printers(nlohmann::json::parse(R"([{"name": "a", "uri": "hotfolder:/x"}])"))
+                .at(0)
+                .name,
+            "a");
   const auto field = [](const char* text) {
     return field_of([&] { cp::parse_printers(nlohmann::json::parse(text)); });
   };
