@@ -9,6 +9,7 @@
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
 #include "engine/errors.h"
+#include "engine/thread_budget.h"
 
 namespace countershade {
 namespace {
@@ -123,8 +124,8 @@ bool halfedge_mesh_accepts(const HalfedgeMesh& he, const OpenMesh::VertexHandle 
 
 /// Faces a halfedge structure refuses, counted by building an OpenMesh TriMesh of the given
 /// faces in order (each vertex added when a face first uses it).
-std::size_t count_halfedge_refusals(const TriangleMesh& mesh,
-                                    std::span<const std::uint32_t> faces) {
+std::size_t count_halfedge_refusals(const TriangleMesh& mesh, std::span<const std::uint32_t> faces,
+                                    const RunControl& control) {
   constexpr int none = -1;
   std::vector<int> handle(mesh.vertex_count(), none);
   HalfedgeMesh he;
@@ -139,8 +140,9 @@ std::size_t count_halfedge_refusals(const TriangleMesh& mesh,
   };
 
   std::size_t refused = 0;
-  for (const std::uint32_t f : faces) {
-    const Triangle& t = mesh.triangles[f];
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    if (i % 65536 == 0) control.checkpoint();
+    const Triangle& t = mesh.triangles[faces[i]];
     const OpenMesh::VertexHandle v[3] = {vertex(t[0]), vertex(t[1]), vertex(t[2])};
     if (!halfedge_mesh_accepts(he, v) || !he.add_face(v[0], v[1], v[2]).is_valid()) ++refused;
   }
@@ -155,9 +157,8 @@ std::string removal_summary(const PrepareReport& r, std::size_t repeated, std::s
          std::to_string(r.duplicate_faces_removed) + " duplicates)";
 }
 
-}  // namespace
-
-PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control, NormalWeighting weighting) {
+PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
+                              NormalWeighting weighting) {
   StageProgress progress(control, Stage::prepare, 4);
   PreparedMesh out;
   PrepareReport& report = out.report;
@@ -240,10 +241,17 @@ PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control, NormalWe
   for (std::size_t f = 0; f < clean.triangle_count(); ++f)
     if (checked_component[components.label[clean.triangles[f][0]]])
       checked_faces.push_back(static_cast<std::uint32_t>(f));
-  report.non_manifold_faces = count_halfedge_refusals(clean, checked_faces);
+  report.non_manifold_faces = count_halfedge_refusals(clean, checked_faces, control);
   progress.advance(1);
   progress.finish();
   return out;
+}
+
+}  // namespace
+
+PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control, NormalWeighting weighting) {
+  return with_thread_budget(control.threads,
+                            [&] { return prepare_in_arena(std::move(mesh), control, weighting); });
 }
 
 }  // namespace countershade
