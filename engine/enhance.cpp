@@ -5,11 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include <tbb/task_arena.h>
 
 #include "engine/ambient_occlusion.h"
 #include "engine/counter_shading.h"
+#include "engine/detail_score.h"
 #include "engine/errors.h"
 #include "engine/mesh_writer.h"
 #include "engine/ray_scene.h"
@@ -124,9 +126,14 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   });
   const double ao_seconds = std::chrono::duration<double>(Clock::now() - ao_start).count();
 
+  // The heat solver is built once and serves both the scattering stage and the detail score.
+  std::optional<HeatDiffusion> heat;
   result.blurred = timer.run(Stage::scattering, [&] {
-    return simulate_scattering(prepared.mesh, prepared.adjacency, result.ao, params.scattering,
-                               control);
+    if (params.scattering.model != ScatteringOptions::Model::heat)
+      return simulate_scattering(prepared.mesh, prepared.adjacency, result.ao, params.scattering,
+                                 control);
+    heat.emplace(prepared.mesh, prepared.adjacency);
+    return heat->blur(result.ao, params.scattering.radius_mm, control);
   });
 
   const CounterShade shade = timer.run(Stage::shading, [&] {
@@ -138,6 +145,18 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   });
   result.difference = shade.difference;
   result.colors = shade.colors;
+
+  // The score's own blurs must not report as a second scattering stage: keep only the stop.
+  RunControl quiet_control;
+  quiet_control.stop = control.stop;
+  quiet_control.threads = control.threads;
+  const auto score_start = Clock::now();
+  const DetailScore score =
+      detail_score(prepared.mesh, result.ao, result.blurred, result.colors, params.scattering,
+                   quiet_control, heat ? &*heat : nullptr,
+                   params.base_color_from_scan ? std::span<const Color3f>(prepared.mesh.colors)
+                                               : std::span<const Color3f>());
+  timer.add("detail_score", std::chrono::duration<double>(Clock::now() - score_start).count());
 
   result.estimate = estimate_print(result.placement.box_mm.size().z, params.layer_mm);
   result.measures = measure_part(prepared.mesh);
@@ -164,6 +183,7 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   report["shading"] = {{"normaliser", shade.normaliser},
                        {"clipped_fraction", shade.clipped_fraction},
                        {"difference", field_statistics(result.difference)}};
+  report["detail_score"] = {{"plain", score.plain}, {"enhanced", score.enhanced}};
   report["seconds"] = timer.to_json();
   return result;
 }

@@ -177,3 +177,33 @@ TEST(Enhance, ResultKeepsInputVertexOrder) {
 
 }  // namespace
 }  // namespace countershade
+
+namespace countershade {
+namespace {
+
+TEST(Enhance, ReportsADetailScoreThatBalancedCounterShadingRaises) {
+  // Colours scale d by 1 / percentile(|d|); printed over the blurred shading m, the colour
+  // cancels the scattering exactly when strength * m / percentile = 1. At that strength the
+  // simulated print must show more of the opaque part's fine detail than the plain print.
+  const TriangleMesh bumpy = testing::make_bumpy_sphere(1.0, 5, 0.03, 30.0);
+  Params p;
+  p.rays = 64;
+  p.height_mm = 20;
+  p.scattering.radius_mm = 0.3;
+  const Result first = enhance(bumpy, p);
+  const double normaliser = first.report["shading"]["normaliser"].get<double>();
+  const double mean_blurred = first.report["ambient_occlusion"]["mean"].get<double>();
+  ASSERT_GT(normaliser, 0.0);
+  p.strength = normaliser / mean_blurred;
+  const Result balanced = enhance(bumpy, p);
+  const auto& score = balanced.report.at("detail_score");
+  EXPECT_GT(score.at("enhanced").get<double>(), score.at("plain").get<double>() + 0.02) << score;
+  EXPECT_LE(score.at("enhanced").get<double>(), 1.0);
+  p.strength = 0;
+  const Result flat = enhance(bumpy, p);
+  EXPECT_DOUBLE_EQ(flat.report["detail_score"]["plain"].get<double>(),
+                   flat.report["detail_score"]["enhanced"].get<double>());
+}
+
+}  // namespace
+}  // namespace countershade
