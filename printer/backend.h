@@ -43,12 +43,14 @@ struct SendRequest {
   std::filesystem::path print_file;
   nlohmann::json ticket;  // the job ticket (see Spooler::submit)
   int attempt = 1;        // 1 for the first try; a resend after a restart counts on
-  /// An earlier attempt already handed the print over (the hot-folder file was renamed into
-  /// place) but its outcome was not recorded, e.g. the process died while waiting for pickup.
-  bool delivered_before = false;
-  /// The backend calls this right after the hand-over; the spooler persists it before returning,
-  /// so a restart knows not to write the print a second time.
-  std::function<void()> on_delivered;
+  /// An earlier attempt reached the hand-over (its files were complete and about to be renamed
+  /// into place) but its outcome was never recorded: the process died around the rename.
+  bool handover_started = false;
+  /// The backend calls this just before the hand-over (the hot folder's rename); the spooler
+  /// persists it before returning, so that a restart can tell "never renamed" (the hidden
+  /// temporary is still there) from "renamed and already taken" (nothing is there) and neither
+  /// loses nor doubles the print.
+  std::function<void()> on_handover;
 };
 
 class Backend {

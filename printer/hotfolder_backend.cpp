@@ -1,5 +1,6 @@
 #include "printer/hotfolder_backend.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <condition_variable>
@@ -44,6 +45,29 @@ void remove_stale_temporaries(const fs::path& folder, const std::string& base) {
   }
 }
 
+// Is an AtomicFile temporary of this file name (".NAME.tmp-...") in the folder?
+bool has_temporary(const fs::path& folder, const std::string& name) {
+  const std::string prefix = "." + name + ".tmp";
+  std::error_code ec;
+  for (const auto& item : fs::directory_iterator(folder, ec)) {
+    if (item.path().filename().string().starts_with(prefix)) return true;
+  }
+  return false;
+}
+
+void sync_directory(const fs::path& folder) {
+  const int fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0)
+    throw IoError("cannot open " + folder.string() + ": " +
+                  std::error_code(errno, std::generic_category()).message());
+  const int result = ::fsync(fd);
+  const int error = errno;
+  ::close(fd);
+  if (result != 0)
+    throw IoError("cannot sync " + folder.string() + ": " +
+                  std::error_code(error, std::generic_category()).message());
+}
+
 }  // namespace
 
 HotFolderBackend::HotFolderBackend(HotFolderUri uri, HotFolderOptions options)
@@ -78,25 +102,29 @@ SendOutcome HotFolderBackend::send(const SendRequest& request, std::stop_token s
   const fs::path failed_path = folder / (base + extension + ".failed");
   const fs::path processed_path = folder / "processed" / (base + extension);
 
-  // A resend must not print twice: an earlier attempt's file that the consumer already took
-  // (or rejected) decides the outcome; one still waiting is waited for again.
+  // A resend must neither print twice nor lose the print: what the consumer did with an earlier
+  // attempt's file (taken, rejected) decides the outcome; a file still waiting is waited for
+  // again; an attempt that died mid-hand-over left its hidden temporary unless the rename
+  // happened, in which case the consumer has taken the file.
   if (request.attempt > 1) {
     if (present(processed_path))
       return SendOutcome::ok("taken by the consumer on an earlier attempt");
     if (present(failed_path))
       return SendOutcome::failed("rejected by the consumer: " + failed_path.string());
-    if (request.delivered_before) {
-      if (!present(print_path))
+    if (request.handover_started) {
+      if (present(print_path)) {
+        if (uri_.pickup_timeout.count() == 0) return SendOutcome::ok("in the hot folder");
+        return await_pickup(print_path, ticket_path, stop);
+      }
+      if (!has_temporary(folder, print_path.filename().string())) {
         return SendOutcome::ok("taken by the consumer on an earlier attempt");
-      if (uri_.pickup_timeout.count() == 0) return SendOutcome::ok("in the hot folder");
-      return await_pickup(print_path, ticket_path, stop);
+      }
     }
   }
   remove_stale_temporaries(folder, base);
 
   SendOutcome written = write_files(request, print_path, ticket_path, stop);
   if (written.status != SendStatus::ok) return written;
-  if (request.on_delivered) request.on_delivered();
   if (uri_.pickup_timeout.count() == 0) return SendOutcome::ok();
   return await_pickup(print_path, ticket_path, stop);
 }
@@ -119,6 +147,10 @@ SendOutcome HotFolderBackend::write_files(const SendRequest& request, const fs::
     }
     if (in.bad())
       return SendOutcome::failed("error reading print file " + request.print_file.string());
+    // The temporaries' names must be on disk before the spool records the hand-over, or a
+    // power cut could leave the mark without the evidence that the rename never happened.
+    sync_directory(uri_.folder);
+    if (request.on_handover) request.on_handover();
     if (options_.before_rename) options_.before_rename(print.temporary());
     ticket.commit();
     ticket_placed = true;

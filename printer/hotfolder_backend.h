@@ -3,7 +3,10 @@
 // names in the watched folder, fsynced, then renamed into place (engine/atomic_file.h), ticket
 // first, so a watcher never sees half a file or a print without its ticket. Names come from the
 // job id and the spool entry id ("<job>.<entry>.wrl", "<job>.<entry>.json"): a resend of the
-// same entry replaces its earlier file instead of adding a second print.
+// same entry replaces its earlier file instead of adding a second print. Just before the rename
+// the spool records the hand-over (SendRequest::on_handover); after a crash, a leftover hidden
+// temporary means the rename never happened (send again), no file at all means the consumer
+// took it (done).
 //
 // With a pickup timeout the backend then waits for the consumer: the file disappearing or
 // appearing in processed/ is success; a rename to "<name>.failed" is a rejection (failed). On
@@ -23,8 +26,9 @@ namespace countershade::printer {
 struct HotFolderOptions {
   std::chrono::milliseconds poll_interval{100};  // while waiting for pickup
   std::size_t copy_chunk_bytes = 1 << 20;
-  /// Test seam: called once the print file is completely written to its temporary name and
-  /// before anything is renamed into place (crash tests kill the process here).
+  /// Test seam: called once the print file is completely written to its temporary name and the
+  /// hand-over is recorded, right before anything is renamed into place (crash tests kill the
+  /// process here).
   std::function<void(const std::filesystem::path& temporary)> before_rename;
 };
 

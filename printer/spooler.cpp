@@ -312,15 +312,15 @@ struct Spooler::Impl {
     request.ticket = head.entry.ticket;
     request.ticket["spool_entry"] = id;
     request.attempt = head.entry.attempts + 1;
-    request.delivered_before = head.delivered;
-    request.on_delivered = [this, id] {
+    request.handover_started = head.delivered;
+    request.on_handover = [this, id] {
       std::lock_guard guard(mutex);
       try {
         db.prepare("UPDATE spool_entries SET delivered_ms = ?2 WHERE id = ?1")
             .bind_all(id, now_ms())
             .run();
       } catch (const std::exception&) {
-        // Worst case a restart resends into the same name, which replaces the file.
+        // Without the mark a restart resends into the same name, which replaces the file.
       }
     };
     const std::stop_token stop = w.current_stop.get_token();

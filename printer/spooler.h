@@ -14,7 +14,7 @@
 //   entry at once; for a sending entry it asks the backend to stop at a safe point and the entry
 //   ends canceled, unless the print had already reached the device (then completed).
 // - start() recovers: entries found sending (the process died mid-send) go back to pending and
-//   are sent again, with delivered_before telling the backend what the earlier attempt did; the
+//   are sent again, with handover_started telling the backend how far the earlier attempt got; the
 //   hot folder's names make that resend replace rather than double. start() takes an exclusive
 //   lock beside the database, so two processes never run workers on the same spool.
 // - stop() refuses new submissions, lets each running send finish (backends bound their own time)

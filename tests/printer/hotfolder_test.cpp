@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "printer/spooler.h"
+#include "printer/sqlite_database.h"
 #include "test_dirs.h"
 
 namespace cp = countershade::printer;
@@ -270,6 +271,29 @@ TEST_F(HotFolderTest, ResendReplacesInsteadOfDoubling) {
   EXPECT_TRUE(visible_files(folder_).empty());
 }
 
+// After a crash around the rename, the hidden temporary tells "never renamed" (send again)
+// from "renamed and taken" (done): neither a double nor a lost print.
+TEST_F(HotFolderTest, RecoveryAfterHandoverNeitherDoublesNorLoses) {
+  auto hot = backend();
+  auto before_rename = request("job-8", "print", 8);
+  before_rename.attempt = 2;
+  before_rename.handover_started = true;
+  std::ofstream(folder_ / ".job-8.8.wrl.tmp-dead") << "pri";  // what the killed attempt left
+  const auto resent = hot.send(before_rename, {});
+  EXPECT_EQ(resent.status, cp::SendStatus::ok) << resent.message;
+  EXPECT_EQ(visible_files(folder_), (std::vector<std::string>{"job-8.8.json", "job-8.8.wrl"}));
+  EXPECT_EQ(read_all(folder_ / "job-8.8.wrl"), "print");
+  EXPECT_FALSE(fs::exists(folder_ / ".job-8.8.wrl.tmp-dead"));
+
+  auto after_rename = request("job-9", "print", 9);  // renamed, then taken by a deleting consumer
+  after_rename.attempt = 2;
+  after_rename.handover_started = true;
+  const auto taken = hot.send(after_rename, {});
+  EXPECT_EQ(taken.status, cp::SendStatus::ok);
+  EXPECT_EQ(taken.message, "taken by the consumer on an earlier attempt");
+  EXPECT_FALSE(fs::exists(folder_ / "job-9.9.wrl"));  // not written a second time
+}
+
 TEST_F(HotFolderTest, UnreadablePrintFileFails) {
   auto missing = request("j", "");
   missing.print_file = dir_ / "missing.wrl";
@@ -345,6 +369,13 @@ TEST_F(HotFolderTest, CrashBetweenWriteAndRenameThenExactlyOnce) {
   const auto entries = spooler.list();
   ASSERT_EQ(entries.size(), 1u);
   EXPECT_EQ(entries[0].state, cp::SpoolState::sending);  // as the crash left it
+  {
+    // The hand-over was recorded before the kill, so recovery relies on the hidden temporary.
+    countershade::sqlite::Database db(dir_ / "spool.db");
+    auto q = db.prepare("SELECT delivered_ms FROM spool_entries");
+    ASSERT_TRUE(q.step());
+    EXPECT_FALSE(q.is_null(0));
+  }
   spooler.start();
   const auto done = finish(spooler, entries[0].id);
   EXPECT_EQ(done.state, cp::SpoolState::completed) << done.last_error;
