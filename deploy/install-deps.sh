@@ -8,7 +8,7 @@ packages=(
   libopenmesh-dev libembree-dev libdraco-dev nlohmann-json3-dev
   libtbb-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libboost-dev libboost-system-dev libsqlite3-dev
+  libboost-dev libboost-system-dev libsqlite3-dev libssl-dev wrk
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   clang-format
 )

@@ -1,5 +1,7 @@
 #include "server/http_session.h"
 
+#include <limits>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/beast/core/string.hpp>
 
@@ -28,6 +30,10 @@ void HttpSession::run() {
 void HttpSession::read_header() {
   header_parser_.emplace();
   header_parser_->header_limit(kHeaderLimitBytes);
+  // This parser reads no body; the limit is set, per route, on the parser that will, before
+  // any body byte. Without this the default 1 MB limit refuses large uploads' headers. (Not
+  // boost::none: Beast 1.74 compares Content-Length > none as true and refuses every body.)
+  header_parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
   stream_.expires_after(first_request_ ? context_.config.header_timeout
                                        : context_.config.idle_timeout);
   first_request_ = false;

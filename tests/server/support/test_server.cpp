@@ -1,0 +1,119 @@
+#include "support/test_server.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "engine/errors.h"
+#include "engine/mesh_writer.h"
+#include "server/engine_adapter.h"
+#include "server/log.h"
+#include "support/test_meshes.h"
+
+namespace countershade::testing {
+
+std::filesystem::path make_temp_dir(const std::string& name) {
+  std::random_device random;
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("countershade-" + name + "-" + std::to_string(random()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+server::ServerConfig test_config(const std::filesystem::path& data_dir) {
+  server::ServerConfig config;
+  config.listen_host = "127.0.0.1";
+  config.listen_port = 0;
+  config.data_dir = data_dir;
+  config.workers = 1;
+  config.engine_threads = 2;
+  config.io_threads = 2;
+  config.queue_capacity = 8;
+  config.header_timeout = std::chrono::seconds(10);
+  config.idle_timeout = std::chrono::seconds(10);
+  config.upload_stall_timeout = std::chrono::seconds(10);
+  config.retry_after = std::chrono::seconds(7);
+  config.sse_heartbeat = std::chrono::seconds(2);
+  return config;
+}
+
+TestServer::TestServer(server::ServerConfig config, std::unique_ptr<server::JobEngine> engine)
+    : config_(config) {
+  server::set_log_enabled(std::getenv("COUNTERSHADE_TEST_LOG") != nullptr);
+  if (!engine) engine = server::make_engine_adapter();
+  server_ = std::make_unique<server::Server>(std::move(config), std::move(engine));
+  server_->start();
+}
+
+TestServer::~TestServer() {
+  server_->stop();
+}
+
+HoldingEngine::HoldingEngine() : real_(server::make_engine_adapter()) {}
+nlohmann::json HoldingEngine::apply_params(const nlohmann::json& request) {
+  return real_->apply_params(request);
+}
+MeshFormat HoldingEngine::recognise(const std::filesystem::path& file,
+                                    const std::string& filename) {
+  return real_->recognise(file, filename);
+}
+MeshHeader HoldingEngine::probe(const std::filesystem::path& file) {
+  return real_->probe(file);
+}
+nlohmann::json HoldingEngine::run(const std::filesystem::path&, const nlohmann::json&,
+                                  const std::filesystem::path&, const RunControl& control) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    control.checkpoint();
+    if (control.on_progress) control.on_progress(Stage::ambient_occlusion, 0.5);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  throw SolverError("HoldingEngine: held for 60 s without a stop");
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+std::string sphere_ply(int subdivisions) {
+  const auto dir = make_temp_dir("mesh");
+  const auto path = dir / "sphere.ply";
+  write_ply(path, make_icosphere(10.0, subdivisions), {});
+  auto bytes = read_file(path);
+  std::filesystem::remove_all(dir);
+  return bytes;
+}
+
+nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
+                              const std::set<std::string>& states, std::chrono::seconds timeout,
+                              const std::map<std::string, std::string>& headers) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  nlohmann::json job;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto response = http_get(port, "/api/v1/jobs/" + id, headers);
+    if (response.status != 200) {
+      ADD_FAILURE() << "GET job answered " << response.status << ": " << response.body;
+      return job;
+    }
+    job = response.json();
+    if (states.contains(job.at("state").get<std::string>())) return job;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << "job " << id << " did not reach the state in time; last: " << job.dump();
+  return job;
+}
+
+HttpResponse upload_raw(std::uint16_t port, const std::string& bytes, const std::string& query,
+                        const std::map<std::string, std::string>& headers) {
+  HttpRequest request{"POST", "/api/v1/jobs" + query, headers, bytes};
+  request.headers.emplace("Content-Type", "application/octet-stream");
+  return http_request(port, request);
+}
+
+}  // namespace countershade::testing

@@ -1,0 +1,72 @@
+#pragma once
+// An in-process countershade server on an ephemeral loopback port with its own data dir,
+// plus helpers the server tests share: meshes as bytes, waiting for a job's state.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "server/config.h"
+#include "server/job_engine.h"
+#include "server/server.h"
+#include "support/http_client.h"
+
+namespace countershade::testing {
+
+/// A fresh directory under the system's temp dir.
+std::filesystem::path make_temp_dir(const std::string& name);
+
+/// Loopback, port 0, 2 I/O threads, 1 worker, short timeouts, the data dir given.
+server::ServerConfig test_config(const std::filesystem::path& data_dir);
+
+class TestServer {
+ public:
+  /// engine: nullptr for the real engine.
+  explicit TestServer(server::ServerConfig config,
+                      std::unique_ptr<server::JobEngine> engine = nullptr);
+  ~TestServer();
+  std::uint16_t port() const { return server_->port(); }
+  void stop() { server_->stop(); }
+  const server::ServerConfig& config() const { return config_; }
+
+ private:
+  server::ServerConfig config_;
+  std::unique_ptr<server::Server> server_;
+};
+
+/// A real engine whose run() waits (checking the stop token) until released or stopped,
+/// for deterministic queue-full and cancel tests. Everything else is the real engine.
+class HoldingEngine : public server::JobEngine {
+ public:
+  HoldingEngine();
+  nlohmann::json apply_params(const nlohmann::json& request) override;
+  MeshFormat recognise(const std::filesystem::path& file, const std::string& filename) override;
+  MeshHeader probe(const std::filesystem::path& file) override;
+  nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
+                     const std::filesystem::path& out_dir, const RunControl& control) override;
+
+ private:
+  std::unique_ptr<server::JobEngine> real_;
+};
+
+/// A binary PLY of an icosphere (radius 10 mm), as bytes.
+std::string sphere_ply(int subdivisions);
+std::string read_file(const std::filesystem::path& path);
+
+/// Polls GET /api/v1/jobs/{id} until the state is one of `states`; fails the test on timeout.
+nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
+                              const std::set<std::string>& states,
+                              std::chrono::seconds timeout = std::chrono::seconds(120),
+                              const std::map<std::string, std::string>& headers = {});
+
+/// POST /api/v1/jobs with a raw body.
+HttpResponse upload_raw(std::uint16_t port, const std::string& bytes, const std::string& query,
+                        const std::map<std::string, std::string>& headers = {});
+
+}  // namespace countershade::testing
