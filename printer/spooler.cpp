@@ -139,6 +139,7 @@ nlohmann::json to_json(const SpoolEntry& e) {
                       {"started_at", time(e.started_ms)},
                       {"finished_at", time(e.finished_ms)},
                       {"next_attempt_at", time(e.next_attempt_ms)},
+                      {"cancel_requested", e.cancel_requested},
                       {"ticket", e.ticket}};
   j["queue_ms"] =
       e.started_ms ? nlohmann::json(*e.started_ms - e.created_ms) : nlohmann::json(nullptr);

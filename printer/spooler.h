@@ -68,7 +68,8 @@ struct SpoolEntry {
 };
 
 /// {"id", "job_id", "printer", "state", "attempts", "last_error", "created_at", "updated_at",
-///  "started_at", "finished_at", "next_attempt_at" (ISO 8601 UTC), "queue_ms", "run_ms", "ticket"}
+///  "started_at", "finished_at", "next_attempt_at" (ISO 8601 UTC or null), "cancel_requested",
+///  "queue_ms", "run_ms", "ticket"}
 nlohmann::json to_json(const SpoolEntry& entry);
 
 enum class PrinterState { idle, busy, offline };

@@ -114,6 +114,8 @@ TEST_F(SpoolerTest, SendsAndCompletes) {
   const auto json = cp::to_json(done);
   EXPECT_EQ(json["state"], "completed");
   EXPECT_TRUE(json["run_ms"].is_number());
+  EXPECT_EQ(json["cancel_requested"], false);
+  EXPECT_EQ(json["created_at"].get<std::string>().size(), 24u);  // 2026-12-13T10:00:00.000Z
 }
 
 TEST_F(SpoolerTest, OfflinePrinterIsRetriedWithBackoffThenSucceeds) {
