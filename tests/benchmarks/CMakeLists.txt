@@ -5,5 +5,7 @@ foreach(src ${BENCH_SOURCES})
   add_executable(${name} ${src})
   target_compile_options(${name} PRIVATE ${COUNTERSHADE_WARNINGS})
   target_link_libraries(${name} PRIVATE test_support benchmark::benchmark embree TBB::tbb)
-  target_compile_definitions(${name} PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
+  target_compile_definitions(${name} PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}"
+    COUNTERSHADE_CLI="$<TARGET_FILE:countershade>")
+  add_dependencies(${name} countershade)
 endforeach()
