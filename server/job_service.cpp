@@ -15,6 +15,8 @@ namespace {
 namespace http = boost::beast::http;
 using api::JobState;
 
+constexpr std::size_t kCacheEntries = 4096;
+
 ApiError not_found(const std::string& id) {
   return ApiError(http::status::not_found, "not_found", "no job " + id);
 }
@@ -122,10 +124,32 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
   }
 }
 
+void JobService::invalidate(const std::string& id) {
+  std::lock_guard lock(cache_mutex_);
+  ++cache_generation_;
+  job_cache_.erase(id);
+  document_cache_.erase(id);
+}
+
 std::optional<api::Job> JobService::get(const std::string& id) {
   if (!is_valid_job_id(id)) return std::nullopt;
-  auto job = store_.find(id);
-  if (!job) return job;
+  std::optional<api::Job> job;
+  std::uint64_t generation = 0;
+  {
+    std::lock_guard lock(cache_mutex_);
+    if (const auto it = job_cache_.find(id); it != job_cache_.end()) job = it->second;
+    generation = cache_generation_;
+  }
+  if (!job) {
+    job = store_.find(id);
+    if (!job) return job;
+    std::lock_guard lock(cache_mutex_);
+    if (generation == cache_generation_) {
+      // Bounded: a full cache starts again (rows are cheap to read back).
+      if (job_cache_.size() >= kCacheEntries) job_cache_.clear();
+      job_cache_.emplace(id, *job);
+    }
+  }
   if (job->state == JobState::queued) {
     if (const auto position = queue_.position(id)) job->queue_position = *position;
   } else if (job->state == JobState::running) {
@@ -139,6 +163,26 @@ std::optional<api::Job> JobService::get(const std::string& id) {
     job->progress = 1;
   }
   return job;
+}
+
+std::optional<std::string> JobService::job_document(const std::string& id) {
+  std::uint64_t generation = 0;
+  {
+    std::lock_guard lock(cache_mutex_);
+    if (const auto it = document_cache_.find(id); it != document_cache_.end()) return *it->second;
+    generation = cache_generation_;
+  }
+  const auto job = get(id);
+  if (!job) return std::nullopt;
+  auto document = std::make_shared<const std::string>(nlohmann::json(*job).dump());
+  if (api::is_terminal(job->state)) {
+    std::lock_guard lock(cache_mutex_);
+    if (generation == cache_generation_) {
+      if (document_cache_.size() >= kCacheEntries) document_cache_.clear();
+      document_cache_.emplace(id, document);
+    }
+  }
+  return *document;
 }
 
 api::JobListPage JobService::list(std::optional<JobState> state, std::optional<std::string> cursor,
@@ -165,6 +209,7 @@ api::Job JobService::cancel(const std::string& id) {
   }
   // Running (or just taken by a worker): the engine stops at its next checkpoint.
   store_.set_cancel_requested(id);
+  invalidate(id);
   {
     std::lock_guard lock(live_mutex_);
     user_canceled_.insert(id);
@@ -191,6 +236,7 @@ Gauges JobService::gauges() {
 
 void JobService::publish(const std::optional<api::JobEvent>& event) {
   if (!event) return;
+  invalidate(event->job_id);
   {
     std::lock_guard lock(live_mutex_);
     if (const auto it = live_.find(event->job_id); it != live_.end()) {

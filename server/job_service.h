@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -61,6 +62,9 @@ class JobService {
 
   /// With live stage, progress and queue position.
   std::optional<api::Job> get(const std::string& id);
+  /// The JSON document of get(id), served from memory for finished jobs (status polling is
+  /// the hot path: no SQLite read and no JSON parse per request).
+  std::optional<std::string> job_document(const std::string& id);
   api::JobListPage list(std::optional<api::JobState> state, std::optional<std::string> cursor,
                         int limit);
   /// Cancels a queued job at once, or asks a running one to stop. Throws ApiError 404/409.
@@ -91,6 +95,8 @@ class JobService {
   void finish_stage(Live& live);
   void publish(const std::optional<api::JobEvent>& event);
   std::filesystem::path job_dir(const std::string& id) const;
+  /// Drops the cached copies of a job; called after every change of its row.
+  void invalidate(const std::string& id);
 
   const ServerConfig& config_;
   JobEngine& engine_;
@@ -100,6 +106,12 @@ class JobService {
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;
   std::set<std::string> user_canceled_;
+  // Rows as last read, and finished jobs' documents. All changes go through this service, so
+  // invalidate() keeps them exact; the generation keeps a read racing a change out.
+  std::mutex cache_mutex_;
+  std::uint64_t cache_generation_ = 0;
+  std::map<std::string, api::Job> job_cache_;
+  std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
   JobQueue queue_;  // last: its workers use everything above
 };
 

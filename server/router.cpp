@@ -46,15 +46,20 @@ Match find_route(http::verb method, std::string_view path) {
   return match;
 }
 
-StringResponse json_response(http::status status, const nlohmann::json& body, unsigned version,
-                             bool keep_alive) {
+StringResponse text_response(http::status status, std::string content_type, std::string body,
+                             unsigned version, bool keep_alive) {
   StringResponse response{status, version};
-  response.set(http::field::content_type, "application/json");
+  response.set(http::field::content_type, std::move(content_type));
   response.set(http::field::cache_control, "no-store");
   response.keep_alive(keep_alive);
-  response.body() = body.dump();
+  response.body() = std::move(body);
   response.prepare_payload();
   return response;
+}
+
+StringResponse json_response(http::status status, const nlohmann::json& body, unsigned version,
+                             bool keep_alive) {
+  return text_response(status, "application/json", body.dump(), version, keep_alive);
 }
 
 std::string content_type_of(const std::string& name) {
@@ -154,20 +159,12 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
     return json_response(http::status::ok, {{"status", "ok"}}, version, keep_alive);
   }
   if (pattern == "/metrics") {
-    StringResponse response{http::status::ok, version};
-    response.set(http::field::content_type, "text/plain; version=0.0.4");
-    response.keep_alive(keep_alive);
-    response.body() = metrics_.render(service_.gauges());
-    response.prepare_payload();
-    return response;
+    return text_response(http::status::ok, "text/plain; version=0.0.4",
+                         metrics_.render(service_.gauges()), version, keep_alive);
   }
   if (pattern == "/api/v1/openapi.yaml") {
-    StringResponse response{http::status::ok, version};
-    response.set(http::field::content_type, "application/yaml");
-    response.keep_alive(keep_alive);
-    response.body() = std::string(api::openapi_yaml());
-    response.prepare_payload();
-    return response;
+    return text_response(http::status::ok, "application/yaml", std::string(api::openapi_yaml()),
+                         version, keep_alive);
   }
   if (pattern == kJobs) {
     std::optional<api::JobState> state;
@@ -199,9 +196,10 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
           job.state == api::JobState::canceled ? http::status::ok : http::status::accepted;
       return json_response(status, job, version, keep_alive);
     }
-    const auto job = service_.get(id);
-    if (!job) throw ApiError(http::status::not_found, "not_found", "no job " + id);
-    return json_response(http::status::ok, *job, version, keep_alive);
+    auto document = service_.job_document(id);
+    if (!document) throw ApiError(http::status::not_found, "not_found", "no job " + id);
+    return text_response(http::status::ok, "application/json", std::move(*document), version,
+                         keep_alive);
   }
   if (pattern == "/api/v1/jobs/{id}/events") {
     if (!service_.get(id)) throw ApiError(http::status::not_found, "not_found", "no job " + id);
