@@ -135,6 +135,49 @@ double raw_rays_per_second(const RayScene& scene, const std::vector<Vec3f>& posi
   return best;
 }
 
+/// RMS of the printed grey (red channel; the base is grey) at 64 and 256 rays against a
+/// 4096-ray reference, stratified against plain random directions, on the bunny.
+void grey_quality(const Config& config) {
+  const auto bunny = std::filesystem::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
+  if (!std::filesystem::exists(bunny)) {
+    std::printf("\nquality study skipped: %s not found (../shared/meshes is absent)\n",
+                bunny.c_str());
+    return;
+  }
+  PreparedMesh m = prepare_mesh(read_mesh(bunny).mesh);
+  const Placement p = place_for_print(m.mesh.positions, SizeRequest{});
+  for (auto& v : m.mesh.positions) v = p.apply(v);
+  for (auto& n : m.normals) n = p.apply_to_normal(n);
+  const RayScene scene(shared_ray_device(), m.mesh.positions, m.mesh.triangles);
+  const HeatDiffusion heat(m.mesh, m.adjacency);
+  auto grey = [&](int rays, SampleSequence sequence, std::uint64_t seed) {
+    AoOptions o;
+    o.rays = rays;
+    o.sequence = sequence;
+    o.seed = seed;
+    const auto ao = ambient_occlusion(scene, m.mesh.positions, m.normals, o);
+    const auto blurred = heat.blur(ao, ScatteringOptions{}.radius_mm);
+    std::vector<float> g;
+    for (const auto& c : counter_shade(ao, blurred, ShadingOptions{}).colors) g.push_back(c.r);
+    return g;
+  };
+  auto rms = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) sum += double(a[i] - b[i]) * (a[i] - b[i]);
+    return std::sqrt(sum / static_cast<double>(a.size()));
+  };
+  (void)config;
+  const auto reference = grey(4096, SampleSequence::stratified, 12345);
+  std::printf("\nfinal grey on the bunny (%zu vertices), RMS against a 4096-ray reference:\n",
+              m.mesh.vertex_count());
+  std::printf("  rays   stratified   random\n");
+  for (int rays : {64, 256}) {
+    std::printf("  %4d   %10.4f   %6.4f\n", rays,
+                rms(grey(rays, SampleSequence::stratified, 1), reference),
+                rms(grey(rays, SampleSequence::random, 1), reference));
+  }
+}
+
 void run(const Config& config) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(config.threads));
@@ -231,6 +274,7 @@ void run(const Config& config) {
               static_cast<double>(usage.ru_maxrss) * 1024.0 /
                   static_cast<double>(scan.mesh.vertex_count()));
   std::filesystem::remove_all(dir);
+  grey_quality(config);
 }
 
 }  // namespace
