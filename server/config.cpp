@@ -74,6 +74,8 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.workers = get_number<int>(value, key, 1, 64);
     } else if (key == "engine_threads") {
       config.engine_threads = get_number<int>(value, key, 0, 1024);
+    } else if (key == "worker_nice") {
+      config.worker_nice = get_number<int>(value, key, 0, 19);
     } else if (key == "io_threads") {
       config.io_threads = get_number<int>(value, key, 1, 64);
     } else if (key == "queue_capacity") {

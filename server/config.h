@@ -26,6 +26,7 @@ struct ServerConfig {
   int workers = 1;                  // jobs run at once
   int engine_threads = 0;           // threads per job; 0 = all hardware threads
   int io_threads = 2;               // Beast sessions
+  int worker_nice = 10;             // nice value of job threads: status calls keep the CPU first
   std::size_t queue_capacity = 64;  // queued jobs before POST answers 503
   std::uint64_t upload_limit_bytes = 1ull << 30;
   std::size_t request_body_limit_bytes = 64 * 1024;   // every request but an upload

@@ -1,5 +1,8 @@
 #include "server/job_queue.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <exception>
 
@@ -11,9 +14,11 @@ JobQueue::Reservation::~Reservation() {
   if (queue_ != nullptr) queue_->release_reservation();
 }
 
-JobQueue::JobQueue(std::size_t capacity, int workers, Work work)
+JobQueue::JobQueue(std::size_t capacity, int workers, Work work, int worker_nice)
     : capacity_(capacity), work_(std::move(work)) {
-  for (int i = 0; i < workers; ++i) workers_.emplace_back([this] { worker_loop(); });
+  for (int i = 0; i < workers; ++i) {
+    workers_.emplace_back([this, worker_nice] { worker_loop(worker_nice); });
+  }
 }
 
 JobQueue::~JobQueue() {
@@ -101,7 +106,11 @@ void JobQueue::stop() {
   }
 }
 
-void JobQueue::worker_loop() {
+void JobQueue::worker_loop(int nice) {
+  // Linux: the nice value is per thread; best effort (raising it never needs privileges).
+  if (nice != 0 && setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), nice) != 0) {
+    log_line("warning", "worker: cannot set nice value " + std::to_string(nice));
+  }
   for (;;) {
     std::string job_id;
     std::stop_token token;

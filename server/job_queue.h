@@ -39,7 +39,9 @@ class JobQueue {
     JobQueue* queue_;
   };
 
-  JobQueue(std::size_t capacity, int workers, Work work);
+  /// Workers run at the given nice value (threads they start inherit it), so that a job's
+  /// compute yields the CPU to the I/O threads serving status calls.
+  JobQueue(std::size_t capacity, int workers, Work work, int worker_nice = 0);
   ~JobQueue();
   JobQueue(const JobQueue&) = delete;
   JobQueue& operator=(const JobQueue&) = delete;
@@ -62,7 +64,7 @@ class JobQueue {
   bool stopping() const;
 
  private:
-  void worker_loop();
+  void worker_loop(int nice);
   void release_reservation();
 
   const std::size_t capacity_;

@@ -29,8 +29,10 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
       metrics_(metrics),
       store_((std::filesystem::create_directories(config.data_dir),
               config.data_dir / "countershade.db")),
-      queue_(config.queue_capacity, config.workers,
-             [this](const std::string& id, std::stop_token stop) { run_job(id, stop); }) {}
+      queue_(
+          config.queue_capacity, config.workers,
+          [this](const std::string& id, std::stop_token stop) { run_job(id, stop); },
+          config.worker_nice) {}
 
 JobService::~JobService() {
   stop();
