@@ -19,13 +19,13 @@
 namespace countershade {
 
 struct Result {
-  TriangleMesh mesh_mm;            // cleaned and placed for printing, in mm; input vertex order
+  TriangleMesh mesh_mm;  // cleaned and placed for printing, in mm; input vertex order
   std::vector<std::uint32_t> source_vertex;  // input index of each vertex
-  std::vector<float> ao;           // accessibility, 1 = fully lit
-  std::vector<float> blurred;      // ao after the scattering simulation
-  std::vector<float> difference;   // ao - blurred
-  std::vector<Color3f> colors;     // the colours to print
-  Params params;                   // as applied
+  std::vector<float> ao;                     // accessibility, 1 = fully lit
+  std::vector<float> blurred;                // ao after the scattering simulation
+  std::vector<float> difference;             // ao - blurred
+  std::vector<Color3f> colors;               // the colours to print
+  Params params;                             // as applied
   Placement placement;
   PrepareReport prepare_report;
   PrintEstimate estimate;
