@@ -1,9 +1,24 @@
 #!/usr/bin/env bash
-# Installs dependencies, builds (optimised, warnings as errors for our code) and runs every test.
+# Installs dependencies, checks formatting, builds (optimised, warnings as errors) and runs
+# every test; then builds the engine's unit suites with AddressSanitizer + UBSan and runs
+# them. This is the README's test command and what CI runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh
 jobs=$(nproc)
+
+echo "== clang-format check"
+git ls-files '*.cpp' '*.h' | xargs clang-format --dry-run --Werror
+
+echo "== build (RelWithDebInfo)"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_COMPILE_WARNING_AS_ERROR=ON >/dev/null
 cmake --build build -j "$jobs"
+echo "== tests"
 ctest --test-dir build --output-on-failure -j "$jobs"
+
+echo "== AddressSanitizer + UBSan: engine unit suites"
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOUNTERSHADE_SANITIZE=ON \
+  -DCOUNTERSHADE_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build build-asan -j "$jobs" --target io_tests geometry_tests ao_tests pipeline_tests preview_tests
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^engine/' -E 'Million|Timing'
