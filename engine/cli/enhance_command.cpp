@@ -5,10 +5,10 @@
 
 #include "engine/atomic_file.h"
 #include "engine/cli/arguments.h"
+#include "engine/cli/cli_run.h"
 #include "engine/cli/commands.h"
 #include "engine/cli/params_flags.h"
 #include "engine/cli/progress_display.h"
-#include "engine/cli/signal_cancellation.h"
 #include "engine/enhance.h"
 #include "engine/errors.h"
 
@@ -40,24 +40,10 @@ int run_enhance(Args args) {
   if (fields_path && std::filesystem::path(*fields_path).extension() != ".ply")
     throw UsageError("--fields " + *fields_path + ": the fields file must end in .ply");
 
-  SignalCancellation cancellation;
-  ProgressDisplay display(ProgressDisplay::mode_for(stderr, quiet));
-  RunControl control;
-  control.stop = cancellation.token();
-  control.threads = threads ? static_cast<int>(Arguments::to_integer(*threads, "--threads")) : 0;
-  if (control.threads < 0) throw UsageError("--threads must be 0 (all) or more");
-  control.on_progress = [&display](Stage stage, double fraction) {
-    display.update(stage, fraction);
-  };
-
-  Result result = [&] {
-    try {
-      return enhance_file(inputs[0], params, control);
-    } catch (...) {
-      display.close();
-      throw;
-    }
-  }();
+  CliRun run(quiet, threads);
+  const RunControl& control = run.control();
+  ProgressDisplay& display = run.display();
+  Result result = run.enhance(inputs[0], params);
   display.update(Stage::write, 0.0);
   control.checkpoint();
   try {

@@ -5,10 +5,10 @@
 #include <filesystem>
 
 #include "engine/cli/arguments.h"
+#include "engine/cli/cli_run.h"
 #include "engine/cli/commands.h"
 #include "engine/cli/params_flags.h"
 #include "engine/cli/progress_display.h"
-#include "engine/cli/signal_cancellation.h"
 #include "engine/detail_score.h"
 #include "engine/enhance.h"
 #include "engine/errors.h"
@@ -54,24 +54,10 @@ int run_preview(Args args) {
     throw UsageError("--size must be " + std::to_string(PreviewOptions::min_size_px) + " .. " +
                      std::to_string(PreviewOptions::max_size_px) + " pixels");
 
-  SignalCancellation cancellation;
-  ProgressDisplay display(ProgressDisplay::mode_for(stderr, quiet));
-  RunControl control;
-  control.stop = cancellation.token();
-  control.threads = threads ? static_cast<int>(Arguments::to_integer(*threads, "--threads")) : 0;
-  if (control.threads < 0) throw UsageError("--threads must be 0 (all) or more");
-  control.on_progress = [&display](Stage stage, double fraction) {
-    display.update(stage, fraction);
-  };
-
-  const Result result = [&] {
-    try {
-      return enhance_file(inputs[0], params, control);
-    } catch (...) {
-      display.close();
-      throw;
-    }
-  }();
+  CliRun run(quiet, threads);
+  const RunControl& control = run.control();
+  ProgressDisplay& display = run.display();
+  const Result result = run.enhance(inputs[0], params);
   display.update(Stage::write, 0.0);
   const auto render_start = Clock::now();
   const Image image = render_preview(result, options, control);
