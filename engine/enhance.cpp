@@ -63,18 +63,6 @@ json field_statistics(std::span<const float> values) {
           {"median", at(0.5)}, {"p95", at(0.95)},       {"max", sorted.back()}};
 }
 
-json prepare_json(const PrepareReport& r) {
-  return {{"input_vertices", r.input_vertices},
-          {"input_triangles", r.input_triangles},
-          {"degenerate_faces_removed", r.degenerate_faces_removed},
-          {"duplicate_faces_removed", r.duplicate_faces_removed},
-          {"unreferenced_vertices_removed", r.unreferenced_vertices_removed},
-          {"non_manifold_faces", r.non_manifold_faces},
-          {"boundary_edges", r.boundary_edges},
-          {"non_manifold_edges", r.non_manifold_edges},
-          {"connected_components", r.connected_components}};
-}
-
 json estimate_json(const PrintEstimate& e, const PartMeasures& m, const Placement& p) {
   const Vec3d size = p.box_mm.size();
   return {{"size_mm", {{"x", size.x}, {"y", size.y}, {"z", size.z}}},
@@ -172,7 +160,7 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   report["input"]["triangles_read"] = input.stats.triangles_produced;
   report["input"]["vertices_welded"] = input.stats.vertices_welded;
   report["input"]["had_colors"] = input.stats.had_colors;
-  report["mesh"] = prepare_json(result.prepare_report);
+  report["mesh"] = prepare_report_json(result.prepare_report);
   report["mesh"]["vertices"] = result.mesh_mm.vertex_count();
   report["mesh"]["triangles"] = result.mesh_mm.triangle_count();
   report["params"] = params_to_json(params);
@@ -199,6 +187,18 @@ Result in_arena(const RunControl& control, F&& work) {
 }
 
 }  // namespace
+
+nlohmann::json prepare_report_json(const PrepareReport& r) {
+  return {{"input_vertices", r.input_vertices},
+          {"input_triangles", r.input_triangles},
+          {"degenerate_faces_removed", r.degenerate_faces_removed},
+          {"duplicate_faces_removed", r.duplicate_faces_removed},
+          {"unreferenced_vertices_removed", r.unreferenced_vertices_removed},
+          {"non_manifold_faces", r.non_manifold_faces},
+          {"boundary_edges", r.boundary_edges},
+          {"non_manifold_edges", r.non_manifold_edges},
+          {"connected_components", r.connected_components}};
+}
 
 Result enhance(TriangleMesh mesh, const Params& params, const RunControl& control) {
   return in_arena(control, [&] {

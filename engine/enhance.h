@@ -42,6 +42,9 @@ Result enhance_file(const std::filesystem::path& input, const Params& params,
 
 /// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others.
 void write_result(const std::filesystem::path& output, const Result& result);
+/// The cleaning counts as they appear in reports (`mesh` in the job report, `countershade info`).
+nlohmann::json prepare_report_json(const PrepareReport& report);
+
 /// Binary PLY with the float fields ao, blurred and difference, for inspection.
 void write_fields(const std::filesystem::path& output, const Result& result);
 

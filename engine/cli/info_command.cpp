@@ -5,6 +5,7 @@
 
 #include "engine/cli/arguments.h"
 #include "engine/cli/commands.h"
+#include "engine/enhance.h"
 #include "engine/errors.h"
 #include "engine/mesh_reader.h"
 #include "engine/prepare.h"
@@ -32,13 +33,7 @@ int run_info(Args args) {
                       {"format", format_name(read.stats.format)},
                       {"vertices", prepared.mesh.vertex_count()},
                       {"triangles", prepared.mesh.triangle_count()},
-                      {"input_vertices", r.input_vertices},
-                      {"input_triangles", r.input_triangles},
-                      {"degenerate_faces_removed", r.degenerate_faces_removed},
-                      {"duplicate_faces_removed", r.duplicate_faces_removed},
-                      {"unreferenced_vertices_removed", r.unreferenced_vertices_removed},
-                      {"non_manifold_faces", r.non_manifold_faces},
-                      {"boundary_edges", r.boundary_edges},
+                      {"cleaning", prepare_report_json(r)},
                       {"has_colors", read.stats.had_colors},
                       {"bounding_box_input_units",
                        {{"min", {input_box.min.x, input_box.min.y, input_box.min.z}},
