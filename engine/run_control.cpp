@@ -56,6 +56,9 @@ void StageProgress::finish() {
 void StageProgress::report(double fraction) {
   if (!control_.on_progress) return;
   std::lock_guard lock(callback_mutex_);
+  // Two threads may pass thresholds in one order and reach the lock in the other.
+  if (fraction < last_reported_) return;
+  last_reported_ = fraction;
   control_.on_progress(stage_, fraction);
 }
 

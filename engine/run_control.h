@@ -55,6 +55,7 @@ class StageProgress {
   std::atomic<std::size_t> done_{0};
   std::atomic<std::size_t> next_report_;
   std::mutex callback_mutex_;
+  double last_reported_ = -1.0;  // guarded by callback_mutex_: reports never go backwards
 };
 
 }  // namespace countershade
