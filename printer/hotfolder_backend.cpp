@@ -183,6 +183,13 @@ SendOutcome HotFolderBackend::await_pickup(const fs::path& print_path, const fs:
     if (present(failed_path))
       return SendOutcome::failed("rejected by the consumer: " + failed_path.string());
     if (present(processed_path)) return SendOutcome::ok("moved to processed/");
+    // A folder that vanished (an unmounted share, a removed directory) took the file with it:
+    // that is not the consumer taking it. Sending again once the folder is back may print a
+    // copy the consumer had already taken just before; losing the print would be worse.
+    if (std::error_code ec; !fs::is_directory(print_path.parent_path(), ec)) {
+      return SendOutcome::retry(
+          "hot folder " + print_path.parent_path().string() + " went away before pickup", true);
+    }
     if (!present(print_path)) return SendOutcome::ok("taken by the consumer");
     if (stop.stop_requested()) {
       if (withdraw()) return SendOutcome::canceled("withdrawn from the hot folder");

@@ -11,8 +11,10 @@
 // With a pickup timeout the backend then waits for the consumer: the file disappearing or
 // appearing in processed/ is success; a rename to "<name>.failed" is a rejection (failed). On
 // timeout or cancel the file is withdrawn again, so it is never printed behind our back while
-// the spooler believes it was not. A missing folder is "offline" (retry); permission denied,
-// disk full and other OS errors fail with the OS's message and leave nothing behind.
+// the spooler believes it was not. A missing folder is "offline" (retry), whether it is gone
+// before the send, vanishes while the files are written or while they wait for pickup;
+// permission denied, disk full and other OS errors fail with the OS's message and leave
+// nothing behind.
 
 #include <chrono>
 #include <filesystem>

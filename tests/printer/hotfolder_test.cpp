@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstring>
 #include <fstream>
 #include <mutex>
@@ -389,6 +390,68 @@ TEST_F(HotFolderTest, CrashBetweenWriteAndRenameThenExactlyOnce) {
   for (const auto& item : fs::directory_iterator(folder_)) {
     EXPECT_FALSE(item.is_regular_file()) << item.path();
   }
+}
+
+// While the hot folder is gone the entry is retried (never failed) with the printer offline;
+// once the folder is back, a consumer takes the print exactly once, whole, with its ticket.
+void expect_retried_while_gone_then_delivered_once(cp::Spooler& spooler, std::int64_t id,
+                                                   const fs::path& folder,
+                                                   std::size_t print_bytes) {
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while ((spooler.get(id)->attempts < 2 ||
+          spooler.printers().at(0).state != cp::PrinterState::offline) &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  const auto waiting = spooler.get(id).value();
+  EXPECT_FALSE(cp::is_final(waiting.state)) << waiting.last_error;
+  EXPECT_GE(waiting.attempts, 2);
+  EXPECT_EQ(spooler.printers().at(0).state, cp::PrinterState::offline);
+
+  fs::create_directories(folder);
+  Consumer consumer(folder);
+  const auto done = spooler.wait(id, std::chrono::steady_clock::now() + 10s).value();
+  EXPECT_EQ(done.state, cp::SpoolState::completed) << done.last_error;
+  EXPECT_EQ(done.last_error, "moved to processed/");
+  spooler.stop();
+  const auto taken = consumer.taken();
+  ASSERT_EQ(taken.size(), 1u);
+  EXPECT_EQ(taken[0].size, print_bytes);
+  EXPECT_TRUE(taken[0].ticket_present);
+  EXPECT_TRUE(visible_files(folder).empty());
+}
+
+// The hot folder vanishes (a share unmounted, the folder deleted) while the print file is being
+// written, just before its rename.
+TEST_F(HotFolderTest, FolderRemovedDuringTheWriteIsRetriedAndDeliveredOnceBack) {
+  std::atomic<bool> removed{false};
+  cp::HotFolderOptions hot;
+  hot.before_rename = [&](const fs::path&) {
+    // First attempt only: the temporaries are written, the rename is next.
+    if (!removed.exchange(true)) fs::remove_all(folder_);
+  };
+  cp::Spooler spooler(printer("?pickup_timeout_s=10"), options(hot));
+  spooler.start();
+  const std::string body(500'000, 'w');
+  const auto entry = spooler.submit("job-gone", "lab", write_file("p.wrl", body));
+  expect_retried_while_gone_then_delivered_once(spooler, entry.id, folder_, body.size());
+  EXPECT_TRUE(removed);
+}
+
+// The folder vanishes while the print waits there for the consumer: the file went with the
+// folder, which is not a pickup.
+TEST_F(HotFolderTest, FolderRemovedWhileWaitingForPickupIsRetriedAndDeliveredOnceBack) {
+  cp::Spooler spooler(printer("?pickup_timeout_s=30"), options());
+  spooler.start();
+  const std::string body(200'000, 'q');
+  const auto entry = spooler.submit("job-unmounted", "lab", write_file("p.wrl", body));
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (visible_files(folder_).size() < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_EQ(visible_files(folder_).size(), 2u);
+  fs::remove_all(folder_);
+  expect_retried_while_gone_then_delivered_once(spooler, entry.id, folder_, body.size());
 }
 
 }  // namespace

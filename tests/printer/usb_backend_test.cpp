@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <mutex>
 #include <numeric>
+#include <thread>
 
 #include "mock_usb_printer.h"
 #include "printer/spooler.h"
@@ -189,6 +191,80 @@ TEST_F(UsbBackendTest, CancelStopsBetweenChunks) {
   EXPECT_EQ(outcome.status, cp::SendStatus::canceled);
   EXPECT_TRUE(mock.received().empty());
   EXPECT_TRUE(mock.kernel_driver_bound());  // setup undone on the way out
+}
+
+// The printer is unplugged in the middle of a print handed over by the spooler: the attempt is a
+// retry (never failed), the entry waits while the device is off the bus, and once it is plugged
+// back in the whole print reaches it exactly once.
+TEST_F(UsbBackendTest, UnpluggedMidPrintTheSpoolerResendsTheWholePrintOnceItIsBack) {
+  MockUsbPrinter mock;
+  mock.unplug_after(40'000);  // the cable goes in the third 16 KiB chunk
+  std::mutex mutex;
+  std::vector<std::string> errors;
+  cp::SpoolerOptions options;
+  options.database = dir_ / "spool.db";
+  options.initial_backoff = 50ms;
+  options.max_backoff = 100ms;
+  options.backend_factory = [](const cp::PrinterConfig& printer) {
+    cp::UsbOptions usb;
+    usb.chunk_bytes = 16 * 1024;
+    usb.transfer_timeout = 200ms;
+    return std::make_unique<cp::UsbBackend>(std::get<cp::UsbUri>(printer.device), usb);
+  };
+  options.on_change = [&](const cp::SpoolEntry& entry) {
+    std::lock_guard lock(mutex);
+    if (!entry.last_error.empty() && (errors.empty() || errors.back() != entry.last_error)) {
+      errors.push_back(entry.last_error);
+    }
+  };
+  const auto messages = [&] {
+    std::lock_guard lock(mutex);
+    return errors;
+  };
+  cp::Spooler spooler({cp::parse_printer_argument("z=usb://1a2b:0450?serial=Z450-0001")}, options);
+  spooler.start();
+  const std::string data = pattern(200'000);
+  const auto entry = spooler.submit("job-unplug", "z", write_file("p.bin", data));
+
+  // The first attempt ends with the device gone mid-transfer, after exactly 40000 bytes.
+  auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (messages().empty() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_FALSE(messages().empty());
+  EXPECT_EQ(messages().front(), "printer disconnected after 40000 of 200000 bytes");
+  mock.unplug();  // and it leaves the bus
+
+  // Retried while it is away: the entry stays queued and the printer shows offline.
+  const int attempts_when_unplugged = spooler.get(entry.id)->attempts;
+  deadline = std::chrono::steady_clock::now() + 10s;
+  while (spooler.get(entry.id)->attempts < attempts_when_unplugged + 2 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  const auto waiting = spooler.get(entry.id).value();
+  EXPECT_FALSE(cp::is_final(waiting.state)) << cp::state_name(waiting.state);
+  EXPECT_GE(waiting.attempts, attempts_when_unplugged + 2);
+  EXPECT_EQ(spooler.printers().at(0).state, cp::PrinterState::offline);
+  EXPECT_NE(messages().back().find("no USB printer"), std::string::npos) << messages().back();
+
+  const std::size_t before_replug = mock.received().size();
+  EXPECT_EQ(before_replug, 40'000u);
+  mock.plug();
+  const auto done = spooler.wait(entry.id, std::chrono::steady_clock::now() + 20s);
+  ASSERT_TRUE(done);
+  EXPECT_EQ(done->state, cp::SpoolState::completed) << done->last_error;
+  EXPECT_EQ(done->last_error, "sent 200000 bytes");
+  spooler.stop();
+  // Before the unplug the device had the first 40000 bytes of the aborted attempt; after the
+  // replug it received the whole print once: no byte missing, none twice, nothing more.
+  const auto received = mock.received();
+  ASSERT_EQ(received.size(), before_replug + data.size());
+  EXPECT_EQ(std::vector<std::uint8_t>(received.begin(), received.begin() + 40'000),
+            bytes_of(data.substr(0, 40'000)));
+  EXPECT_EQ(std::vector<std::uint8_t>(received.begin() + static_cast<std::ptrdiff_t>(before_replug),
+                                      received.end()),
+            bytes_of(data));
 }
 
 }  // namespace
