@@ -26,6 +26,17 @@ float percentile_of_magnitude(std::span<const float> d, double p) {
 
 }  // namespace
 
+ShadingAmplitude shading_amplitude_from_string(std::string_view name) {
+  if (name == "percentile") return ShadingAmplitude::percentile;
+  if (name == "balanced") return ShadingAmplitude::balanced;
+  throw ParamError("amplitude",
+                   "must be percentile or balanced, got \"" + std::string(name) + "\"");
+}
+
+std::string_view shading_amplitude_name(ShadingAmplitude amplitude) {
+  return amplitude == ShadingAmplitude::balanced ? "balanced" : "percentile";
+}
+
 CounterShade counter_shade(std::span<const float> ao, std::span<const float> blurred,
                            const ShadingOptions& options) {
   if (ao.size() != blurred.size())
@@ -46,14 +57,21 @@ CounterShade counter_shade(std::span<const float> ao, std::span<const float> blu
   out.colors.resize(n);
   if (n == 0) return out;
 
-  const auto [lo, hi] = std::minmax_element(out.difference.begin(), out.difference.end());
-  if (*hi - *lo > constant_spread)
-    out.normaliser = percentile_of_magnitude(out.difference, options.percentile);
+  // The gain per vertex: strength / N, N the percentile of |d| or the vertex's blurred value.
+  const bool balanced = options.amplitude == ShadingAmplitude::balanced;
+  double uniform_gain = 0.0;
+  if (!balanced) {
+    const auto [lo, hi] = std::minmax_element(out.difference.begin(), out.difference.end());
+    if (*hi - *lo > constant_spread)
+      out.normaliser = percentile_of_magnitude(out.difference, options.percentile);
+    uniform_gain = out.normaliser > 0 ? options.strength / out.normaliser : 0.0;
+  }
 
-  std::size_t clipped = 0;
-  const double gain = out.normaliser > 0 ? options.strength / out.normaliser : 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const Color3f& c = options.base_colors.empty() ? options.base_color : options.base_colors[i];
+    const double gain = !balanced        ? uniform_gain
+                        : blurred[i] > 0 ? options.strength / blurred[i]
+                                         : 0.0;
     const double factor = 1.0 + gain * out.difference[i];
     bool clamped = false;
     auto channel = [&](float base) {
@@ -62,9 +80,9 @@ CounterShade counter_shade(std::span<const float> ao, std::span<const float> blu
       return static_cast<float>(std::clamp(v, 0.0, 1.0));
     };
     out.colors[i] = {channel(c.r), channel(c.g), channel(c.b)};
-    clipped += clamped;
+    out.clamped_vertices += clamped;
   }
-  out.clipped_fraction = static_cast<double>(clipped) / static_cast<double>(n);
+  out.clipped_fraction = static_cast<double>(out.clamped_vertices) / static_cast<double>(n);
   return out;
 }
 

@@ -127,6 +127,7 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   const CounterShade shade = timer.run(Stage::shading, [&] {
     ShadingOptions options;
     options.strength = params.strength;
+    options.amplitude = params.amplitude;
     options.base_color = params.base_color;
     if (params.base_color_from_scan) options.base_colors = prepared.mesh.colors;
     return counter_shade(result.ao, result.blurred, options);
@@ -168,7 +169,9 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   report["ambient_occlusion"] = field_statistics(result.ao);
   report["ambient_occlusion"]["rays_cast"] = rays_cast;
   report["ambient_occlusion"]["rays_per_second"] = ao_seconds > 0 ? rays_cast / ao_seconds : 0.0;
-  report["shading"] = {{"normaliser", shade.normaliser},
+  report["shading"] = {{"amplitude", shading_amplitude_name(params.amplitude)},
+                       {"normaliser", shade.normaliser},
+                       {"clamped_vertices", shade.clamped_vertices},
                        {"clipped_fraction", shade.clipped_fraction},
                        {"difference", field_statistics(result.difference)}};
   report["detail_score"] = {{"plain", score.plain}, {"enhanced", score.enhanced}};

@@ -172,7 +172,7 @@ Params params_from_json(const json& j) {
   if (!j.is_object()) throw ParamError("params", "must be a JSON object");
   reject_unknown_keys(j, "",
                       {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering",
-                       "strength", "base_color", "layer_mm", "seed"});
+                       "strength", "amplitude", "base_color", "layer_mm", "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
@@ -191,6 +191,9 @@ Params params_from_json(const json& j) {
   if (j.contains("lighting")) parse_lighting(j["lighting"], p.lighting);
   if (j.contains("scattering")) parse_scattering(j["scattering"], p.scattering);
   if (j.contains("strength")) p.strength = number_in(j["strength"], "strength", 0, kMaxStrength);
+  if (j.contains("amplitude"))
+    p.amplitude = shading_amplitude_from_string(
+        choice(j["amplitude"], "amplitude", {"percentile", "balanced"}));
   if (j.contains("base_color")) {
     const auto& c = j["base_color"];
     if (c.is_string() && c.get<std::string>() == "scan") {
@@ -225,6 +228,7 @@ json params_to_json(const Params& p) {
       {"radius_mm", p.scattering.radius_mm},
       {"iterations", p.scattering.iterations}};
   j["strength"] = p.strength;
+  j["amplitude"] = shading_amplitude_name(p.amplitude);
   j["base_color"] = p.base_color_from_scan
                         ? json("scan")
                         : json::array({p.base_color.r, p.base_color.g, p.base_color.b});

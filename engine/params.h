@@ -13,6 +13,7 @@
 //                "direction": [x, y, z], "spread_deg": 30},
 //   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10},
 //   "strength": 1.0,           0 .. 10
+//   "amplitude": "percentile", or "balanced": what strength 1 means (counter_shading.h)
 //   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours)
 //   "layer_mm": 0.102,         or 0.089
 //   "seed": 1
@@ -25,6 +26,7 @@
 
 #include "engine/ambient_occlusion.h"
 #include "engine/color.h"
+#include "engine/counter_shading.h"
 #include "engine/print_size.h"
 #include "engine/scattering.h"
 
@@ -39,6 +41,7 @@ struct Params {
   Lighting lighting;
   ScatteringOptions scattering;
   double strength = 1.0;
+  ShadingAmplitude amplitude = ShadingAmplitude::percentile;
   Color3f base_color{0.5f, 0.5f, 0.5f};
   bool base_color_from_scan = false;
   double layer_mm = 0.102;

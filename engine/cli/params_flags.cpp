@@ -58,6 +58,7 @@ json params_json_from(Arguments& a) {
   if (auto v = a.value("--iterations"))
     j["scattering"]["iterations"] = Arguments::to_integer(*v, "--iterations");
   if (auto v = a.value("--strength")) j["strength"] = Arguments::to_number(*v, "--strength");
+  if (auto v = a.value("--amplitude")) j["amplitude"] = *v;
   if (auto v = a.value("--base-color")) {
     if (*v == "scan") {
       j["base_color"] = "scan";

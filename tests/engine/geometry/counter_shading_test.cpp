@@ -78,6 +78,7 @@ TEST(CounterShade, BaseColourMappingAsDefined) {
   EXPECT_EQ(cs.colors[0], (Color3f{0, 0, 0}));
   EXPECT_FLOAT_EQ(cs.colors[2].b, 1.0f);
   EXPECT_NEAR(cs.clipped_fraction, 2.0 / 3.0, 1e-12);
+  EXPECT_EQ(cs.clamped_vertices, 2u);
 }
 
 TEST(CounterShade, PerVertexBaseColoursReplaceTheBaseColour) {
@@ -114,6 +115,62 @@ TEST(CounterShade, RejectsMismatchedOrInvalidInput) {
   wrong_count.base_colors = two;
   EXPECT_THROW(counter_shade(a, a, wrong_count), Error);
   EXPECT_TRUE(counter_shade({}, {}, {}).colors.empty());
+}
+
+ShadingOptions balanced(double strength) {
+  ShadingOptions options;
+  options.amplitude = ShadingAmplitude::balanced;
+  options.strength = strength;
+  return options;
+}
+
+TEST(CounterShade, BalancedAtStrengthOneMakesThePrintShowTheOpaqueShading) {
+  // The print shows albedo x blurred; c (1 + d / B) x B = c x ao when nothing clamps.
+  const std::vector<float> ao{0.2f, 0.45f, 0.6f, 0.8f, 0.95f};
+  const std::vector<float> blurred{0.3f, 0.5f, 0.55f, 0.7f, 0.9f};
+  ShadingOptions options = balanced(1.0);
+  options.base_color = {0.5f, 0.4f, 0.3f};
+  const CounterShade cs = counter_shade(ao, blurred, options);
+  EXPECT_EQ(cs.clamped_vertices, 0u);
+  EXPECT_EQ(cs.normaliser, 0.0f);
+  for (std::size_t i = 0; i < ao.size(); ++i) {
+    EXPECT_NEAR(cs.colors[i].r * blurred[i], 0.5f * ao[i], 1e-6f) << i;
+    EXPECT_NEAR(cs.colors[i].g * blurred[i], 0.4f * ao[i], 1e-6f) << i;
+    EXPECT_NEAR(cs.colors[i].b * blurred[i], 0.3f * ao[i], 1e-6f) << i;
+  }
+  // Hand-checked: vertex 0 has d = -0.1, B = 0.3: 0.5 (1 - 1/3) = 1/3.
+  EXPECT_NEAR(cs.colors[0].r, 1.0f / 3.0f, 1e-6f);
+}
+
+TEST(CounterShade, BalancedStrengthScalesTheCorrectionLinearly) {
+  const std::vector<float> ao{0.4f, 0.6f}, blurred{0.5f, 0.5f};
+  const CounterShade half = counter_shade(ao, blurred, balanced(0.5));
+  EXPECT_NEAR(half.colors[0].r, 0.5f * (1 - 0.5f * 0.2f), 1e-6f);  // d / B = -0.2
+  EXPECT_NEAR(half.colors[1].r, 0.5f * (1 + 0.5f * 0.2f), 1e-6f);
+  for (const Color3f& c : counter_shade(ao, blurred, balanced(0.0)).colors) EXPECT_EQ(c, grey);
+}
+
+TEST(CounterShade, BalancedClampsToTheUnitRangeAndCountsIt) {
+  // ao / blurred = 3 asks for 1.5 x 50 % grey: clamped to white and counted; blurred = 0 (no
+  // light reaches the vertex at all) gets the base colour.
+  const std::vector<float> ao{0.9f, 0.5f, 0.0f, 0.1f}, blurred{0.3f, 0.5f, 0.0f, 0.4f};
+  const CounterShade cs = counter_shade(ao, blurred, balanced(1.0));
+  EXPECT_EQ(cs.colors[0], (Color3f{1, 1, 1}));
+  EXPECT_EQ(cs.colors[1], grey);
+  EXPECT_EQ(cs.colors[2], grey);
+  EXPECT_NEAR(cs.colors[3].r, 0.125f, 1e-6f);  // 0.5 x 0.1 / 0.4
+  EXPECT_EQ(cs.clamped_vertices, 1u);
+  EXPECT_DOUBLE_EQ(cs.clipped_fraction, 0.25);
+  // At strength 3 vertex 3 would go below black: 1 + 3 (-0.3 / 0.4) < 0.
+  const CounterShade strong = counter_shade(ao, blurred, balanced(3.0));
+  EXPECT_EQ(strong.colors[3], (Color3f{0, 0, 0}));
+  EXPECT_EQ(strong.clamped_vertices, 2u);
+}
+
+TEST(CounterShade, AmplitudeNamesRoundTrip) {
+  for (const auto a : {ShadingAmplitude::percentile, ShadingAmplitude::balanced})
+    EXPECT_EQ(shading_amplitude_from_string(shading_amplitude_name(a)), a);
+  EXPECT_THROW(shading_amplitude_from_string("both"), ParamError);
 }
 
 }  // namespace

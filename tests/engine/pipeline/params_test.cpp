@@ -29,6 +29,7 @@ TEST(Params, EmptyObjectGivesDocumentedDefaults) {
   EXPECT_EQ(p.lighting.model, Lighting::Model::uniform);
   EXPECT_EQ(p.scattering.model, ScatteringOptions::Model::heat);
   EXPECT_DOUBLE_EQ(p.strength, 1.0);
+  EXPECT_EQ(p.amplitude, ShadingAmplitude::percentile);
   EXPECT_EQ(p.base_color, (Color3f{0.5f, 0.5f, 0.5f}));
   EXPECT_DOUBLE_EQ(p.layer_mm, 0.102);
   EXPECT_EQ(p.seed, 1u);
@@ -43,6 +44,7 @@ TEST(Params, RoundTripsThroughJson) {
       {"lighting", {{"model", "directional"}, {"direction", {0, 0, 2}}, {"spread_deg", 10}}},
       {"scattering", {{"model", "laplacian"}, {"iterations", 7}}},
       {"strength", 2.5},
+      {"amplitude", "balanced"},
       {"base_color", {0.8, 0.6, 0.4}},
       {"layer_mm", 0.089},
       {"seed", 42}};
@@ -56,6 +58,8 @@ TEST(Params, RoundTripsThroughJson) {
   EXPECT_EQ(params_to_json(again), out);
   EXPECT_EQ(out["lighting"]["model"], "directional");
   EXPECT_EQ(out["scattering"]["model"], "laplacian");
+  EXPECT_EQ(p.amplitude, ShadingAmplitude::balanced);
+  EXPECT_EQ(out["amplitude"], "balanced");
   EXPECT_EQ(out["height_mm"], 80.0);
   EXPECT_TRUE(out["scale"].is_null());
 }
@@ -79,6 +83,8 @@ TEST(Params, ErrorsNameTheKey) {
   EXPECT_EQ(rejected_key({{"scattering", {{"radius_mm", -1}}}}), "scattering.radius_mm");
   EXPECT_EQ(rejected_key({{"scattering", 3}}), "scattering");
   EXPECT_EQ(rejected_key({{"strength", 11}}), "strength");
+  EXPECT_EQ(rejected_key({{"amplitude", "physical"}}), "amplitude");
+  EXPECT_EQ(rejected_key({{"amplitude", 1}}), "amplitude");
   EXPECT_EQ(rejected_key({{"base_color", {1, 2, 0}}}), "base_color");
   EXPECT_EQ(rejected_key({{"layer_mm", 0.2}}), "layer_mm");
   EXPECT_EQ(rejected_key({{"seed", -1}}), "seed");

@@ -90,6 +90,24 @@ TEST(DetailScore, ColoursThatUndoTheBlurExactlyScoreOne) {
   EXPECT_NEAR(fresh.enhanced, s.enhanced, 1e-9);
 }
 
+TEST(DetailScore, BalancedAmplitudeAtStrengthOneRecoversTheOpaqueDetail) {
+  // Balanced colours c (1 + d / blurred) print as c x ao wherever they do not clamp: the
+  // enhanced print is the opaque shading, its score 1 up to the clamped vertices.
+  Params params = bumpy_params(1.0);
+  params.amplitude = ShadingAmplitude::balanced;
+  const Result r = enhance(bumpy_sphere(), params);
+  const DetailScore s = detail_score(r);
+  EXPECT_EQ(r.report["shading"]["amplitude"], "balanced");
+  const auto clamped = r.report["shading"]["clamped_vertices"].get<std::size_t>();
+  EXPECT_LT(clamped, r.ao.size() / 100) << "clamping should be rare on gentle bumps";
+  EXPECT_GT(s.enhanced, 0.99) << s.plain << " -> " << s.enhanced << ", " << clamped << " clamped";
+  EXPECT_EQ(s.plain, detail_score(enhance(bumpy_sphere(), bumpy_params(1.0))).plain);
+  params.strength = 0.0;
+  const DetailScore s0 = detail_score(enhance(bumpy_sphere(), params));
+  EXPECT_EQ(s0.enhanced, s0.plain);
+  EXPECT_EQ(s0.plain, s.plain);
+}
+
 TEST(DetailScore, NoDetailScoresZero) {
   TriangleMesh mesh = make_icosphere(10.0, 3);
   testing::place_at_origin(mesh);
