@@ -16,10 +16,24 @@ endif()
 option(COUNTERSHADE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(COUNTERSHADE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(COUNTERSHADE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(COUNTERSHADE_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
 set(COUNTERSHADE_WARNINGS -Wall -Wextra -Wpedantic)
 if(COUNTERSHADE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(COUNTERSHADE_BUILD_FUZZERS)
+  # A configuration of its own (e.g. build-fuzz): every library gets libFuzzer's coverage
+  # instrumentation and the sanitizers, so the normal gcc build is untouched.
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "COUNTERSHADE_BUILD_FUZZERS needs clang's libFuzzer, but the C++ "
+                        "compiler is ${CMAKE_CXX_COMPILER_ID}. Configure a separate build dir "
+                        "with -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ (Debian "
+                        "packages clang and libclang-rt-14-dev).")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -46,4 +60,7 @@ add_subdirectory(engine/cli)
 if(COUNTERSHADE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(COUNTERSHADE_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

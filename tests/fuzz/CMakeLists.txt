@@ -1,0 +1,37 @@
+# libFuzzer targets, one per parser of untrusted bytes. Configured only with
+# -DCOUNTERSHADE_BUILD_FUZZERS=ON under clang (see the root CMakeLists.txt); run them with
+# tests/fuzz/run.sh. The fuzzers compile only the sources they exercise: the mesh readers and
+# the parameter schema out of the engine (not its ray tracing, solvers and previews), and the
+# multipart and device-ID parsers, which depend on nothing, without the server and printer
+# libraries (Beast, SQLite, libusb). That keeps the instrumented build to a minute or two.
+
+set(ENGINE ${PROJECT_SOURCE_DIR}/engine)
+add_library(fuzz_engine_io STATIC
+  ${ENGINE}/mesh_reader.cpp ${ENGINE}/ply_reader.cpp ${ENGINE}/obj_reader.cpp
+  ${ENGINE}/off_reader.cpp ${ENGINE}/stl_reader.cpp ${ENGINE}/draco_reader.cpp
+  ${ENGINE}/errors.cpp ${ENGINE}/run_control.cpp ${ENGINE}/params.cpp
+  ${ENGINE}/counter_shading.cpp)
+target_include_directories(fuzz_engine_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(fuzz_engine_io SYSTEM PRIVATE /usr/include/draco)
+target_compile_options(fuzz_engine_io PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(fuzz_engine_io PUBLIC nlohmann_json::nlohmann_json Threads::Threads
+                                      PRIVATE draco::draco)
+
+function(countershade_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${name}.cpp ${F_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${COUNTERSHADE_WARNINGS})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+endfunction()
+
+foreach(format ply obj off stl drc)
+  countershade_fuzzer(fuzz_${format} LIBS fuzz_engine_io)
+endforeach()
+countershade_fuzzer(fuzz_params LIBS fuzz_engine_io)
+countershade_fuzzer(fuzz_multipart SOURCES ${PROJECT_SOURCE_DIR}/server/multipart_parser.cpp)
+countershade_fuzzer(fuzz_device_id SOURCES ${PROJECT_SOURCE_DIR}/printer/device_id.cpp)
+
+add_custom_target(fuzzers DEPENDS fuzz_ply fuzz_obj fuzz_off fuzz_stl fuzz_drc fuzz_params
+                                  fuzz_multipart fuzz_device_id)
