@@ -57,6 +57,16 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/server/CMakeLists.txt)
 endif()
 add_subdirectory(engine/cli)
 
+# `cmake --install build` (prefix /usr/local by default) gives the layout deploy/countershade.service
+# expects: bin/countershade-server (server/), bin/countershade, the web page under
+# share/countershade/www, and the deployment files to copy into /etc under share/countershade/deploy.
+include(GNUInstallDirs)
+install(TARGETS countershade RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES deploy/countershade.service deploy/countershade.sysusers
+              deploy/60-countershade-printer.rules deploy/countershade-server.example.json
+              deploy/config.md
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/countershade/deploy)
+
 if(COUNTERSHADE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -45,3 +45,6 @@ foreach(sub server printer)
     add_subdirectory(${sub})
   endif()
 endforeach()
+
+# Deployment files (deploy/): the systemd unit, checked with systemd's tools.
+add_subdirectory(deploy)
