@@ -17,6 +17,70 @@ security:
   - bearer: []
   - apiKey: []
 paths:
+  /:
+    get:
+      summary: The lab's web page (HTML)
+      description: |
+        The page and its assets (/app.js, /api.js, /results.js, /style.css) are static files
+        from the server's www_dir, sent with Cache-Control no-cache and an ETag (304 on
+        If-None-Match). They need no token; the page asks for one when the API answers 401.
+      security: []
+      responses:
+        "200":
+          description: The page.
+          content:
+            text/html:
+              schema: {type: string}
+        "304": {description: Not modified.}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /app.js:
+    get:
+      summary: An asset of the web page
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/javascript:
+              schema: {type: string}
+        "304": {description: Not modified.}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /api.js:
+    get:
+      summary: An asset of the web page
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/javascript:
+              schema: {type: string}
+        "304": {description: Not modified.}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /results.js:
+    get:
+      summary: An asset of the web page
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/javascript:
+              schema: {type: string}
+        "304": {description: Not modified.}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /style.css:
+    get:
+      summary: An asset of the web page
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/css:
+              schema: {type: string}
+        "304": {description: Not modified.}
+        "404": {$ref: "#/components/responses/NotFound"}
   /healthz:
     get:
       summary: Liveness

@@ -12,6 +12,10 @@ packages=(
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   clang-format
 )
+# The browser tests (tests/web): Debian's chromium, and node with npm for playwright-core. A
+# node that already brings its own npm (e.g. NodeSource's) must not get Debian's npm beside it.
+packages+=(chromium nodejs)
+if ! command -v npm >/dev/null; then packages+=(npm); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -7,13 +7,16 @@ find_package(OpenSSL REQUIRED)
 add_library(server STATIC
   auth.cpp config.cpp engine_adapter.cpp error_mapping.cpp event_hub.cpp event_stream.cpp
   http_session.cpp job_id.cpp job_queue.cpp job_service.cpp job_store.cpp listener.cpp log.cpp
-  metrics.cpp multipart_parser.cpp router.cpp server.cpp sha256.cpp upload_file.cpp
+  metrics.cpp multipart_parser.cpp page_files.cpp router.cpp server.cpp sha256.cpp upload_file.cpp
   upload_receiver.cpp url.cpp)
 add_library(countershade::server ALIAS server)
 target_include_directories(server PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(server SYSTEM PUBLIC ${Boost_INCLUDE_DIRS})
 target_compile_options(server PRIVATE ${COUNTERSHADE_WARNINGS})
 target_compile_definitions(server PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
+# The web page's files when neither the config nor an installed copy names them.
+set_property(SOURCE page_files.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  COUNTERSHADE_WWW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/www")
 target_link_libraries(server
   PUBLIC countershade::api countershade::engine countershade::printer Boost::system
          Threads::Threads
@@ -22,3 +25,7 @@ target_link_libraries(server
 add_executable(countershade-server main.cpp)
 target_compile_options(countershade-server PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(countershade-server PRIVATE countershade::server)
+
+include(GNUInstallDirs)
+install(TARGETS countershade-server RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY www/ DESTINATION ${CMAKE_INSTALL_DATADIR}/countershade/www)

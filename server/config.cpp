@@ -70,6 +70,8 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       parse_listen(get_string(value, key), config.listen_host, config.listen_port);
     } else if (key == "data_dir") {
       config.data_dir = get_string(value, key);
+    } else if (key == "www_dir") {
+      config.www_dir = get_string(value, key);
     } else if (key == "workers") {
       config.workers = get_number<int>(value, key, 1, 64);
     } else if (key == "engine_threads") {
@@ -153,13 +155,16 @@ ServerConfig config_from_command_line(int argc, const char* const argv[]) {
       parse_listen(value, config.listen_host, config.listen_port);
     } else if (flag == "--data-dir") {
       config.data_dir = value;
+    } else if (flag == "--www-dir") {
+      config.www_dir = value;
     } else if (flag == "--workers") {
       config.workers = parse_int_flag(flag, value);
     } else if (flag == "--token") {
       config.tokens.push_back(value);
     } else {
-      throw ConfigError("unknown flag " + flag +
-                        " (use --config FILE --listen HOST:PORT --data-dir DIR --workers N)");
+      throw ConfigError(
+          "unknown flag " + flag +
+          " (use --config FILE --listen HOST:PORT --data-dir DIR --workers N --www-dir DIR)");
     }
   }
   validate(config);

@@ -23,6 +23,7 @@ struct ServerConfig {
   std::string listen_host = "127.0.0.1";
   std::uint16_t listen_port = 8080;  // 0 = any free port (tests)
   std::filesystem::path data_dir = "./var";
+  std::filesystem::path www_dir;    // the web page's files; empty: installed copy or source tree
   int workers = 1;                  // jobs run at once
   int engine_threads = 0;           // threads per job; 0 = all hardware threads
   int io_threads = 2;               // Beast sessions
@@ -46,7 +47,8 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json);
 /// Reads and applies a config file; throws ConfigError naming the file and the key.
 void apply_config_file(ServerConfig& config, const std::filesystem::path& file);
 /// Defaults, then --config FILE, then the other flags (--listen HOST:PORT, --data-dir DIR,
-/// --workers N, --token T); then checks: a non-loopback listen address requires tokens.
+/// --workers N, --token T, --www-dir DIR); then checks: a non-loopback listen address requires
+/// tokens.
 ServerConfig config_from_command_line(int argc, const char* const argv[]);
 /// Throws ConfigError when the settings cannot work together.
 void validate(const ServerConfig& config);

@@ -4,6 +4,7 @@
 #include "api/openapi_document.h"
 #include "server/job_id.h"
 #include "server/log.h"
+#include "server/page_files.h"
 
 namespace countershade::server {
 namespace {
@@ -72,6 +73,11 @@ std::string content_type_of(const std::string& name) {
 
 const std::vector<RouteInfo>& routes() {
   static const std::vector<RouteInfo> table = {
+      {http::verb::get, "/", RouteKind::plain, false},
+      {http::verb::get, "/app.js", RouteKind::plain, false},
+      {http::verb::get, "/api.js", RouteKind::plain, false},
+      {http::verb::get, "/results.js", RouteKind::plain, false},
+      {http::verb::get, "/style.css", RouteKind::plain, false},
       {http::verb::get, "/healthz", RouteKind::plain, false},
       {http::verb::get, "/metrics", RouteKind::plain, true},
       {http::verb::get, "/api/v1/openapi.yaml", RouteKind::plain, false},
@@ -155,6 +161,7 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
     throw ApiError(http::status::not_found, "not_found", "no job " + id);
   }
 
+  if (is_page_route(pattern)) return serve_page_file(config_.www_dir, pattern, request);
   if (pattern == "/healthz") {
     return json_response(http::status::ok, {{"status", "ok"}}, version, keep_alive);
   }

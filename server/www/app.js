@@ -1,0 +1,352 @@
+// The page's main script: the form in words turned into job parameters, checked before the
+// upload; the upload and job progress; errors next to what caused them; the recent jobs.
+
+import {
+  ApiError, apiFetch, followJobEvents, getJson, setTokenPrompt, uploadMesh,
+} from "./api.js";
+import {
+  hideResult, initResults, printerLabel, showPrinters, showResult,
+} from "./results.js";
+
+const $ = (id) => document.getElementById(id);
+
+// The Z450's build volume (engine/print_size.h, BuildVolume).
+const BUILD_VOLUME_MM = { x: 203, y: 254, z: 204 };
+
+const STRENGTH_OF_LOOK = { subtle: 0.5, natural: 1.0, exaggerated: 2.0 };
+const LIGHTING_OF_LIGHT = {
+  sky: { model: "uniform" },
+  above: { model: "top" },
+  // Light from one side, 20 degrees above the horizon (the paper's fig. 7).
+  grazing: { model: "directional", direction: [0.94, 0, 0.34], spread_deg: 30 },
+};
+
+// The engine's stages in order, with their rough share of a job's time, for one bar.
+const STAGES = [
+  ["read", "Reading the file", 0.05], ["prepare", "Cleaning the mesh", 0.05],
+  ["size", "Sizing for the printer", 0.02], ["ambient_occlusion", "Computing the shading", 0.68],
+  ["scattering", "Simulating the powder", 0.1], ["shading", "Choosing the colours", 0.03],
+  ["detail_score", "Measuring the detail", 0.02], ["write", "Writing the print file", 0.05],
+];
+
+const STATE_WORDS = {
+  queued: "waiting", running: "preparing", succeeded: "done", failed: "failed",
+  canceled: "canceled",
+};
+
+let chosenFile = null;
+let currentJobId = null;
+let followAbort = null;
+
+const errorIds = ["file-error", "height-error", "rays-error", "radius-error", "submit-error",
+  "job-error"];
+
+function clearErrors() {
+  for (const id of errorIds) $(id).textContent = "";
+}
+
+function showError(id, text) {
+  $(id).textContent = text;
+}
+
+function chooseFile(file) {
+  chosenFile = file || null;
+  $("file-chosen").textContent = chosenFile
+    ? `${chosenFile.name} (${(chosenFile.size / 1e6).toFixed(1)} MB)` : "";
+  $("file-error").textContent = "";
+}
+
+/// The height field checked against the build volume; an error text or "".
+export function heightProblem(text) {
+  const height = Number(text);
+  if (text.trim() === "" || !Number.isFinite(height)) return "Enter the print height in mm.";
+  if (height <= 0) return "The height must be more than 0 mm.";
+  if (height > BUILD_VOLUME_MM.z) {
+    const excess = (height - BUILD_VOLUME_MM.z).toFixed(1).replace(/\.0$/, "");
+    return `Does not fit the printer: the Z450 prints at most ${BUILD_VOLUME_MM.z} mm high, `
+      + `so ${height} mm is ${excess} mm too tall.`;
+  }
+  return "";
+}
+
+function numberProblem(text, min, max, what) {
+  const value = Number(text);
+  if (text.trim() === "" || !Number.isFinite(value) || value < min || value > max) {
+    return `${what} must be between ${min} and ${max}.`;
+  }
+  return "";
+}
+
+// The job's params from the form, or null after showing what is wrong next to it.
+function paramsFromForm() {
+  let ok = true;
+  const check = (id, problem) => {
+    if (problem) {
+      showError(id, problem);
+      ok = false;
+    }
+  };
+  check("file-error", chosenFile ? "" : "Choose a mesh file first.");
+  check("height-error", heightProblem($("height-input").value));
+  const rays = $("rays-input").value;
+  check("rays-error", numberProblem(rays, 16, 65536, "Rays per point")
+    || (Number.isInteger(Number(rays)) ? "" : "Rays per point must be a whole number."));
+  check("radius-error", numberProblem($("radius-input").value, 0, 50, "The scattering radius"));
+  if (!ok) return null;
+  const look = document.querySelector("input[name=look]:checked").value;
+  const light = document.querySelector("input[name=light]:checked").value;
+  const params = {
+    height_mm: Number($("height-input").value),
+    strength: STRENGTH_OF_LOOK[look],
+    lighting: LIGHTING_OF_LIGHT[light],
+    rays: Number(rays),
+    scattering: { radius_mm: Number($("radius-input").value) },
+    layer_mm: Number($("layer-input").value),
+  };
+  const printer = $("auto-printer-input").value;
+  if (printer) params.print = { printer };
+  return params;
+}
+
+// Where an upload's refusal belongs on the page, in plain words.
+function showUploadError(error) {
+  if (!(error instanceof ApiError)) {
+    showError("submit-error", `Something went wrong: ${error.message}`);
+    return;
+  }
+  const fieldErrors = {
+    height_mm: "height-error", rays: "rays-error", "scattering.radius_mm": "radius-error",
+  };
+  switch (error.status) {
+    case 0:
+      showError("file-error", "The upload was cut off. The file may be larger than the server "
+        + "accepts, or the server cannot be reached.");
+      return;
+    case 413:
+      showError("file-error", `This file is too large for the server. ${error.message}`);
+      return;
+    case 415:
+      showError("file-error", "This is not a mesh file the service can read: it takes PLY, "
+        + `OBJ, OFF, STL and Draco files. (${error.message})`);
+      return;
+    case 422:
+      if (error.code === "does_not_fit") showError("height-error", error.message);
+      else showError("file-error", `The file looks like a mesh but cannot be read: ${error.message}`);
+      return;
+    case 503:
+      showError("submit-error", "The server is busy with other jobs. Try again "
+        + (error.retryAfterSeconds ? `in ${error.retryAfterSeconds} seconds.` : "in a while."));
+      return;
+    case 507:
+      showError("submit-error", `The server has no room to store the file. ${error.message}`);
+      return;
+    default:
+      showError(fieldErrors[error.field] || "submit-error", error.message);
+  }
+}
+
+function stageWords(stage) {
+  const found = STAGES.find(([name]) => name === stage);
+  return found ? found[1] : stage;
+}
+
+// The whole job's fraction from the current stage and its own fraction.
+function overallProgress(stage, fraction) {
+  let done = 0;
+  for (const [name, , share] of STAGES) {
+    if (name === stage) return Math.min(1, done + share * fraction);
+    done += share;
+  }
+  return done;
+}
+
+function showJobEvent(event) {
+  const bar = $("job-progress");
+  if (event.state === "queued") {
+    $("job-text").textContent = "Waiting for the printer preparation to start…";
+  } else if (event.state === "running") {
+    const overall = overallProgress(event.stage, event.progress);
+    bar.value = overall;
+    $("job-text").textContent = `${stageWords(event.stage)}: ${Math.round(overall * 100)} %`;
+  } else if (event.state === "succeeded") {
+    bar.value = 1;
+    $("job-text").textContent = "Done: 100 %";
+  } else {
+    $("job-text").textContent = STATE_WORDS[event.state] || event.state;
+  }
+}
+
+function showJobFailure(error) {
+  const message = (error && error.message) || "no reason was given";
+  if (error && error.code === "does_not_fit") {
+    showError("height-error", `At this height the part does not fit the Z450: ${message}`);
+  }
+  showError("job-error", `The job failed: ${message}`);
+}
+
+async function followJob(jobId) {
+  if (followAbort) followAbort.abort();
+  followAbort = new AbortController();
+  currentJobId = jobId;
+  $("progress-panel").hidden = false;
+  $("cancel-button").hidden = false;
+  $("job-error").textContent = "";
+  $("job-progress").value = 0;
+  try {
+    const last = await followJobEvents(jobId, showJobEvent, followAbort.signal);
+    $("cancel-button").hidden = true;
+    refreshJobs();
+    if (!last) return;
+    if (last.state === "succeeded") showResult(await getJson(`/api/v1/jobs/${jobId}`));
+    else if (last.state === "failed") showJobFailure(last.error);
+    else if (last.state === "canceled") showError("job-error", "The job was canceled.");
+  } catch (error) {
+    if (error.name === "AbortError") return;
+    showError("job-error", `Lost track of the job: ${error.message}`);
+  }
+}
+
+async function submitJob(event) {
+  event.preventDefault();
+  clearErrors();
+  const params = paramsFromForm();
+  if (!params) return;
+  hideResult();
+  $("progress-panel").hidden = false;
+  $("upload-progress").value = 0;
+  $("upload-text").textContent = "0 %";
+  $("job-progress").value = 0;
+  $("job-text").textContent = "";
+  $("submit-button").disabled = true;
+  try {
+    const job = await uploadMesh(chosenFile, params, (fraction) => {
+      $("upload-progress").value = fraction;
+      $("upload-text").textContent = `${Math.round(fraction * 100)} %`;
+    });
+    $("upload-text").textContent = "100 %: uploaded";
+    refreshJobs();
+    followJob(job.id);
+  } catch (error) {
+    $("upload-text").textContent = "not uploaded";
+    showUploadError(error);
+  } finally {
+    $("submit-button").disabled = false;
+  }
+}
+
+async function cancelJob() {
+  if (!currentJobId) return;
+  try {
+    await apiFetch(`/api/v1/jobs/${currentJobId}`, { method: "DELETE" });
+  } catch (error) {
+    showError("job-error", `The job could not be canceled: ${error.message}`);
+  }
+}
+
+async function openJob(job) {
+  clearErrors();
+  if (job.state === "succeeded") {
+    showResult(await getJson(`/api/v1/jobs/${job.id}`));
+  } else if (job.state === "queued" || job.state === "running") {
+    hideResult();
+    followJob(job.id);
+  } else if (job.state === "failed") {
+    hideResult();
+    $("progress-panel").hidden = false;
+    showJobFailure(job.error);
+  }
+}
+
+function jobRow(job) {
+  const row = document.createElement("tr");
+  const cells = [job.filename, STATE_WORDS[job.state] || job.state,
+    new Date(job.created_at).toLocaleString()];
+  for (const text of cells) {
+    const cell = document.createElement("td");
+    cell.textContent = text;
+    row.append(cell);
+  }
+  row.dataset.state = job.state;
+  const action = document.createElement("td");
+  if (job.state !== "canceled") {
+    const button = document.createElement("button");
+    button.type = "button";
+    button.textContent = job.state === "succeeded" ? "Show" : job.state === "failed" ? "Why" : "Follow";
+    button.setAttribute("aria-label", `${button.textContent}: ${job.filename}`);
+    button.addEventListener("click", () => openJob(job));
+    action.append(button);
+  }
+  row.append(action);
+  return row;
+}
+
+async function refreshJobs() {
+  try {
+    const page = await getJson("/api/v1/jobs?limit=10");
+    $("jobs-table").tBodies[0].replaceChildren(...page.jobs.map(jobRow));
+    $("jobs-error").textContent = page.jobs.length ? "" : "No jobs yet.";
+  } catch (error) {
+    $("jobs-error").textContent = `The list of jobs could not be loaded: ${error.message}`;
+  }
+}
+
+async function loadPrinters() {
+  let printers = [];
+  try {
+    printers = (await getJson("/api/v1/printers")).printers || [];
+  } catch {
+    // A server without the spooler: no printing from the page.
+  }
+  showPrinters(printers);
+  const select = $("auto-printer-input");
+  select.replaceChildren(new Option("no, I will send it myself", ""),
+    ...printers.map((p) => new Option(printerLabel(p), p.name)));
+  select.closest(".field").hidden = printers.length === 0;
+}
+
+// The token prompt: shows the panel and resolves when a token is entered.
+function promptForToken(message) {
+  return new Promise((resolve) => {
+    $("token-message").textContent = message;
+    $("token-panel").hidden = false;
+    $("token-input").value = "";
+    $("token-input").focus();
+    $("token-form").onsubmit = (event) => {
+      event.preventDefault();
+      const token = $("token-input").value.trim();
+      if (!token) return;
+      $("token-panel").hidden = true;
+      resolve(token);
+    };
+  });
+}
+
+function initDropZone() {
+  const zone = $("drop-zone");
+  zone.addEventListener("dragover", (event) => {
+    event.preventDefault();
+    zone.classList.add("dragging");
+  });
+  zone.addEventListener("dragleave", () => zone.classList.remove("dragging"));
+  zone.addEventListener("drop", (event) => {
+    event.preventDefault();
+    zone.classList.remove("dragging");
+    if (event.dataTransfer.files.length > 0) chooseFile(event.dataTransfer.files[0]);
+  });
+}
+
+function init() {
+  setTokenPrompt(promptForToken);
+  initResults();
+  initDropZone();
+  $("file-input").addEventListener("change", (event) => chooseFile(event.target.files[0]));
+  $("height-input").addEventListener("input", () => {
+    showError("height-error", $("height-input").value ? heightProblem($("height-input").value) : "");
+  });
+  $("job-form").addEventListener("submit", submitJob);
+  $("cancel-button").addEventListener("click", cancelJob);
+  $("refresh-jobs").addEventListener("click", refreshJobs);
+  refreshJobs().then(loadPrinters);
+}
+
+init();

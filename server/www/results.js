@@ -1,0 +1,162 @@
+// A finished job on the page: the plain and enhanced previews, the detail score, the print
+// estimates, the downloads and "send to printer".
+
+import { getBlob, postJson } from "./api.js";
+
+const $ = (id) => document.getElementById(id);
+
+let shownJob = null;
+let previewUrls = [];
+let previewRequest = 0;
+
+function formatMm(value) {
+  return `${value.toFixed(value < 10 ? 1 : 0)}`;
+}
+
+function formatMinutes(minutes) {
+  const rounded = Math.round(minutes);
+  if (rounded < 60) return `${rounded} min`;
+  const hours = Math.floor(rounded / 60);
+  const rest = rounded % 60;
+  return `${hours} h ${String(rest).padStart(2, "0")} min`;
+}
+
+/// "fine detail visible: 0.41 plain → 0.87 enhanced", from the report's detail_score.
+export function scoreText(report) {
+  const score = report && report.detail_score;
+  if (!score || typeof score.plain !== "number" || typeof score.enhanced !== "number") return "";
+  return `Fine detail visible: ${score.plain.toFixed(2)} plain → ${score.enhanced.toFixed(2)} enhanced`;
+}
+
+/// [term, description] pairs from the report's estimate.
+export function estimateRows(report) {
+  const e = report && report.estimate;
+  if (!e) return [];
+  const size = e.size_mm;
+  const minutes = e.print_minutes;
+  const rows = [
+    ["Size", `${formatMm(size.x)} × ${formatMm(size.y)} × ${formatMm(size.z)} mm (width × depth × height)`
+      + (e.shrunk_to_fit ? ", made smaller to fit the printer" : "")],
+    ["Layers", `${e.layers} layers of ${e.layer_mm} mm`],
+    ["Print time", `${formatMinutes(minutes.fastest)} to ${formatMinutes(minutes.slowest)}`],
+    ["Drying", formatMinutes(e.drying_minutes)],
+    ["Volume", `${e.volume_cm3.toFixed(1)} cm³ of powder`
+      + (e.closed ? "" : " (the mesh is not closed: the volume is approximate)")],
+  ];
+  return rows;
+}
+
+function renderEstimates(report) {
+  const list = $("estimates");
+  list.replaceChildren();
+  for (const [term, text] of estimateRows(report)) {
+    const dt = document.createElement("dt");
+    dt.textContent = term;
+    const dd = document.createElement("dd");
+    dd.textContent = text;
+    list.append(dt, dd);
+  }
+}
+
+async function loadPreviews() {
+  const job = shownJob;
+  if (!job) return;
+  const request = ++previewRequest;
+  const view = $("view-select").value;
+  $("preview-error").textContent = "";
+  for (const kind of ["plain", "enhanced"]) {
+    $(`preview-${kind}`).removeAttribute("src");
+    $(`preview-${kind}`).dataset.loaded = "";
+  }
+  try {
+    const blobs = await Promise.all(["plain", "enhanced"].map((kind) =>
+      getBlob(`/api/v1/jobs/${job.id}/preview.png?kind=${kind}&view=${view}&size=512`)));
+    if (request !== previewRequest) return;  // a newer view was chosen meanwhile
+    previewUrls.forEach((url) => URL.revokeObjectURL(url));
+    previewUrls = blobs.map((blob) => URL.createObjectURL(blob));
+    ["plain", "enhanced"].forEach((kind, i) => {
+      const img = $(`preview-${kind}`);
+      img.onload = () => { img.dataset.loaded = view; };
+      img.src = previewUrls[i];
+      img.alt = `Preview of the ${kind} print, seen from the ${view}`;
+    });
+  } catch (error) {
+    if (request === previewRequest) {
+      $("preview-error").textContent = `The previews could not be made: ${error.message}`;
+    }
+  }
+}
+
+async function download(name) {
+  const job = shownJob;
+  $("download-error").textContent = "";
+  try {
+    const blob = await getBlob(`/api/v1/jobs/${job.id}/${name}`);
+    const url = URL.createObjectURL(blob);
+    const link = document.createElement("a");
+    const base = job.filename.replace(/\.[^.]*$/, "") || job.id.slice(0, 8);
+    link.href = url;
+    link.download = `${base}-${name}`;
+    document.body.append(link);
+    link.click();
+    link.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 60000);
+  } catch (error) {
+    $("download-error").textContent = `The download failed: ${error.message}`;
+  }
+}
+
+async function sendToPrinter(event) {
+  event.preventDefault();
+  const printer = $("printer-select").value;
+  $("print-error").textContent = "";
+  $("print-status").textContent = `Sending to ${printer}…`;
+  try {
+    const entry = await postJson(`/api/v1/jobs/${shownJob.id}/print`, { printer });
+    $("print-status").textContent = `Queued for ${printer} (${entry.state || "pending"}).`;
+  } catch (error) {
+    $("print-status").textContent = "";
+    $("print-error").textContent = error.status === 404 && error.code === "not_found"
+      ? `The printer ${printer} is not known to the server.`
+      : `The print could not be sent: ${error.message}`;
+  }
+}
+
+/// "lab-z450 (idle)": a printer of GET /api/v1/printers in words.
+export function printerLabel(printer) {
+  const queued = printer.queue_length ? `, ${printer.queue_length} waiting` : "";
+  return printer.state ? `${printer.name} (${printer.state}${queued})` : printer.name;
+}
+
+/// Fills the printer list; hides "send to printer" when there are none.
+export function showPrinters(printers) {
+  const select = $("printer-select");
+  select.replaceChildren(...printers.map((p) => new Option(printerLabel(p), p.name)));
+  $("print-box").hidden = printers.length === 0;
+}
+
+/// Shows a succeeded job (its document from GET /api/v1/jobs/{id}, with the report).
+export function showResult(job) {
+  shownJob = job;
+  $("result-panel").hidden = false;
+  $("result-name").textContent = job.filename;
+  $("score").textContent = scoreText(job.report);
+  renderEstimates(job.report);
+  $("print-status").textContent = "";
+  $("print-error").textContent = "";
+  $("download-error").textContent = "";
+  loadPreviews();
+}
+
+export function hideResult() {
+  shownJob = null;
+  $("result-panel").hidden = true;
+}
+
+export function initResults() {
+  $("view-select").addEventListener("change", loadPreviews);
+  $("download-wrl").addEventListener("click", () => download("result.wrl"));
+  $("download-ply").addEventListener("click", () => download("result.ply"));
+  $("download-report").addEventListener("click", () => download("report.json"));
+  $("print-form").addEventListener("submit", sendToPrinter);
+}

@@ -1,0 +1,314 @@
+// The web page in a real browser: Debian's chromium driven by playwright-core, against the real
+// countershade-server started here on a free loopback port with a temporary data dir.
+// Environment (set by tests/web/CMakeLists.txt): COUNTERSHADE_SERVER (the binary),
+// COUNTERSHADE_SHARED_MESHES (../shared/meshes), COUNTERSHADE_SCREENSHOTS (artefact dir).
+import { after, before, test } from "node:test";
+import assert from "node:assert/strict";
+import { spawn } from "node:child_process";
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+
+import { chromium } from "playwright-core";
+
+const SERVER = process.env.COUNTERSHADE_SERVER;
+const MESHES = process.env.COUNTERSHADE_SHARED_MESHES || "";
+const SCREENSHOTS = process.env.COUNTERSHADE_SCREENSHOTS || join(tmpdir(), "countershade-screenshots");
+const BUNNY = join(MESHES, "stanford-bunny.obj");
+const TOKEN = "web-test-token-0123456789abcdef";
+
+const temp = mkdtempSync(join(tmpdir(), "countershade-web-"));
+const servers = [];
+let context;
+
+// Starts countershade-server on port 0 and resolves with its URL once it prints it.
+function startServer(name, extraArgs = []) {
+  const dataDir = join(temp, name);
+  mkdirSync(dataDir);
+  const child = spawn(SERVER, ["--listen", "127.0.0.1:0", "--data-dir", dataDir, ...extraArgs],
+    { stdio: ["ignore", "pipe", "pipe"] });
+  servers.push(child);
+  let log = "";
+  child.stderr.on("data", (chunk) => { log += chunk; });
+  return new Promise((resolve, reject) => {
+    let out = "";
+    child.stdout.on("data", (chunk) => {
+      out += chunk;
+      const found = out.match(/listening on (http:\/\/\S+)/);
+      if (found) resolve(found[1]);
+    });
+    child.on("exit", (code) => reject(new Error(`${name} server exited ${code}: ${log}`)));
+  });
+}
+
+// A closed cube, 20 units a side, as OBJ: small and quick for the checks that need any mesh.
+function writeCubeObj(path) {
+  const v = [];
+  for (const x of [0, 20]) for (const y of [0, 20]) for (const z of [0, 20]) v.push(`v ${x} ${y} ${z}`);
+  // Vertex index = 1 + 4x + 2y + z (x, y, z in {0, 1}); faces wound outwards.
+  const f = ["1 2 4 3", "5 7 8 6", "1 5 6 2", "3 4 8 7", "1 3 7 5", "2 6 8 4"].map((q) => {
+    const [a, b, c, d] = q.split(" ");
+    return `f ${a} ${b} ${c}\nf ${a} ${c} ${d}`;
+  });
+  writeFileSync(path, `${v.join("\n")}\n${f.join("\n")}\n`);
+}
+
+async function screenshot(page, name) {
+  await page.screenshot({ path: join(SCREENSHOTS, `${name}.png`), fullPage: true });
+}
+
+// Mean and variance of the grey level of a loaded <img>, drawn into a canvas in the page.
+function imageStatistics(page, selector) {
+  return page.$eval(selector, (img) => {
+    const canvas = document.createElement("canvas");
+    canvas.width = img.naturalWidth;
+    canvas.height = img.naturalHeight;
+    const g = canvas.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const { data } = g.getImageData(0, 0, canvas.width, canvas.height);
+    let sum = 0;
+    let sumSquares = 0;
+    const n = data.length / 4;
+    for (let i = 0; i < data.length; i += 4) {
+      const grey = (data[i] + data[i + 1] + data[i + 2]) / 3;
+      sum += grey;
+      sumSquares += grey * grey;
+    }
+    const mean = sum / n;
+    return { width: img.naturalWidth, mean, variance: sumSquares / n - mean * mean };
+  });
+}
+
+// Records every text an element shows, to see a progress bar's intermediate states.
+function recordTexts(page, id) {
+  return page.evaluate((elementId) => {
+    const element = document.getElementById(elementId);
+    window.__texts = window.__texts || {};
+    window.__texts[elementId] = [];
+    new MutationObserver(() => window.__texts[elementId].push(element.textContent))
+      .observe(element, { childList: true, characterData: true, subtree: true });
+  }, id);
+}
+
+function recordedTexts(page, id) {
+  return page.evaluate((elementId) => window.__texts[elementId], id);
+}
+
+// Each POST to /api/v1/jobs the page sends.
+function countUploads(page) {
+  const uploads = [];
+  page.on("request", (request) => {
+    if (request.method() === "POST" && new URL(request.url()).pathname === "/api/v1/jobs") {
+      uploads.push(request);
+    }
+  });
+  return uploads;
+}
+
+let baseUrl;
+let cubePath;
+
+before(async () => {
+  assert.ok(SERVER && existsSync(SERVER), `COUNTERSHADE_SERVER (${SERVER}) must be the built server`);
+  mkdirSync(SCREENSHOTS, { recursive: true });
+  cubePath = join(temp, "cube.obj");
+  writeCubeObj(cubePath);
+  writeFileSync(join(temp, "notes.txt"), "These are the curator's notes, not a mesh.\n");
+  baseUrl = await startServer("open");
+  context = await chromium.launchPersistentContext(join(temp, "chromium-profile"), {
+    executablePath: "/usr/bin/chromium",
+    headless: true,
+    acceptDownloads: true,
+    viewport: { width: 1280, height: 900 },
+    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+      "--disable-background-networking", "--disable-component-update", "--disable-sync"],
+  });
+  context.setDefaultTimeout(60_000);
+});
+
+after(async () => {
+  if (context) await context.close();
+  for (const child of servers) child.kill("SIGTERM");
+  rmSync(temp, { recursive: true, force: true });
+});
+
+test("every control has a label, and the page serves as HTML", async () => {
+  const page = await context.newPage();
+  const response = await page.goto(baseUrl);
+  assert.equal(response.status(), 200);
+  assert.match(response.headers()["content-type"], /^text\/html/);
+  const unlabeled = await page.$$eval("input, select, button, progress", (elements) =>
+    elements.filter((e) => !(e.labels && e.labels.length) && !e.getAttribute("aria-label")
+      && !e.textContent.trim()).map((e) => e.outerHTML));
+  assert.deepEqual(unlabeled, []);
+  await page.close();
+});
+
+test("a height beyond the build volume shows the fit error without uploading", async () => {
+  const page = await context.newPage();
+  const uploads = countUploads(page);
+  await page.goto(baseUrl);
+  await page.setInputFiles("#file-input", cubePath);
+  await page.fill("#height-input", "250");
+  await page.click("#submit-button");
+  const error = page.locator("#height-error");
+  await error.waitFor({ state: "visible" });
+  const text = await error.textContent();
+  assert.match(text, /204 mm high/);
+  assert.match(text, /46 mm too tall/);
+  assert.equal(await page.isHidden("#progress-panel"), true);
+  await screenshot(page, "height-too-large");
+  assert.equal(uploads.length, 0, "no upload may be sent for a part that cannot fit");
+  await page.close();
+});
+
+test("a part that fits in height but not in width fails with the engine's words, axis and excess",
+  async () => {
+    const page = await context.newPage();
+    await page.goto(baseUrl);
+    await page.setInputFiles("#file-input", cubePath);
+    await page.fill("#height-input", "204");  // the cube is as wide as high: X = 204 > 203 mm
+    await page.click("summary");
+    await page.fill("#rays-input", "16");
+    await page.click("#submit-button");
+    const jobError = page.locator("#job-error");
+    await jobError.waitFor({ state: "visible" });
+    assert.match(await jobError.textContent(), /^The job failed: part does not fit the build volume/);
+    const heightError = await page.textContent("#height-error");
+    assert.match(heightError, /X is 204.0 mm, the limit is 203.0 mm \(1.0 mm too large\)/);
+    await screenshot(page, "does-not-fit-width");
+    await page.close();
+  });
+
+test("a text file is refused in plain words next to the file picker", async () => {
+  const page = await context.newPage();
+  await page.goto(baseUrl);
+  await page.setInputFiles("#file-input", join(temp, "notes.txt"));
+  const [response] = await Promise.all([
+    page.waitForResponse((r) => r.request().method() === "POST"),
+    page.click("#submit-button"),
+  ]);
+  assert.equal(response.status(), 415);
+  const error = page.locator("#file-error");
+  await error.waitFor({ state: "visible" });
+  assert.match(await error.textContent(), /not a mesh file/);
+  await screenshot(page, "not-a-mesh");
+  await page.close();
+});
+
+test("the bunny: upload, job progress, previews, score, estimates, VRML download",
+  { skip: existsSync(BUNNY) ? false : `${BUNNY} is absent (the shared sample scans live in ../shared)` },
+  async () => {
+    const page = await context.newPage();
+    await page.goto(baseUrl);
+    await page.setInputFiles("#file-input", BUNNY);
+    await page.fill("#height-input", "100");
+    await page.click("summary");
+    await page.fill("#rays-input", "16");
+    await recordTexts(page, "upload-text");
+    await recordTexts(page, "job-text");
+    await page.click("#submit-button");
+
+    await page.locator("#result-panel").waitFor({ state: "visible", timeout: 120_000 });
+    assert.equal(await page.$eval("#upload-progress", (p) => p.value), 1);
+    assert.equal(await page.$eval("#job-progress", (p) => p.value), 1);
+    const uploadTexts = await recordedTexts(page, "upload-text");
+    assert.ok(uploadTexts.some((t) => t.startsWith("100 %")), uploadTexts.join(" | "));
+    const jobTexts = await recordedTexts(page, "job-text");
+    assert.ok(jobTexts.some((t) => /^Computing the shading: \d+ %/.test(t)), jobTexts.join(" | "));
+    assert.equal(jobTexts.at(-1), "Done: 100 %");
+
+    // The figures on the page are the report's.
+    const jobId = await page.evaluate(async () => {
+      const list = await (await fetch("/api/v1/jobs?limit=1")).json();
+      return list.jobs[0].id;
+    });
+    const report = await (await fetch(`${baseUrl}/api/v1/jobs/${jobId}/report.json`)).json();
+    const { plain, enhanced } = report.detail_score;
+    assert.equal(await page.textContent("#score"),
+      `Fine detail visible: ${plain.toFixed(2)} plain → ${enhanced.toFixed(2)} enhanced`);
+    const estimates = await page.textContent("#estimates");
+    assert.match(estimates, new RegExp(`${report.estimate.layers} layers of 0.102 mm`));
+    assert.match(estimates, /× 100 mm/);
+    assert.match(estimates, /Print time\d+ (h|min)/);
+    assert.match(estimates, /Drying/);
+    assert.match(estimates, /cm³/);
+
+    // Both previews are real pictures, and they differ (the colours are not uniform).
+    await page.waitForFunction(() => ["plain", "enhanced"].every(
+      (k) => document.getElementById(`preview-${k}`).dataset.loaded === "front"));
+    const plainFront = await imageStatistics(page, "#preview-plain");
+    const enhancedFront = await imageStatistics(page, "#preview-enhanced");
+    assert.equal(plainFront.width, 512);
+    assert.ok(plainFront.variance > 50, `plain preview variance ${plainFront.variance}`);
+    assert.ok(enhancedFront.variance > 50, `enhanced preview variance ${enhancedFront.variance}`);
+    await screenshot(page, "bunny-result-front");
+
+    await page.selectOption("#view-select", "top");
+    await page.waitForFunction(() => ["plain", "enhanced"].every(
+      (k) => document.getElementById(`preview-${k}`).dataset.loaded === "top"));
+    const plainTop = await imageStatistics(page, "#preview-plain");
+    assert.ok(plainTop.variance > 50);
+    assert.notEqual(plainTop.mean, plainFront.mean, "the top view must be another picture");
+
+    const [download] = await Promise.all([
+      page.waitForEvent("download"),
+      page.click("#download-wrl"),
+    ]);
+    assert.match(download.suggestedFilename(), /\.wrl$/);
+    const wrl = readFileSync(await download.path(), "utf8");
+    assert.ok(wrl.startsWith("#VRML V2.0 utf8"), wrl.slice(0, 40));
+    const points = wrl.match(/point\s*\[([^\]]*)\]/);
+    assert.ok(points, "the VRML has a Coordinate point list");
+    const numbers = points[1].split(/[\s,]+/).filter((t) => t !== "").map(Number);
+    assert.equal(numbers.length, 3 * report.mesh.vertices);
+    assert.ok(numbers.every(Number.isFinite));
+
+    const row = page.locator("#jobs-table tbody tr", { hasText: "stanford-bunny.obj" });
+    assert.match(await row.first().textContent(), /done/);
+
+    // A tablet: one column, nothing wider than the screen.
+    await page.setViewportSize({ width: 768, height: 1024 });
+    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - innerWidth);
+    assert.ok(overflow <= 0, `page is ${overflow} px wider than a tablet`);
+    await screenshot(page, "bunny-result-tablet");
+    await page.close();
+  });
+
+test("with tokens required the page asks for one and sends it as a Bearer header", async () => {
+  const url = await startServer("tokens", ["--token", TOKEN]);
+  const page = await context.newPage();
+  const apiRequests = [];
+  page.on("request", (request) => {
+    if (new URL(request.url()).pathname.startsWith("/api/")) apiRequests.push(request);
+  });
+  await page.goto(url);
+  await page.locator("#token-panel").waitFor({ state: "visible" });
+  await screenshot(page, "token-asked");
+  await page.fill("#token-input", "wrong-token-0123456789");
+  await page.click("#token-form button");
+  await page.waitForFunction(() => /did not accept/.test(document.getElementById("token-message").textContent)
+    && !document.getElementById("token-panel").hidden);
+  await page.fill("#token-input", TOKEN);
+  await page.press("#token-input", "Enter");
+  await page.locator("#jobs-error", { hasText: "No jobs yet." }).waitFor();
+  assert.equal(await page.evaluate(() => sessionStorage.getItem("countershade.token")), TOKEN);
+
+  // A whole job on the cube: upload, event stream, previews, all with the header.
+  await page.setInputFiles("#file-input", cubePath);
+  await page.fill("#height-input", "30");
+  await page.click("summary");
+  await page.fill("#rays-input", "16");
+  await page.click("#submit-button");
+  await page.locator("#result-panel").waitFor({ state: "visible", timeout: 60_000 });
+  await page.waitForFunction(() => document.getElementById("preview-enhanced").dataset.loaded === "front");
+  const paths = apiRequests.map((r) => new URL(r.url()).pathname);
+  assert.ok(paths.some((p) => p.endsWith("/events")), "the page read the event stream");
+  assert.ok(paths.some((p) => p.endsWith("/preview.png")), "the page loaded previews");
+  for (const request of apiRequests.filter((r) => /\/(events|preview\.png)$/.test(new URL(r.url()).pathname))) {
+    assert.equal(request.headers().authorization, `Bearer ${TOKEN}`);
+  }
+  assert.ok(apiRequests.every((r) => !r.url().includes(TOKEN)), "the token never goes in a URL");
+  await screenshot(page, "token-job-done");
+  await page.close();
+});
