@@ -119,11 +119,11 @@ function showUploadError(error) {
   };
   switch (error.status) {
     case 0:
-      showError("file-error", "The upload was cut off. The file may be larger than the server "
-        + "accepts, or the server cannot be reached.");
+      showError("file-error", "The upload was cut off: the file may be too large for the "
+        + "server, or the server cannot be reached.");
       return;
     case 413:
-      showError("file-error", `This file is too large for the server. ${error.message}`);
+      showError("file-error", `This file is too large for the server: ${error.message}.`);
       return;
     case 415:
       showError("file-error", "This is not a mesh file the service can read: it takes PLY, "
@@ -212,6 +212,8 @@ async function submitJob(event) {
   const params = paramsFromForm();
   if (!params) return;
   hideResult();
+  if (followAbort) followAbort.abort();  // the page now shows this upload, not the last job
+  $("cancel-button").hidden = true;
   $("progress-panel").hidden = false;
   $("upload-progress").value = 0;
   $("upload-text").textContent = "0 %";

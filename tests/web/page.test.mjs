@@ -5,7 +5,9 @@
 import { after, before, test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import {
+  existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, writeFileSync,
+} from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
@@ -51,6 +53,22 @@ function writeCubeObj(path) {
     return `f ${a} ${b} ${c}\nf ${a} ${c} ${d}`;
   });
   writeFileSync(path, `${v.join("\n")}\n${f.join("\n")}\n`);
+}
+
+// An N x N grid of smooth bumps (N^2 vertices, 30 units high) as OBJ: at many rays, enough
+// work to keep a job running while the test fills the queue.
+function writeGridObj(path, n) {
+  const lines = [];
+  for (let i = 0; i < n; ++i) {
+    for (let j = 0; j < n; ++j) lines.push(`v ${i} ${j} ${(30 * Math.sin(i / 7) * Math.cos(j / 7)).toFixed(3)}`);
+  }
+  for (let i = 0; i + 1 < n; ++i) {
+    for (let j = 0; j + 1 < n; ++j) {
+      const a = i * n + j + 1;
+      lines.push(`f ${a} ${a + n} ${a + n + 1}`, `f ${a} ${a + n + 1} ${a + 1}`);
+    }
+  }
+  writeFileSync(path, `${lines.join("\n")}\n`);
 }
 
 async function screenshot(page, name) {
@@ -148,7 +166,15 @@ test("a height beyond the build volume shows the fit error without uploading", a
   const page = await context.newPage();
   const uploads = countUploads(page);
   await page.goto(baseUrl);
-  await page.setInputFiles("#file-input", cubePath);
+  // Dropped, not picked: a File in a DataTransfer, as a real drop delivers it.
+  await page.dispatchEvent("#drop-zone", "drop", {
+    dataTransfer: await page.evaluateHandle((text) => {
+      const transfer = new DataTransfer();
+      transfer.items.add(new File([text], "dropped-cube.obj"));
+      return transfer;
+    }, readFileSync(cubePath, "utf8")),
+  });
+  assert.match(await page.textContent("#file-chosen"), /^dropped-cube\.obj/);
   await page.fill("#height-input", "250");
   await page.click("#submit-button");
   const error = page.locator("#height-error");
@@ -276,7 +302,10 @@ test("the bunny: upload, job progress, previews, score, estimates, VRML download
   });
 
 test("with tokens required the page asks for one and sends it as a Bearer header", async () => {
-  const url = await startServer("tokens", ["--token", TOKEN]);
+  const hotFolder = join(temp, "hot-folder");
+  mkdirSync(hotFolder);
+  const url = await startServer("tokens",
+    ["--token", TOKEN, "--printer", `lab-z450=hotfolder:${hotFolder}`]);
   const page = await context.newPage();
   const apiRequests = [];
   page.on("request", (request) => {
@@ -309,6 +338,58 @@ test("with tokens required the page asks for one and sends it as a Bearer header
     assert.equal(request.headers().authorization, `Bearer ${TOKEN}`);
   }
   assert.ok(apiRequests.every((r) => !r.url().includes(TOKEN)), "the token never goes in a URL");
+
+  // Send to printer: the printers come from GET /api/v1/printers; the file reaches the folder.
+  await page.locator("#print-box").waitFor({ state: "visible" });
+  assert.match(await page.textContent("#printer-select"), /^lab-z450 \(idle/);
+  await page.click("#print-form button");
+  await page.locator("#print-status", { hasText: "Queued for lab-z450" }).waitFor();
   await screenshot(page, "token-job-done");
+  const deadline = Date.now() + 30_000;
+  let printed = [];
+  while (printed.length === 0 && Date.now() < deadline) {
+    printed = readdirSync(hotFolder).filter((name) => name.endsWith(".wrl"));
+    await new Promise((resolve) => setTimeout(resolve, 200));
+  }
+  assert.equal(printed.length, 1, "one print file in the hot folder");
+  assert.ok(readFileSync(join(hotFolder, printed[0]), "utf8").startsWith("#VRML V2.0 utf8"));
   await page.close();
+});
+
+test("a full queue and an upload over the limit are said in words", async () => {
+  const config = join(temp, "small.json");
+  writeFileSync(config, JSON.stringify(
+    { queue_capacity: 1, upload_limit_bytes: 1_500_000, retry_after_seconds: 7 }));
+  const url = await startServer("small", ["--config", config]);
+  const grid = join(temp, "grid.obj");
+  writeGridObj(grid, 100);
+  const page = await context.newPage();
+  await page.goto(url);
+  await page.click("summary");
+  await page.fill("#rays-input", "65536");
+  await page.fill("#height-input", "50");
+  try {
+    // One job running, one queued: the queue (capacity 1) is full.
+    await page.setInputFiles("#file-input", grid);
+    await page.click("#submit-button");
+    await page.locator("#job-text", { hasText: "%" }).waitFor();
+    await page.click("#submit-button");
+    await page.locator("#upload-text", { hasText: "uploaded" }).waitFor();
+    await page.locator("#job-text", { hasText: "Waiting" }).waitFor();
+    await page.click("#submit-button");
+    await page.locator("#submit-error", { hasText: "busy" }).waitFor();
+    assert.match(await page.textContent("#submit-error"), /Try again in 7 seconds/);
+    await screenshot(page, "server-busy");
+
+    if (existsSync(BUNNY)) {  // 2.4 MB, over this server's 1.5 MB
+      await page.setInputFiles("#file-input", BUNNY);
+      await page.click("#submit-button");
+      await page.locator("#file-error", { hasText: "too large" }).waitFor();
+      await screenshot(page, "upload-too-large");
+    }
+  } finally {
+    const list = await (await fetch(`${url}/api/v1/jobs`)).json();
+    for (const job of list.jobs) await fetch(`${url}/api/v1/jobs/${job.id}`, { method: "DELETE" });
+    await page.close();
+  }
 });
