@@ -25,6 +25,13 @@ struct JobError {
   std::string message;  // for people; names the file position or parameter
 };
 
+/// The newest spool entry of a job (printer/spooler.h), in short; see GET /api/v1/spool/{id}.
+struct JobSpoolEntry {
+  std::int64_t id = 0;
+  std::string printer;
+  std::string state;  // pending, sending, completed, failed, canceled
+};
+
 struct Job {
   std::string id;  // 32 lower-case hex digits
   JobState state = JobState::queued;
@@ -45,6 +52,7 @@ struct Job {
   std::int64_t created_at_ms = 0;
   std::optional<std::int64_t> started_at_ms;
   std::optional<std::int64_t> finished_at_ms;
+  std::optional<JobSpoolEntry> spool_entry;  // once the job was sent to a printer
 };
 
 /// Milliseconds since the epoch as "2026-12-13T10:00:00.123Z", and back (throws on bad text).

@@ -293,6 +293,122 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/print:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    post:
+      summary: Send a succeeded job's VRML to a printer (queue a spool entry)
+      description: |
+        The entry is committed before the answer and sent by the spooler: one print at a time
+        per printer, in submission order; an offline or busy printer is retried with backoff.
+        The hot-folder backend writes "<job>.<entry>.wrl" and its ticket "<job>.<entry>.json".
+        An unfinished (pending or sending) entry of the same job on the same printer is not
+        doubled: the answer is 409 with that entry in `spool_entry`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/PrintRequest"}
+      responses:
+        "201":
+          description: Spooled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolEntry"}
+        "400":
+          description: |
+            The body is not {"printer": NAME} (bad_params, unknown_field) or no printer has
+            that name (unknown_printer); error.field is "printer".
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409":
+          description: |
+            The job has not succeeded (wrong_state), or it is already spooled to this printer
+            and that entry has not finished (already_spooled, with the entry).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolConflict"}
+        "503":
+          description: The spool is full (1000 unfinished entries) or the server is stopping.
+          headers:
+            Retry-After:
+              description: Seconds.
+              schema: {type: integer}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+  /api/v1/printers:
+    get:
+      summary: The configured printers with their state and queue length
+      responses:
+        "200":
+          description: The printers, in configuration order.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/PrinterList"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /api/v1/spool:
+    get:
+      summary: Spool entries, newest first
+      parameters:
+        - name: printer
+          in: query
+          description: Only this printer's entries.
+          schema: {type: string, pattern: "^[A-Za-z0-9._-]{1,64}$"}
+        - name: state
+          in: query
+          schema: {$ref: "#/components/schemas/SpoolState"}
+        - name: job_id
+          in: query
+          description: Only this job's entries.
+          schema: {type: string, pattern: "^[0-9a-f]{32}$"}
+        - name: limit
+          in: query
+          schema: {type: integer, minimum: 1, maximum: 1000, default: 100}
+      responses:
+        "200":
+          description: The entries.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolEntryList"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /api/v1/spool/{id}:
+    parameters:
+      - $ref: "#/components/parameters/SpoolId"
+    get:
+      summary: One spool entry
+      responses:
+        "200":
+          description: The entry.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolEntry"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    delete:
+      summary: Cancel a spool entry
+      description: |
+        A pending entry is canceled at once (200). A sending one is asked to stop at the
+        backend's next safe point (202, cancel_requested true); it ends canceled, or completed
+        if the print had already reached the printer. A finished entry is 409.
+      responses:
+        "200":
+          description: Canceled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolEntry"}
+        "202":
+          description: Stopping.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolEntry"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
 components:
   securitySchemes:
     bearer: {type: http, scheme: bearer}
@@ -303,6 +419,12 @@ components:
       in: path
       required: true
       schema: {type: string, pattern: "^[0-9a-f]{32}$"}
+    SpoolId:
+      name: id
+      in: path
+      required: true
+      description: A spool entry id (decimal, from 1).
+      schema: {type: integer, minimum: 1}
   responses:
     Error:
       description: An error.
@@ -354,7 +476,8 @@ components:
                 bad_limit, bad_cursor, bad_last_event_id, unauthorized, not_found,
                 method_not_allowed, wrong_state, length_required, upload_too_large,
                 body_too_large, header_too_large, unsupported_media_type, unsupported_format,
-                unreadable_mesh, checksum_mismatch, empty_upload, queue_full, io_error, internal
+                unreadable_mesh, checksum_mismatch, empty_upload, queue_full, io_error, internal,
+                unknown_printer, already_spooled, spool_unavailable
             message: {type: string}
             field: {type: string}
     JobState:
@@ -394,6 +517,7 @@ components:
         created_at: {type: string, format: date-time}
         started_at: {type: [string, "null"], format: date-time}
         finished_at: {type: [string, "null"], format: date-time}
+        spool_entry: {$ref: "#/components/schemas/JobSpoolEntry"}
     JobList:
       type: object
       required: [jobs, next_cursor]
@@ -443,3 +567,107 @@ components:
             - {type: string, const: scan}
         layer_mm: {type: number, enum: [0.102, 0.089]}
         seed: {type: integer}
+        print:
+          type: object
+          description: |
+            Send the job to this printer once it succeeds (exactly once, also across a
+            restart). An unknown printer is a 400 naming print.printer, before the upload is
+            stored.
+          required: [printer]
+          additionalProperties: false
+          properties:
+            printer: {type: string}
+    PrintRequest:
+      type: object
+      required: [printer]
+      additionalProperties: false
+      properties:
+        printer: {type: string, description: a configured printer's name (GET /api/v1/printers)}
+    JobSpoolEntry:
+      type: [object, "null"]
+      description: The job's newest spool entry; null until it is sent to a printer.
+      required: [id, printer, state]
+      properties:
+        id: {type: integer, minimum: 1}
+        printer: {type: string}
+        state: {$ref: "#/components/schemas/SpoolState"}
+    PrinterState:
+      type: string
+      enum: [idle, busy, offline]
+      description: busy = sending a print; offline = the last attempt found it unreachable (retried)
+    Printer:
+      type: object
+      required: [name, uri, model, state, last_error, queue_length]
+      properties:
+        name: {type: string, pattern: "^[A-Za-z0-9._-]{1,64}$"}
+        uri: {type: string, description: 'device URI as configured: hotfolder:/path[?pickup_timeout_s=N] or usb://VID:PID[?serial=S]'}
+        model: {type: string, enum: [z450]}
+        state: {$ref: "#/components/schemas/PrinterState"}
+        last_error: {type: string, description: the last failed or retried attempt's message; "" if none}
+        queue_length: {type: integer, minimum: 0, description: pending + sending entries}
+    PrinterList:
+      type: object
+      required: [printers]
+      properties:
+        printers:
+          type: array
+          items: {$ref: "#/components/schemas/Printer"}
+    SpoolState:
+      type: string
+      enum: [pending, sending, completed, failed, canceled]
+      description: IPP's job states; completed, failed and canceled are final
+    JobTicket:
+      type: object
+      description: |
+        What travels with the print (the hot folder's "<job>.<entry>.json"); members the
+        report lacks are left out. The backend adds spool_entry when it sends.
+      properties:
+        job_id: {type: string}
+        part_name: {type: string, description: the uploaded file's name}
+        size_mm:
+          type: array
+          description: x, y, z of the printed part in mm
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+        layers: {type: integer}
+        layer_mm: {type: number, description: layer thickness in mm}
+        estimated_minutes: {type: number, description: nominal print time in minutes}
+        drying_minutes: {type: number}
+        params: {type: object, description: the engine's params as applied}
+        printer_model: {type: string, enum: [z450]}
+        spool_entry: {type: integer}
+    SpoolEntry:
+      type: object
+      required: [id, job_id, printer, state, attempts, last_error, created_at, updated_at,
+                 started_at, finished_at, next_attempt_at, cancel_requested, queue_ms, run_ms,
+                 ticket]
+      properties:
+        id: {type: integer, minimum: 1}
+        job_id: {type: string, pattern: "^[0-9a-f]{32}$"}
+        printer: {type: string}
+        state: {$ref: "#/components/schemas/SpoolState"}
+        attempts: {type: integer, minimum: 0, description: sends started (a restart mid-send counts again)}
+        last_error: {type: string, description: the last attempt's message; "" if none}
+        created_at: {type: string, format: date-time}
+        updated_at: {type: string, format: date-time}
+        started_at: {type: [string, "null"], format: date-time, description: first send began}
+        finished_at: {type: [string, "null"], format: date-time}
+        next_attempt_at: {type: [string, "null"], format: date-time, description: pending after a retry, not sent before this}
+        cancel_requested: {type: boolean}
+        queue_ms: {type: [integer, "null"], description: milliseconds from created to the first send}
+        run_ms: {type: [integer, "null"], description: milliseconds from the first send to finished}
+        ticket: {$ref: "#/components/schemas/JobTicket"}
+    SpoolEntryList:
+      type: object
+      required: [entries]
+      properties:
+        entries:
+          type: array
+          items: {$ref: "#/components/schemas/SpoolEntry"}
+    SpoolConflict:
+      allOf:
+        - {$ref: "#/components/schemas/Error"}
+        - type: object
+          properties:
+            spool_entry: {$ref: "#/components/schemas/SpoolEntry"}

@@ -516,12 +516,16 @@ std::optional<SpoolEntry> Spooler::get(std::int64_t id) const {
 }
 
 std::vector<SpoolEntry> Spooler::list(std::optional<std::string> printer,
-                                      std::optional<std::string> job_id, std::size_t limit) const {
+                                      std::optional<std::string> job_id, std::size_t limit,
+                                      std::optional<SpoolState> state) const {
   std::lock_guard lock(impl_->mutex);
   auto q = impl_->db.prepare(std::string("SELECT ") + kColumns +
                              " FROM spool_entries WHERE (?1 IS NULL OR printer = ?1)"
-                             " AND (?2 IS NULL OR job_id = ?2) ORDER BY id DESC LIMIT ?3");
-  q.bind_all(printer, job_id, static_cast<std::int64_t>(limit));
+                             " AND (?2 IS NULL OR job_id = ?2) AND (?4 IS NULL OR state = ?4)"
+                             " ORDER BY id DESC LIMIT ?3");
+  const auto state_text =
+      state ? std::optional<std::string>(state_name(*state)) : std::optional<std::string>();
+  q.bind_all(printer, job_id, static_cast<std::int64_t>(limit), state_text);
   std::vector<SpoolEntry> entries;
   while (q.step()) entries.push_back(read_row(q).entry);
   return entries;

@@ -140,10 +140,11 @@ class Spooler {
                     const std::filesystem::path& print_file, nlohmann::json ticket = {});
   SpoolEntry cancel(std::int64_t id);
   std::optional<SpoolEntry> get(std::int64_t id) const;
-  /// Newest first; optionally of one printer / one job.
+  /// Newest first; optionally of one printer / one job / in one state.
   std::vector<SpoolEntry> list(std::optional<std::string> printer = std::nullopt,
                                std::optional<std::string> job_id = std::nullopt,
-                               std::size_t limit = 1000) const;
+                               std::size_t limit = 1000,
+                               std::optional<SpoolState> state = std::nullopt) const;
   /// Waits until the entry is final or the deadline passes; returns its latest state.
   std::optional<SpoolEntry> wait(std::int64_t id,
                                  std::chrono::steady_clock::time_point deadline) const;

@@ -10,6 +10,8 @@ add_library(server STATIC
   metrics.cpp multipart_parser.cpp page_files.cpp router.cpp server.cpp sha256.cpp upload_file.cpp
   upload_receiver.cpp url.cpp)
 add_library(countershade::server ALIAS server)
+# Printing (issue 4): the spooler in the server and its routes.
+target_sources(server PRIVATE print_service.cpp printer_routes.cpp)
 target_include_directories(server PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(server SYSTEM PUBLIC ${Boost_INCLUDE_DIRS})
 target_compile_options(server PRIVATE ${COUNTERSHADE_WARNINGS})

@@ -5,6 +5,8 @@
 
 #include <boost/asio/ip/address.hpp>
 
+#include "engine/errors.h"
+
 namespace countershade::server {
 namespace {
 
@@ -35,6 +37,15 @@ int parse_int_flag(const std::string& flag, const std::string& text) {
   } catch (const std::exception&) {
   }
   throw ConfigError(flag + ": expected an integer, got '" + text + "'");
+}
+
+std::vector<printer::PrinterConfig> parse_printers_setting(const nlohmann::json& value) {
+  try {
+    return printer::parse_printers(value);
+  } catch (const ParamError& e) {
+    // ParamError's message already names the entry and field ("printers[1].uri").
+    throw ConfigError(std::string(e.what()));
+  }
 }
 
 }  // namespace
@@ -106,7 +117,7 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.sse_heartbeat = get_seconds(value, key);
     } else if (key == "printers") {
       if (!value.is_array()) throw ConfigError("printers: expected an array");
-      config.printers = value;
+      config.printers = parse_printers_setting(value);
     } else {
       throw ConfigError("unknown key '" + key + "'");
     }
@@ -161,6 +172,13 @@ ServerConfig config_from_command_line(int argc, const char* const argv[]) {
       config.workers = parse_int_flag(flag, value);
     } else if (flag == "--token") {
       config.tokens.push_back(value);
+    } else if (flag == "--printer") {
+      // NAME=URI, repeatable; adds to (or replaces by name) the config file's printers.
+      try {
+        printer::merge_printers(config.printers, {printer::parse_printer_argument(value)});
+      } catch (const ParamError& e) {
+        throw ConfigError(std::string(e.what()));
+      }
     } else {
       throw ConfigError(
           "unknown flag " + flag +

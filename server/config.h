@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "printer/printer_config.h"
+
 namespace countershade::server {
 
 class ConfigError : public std::runtime_error {
@@ -30,14 +32,16 @@ struct ServerConfig {
   int worker_nice = 10;             // nice value of job threads: status calls keep the CPU first
   std::size_t queue_capacity = 64;  // queued jobs before POST answers 503
   std::uint64_t upload_limit_bytes = 1ull << 30;
-  std::size_t request_body_limit_bytes = 64 * 1024;   // every request but an upload
-  std::vector<std::string> tokens;                    // empty: no auth (loopback only)
-  std::chrono::seconds header_timeout{30};            // to receive a request's header
-  std::chrono::seconds idle_timeout{60};              // keep-alive connection without a request
-  std::chrono::seconds upload_stall_timeout{60};      // an upload without any byte arriving
-  std::chrono::seconds retry_after{30};               // told to clients on 503
-  std::chrono::seconds sse_heartbeat{15};             // comment lines on an idle event stream
-  nlohmann::json printers = nlohmann::json::array();  // for the spooler (printer/), as given
+  std::size_t request_body_limit_bytes = 64 * 1024;  // every request but an upload
+  std::vector<std::string> tokens;                   // empty: no auth (loopback only)
+  std::chrono::seconds header_timeout{30};           // to receive a request's header
+  std::chrono::seconds idle_timeout{60};             // keep-alive connection without a request
+  std::chrono::seconds upload_stall_timeout{60};     // an upload without any byte arriving
+  std::chrono::seconds retry_after{30};              // told to clients on 503
+  std::chrono::seconds sse_heartbeat{15};            // comment lines on an idle event stream
+  // For the spooler: the config file's "printers", then each --printer NAME=URI (same name
+  // replaces).
+  std::vector<printer::PrinterConfig> printers;
 
   bool auth_required() const { return !tokens.empty(); }
 };

@@ -21,6 +21,17 @@ ApiError not_found(const std::string& id) {
   return ApiError(http::status::not_found, "not_found", "no job " + id);
 }
 
+/// The job, if it exists (else 404) and has succeeded (else 409, saying why that matters).
+const api::Job& succeeded(const std::optional<api::Job>& job, const std::string& id,
+                          const std::string& why) {
+  if (!job) throw not_found(id);
+  if (job->state != JobState::succeeded) {
+    throw ApiError(http::status::conflict, "wrong_state",
+                   "job " + id + " is " + std::string(api::to_string(job->state)) + "; " + why);
+  }
+  return *job;
+}
+
 }  // namespace
 
 JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics)
@@ -29,6 +40,8 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
       metrics_(metrics),
       store_((std::filesystem::create_directories(config.data_dir),
               config.data_dir / "countershade.db")),
+      printing_(config.printers, config.data_dir / "countershade.db",
+                [this](const std::string& job_id) { invalidate(job_id); }),
       queue_(
           config.queue_capacity, config.workers,
           [this](const std::string& id, std::stop_token stop) { run_job(id, stop); },
@@ -39,6 +52,7 @@ JobService::~JobService() {
 }
 
 void JobService::start() {
+  printing_.start();
   // Bodies of uploads a previous run was receiving were never answered 201: drop them.
   std::filesystem::remove_all(config_.data_dir / "uploads");
   std::filesystem::create_directories(config_.data_dir / "uploads");
@@ -53,11 +67,14 @@ void JobService::start() {
       log_line("info", "job " + id + ": was running at the last stop, queued again");
     }
   }
+  // Killed between "succeeded" and the spool's commit (or ours of the entry's id).
+  for (const auto& [id, printer] : store_.unspooled_prints()) auto_print(id, printer);
   for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
 }
 
 void JobService::stop() {
   queue_.stop();
+  printing_.stop();
 }
 
 std::filesystem::path JobService::job_dir(const std::string& id) const {
@@ -69,8 +86,12 @@ std::filesystem::path JobService::upload_path(const std::string& job_id) const {
 }
 
 nlohmann::json JobService::check_params(const nlohmann::json& request) {
+  nlohmann::json engine_request = request;
+  const auto print = printing_.take_print_request(engine_request);
   try {
-    return engine_.apply_params(request);
+    auto applied = engine_.apply_params(engine_request);
+    if (print) applied["print"] = {{"printer", print->printer}};
+    return applied;
   } catch (...) {
     throw_as_api_error(std::current_exception());
   }
@@ -93,6 +114,9 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     job.size_bytes = upload.size_bytes;
     job.sha256 = upload.sha256;
     job.params = check_params(request_params);
+    // What a run uses: the engine's params only; the print request is kept in its own column.
+    nlohmann::json engine_request = request_params;
+    const auto print = printing_.take_print_request(engine_request);
     MeshHeader header;
     std::filesystem::path input;
     try {
@@ -112,7 +136,8 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     job.vertex_count = header.vertex_count;
     job.face_count = header.face_count;
     job.created_at_ms = now_ms();
-    const auto event = store_.insert(job, request_params);
+    const auto event =
+        store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
     queue_.submit(std::move(reservation), job.id);
     log_line("info", "job " + job.id + ": accepted " + job.filename + " (" + job.format + ", " +
                          std::to_string(job.size_bytes) + " bytes)");
@@ -163,6 +188,7 @@ std::optional<api::Job> JobService::get(const std::string& id) {
     job->cancel_requested |= user_canceled_.contains(id);
   } else if (job->state == JobState::succeeded) {
     job->progress = 1;
+    add_spool_entry(*job);
   }
   return job;
 }
@@ -190,7 +216,11 @@ std::optional<std::string> JobService::job_document(const std::string& id) {
 api::JobListPage JobService::list(std::optional<JobState> state, std::optional<std::string> cursor,
                                   int limit) {
   try {
-    return store_.list(state, std::move(cursor), limit);
+    auto page = store_.list(state, std::move(cursor), limit);
+    for (auto& job : page.jobs) {
+      if (job.state == JobState::succeeded) add_spool_entry(job);
+    }
+    return page;
   } catch (const std::invalid_argument&) {
     throw ApiError(http::status::bad_request, "bad_cursor",
                    "the cursor is not one this server gave", "cursor");
@@ -221,14 +251,48 @@ api::Job JobService::cancel(const std::string& id) {
   return get(id).value();
 }
 
-std::filesystem::path JobService::result_file(const std::string& id, const std::string& name) {
-  const auto job = get(id);
-  if (!job) throw not_found(id);
-  if (job->state != JobState::succeeded) {
-    throw ApiError(http::status::conflict, "wrong_state",
-                   "job " + id + " is " + std::string(api::to_string(job->state)) +
-                       "; results exist once it has succeeded");
+void JobService::add_spool_entry(api::Job& job) const {
+  if (const auto entry = printing_.newest_entry(job.id)) {
+    job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer,
+                                         std::string(printer::state_name(entry->state))};
   }
+}
+
+JobService::PrintOutcome JobService::print(const std::string& id, const std::string& printer) {
+  const auto found = get(id);
+  const auto& job = succeeded(found, id, "only a succeeded job can be printed");
+  printing_.require_printer(printer, "printer");
+  if (auto active = printing_.newest_entry(id, printer);
+      active && !printer::is_final(active->state)) {
+    return {std::move(*active), true};
+  }
+  auto entry = printing_.submit(job, printer, job_dir(id) / "result.wrl");
+  log_line("info",
+           "job " + id + ": spooled to " + printer + " as spool entry " + std::to_string(entry.id));
+  return {std::move(entry), false};
+}
+
+void JobService::auto_print(const std::string& id, const std::string& printer) {
+  try {
+    // An entry may exist already: a crash came between the spool's commit and ours.
+    auto entry = printing_.newest_entry(id, printer);
+    if (!entry) {
+      const auto job = store_.find(id);
+      if (!job) return;
+      entry = printing_.submit(*job, printer, job_dir(id) / "result.wrl");
+      log_line("info", "job " + id + ": auto-print to " + printer + " as spool entry " +
+                           std::to_string(entry->id));
+    }
+    store_.set_print_entry(id, entry->id);
+    invalidate(id);
+  } catch (const std::exception& e) {
+    log_line("warning", "job " + id + ": not yet sent to printer " + printer + " (" + e.what() +
+                            "); tried again at the next start");
+  }
+}
+
+std::filesystem::path JobService::result_file(const std::string& id, const std::string& name) {
+  succeeded(get(id), id, "results exist once it has succeeded");
   return job_dir(id) / name;
 }
 
@@ -321,6 +385,9 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
         store_.transition(id, {JobState::running},
                           {.to = JobState::succeeded, .report = std::move(report), .finish = true});
     log_line("info", "job " + id + ": succeeded");
+    if (job->params.contains("print")) {
+      auto_print(id, job->params["print"].value("printer", std::string()));
+    }
   } catch (...) {
     const auto error = job_error_from(std::current_exception());
     bool user_cancel = false;

@@ -1,6 +1,8 @@
 #pragma once
 // The job service: what the HTTP layer asks for, independent of HTTP. Owns the store, the
-// queue and the event hub; runs jobs on the queue's workers through the JobEngine.
+// queue, the event hub and the print service; runs jobs on the queue's workers through the
+// JobEngine, and hands a job whose params ask for it ("print": {"printer": NAME}) to the
+// spooler once it has succeeded.
 //
 // Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
 // received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
@@ -25,6 +27,7 @@
 #include "server/job_queue.h"
 #include "server/job_store.h"
 #include "server/metrics.h"
+#include "server/print_service.h"
 
 namespace countershade::server {
 
@@ -44,14 +47,17 @@ class JobService {
   JobService(const JobService&) = delete;
   JobService& operator=(const JobService&) = delete;
 
-  /// Re-queues jobs a previous run left running, queues the queued ones, starts the workers.
+  /// Starts the spooler, re-queues jobs a previous run left running, queues the queued ones,
+  /// spools succeeded jobs whose print request a crash kept from the spool, starts the workers.
   void start();
-  /// Stops the running jobs (they go back to queued) and waits for the workers.
+  /// Stops the running jobs (they go back to queued) and waits for the workers, then stops the
+  /// spooler (sends in progress stay pending for the next start).
   void stop();
 
   /// A queue slot for an upload about to be read; nullopt when full (503).
   std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }
-  /// The params as applied; throws ApiError 400 naming the field.
+  /// The params as applied, with the print request if any; throws ApiError 400 naming the
+  /// field ("print.printer" for a printer that is not configured).
   nlohmann::json check_params(const nlohmann::json& request);
   std::filesystem::path upload_path(const std::string& job_id) const;
   /// Recognises and probes the upload, verifies the checksum, stores the job durably and
@@ -73,6 +79,15 @@ class JobService {
   /// ApiError 404 (unknown) or 409 (not succeeded).
   std::filesystem::path result_file(const std::string& id, const std::string& name);
 
+  /// Spools a succeeded job to a printer (POST /api/v1/jobs/{id}/print). Throws ApiError 404
+  /// (unknown job), 409 (not succeeded), 400 (unknown printer), 503 (spool full).
+  struct PrintOutcome {
+    printer::SpoolEntry entry;
+    bool already_spooled = false;  // an unfinished entry of this job on this printer existed
+  };
+  PrintOutcome print(const std::string& id, const std::string& printer);
+  PrintService& printing() { return printing_; }
+
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) {
     return store_.events_after(id, after);
   }
@@ -91,6 +106,11 @@ class JobService {
   };
 
   void run_job(const std::string& id, std::stop_token stop);
+  /// Spools a succeeded job's print request and records the entry; logs when it cannot (the
+  /// next start tries again).
+  void auto_print(const std::string& id, const std::string& printer);
+  /// The newest spool entry of a succeeded job, into its document.
+  void add_spool_entry(api::Job& job) const;
   void on_progress(const std::string& id, const std::string& stage, double fraction);
   void finish_stage(Live& live);
   void publish(const std::optional<api::JobEvent>& event);
@@ -112,6 +132,7 @@ class JobService {
   std::uint64_t cache_generation_ = 0;
   std::map<std::string, api::Job> job_cache_;
   std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
+  PrintService printing_;
   JobQueue queue_;  // last: its workers use everything above
 };
 

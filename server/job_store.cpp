@@ -14,7 +14,7 @@ constexpr std::string_view kJobColumns =
     "report, error_code, error_message, cancel_requested, attempts, created_at_ms, "
     "started_at_ms, finished_at_ms, seq";
 
-constexpr std::array<std::string_view, 1> kMigrations = {
+constexpr std::array<std::string_view, 2> kMigrations = {
     "CREATE TABLE jobs ("
     " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
     " id TEXT NOT NULL UNIQUE,"
@@ -44,7 +44,10 @@ constexpr std::array<std::string_view, 1> kMigrations = {
     " error_code TEXT,"
     " error_message TEXT,"
     " at_ms INTEGER NOT NULL,"
-    " PRIMARY KEY (job_id, seq)) WITHOUT ROWID;"};
+    " PRIMARY KEY (job_id, seq)) WITHOUT ROWID;",
+    // 2: auto-print. The printer a job's "print" param names, and the spool entry it became.
+    "ALTER TABLE jobs ADD COLUMN print_printer TEXT;"
+    "ALTER TABLE jobs ADD COLUMN print_entry_id INTEGER;"};
 
 sqlite::Database open_database(const std::filesystem::path& file) {
   sqlite::Database db(file);
@@ -105,7 +108,8 @@ JobStore::JobStore(const std::filesystem::path& file)
       reader_(file),
       find_(reader_.prepare("SELECT " + std::string(kJobColumns) + " FROM jobs WHERE id = ?1")) {}
 
-api::JobEvent JobStore::insert(const api::Job& job, const nlohmann::json& request_params) {
+api::JobEvent JobStore::insert(const api::Job& job, const nlohmann::json& request_params,
+                               const std::optional<std::string>& print_printer) {
   api::JobEvent event;
   event.id = 1;
   event.type = api::JobEventType::state;
@@ -117,8 +121,8 @@ api::JobEvent JobStore::insert(const api::Job& job, const nlohmann::json& reques
   writer_
       .prepare(
           "INSERT INTO jobs (id, state, filename, format, size_bytes, vertex_count, face_count,"
-          " sha256, params, request_params, created_at_ms, event_seq)"
-          " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, 1)")
+          " sha256, params, request_params, created_at_ms, event_seq, print_printer)"
+          " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, 1, ?12)")
       .bind(1, job.id)
       .bind(2, api::to_string(JobState::queued))
       .bind(3, job.filename)
@@ -130,6 +134,7 @@ api::JobEvent JobStore::insert(const api::Job& job, const nlohmann::json& reques
       .bind(9, job.params.dump())
       .bind(10, request_params.dump())
       .bind(11, job.created_at_ms)
+      .bind(12, print_printer)
       .run();
   append_event(writer_, event);
   transaction.commit();
@@ -185,6 +190,24 @@ std::optional<api::JobEvent> JobStore::transition(const std::string& id,
 void JobStore::set_cancel_requested(const std::string& id) {
   std::lock_guard lock(write_mutex_);
   writer_.prepare("UPDATE jobs SET cancel_requested = 1 WHERE id = ?1").bind(1, id).run();
+}
+
+void JobStore::set_print_entry(const std::string& id, std::int64_t spool_entry_id) {
+  std::lock_guard lock(write_mutex_);
+  writer_.prepare("UPDATE jobs SET print_entry_id = ?2 WHERE id = ?1")
+      .bind(1, id)
+      .bind(2, spool_entry_id)
+      .run();
+}
+
+std::vector<std::pair<std::string, std::string>> JobStore::unspooled_prints() {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT id, print_printer FROM jobs WHERE state = 'succeeded'"
+      " AND print_printer IS NOT NULL AND print_entry_id IS NULL ORDER BY seq");
+  std::vector<std::pair<std::string, std::string>> prints;
+  while (query.step()) prints.emplace_back(query.column_text(0), query.column_text(1));
+  return prints;
 }
 
 std::optional<api::Job> JobStore::find(const std::string& id) {

@@ -32,15 +32,22 @@ class JobStore {
  public:
   explicit JobStore(const std::filesystem::path& file);
 
-  /// Stores a new queued job, the params as the client sent them (what a run uses) and the
-  /// first event; the commit precedes the 201.
-  api::JobEvent insert(const api::Job& job, const nlohmann::json& request_params);
+  /// Stores a new queued job, the params as the client sent them (what a run uses), the
+  /// printer to send it to once it succeeds, if any, and the first event; the commit precedes
+  /// the 201.
+  api::JobEvent insert(const api::Job& job, const nlohmann::json& request_params,
+                       const std::optional<std::string>& print_printer = std::nullopt);
   /// Applies the transition when the job is in one of `from`; nullopt when it is not (or is
   /// unknown). The event gets the next id of the job.
   std::optional<api::JobEvent> transition(const std::string& id,
                                           std::initializer_list<api::JobState> from,
                                           const Transition& change);
   void set_cancel_requested(const std::string& id);
+  /// Records the spool entry a job's print request became.
+  void set_print_entry(const std::string& id, std::int64_t spool_entry_id);
+  /// Succeeded jobs with a print request and no recorded spool entry, oldest first:
+  /// (job id, printer).
+  std::vector<std::pair<std::string, std::string>> unspooled_prints();
 
   std::optional<api::Job> find(const std::string& id);
   /// Newest first, optionally of one state; `after` is a cursor from a previous page.

@@ -5,6 +5,7 @@
 #include "server/job_id.h"
 #include "server/log.h"
 #include "server/page_files.h"
+#include "server/printer_routes.h"
 
 namespace countershade::server {
 namespace {
@@ -89,6 +90,11 @@ const std::vector<RouteInfo>& routes() {
       {http::verb::get, "/api/v1/jobs/{id}/result.wrl", RouteKind::plain, true},
       {http::verb::get, "/api/v1/jobs/{id}/result.ply", RouteKind::plain, true},
       {http::verb::get, "/api/v1/jobs/{id}/report.json", RouteKind::plain, true},
+      {http::verb::post, "/api/v1/jobs/{id}/print", RouteKind::plain, true},
+      {http::verb::get, "/api/v1/printers", RouteKind::plain, true},
+      {http::verb::get, "/api/v1/spool", RouteKind::plain, true},
+      {http::verb::get, "/api/v1/spool/{id}", RouteKind::plain, true},
+      {http::verb::delete_, "/api/v1/spool/{id}", RouteKind::plain, true},
   };
   return table;
 }
@@ -157,6 +163,10 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
   if (match.route->needs_auth) require_auth(request);
   const std::string_view pattern = match.route->pattern;
   const std::string& id = match.id;
+  // Before the job-id check: spool entry ids are numbers (printer_routes.h checks its ids).
+  if (auto reply = handle_printer_route(service_, request, target, pattern, id)) {
+    return json_response(reply->status, reply->body, version, keep_alive);
+  }
   if (!id.empty() && !is_valid_job_id(id)) {
     throw ApiError(http::status::not_found, "not_found", "no job " + id);
   }
