@@ -11,6 +11,7 @@ packages=(
   libboost-dev libboost-system-dev libsqlite3-dev libssl-dev wrk
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   clang-format
+  python3
 )
 # The browser tests (tests/web): Debian's chromium, and node with npm for playwright-core. A
 # node that already brings its own npm (e.g. NodeSource's) must not get Debian's npm beside it.

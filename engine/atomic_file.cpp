@@ -114,4 +114,21 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
   file.commit();
 }
 
+std::size_t remove_stale_temporaries(const std::filesystem::path& directory) {
+  constexpr std::string_view kMarker = ".tmp-";
+  constexpr std::size_t kSuffixLength = 6;
+  std::error_code error;
+  std::size_t removed = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(directory, error)) {
+    const std::string name = entry.path().filename().string();
+    const auto marker = name.rfind(kMarker);
+    const bool ours = name.size() > 1 && name[0] == '.' && marker != std::string::npos &&
+                      marker > 1 && name.size() == marker + kMarker.size() + kSuffixLength;
+    if (ours && entry.is_regular_file(error) && std::filesystem::remove(entry.path(), error)) {
+      ++removed;
+    }
+  }
+  return removed;
+}
+
 }  // namespace countershade

@@ -39,4 +39,9 @@ class AtomicFile {
 /// Writes a whole small file atomically (reports, tickets).
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
 
+/// Removes the temporaries (`.NAME.tmp-XXXXXX`) that AtomicFiles of a process killed mid-write
+/// left in `directory`, and returns how many. Only for when no AtomicFile can be open there
+/// (a server's start, before its workers run). A missing directory has none.
+std::size_t remove_stale_temporaries(const std::filesystem::path& directory);
+
 }  // namespace countershade

@@ -30,6 +30,10 @@ void reject_unknown_keys(const json& object, const std::string& parent,
                          std::initializer_list<const char*> known) {
   const std::set<std::string> allowed(known.begin(), known.end());
   for (const auto& [key, value] : object.items()) {
+    // An empty key would make an empty key path, which names nothing (found by tests/fuzz).
+    if (key.empty()) {
+      throw ParamError(parent.empty() ? "params" : parent, "has an empty key \"\"");
+    }
     if (!allowed.contains(key)) throw ParamError(path_of(parent, key), "unknown parameter");
   }
 }

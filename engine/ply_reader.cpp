@@ -264,8 +264,9 @@ void check_counts_against_size(const PlyHeader& header, std::uint64_t file_size,
     if (each == 0 || element.count == 0) continue;
     if (element.count > left / each) {
       fail_at_line(source, element.line,
-                   "header declares " + std::to_string(element.count) + " '" + element.name +
-                       "' elements of at least " + std::to_string(each) + " bytes each, but only " +
+                   "header declares " + std::to_string(element.count) + " " +
+                       detail::quoted(element.name) + " elements of at least " +
+                       std::to_string(each) + " bytes each, but only " +
                        std::to_string(file_size - header.body_offset) +
                        " bytes follow end_header (truncated file or corrupt header)");
     }
@@ -357,12 +358,13 @@ double load_real(const std::byte* p, PlyType type, std::endian order) {
 
 /// "'vertex' 12: ", the prefix of a message about one element.
 std::string element_context(const PlyElement* element, std::uint64_t index) {
-  return element ? "'" + element->name + "' " + std::to_string(index) + ": " : std::string();
+  return element ? detail::quoted(element->name) + " " + std::to_string(index) + ": "
+                 : std::string();
 }
 
 std::string list_past_end(const PlyProperty& property, std::int64_t count) {
-  return "list of " + std::to_string(count) + " items of property '" + property.name +
-         "' runs past the end of the file (truncated)";
+  return "list of " + std::to_string(count) + " items of property " +
+         detail::quoted(property.name) + " runs past the end of the file (truncated)";
 }
 
 /// Values of a binary body. fail() points at the start of the value read last.

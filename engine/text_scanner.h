@@ -131,13 +131,23 @@ bool parse_integer(std::string_view token, Int& value) {
   return ec == std::errc() && ptr == end && !token.empty();
 }
 
-/// Shortens a token for an error message, so garbage input cannot produce huge messages.
+/// A token from the file, quoted for an error message: shortened, so that garbage cannot make
+/// huge messages, and with every byte outside printable ASCII written as \xNN, so that the
+/// message is valid UTF-8 whatever the file holds (the server sends it inside JSON, which
+/// refuses invalid UTF-8; found by tests/fuzz).
 inline std::string quoted(std::string_view token) {
   constexpr std::size_t kMax = 40;
+  constexpr char kHex[] = "0123456789abcdef";
   std::string text = "'";
   for (char c : token.substr(0, kMax)) {
-    const bool printable = static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
-    text += printable ? c : '?';
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte < 0x7f) {
+      text += c;
+    } else {
+      text += "\\x";
+      text += kHex[byte >> 4];
+      text += kHex[byte & 0xf];
+    }
   }
   if (token.size() > kMax) text += "...";
   return text + "'";

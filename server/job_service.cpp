@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <system_error>
 
+#include "engine/atomic_file.h"
 #include "engine/errors.h"
 #include "server/error_mapping.h"
 #include "server/job_id.h"
@@ -57,6 +58,10 @@ void JobService::start() {
   std::filesystem::remove_all(config_.data_dir / "uploads");
   std::filesystem::create_directories(config_.data_dir / "uploads");
   std::filesystem::create_directories(config_.data_dir / "jobs");
+  // A kill -9 while a result (or preview) was written leaves its temporary; no writer runs yet.
+  for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "jobs")) {
+    if (dir.is_directory()) remove_stale_temporaries(dir.path());
+  }
   for (const auto& id : store_.ids_in_state(JobState::running)) {
     const auto job = store_.find(id);
     if (job && job->cancel_requested) {

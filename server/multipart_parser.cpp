@@ -105,13 +105,14 @@ bool MultipartParser::step() {
         buffer_.clear();
         return false;
       }
-      // Transport padding (spaces, tabs) may precede the line break.
+      // Transport padding (spaces, tabs) may precede the line break. Its limit is checked on
+      // the padding itself, not on what has arrived so far, so that the verdict does not depend
+      // on how the body is split into chunks (found by tests/fuzz/fuzz_multipart).
+      constexpr std::size_t kMaxPadding = 256;
       std::size_t i = 0;
       while (i < buffer_.size() && (buffer_[i] == ' ' || buffer_[i] == '\t')) ++i;
-      if (i + 2 > buffer_.size()) {
-        if (buffer_.size() > 256) throw MultipartError("multipart: bad boundary line");
-        return false;
-      }
+      if (i > kMaxPadding) throw MultipartError("multipart: bad boundary line");
+      if (i + 2 > buffer_.size()) return false;
       if (buffer_.compare(i, 2, "\r\n") != 0) throw MultipartError("multipart: bad boundary line");
       buffer_.erase(0, i + 2);
       if (++parts_ > max_parts_) throw MultipartError("multipart: too many parts");
@@ -122,7 +123,10 @@ bool MultipartParser::step() {
       const auto end = buffer_.find("\r\n\r\n");
       const bool empty_headers = buffer_.compare(0, 2, "\r\n") == 0;
       if (end == std::string::npos && !empty_headers) {
-        if (buffer_.size() > header_limit_)
+        // Headers of header_limit_ bytes are allowed, so refuse only once their end could no
+        // longer fall within it: the last 3 bytes may be the start of the blank line. (Checking
+        // the bytes buffered alone made the verdict depend on the chunking; tests/fuzz.)
+        if (buffer_.size() > header_limit_ + 3)
           throw MultipartError("multipart: part headers too large");
         return false;
       }

@@ -18,6 +18,10 @@ json read_params_file(const std::string& path) {
   } catch (const json::parse_error& e) {
     throw ParamError("params",
                      path + ": not valid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  } catch (const json::exception& e) {
+    // Not only parse_error: a number beyond double's range ("1e999") is out_of_range 406
+    // (found by tests/fuzz/fuzz_params).
+    throw ParamError("params", path + ": not valid JSON: " + e.what());
   }
 }
 

@@ -3,7 +3,8 @@
 format written here byte by byte (a tetrahedron, in ascii and binary, both byte orders), job
 parameters, multipart bodies and device-ID replies. The Draco seed is encoded by Debian's
 draco_encoder (package `draco`) from the ascii PLY seed, when that tool is installed. Run it
-again after changing a seed; the fuzzers' own finds are added next to these by run.sh."""
+again after changing a seed. The regress_* files beside these are inputs the fuzzers found
+(each fixed, with a unit test); this script leaves them alone."""
 
 import os
 import shutil
@@ -119,6 +120,10 @@ def write_stl():
 
 
 def write_drc():
+    # Bitstream 2.2 mesh headers with metadata that lies (tests/engine/io/draco_reader_test).
+    header = b"DRACO\x02\x02\x01\x01\x00\x80\x00"
+    put("drc", "regress_metadata_huge_entry.drc", header + b"\x01\x01k\xff\xff\xff\xff\x0f")
+    put("drc", "regress_metadata_nested.drc", header + b"\x00\x01\x01s" * 100)
     encoder = shutil.which("draco_encoder")
     if not encoder:
         print("make_corpus: draco_encoder not found (Debian package 'draco'); drc seed kept as is")

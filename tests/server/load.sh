@@ -23,23 +23,8 @@ trap cleanup EXIT
 
 # A grid mesh as binary PLY: n x n vertices, 2 (n-1)^2 triangles.
 make_grid() {
-  python3 - "$1" "$2" <<'PY'
-import struct, sys
-n, path = int(sys.argv[1]), sys.argv[2]
-with open(path, "wb") as f:
-    f.write(("ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\n"
-             "property float y\nproperty float z\nelement face %d\n"
-             "property list uchar int vertex_indices\nend_header\n" % (n * n, 2 * (n - 1) ** 2)).encode())
-    for j in range(n):
-        f.write(b"".join(struct.pack("<fff", i * 0.1, j * 0.1, 0.05 * ((i * 7 + j * 13) % 5)) for i in range(n)))
-    for j in range(n - 1):
-        row = []
-        for i in range(n - 1):
-            a = j * n + i
-            row.append(struct.pack("<Biii", 3, a, a + 1, a + n + 1))
-            row.append(struct.pack("<Biii", 3, a, a + n + 1, a + n))
-        f.write(b"".join(row))
-PY
+  python3 -c 'import sys; sys.path.insert(0, "tests/support"); import countershade_http as cs
+cs.write_grid_ply(sys.argv[2], int(sys.argv[1]))' "$1" "$2"
 }
 
 "$server_bin" --listen 127.0.0.1:0 --data-dir "$work/data" --workers 1 >"$work/stdout" 2>"$work/server.log" &

@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <thread>
 
 #include "engine/errors.h"
@@ -145,6 +148,32 @@ TEST(AtomicFile, ConcurrentWritersOfOneTargetNeverMix) {
   ASSERT_EQ(final_contents.size(), 100000u);
   EXPECT_EQ(final_contents, std::string(100000, final_contents[0]));
   EXPECT_EQ(dir.entries(), Entries{"shared.txt"});
+}
+
+// A process killed mid-write leaves its temporary (no destructor runs); a restart sweeps those
+// and nothing else: not targets, not other hidden files, not look-alikes.
+TEST(AtomicFile, StaleTemporariesOfAKilledWriterAreRemovedAndNothingElse) {
+  ScratchDir dir;
+  write_file_atomically(dir / "result.ply", "complete");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    AtomicFile file(dir / "result.wrl");
+    file.write(std::string(3 << 20, 'w'));
+    ::_exit(0);  // as a kill -9 would: no destructor, no cleanup
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_EQ(dir.entries().size(), 2u) << "the killed writer left its temporary";
+  for (const char* name : {".hidden", "x.tmp-abcdef", ".y.tmp-abc", ".tmp-abcdef"}) {
+    write_file_atomically(dir / name, "keep");
+  }
+  EXPECT_EQ(remove_stale_temporaries(dir.path()), 1u);
+  auto left = dir.entries();
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (Entries{".hidden", ".tmp-abcdef", ".y.tmp-abc", "result.ply", "x.tmp-abcdef"}));
+  EXPECT_EQ(read_bytes(dir / "result.ply"), "complete");
+  EXPECT_EQ(remove_stale_temporaries(dir / "missing"), 0u);
 }
 
 TEST(AtomicFile, UseAfterCommitIsAProgrammingError) {

@@ -5,6 +5,7 @@
 #include <draco/mesh/triangle_soup_mesh_builder.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <map>
 
 #include "engine/mesh_reader.h"
@@ -98,6 +99,70 @@ TEST(DracoReader, ReadsPerVertexColours) {
 
 TEST(DracoReader, RejectsGarbageAfterTheMagic) {
   expect_format_error([] { read_text("DRACO\x02\x02\x01\x01garbage", MeshFormat::drc); }, "Draco");
+}
+
+// Headers that declare more than their bytes can hold are refused before libdraco allocates
+// for them (found by tests/fuzz/fuzz_drc: the first case made libdraco allocate 400 MB and spend
+// half a minute). Each must fail in well under a second.
+
+/// The encoding of `mesh` with its edgebreaker face count replaced by `faces` (the rest of the
+/// stream is left as it was: the check runs before any of it is decoded).
+std::string with_declared_faces(const std::string& encoded, std::uint32_t faces) {
+  // Bitstream 2.2 without metadata: 11-byte header, traversal type, varint vertices, varint
+  // faces.
+  EXPECT_EQ(encoded[5], 2);
+  EXPECT_EQ(encoded[6], 2);
+  EXPECT_EQ(encoded[8], 1) << "expected edgebreaker";
+  std::size_t at = 12;
+  while (static_cast<unsigned char>(encoded[at]) & 0x80) ++at;  // vertices
+  const std::size_t faces_at = ++at;
+  while (static_cast<unsigned char>(encoded[at]) & 0x80) ++at;
+  std::string varint;
+  for (std::uint32_t v = faces;; v >>= 7) {
+    varint += static_cast<char>((v & 0x7f) | (v >= 0x80 ? 0x80 : 0));
+    if (v < 0x80) break;
+  }
+  return encoded.substr(0, faces_at) + varint + encoded.substr(at + 1);
+}
+
+TEST(DracoReader, RefusesMoreFacesThanTheBytesCanHoldBeforeDecoding) {
+  const std::string encoded = encode_with_draco(make_icosphere(1.0, 1));
+  ASSERT_EQ(read_text(encoded, MeshFormat::drc).mesh.triangle_count(), 80u);
+  const auto start = std::chrono::steady_clock::now();
+  expect_format_error([&] { read_text(with_declared_faces(encoded, 1u << 28), MeshFormat::drc); },
+                      "Draco header declares 268435456 faces");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+}
+
+TEST(DracoReader, RefusesTheLegacyHeaderTheFuzzerFound) {
+  // Bitstream 1.1, edgebreaker, raw uint32 counts of 0x01010101 over 74 bytes.
+  const unsigned char found[] = {
+      0x44, 0x52, 0x41, 0x43, 0x4f, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x06, 0x01, 0x01,
+      0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01,
+      0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x0a, 0x01, 0x01, 0x01,
+      0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x01, 0x06, 0x06, 0x06, 0x06, 0x06, 0x06, 0x06,
+      0x06, 0x06, 0x06, 0x06, 0x06, 0xff, 0x7d, 0x69, 0xff, 0xff, 0x06, 0x06, 0x06, 0x06};
+  const auto start = std::chrono::steady_clock::now();
+  expect_format_error(
+      [&] {
+        read_text(std::string(reinterpret_cast<const char*>(found), sizeof found), MeshFormat::drc);
+      },
+      "declares 16843009 faces");
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+}
+
+TEST(DracoReader, RefusesMetadataThatDeclaresMoreThanTheFileHolds) {
+  // Bitstream 2.2, mesh, edgebreaker, metadata flag; no attribute metadata; the file's
+  // metadata has one entry "k" whose varint size is 2^32 - 1.
+  const std::string huge_entry = std::string("DRACO\x02\x02\x01\x01\x00\x80", 11) +
+                                 std::string("\x00\x01\x01k\xff\xff\xff\xff\x0f", 9);
+  expect_format_error([&] { read_text(huge_entry, MeshFormat::drc); },
+                      "metadata entry declares 4294967295 bytes");
+  // Sub-metadata nested 1000 deep (libdraco decodes it by recursion).
+  std::string nested = std::string("DRACO\x02\x02\x01\x01\x00\x80", 11) + '\x00';
+  for (int level = 0; level < 1000; ++level) nested += std::string("\x00\x01\x01s", 4);
+  expect_format_error([&] { read_text(nested, MeshFormat::drc); },
+                      "metadata nested deeper than 32 levels");
 }
 
 }  // namespace

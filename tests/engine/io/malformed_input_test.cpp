@@ -310,5 +310,39 @@ TEST(MalformedInput, MessagesOfGarbageStayShort) {
   }
 }
 
+// Bytes outside printable ASCII in a bad token, an element name or a property name are written
+// as \xNN: the message stays valid UTF-8 (ASCII, in fact), which the server's JSON replies
+// require; the raw bytes once made nlohmann::json::dump() throw. Found by tests/fuzz.
+TEST(MalformedInput, MessagesEscapeBytesThatAreNotPrintableAscii) {
+  const auto ascii_only = [](const MeshFormatError& error) {
+    const std::string message = error.what();
+    for (char c : message) {
+      EXPECT_LT(static_cast<unsigned char>(c), 0x80) << message;
+    }
+  };
+  struct Case {
+    std::string data;
+    MeshFormat format;
+    const char* fragment;
+  };
+  const Case cases[] = {
+      {"ply\nformat ascii 1.0\n\xff\xfe"
+       "erty x\n",
+       MeshFormat::ply, "'\\xff\\xfeerty'"},
+      {"ply\nformat ascii 1.0\nelement \xc3( 100\nproperty float a\nend_header\n1\n",
+       MeshFormat::ply, "100 '\\xc3(' elements"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+       "property float z\nelement e\xe9 1\nproperty list uchar int l\xe9\nend_header\n"
+       "0 0 0\n9 1\n",
+       MeshFormat::ply, "property 'l\\xe9' runs past"},
+      {"v 1 2 \xd9\n", MeshFormat::obj, "found '\\xd9'"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 \xa2\n", MeshFormat::off, "index '\\xa2'"},
+      {"solid x\n  \xe0\xd7\x01\nendsolid\n", MeshFormat::stl, "'\\xe0\\xd7\\x01'"},
+  };
+  for (const Case& c : cases) {
+    ascii_only(expect_format_error([&] { read_text(c.data, c.format); }, c.fragment));
+  }
+}
+
 }  // namespace
 }  // namespace countershade::testing

@@ -192,6 +192,18 @@ TEST_F(CliTest, ParamsFileWithFlagOverrides) {
   EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
 }
 
+// nlohmann's parser reports a number beyond double's range as out_of_range, not parse_error;
+// it once escaped as an internal error (exit 1). Found by tests/fuzz/fuzz_params.
+TEST_F(CliTest, ParamsFileWithAnOverflowingNumberIsAParamsError) {
+  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 1));
+  { std::ofstream(dir_ / "huge.json") << R"({"height_mm": 1e999})"; }
+  const Outcome o = run({"enhance", mesh, "-o", (dir_ / "c.ply").string(), "--params",
+                         (dir_ / "huge.json").string()});
+  EXPECT_EQ(o.exit_code, 2) << o.err;
+  EXPECT_NE(o.err.find("huge.json: not valid JSON"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "c.ply"));
+}
+
 TEST_F(CliTest, SigintCancelsWithExitFiveAndNoOutput) {
   const auto mesh = write_obj("big.obj", testing::make_bumpy_sphere(1.0, 6, 0.03, 20.0));
   const pid_t pid = spawn({"enhance", mesh, "-o", (dir_ / "big.wrl").string(), "--rays", "4096"});

@@ -92,6 +92,19 @@ TEST(Params, ErrorsNameTheKey) {
   EXPECT_EQ(rejected_key(json::array()), "params");
 }
 
+// An empty key once gave the empty key path "" (found by tests/fuzz/fuzz_params): the error
+// names the object that holds it instead.
+TEST(Params, AnEmptyKeyNamesItsObject) {
+  EXPECT_EQ(rejected_key({{"", 1}}), "params");
+  EXPECT_EQ(rejected_key({{"lighting", {{"", "top"}}}}), "lighting");
+  try {
+    params_from_json({{"scattering", {{"", 1}}}});
+    FAIL();
+  } catch (const ParamError& e) {
+    EXPECT_STREQ(e.what(), "parameter 'scattering': has an empty key \"\"");
+  }
+}
+
 TEST(Params, SizingChoicesAreExclusive) {
   EXPECT_NE(rejected_key({{"height_mm", 50}, {"scale", 2}}), "(accepted)");
   EXPECT_NE(rejected_key({{"height_mm", 50}, {"fit", true}}), "(accepted)");
