@@ -4,6 +4,7 @@
 
 #include <draco/compression/decode.h>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <new>
@@ -44,6 +45,12 @@ std::vector<Color3f> read_colours(const ParseInput& input, const draco::Mesh& me
     if (!colour.ConvertValue<float>(colour.mapped_index(p),
                                     std::min<int>(colour.num_components(), 4), rgba)) {
       fail(input, "colour attribute cannot be converted");
+    }
+    // A NaN would pass through std::clamp (found by tests/fuzz/fuzz_drc); PLY refuses them too.
+    for (int c = 0; c < 3; ++c) {
+      if (!std::isfinite(rgba[c] * scale)) {
+        fail(input, "point " + std::to_string(p.value()) + " has a non-finite colour");
+      }
     }
     const auto clamped = [scale](float v) { return std::clamp(v * scale, 0.0f, 1.0f); };
     const draco::AttributeValueIndex vertex = position.mapped_index(p);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 
 #include "engine/mesh_reader.h"
@@ -163,6 +164,35 @@ TEST(DracoReader, RefusesMetadataThatDeclaresMoreThanTheFileHolds) {
   for (int level = 0; level < 1000; ++level) nested += std::string("\x00\x01\x01s", 4);
   expect_format_error([&] { read_text(nested, MeshFormat::drc); },
                       "metadata nested deeper than 32 levels");
+}
+
+// A float colour attribute holding NaN passed through std::clamp into the mesh (found by
+// tests/fuzz/fuzz_drc); it is refused, as the PLY reader refuses non-finite colours.
+TEST(DracoReader, RefusesNonFiniteColours) {
+  const TriangleMesh mesh = make_icosphere(1.0, 0);
+  draco::TriangleSoupMeshBuilder builder;
+  builder.Start(static_cast<int>(mesh.triangle_count()));
+  const int position =
+      builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  const int colour = builder.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_FLOAT32);
+  const float grey[3] = {0.5f, 0.5f, 0.5f};
+  const float nan[3] = {std::nanf(""), 0.5f, 0.5f};
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const Triangle& tri = mesh.triangles[t];
+    const draco::FaceIndex face(static_cast<std::uint32_t>(t));
+    builder.SetAttributeValuesForFace(position, face, &mesh.positions[tri[0]],
+                                      &mesh.positions[tri[1]], &mesh.positions[tri[2]]);
+    builder.SetAttributeValuesForFace(colour, face, t == 3 ? nan : grey, grey, grey);
+  }
+  const std::unique_ptr<draco::Mesh> draco_mesh = builder.Finalize();
+  ASSERT_TRUE(draco_mesh);
+  draco::Encoder encoder;
+  encoder.SetSpeedOptions(10, 10);  // sequential, no quantisation: the NaN is stored as is
+  draco::EncoderBuffer buffer;
+  ASSERT_TRUE(encoder.EncodeMeshToBuffer(*draco_mesh, &buffer).ok());
+  expect_format_error(
+      [&] { read_text(std::string(buffer.data(), buffer.size()), MeshFormat::drc); },
+      "has a non-finite colour");
 }
 
 }  // namespace
