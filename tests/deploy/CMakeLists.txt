@@ -5,3 +5,12 @@ add_test(NAME deploy.systemd_unit
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify_unit.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(deploy.systemd_unit PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 120 LABELS deploy)
+
+# Operations: the log's one line per job event, read from the real server's stderr after jobs
+# that succeed (and are auto-printed to a hot folder), fail and are canceled over HTTP.
+find_program(PYTHON3 python3)
+if(PYTHON3 AND TARGET countershade-server)
+  add_test(NAME deploy.job_log
+    COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/job_log_test.py $<TARGET_FILE:countershade-server>)
+  set_tests_properties(deploy.job_log PROPERTIES TIMEOUT 180 LABELS deploy)
+endif()
