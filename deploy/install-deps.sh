@@ -12,6 +12,7 @@ packages=(
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   clang-format
   python3
+  clang libclang-rt-14-dev
 )
 # The browser tests (tests/web): Debian's chromium, and node with npm for playwright-core. A
 # node that already brings its own npm (e.g. NodeSource's) must not get Debian's npm beside it.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs dependencies, checks formatting, builds (optimised, warnings as errors) and runs
 # every test; then builds the engine's unit suites with AddressSanitizer + UBSan and runs
-# them. This is the README's test command and what CI runs.
+# them, and runs each libFuzzer target for a short smoke. This is the README's test command
+# and what CI runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh
@@ -22,3 +23,6 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOUNTERSHA
 cmake --build build-asan -j "$jobs" --target io_tests geometry_tests ao_tests pipeline_tests preview_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^engine/' -E 'Million|Timing'
+
+echo "== libFuzzer smoke: every parser of untrusted bytes for 20 s (tests/fuzz, clang)"
+FUZZ_BUILD_DIR=build-fuzz FUZZ_BUILD_JOBS="$jobs" tests/fuzz/run.sh all 20
