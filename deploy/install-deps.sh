@@ -11,6 +11,7 @@ packages=(
   libboost-dev libboost-system-dev libsqlite3-dev libssl-dev wrk
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   clang-format
+  sqlite3 systemd  # deploy/backup.sh, restore.sh; systemd-analyze for tests/deploy
   python3
   clang libclang-rt-14-dev
 )

@@ -14,3 +14,13 @@ if(PYTHON3 AND TARGET countershade-server)
     COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/job_log_test.py $<TARGET_FILE:countershade-server>)
   set_tests_properties(deploy.job_log PROPERTIES TIMEOUT 180 LABELS deploy)
 endif()
+
+# The README's backup (while the server runs) and restore (into a new data dir, then a server
+# on it), with deploy/backup.sh and deploy/restore.sh. Skips (77) without the sqlite3 command.
+if(PYTHON3 AND TARGET countershade-server)
+  add_test(NAME deploy.backup_restore
+    COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/backup_restore_test.py ${PROJECT_SOURCE_DIR}
+            $<TARGET_FILE:countershade-server>)
+  set_tests_properties(deploy.backup_restore PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS deploy)
+endif()
