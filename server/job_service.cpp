@@ -22,6 +22,17 @@ ApiError not_found(const std::string& id) {
   return ApiError(http::status::not_found, "not_found", "no job " + id);
 }
 
+/// A run that did not succeed keeps no outputs: a complete PLY beside a VRML that did not fit
+/// is half a result, and holds the space. Everything in the job's folder but its input goes.
+void remove_outputs(const std::filesystem::path& dir, const std::filesystem::path& input) {
+  std::error_code ignored;
+  std::vector<std::filesystem::path> outputs;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ignored)) {
+    if (entry.path() != input) outputs.push_back(entry.path());
+  }
+  for (const auto& path : outputs) std::filesystem::remove_all(path, ignored);
+}
+
 /// The job, if it exists (else 404) and has succeeded (else 409, saying why that matters).
 const api::Job& succeeded(const std::optional<api::Job>& job, const std::string& id,
                           const std::string& why) {
@@ -384,16 +395,19 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
   };
   const auto input = job_dir(id) / ("input." + job->format);
   std::optional<api::JobEvent> event;
+  bool succeeded = false;
   try {
     auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
     event =
         store_.transition(id, {JobState::running},
                           {.to = JobState::succeeded, .report = std::move(report), .finish = true});
+    succeeded = true;
     log_line("info", "job " + id + ": succeeded");
     if (job->params.contains("print")) {
       auto_print(id, job->params["print"].value("printer", std::string()));
     }
   } catch (...) {
+    if (!succeeded) remove_outputs(job_dir(id), input);
     const auto error = job_error_from(std::current_exception());
     bool user_cancel = false;
     {

@@ -9,7 +9,8 @@ partial left behind (no AtomicFile temporaries, no upload parts, no job folder f
 upload, no result served for a failed job):
 
   upload    the body does not fit: 507 with "No space left on device"; no job is created
-  result    the upload fits, the results do not: the job fails with io_error and the message
+  result    the upload fits, the results do not (the PLY, or only the VRML written after it):
+            the job fails with io_error and the message, and keeps no result file
   full      not one free page: the upload is refused, and the job store (SQLite, same disk)
             keeps answering reads
   back      space is freed: the next upload succeeds with whole results
@@ -109,7 +110,7 @@ class DiskFull:
         self.expect(ok, what + ": the server is up and answers /healthz")
 
     def run(self):
-        mounted, error = mount_tmpfs(self.data_dir, "48m")
+        mounted, error = mount_tmpfs(self.data_dir, "96m")
         if not mounted:
             print("SKIP: cannot mount a tmpfs here (%s); disk-full needs root" % error)
             shutil.rmtree(self.work, ignore_errors=True)
@@ -138,24 +139,15 @@ class DiskFull:
             self.healthy(server, "upload")
             self.no_leftovers("upload")
 
-            # result: the input fits, the results do not.
-            filler.leave(medium_bytes + 512 * 1024)
-            response = cs.upload(server, medium, "medium.ply", {"rays": 16})
-            self.expect(response.status == 201, "result: upload accepted (HTTP %d)" % response.status)
-            if response.status == 201:
-                job_id = response.json()["id"]
-                doc = cs.wait_terminal(server, [job_id], 120)[job_id]
-                error = doc.get("error") or {}
-                self.expect(doc["state"] == "failed" and error.get("code") == "io_error" and
-                            ENOSPC_TEXT in error.get("message", ""),
-                            "result: job failed with the OS error: %s %s" % (doc["state"], error))
-                served = cs.request(server, "GET", "/api/v1/jobs/%s/result.wrl" % job_id).status
-                self.expect(served == 409, "result: no result served for the failed job (HTTP %d)" % served)
-                left = sorted(n for n in os.listdir(os.path.join(self.data_dir, "jobs", job_id))
-                              if n.startswith("result") or ".tmp-" in n)
-                self.expect(not left, "result: no result file of the failed job kept %s" % (left or ""))
-            self.healthy(server, "result")
-            self.no_leftovers("result")
+            # result: the input fits, the results do not (the PLY, written first, or only the
+            # VRML after a complete PLY); sizes from a job that had room.
+            filler.release()
+            sizes = self.result_sizes(server, medium)
+            for label, room in (("result (PLY)", medium_bytes + sizes["result.ply"] // 2),
+                                ("result (VRML)", medium_bytes + sizes["result.ply"] + sizes["result.wrl"] // 2)):
+                filler.leave(room)
+                self.job_fails_for_space(server, medium, label)
+                filler.release()
 
             # full: not a page free; the store must keep answering.
             filler.leave(0)
@@ -201,6 +193,35 @@ class DiskFull:
         shutil.rmtree(self.work, ignore_errors=True)
         return 0
 
+    def result_sizes(self, server, mesh):
+        response = cs.upload(server, mesh, "medium.ply", {"rays": 16})
+        job_id = response.json()["id"]
+        doc = cs.wait_terminal(server, [job_id], 120)[job_id]
+        if doc["state"] != "succeeded":
+            raise RuntimeError("a job with room failed: %s" % doc.get("error"))
+        folder = os.path.join(self.data_dir, "jobs", job_id)
+        return {name: os.path.getsize(os.path.join(folder, name)) for name in ("result.ply", "result.wrl")}
+
+    def job_fails_for_space(self, server, mesh, label):
+        response = cs.upload(server, mesh, "medium.ply", {"rays": 16})
+        self.expect(response.status == 201, "%s: upload accepted (HTTP %d)" % (label, response.status))
+        if response.status != 201:
+            return
+        job_id = response.json()["id"]
+        doc = cs.wait_terminal(server, [job_id], 120)[job_id]
+        error = doc.get("error") or {}
+        self.expect(doc["state"] == "failed" and error.get("code") == "io_error" and
+                    ENOSPC_TEXT in error.get("message", ""),
+                    "%s: job failed with the OS error: %s %s" % (label, doc["state"], error))
+        for name in ("result.wrl", "result.ply"):
+            served = cs.request(server, "GET", "/api/v1/jobs/%s/%s" % (job_id, name)).status
+            self.expect(served == 409, "%s: no %s served for the failed job (HTTP %d)" % (label, name, served))
+        left = sorted(n for n in os.listdir(os.path.join(self.data_dir, "jobs", job_id))
+                      if n.startswith("result") or ".tmp-" in n)
+        self.expect(not left, "%s: no result file of the failed job kept %s" % (label, left or ""))
+        self.healthy(server, label)
+        self.no_leftovers(label)
+
     def start_server(self, with_printer):
         logs = os.path.join(self.work, "logs")
         if with_printer:
@@ -220,6 +241,8 @@ class DiskFull:
         job_id = response.json()["id"]
         doc = cs.wait_terminal(server, [job_id], 120)[job_id]
         self.expect(doc["state"] == "succeeded", "hotfolder: job %s" % doc["state"])
+        if doc["state"] != "succeeded":
+            return
         entry = self.wait_spool_final(server, job_id)
         self.expect(entry is not None and entry.get("state") == "failed" and
                     ENOSPC_TEXT in (entry.get("last_error") or ""),
