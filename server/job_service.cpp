@@ -80,7 +80,7 @@ void JobService::start() {
           store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
     } else {
       publish(store_.transition(id, {JobState::running}, {.to = JobState::queued}));
-      log_line("info", "job " + id + ": was running at the last stop, queued again");
+      log_job_event("info", id, "requeued", {{"reason", "restart"}});
     }
   }
   // Killed between "succeeded" and the spool's commit (or ours of the entry's id).
@@ -155,8 +155,11 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     const auto event =
         store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
     queue_.submit(std::move(reservation), job.id);
-    log_line("info", "job " + job.id + ": accepted " + job.filename + " (" + job.format + ", " +
-                         std::to_string(job.size_bytes) + " bytes)");
+    log_job_event("info", job.id, "accepted",
+                  {{"file", job.filename},
+                   {"format", job.format},
+                   {"bytes", std::to_string(job.size_bytes)},
+                   {"vertices", std::to_string(job.vertex_count.value_or(0))}});
     publish(event);
     return get(job.id).value_or(job);
   } catch (...) {
@@ -252,7 +255,7 @@ api::Job JobService::cancel(const std::string& id) {
   }
   if (queue_.remove_queued(id)) {
     publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
-    log_line("info", "job " + id + ": canceled while queued");
+    log_job_event("info", id, "canceled", {{"while", "queued"}});
     return get(id).value();
   }
   // Running (or just taken by a worker): the engine stops at its next checkpoint.
@@ -263,7 +266,7 @@ api::Job JobService::cancel(const std::string& id) {
     user_canceled_.insert(id);
   }
   queue_.request_stop(id);
-  log_line("info", "job " + id + ": cancel requested");
+  log_job_event("info", id, "cancel_requested");
   return get(id).value();
 }
 
@@ -283,8 +286,8 @@ JobService::PrintOutcome JobService::print(const std::string& id, const std::str
     return {std::move(*active), true};
   }
   auto entry = printing_.submit(job, printer, job_dir(id) / "result.wrl");
-  log_line("info",
-           "job " + id + ": spooled to " + printer + " as spool entry " + std::to_string(entry.id));
+  log_job_event("info", id, "spooled",
+                {{"printer", printer}, {"entry", std::to_string(entry.id)}, {"auto", "no"}});
   return {std::move(entry), false};
 }
 
@@ -296,14 +299,14 @@ void JobService::auto_print(const std::string& id, const std::string& printer) {
       const auto job = store_.find(id);
       if (!job) return;
       entry = printing_.submit(*job, printer, job_dir(id) / "result.wrl");
-      log_line("info", "job " + id + ": auto-print to " + printer + " as spool entry " +
-                           std::to_string(entry->id));
+      log_job_event("info", id, "spooled",
+                    {{"printer", printer}, {"entry", std::to_string(entry->id)}, {"auto", "yes"}});
     }
     store_.set_print_entry(id, entry->id);
     invalidate(id);
   } catch (const std::exception& e) {
-    log_line("warning", "job " + id + ": not yet sent to printer " + printer + " (" + e.what() +
-                            "); tried again at the next start");
+    // Tried again at the next start.
+    log_job_event("warning", id, "spool_error", {{"printer", printer}, {"error", e.what()}});
   }
 }
 
@@ -349,6 +352,7 @@ void JobService::on_progress(const std::string& id, const std::string& stage, do
       live.stage = stage;
       live.stage_started_ms = now_ms();
       live.last_published = -1;
+      log_job_event("info", id, "stage", {{"stage", stage}});
     }
     live.progress = fraction;
     // At most one event per 1 % of a stage, plus its start and end.
@@ -385,7 +389,11 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
   if (job->attempts == 0) {
     metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job->created_at_ms) / 1000.0);
   }
-  log_line("info", "job " + id + ": running (attempt " + std::to_string(job->attempts + 1) + ")");
+  const auto started_ms = now_ms();
+  log_job_event(
+      "info", id, "started",
+      {{"attempt", std::to_string(job->attempts + 1)},
+       {"queued_s", log_seconds(static_cast<double>(started_ms - job->created_at_ms) / 1000.0)}});
 
   RunControl control;
   control.stop = stop;
@@ -398,11 +406,16 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
   bool succeeded = false;
   try {
     auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
+    // The cleaned mesh that is printed, as the report gives it.
+    const auto printed_vertices =
+        report.value("/mesh/vertices"_json_pointer, job->vertex_count.value_or(0));
     event =
         store_.transition(id, {JobState::running},
                           {.to = JobState::succeeded, .report = std::move(report), .finish = true});
     succeeded = true;
-    log_line("info", "job " + id + ": succeeded");
+    log_job_event("info", id, "succeeded",
+                  {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
+                   {"vertices", std::to_string(printed_vertices)}});
     if (job->params.contains("print")) {
       auto_print(id, job->params["print"].value("printer", std::string()));
     }
@@ -417,15 +430,15 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
     if (error.code == "canceled" && !user_cancel) {
       // Stopped by a server shutdown: the job runs again at the next start.
       event = store_.transition(id, {JobState::running}, {.to = JobState::queued});
-      log_line("info", "job " + id + ": interrupted by shutdown, queued for the next start");
+      log_job_event("info", id, "requeued", {{"reason", "shutdown"}});
     } else if (error.code == "canceled") {
       event =
           store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
-      log_line("info", "job " + id + ": canceled while running");
+      log_job_event("info", id, "canceled", {{"while", "running"}});
     } else {
       event = store_.transition(id, {JobState::running},
                                 {.to = JobState::failed, .error = error, .finish = true});
-      log_line("warning", "job " + id + ": failed: " + error.code + ": " + error.message);
+      log_job_event("warning", id, "failed", {{"code", error.code}, {"message", error.message}});
     }
   }
   {
