@@ -66,7 +66,7 @@ install(FILES deploy/countershade.service deploy/countershade.sysusers
               deploy/60-countershade-printer.rules deploy/countershade-server.example.json
               deploy/config.md
         DESTINATION ${CMAKE_INSTALL_DATADIR}/countershade/deploy)
-install(PROGRAMS deploy/backup.sh deploy/restore.sh
+install(PROGRAMS deploy/backup.sh deploy/restore.sh deploy/data_dir_checks.sh
         DESTINATION ${CMAKE_INSTALL_DATADIR}/countershade/deploy)
 
 if(COUNTERSHADE_BUILD_TESTS)

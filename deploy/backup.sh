@@ -13,21 +13,20 @@
 # Run it as root or as the service user (it must be able to open the database for writing,
 # which SQLite needs for the WAL index even to read).
 set -euo pipefail
+name=backup
+source "$(dirname "$0")/data_dir_checks.sh"
 if [ $# -ne 2 ]; then
   echo "usage: $0 DATA_DIR BACKUP_DIR" >&2
   exit 2
 fi
 data=$1
 backup=$2
-[ -f "$data/countershade.db" ] || { echo "backup: no $data/countershade.db" >&2; exit 1; }
-[ ! -e "$backup" ] || { echo "backup: $backup exists already" >&2; exit 1; }
-command -v sqlite3 >/dev/null || { echo "backup: needs sqlite3 (apt-get install sqlite3)" >&2; exit 1; }
+check_from_and_to "$data" "$backup"
 
 mkdir -p "$backup.partial"
 # A busy writer gets up to 10 s before the snapshot gives up.
 sqlite3 "$data/countershade.db" ".timeout 10000" ".backup '$backup.partial/countershade.db'"
-check=$(sqlite3 "$backup.partial/countershade.db" "PRAGMA integrity_check")
-[ "$check" = "ok" ] || { echo "backup: the snapshot fails its integrity check: $check" >&2; exit 1; }
+check_integrity "$backup.partial/countershade.db"
 if [ -d "$data/jobs" ]; then
   # Hidden temporaries are results being written; the job reruns if it needs them.
   cp -a "$data/jobs" "$backup.partial/jobs"
@@ -35,5 +34,4 @@ if [ -d "$data/jobs" ]; then
 fi
 sync -f "$backup.partial/countershade.db" 2>/dev/null || sync
 mv "$backup.partial" "$backup"
-jobs=$(sqlite3 "$backup/countershade.db" "SELECT state || ' ' || count(*) FROM jobs GROUP BY state" | tr '\n' ',')
-echo "backup: $backup (jobs: ${jobs%,})"
+echo "backup: $backup (jobs: $(job_summary "$backup/countershade.db"))"
