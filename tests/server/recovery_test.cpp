@@ -2,11 +2,8 @@
 // runs again after a restart on the same data dir and finishes with a right result.
 #include <gtest/gtest.h>
 
-#include <signal.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstdio>
 #include <fstream>
 
 #include "engine/mesh_reader.h"
@@ -53,51 +50,6 @@ TEST(Recovery, GracefulStopRequeuesAndRestartFinishes) {
   }
   std::filesystem::remove_all(dir);
 }
-
-/// countershade-server as a child process; the port is read from its first stdout line.
-class ChildServer {
- public:
-  explicit ChildServer(const std::filesystem::path& data_dir) {
-    int fds[2];
-    if (pipe(fds) != 0) throw std::runtime_error("pipe");
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(fds[1], STDOUT_FILENO);
-      close(fds[0]);
-      close(fds[1]);
-      const std::string dir = data_dir.string();
-      execl(COUNTERSHADE_SERVER, COUNTERSHADE_SERVER, "--listen", "127.0.0.1:0", "--data-dir",
-            dir.c_str(), "--workers", "1", static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(fds[1]);
-    FILE* out = fdopen(fds[0], "r");
-    char line[256] = {};
-    if (std::fgets(line, sizeof line, out) == nullptr) throw std::runtime_error("no URL line");
-    std::fclose(out);
-    const std::string text = line;
-    port_ = static_cast<std::uint16_t>(std::stoi(text.substr(text.rfind(':') + 1)));
-  }
-  ~ChildServer() { kill_now(); }
-  std::uint16_t port() const { return port_; }
-  void kill_now() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-  }
-  int terminate() {
-    ::kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return status;
-  }
-
- private:
-  pid_t pid_ = -1;
-  std::uint16_t port_ = 0;
-};
 
 TEST(Recovery, KilledServerRerunsTheJobAfterRestart) {
   const auto dir = make_temp_dir("kill9");

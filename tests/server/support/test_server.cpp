@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -107,6 +113,49 @@ nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
   }
   ADD_FAILURE() << "job " << id << " did not reach the state in time; last: " << job.dump();
   return job;
+}
+
+ChildServer::ChildServer(const std::filesystem::path& data_dir,
+                         const std::vector<std::string>& extra_args) {
+  std::vector<std::string> args = {
+      COUNTERSHADE_SERVER, "--listen", "127.0.0.1:0", "--data-dir", data_dir.string(),
+      "--workers",         "1"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  std::vector<char*> argv;
+  for (auto& arg : args) argv.push_back(arg.data());
+  argv.push_back(nullptr);
+  int fds[2];
+  if (pipe(fds) != 0) throw std::runtime_error("pipe");
+  pid_ = fork();
+  if (pid_ == 0) {
+    dup2(fds[1], STDOUT_FILENO);
+    close(fds[0]);
+    close(fds[1]);
+    execv(COUNTERSHADE_SERVER, argv.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  FILE* out = fdopen(fds[0], "r");
+  char line[256] = {};
+  if (std::fgets(line, sizeof line, out) == nullptr) throw std::runtime_error("no URL line");
+  std::fclose(out);
+  const std::string text = line;
+  port_ = static_cast<std::uint16_t>(std::stoi(text.substr(text.rfind(':') + 1)));
+}
+
+void ChildServer::kill_now() {
+  if (pid_ <= 0) return;
+  ::kill(pid_, SIGKILL);
+  waitpid(pid_, nullptr, 0);
+  pid_ = -1;
+}
+
+int ChildServer::terminate() {
+  ::kill(pid_, SIGTERM);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+  return status;
 }
 
 HttpResponse upload_raw(std::uint16_t port, const std::string& bytes, const std::string& query,

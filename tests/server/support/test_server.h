@@ -9,6 +9,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -64,6 +65,26 @@ nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
                               const std::set<std::string>& states,
                               std::chrono::seconds timeout = std::chrono::seconds(120),
                               const std::map<std::string, std::string>& headers = {});
+
+/// countershade-server as a child process on 127.0.0.1:0 with one worker and its own data dir,
+/// plus extra flags; the port is read from its first stdout line. Killed (SIGKILL) if still
+/// running when destroyed.
+class ChildServer {
+ public:
+  explicit ChildServer(const std::filesystem::path& data_dir,
+                       const std::vector<std::string>& extra_args = {});
+  ~ChildServer() { kill_now(); }
+  ChildServer(const ChildServer&) = delete;
+  ChildServer& operator=(const ChildServer&) = delete;
+  std::uint16_t port() const { return port_; }
+  void kill_now();
+  /// SIGTERM, then waits; returns the wait status.
+  int terminate();
+
+ private:
+  int pid_ = -1;
+  std::uint16_t port_ = 0;
+};
 
 /// POST /api/v1/jobs with a raw body.
 HttpResponse upload_raw(std::uint16_t port, const std::string& bytes, const std::string& query,
