@@ -459,6 +459,31 @@ TEST_F(Printing, SpoolSurvivesARestart) {
   EXPECT_EQ(visible_files(missing_), (std::set<std::string>{base + ".json", base + ".wrl"}));
 }
 
+TEST_F(Printing, ASendCutByAStopIsResentAfterTheRestart) {
+  // No consumer yet: the send waits for the pickup when the server stops.
+  start({hot_folder_printer("lab", hot_, "?pickup_timeout_s=60")});
+  const auto [id, entry_id] = printed_job("lab");
+  ASSERT_GT(entry_id, 0);
+  wait_for_entry_state(port(), entry_id, "sending");
+  const std::string base = id + "." + std::to_string(entry_id);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!visible_files(hot_).contains(base + ".wrl") &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(visible_files(hot_).contains(base + ".wrl"));
+  server_.reset();
+  // The stop withdrew the print, so it is not printed behind the spool's back.
+  EXPECT_TRUE(visible_files(hot_).empty());
+
+  const fs::path taken = dir_ / "taken";
+  fs::create_directories(taken);
+  Consumer consumer(hot_, taken);
+  start({hot_folder_printer("lab", hot_, "?pickup_timeout_s=60")});
+  const auto done = wait_for_entry_state(port(), entry_id, "completed");
+  EXPECT_EQ(done["attempts"], 2);
+  EXPECT_EQ(visible_files(taken), (std::set<std::string>{base + ".json", base + ".wrl"}));
+}
+
 TEST(PrintingConfig, PrinterFlagsAddToAndReplaceTheConfigFilesPrinters) {
   const auto dir = make_temp_dir("printing-config");
   const auto file = dir / "config.json";
