@@ -279,6 +279,45 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
         "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/preview.png:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      summary: A picture of the print before it is printed (PNG, with a 1 cm scale bar)
+      description: |
+        Rendered by the engine from the finished job (Embree primary rays, orthographic, the
+        appearance baked per vertex): plain = the uniform-colour print, scattering included;
+        enhanced = the counter-shaded print; opaque = the ideal shading, no scattering;
+        color = the colour map alone, unlit. Cached in the job's folder after the first
+        render, which runs off the I/O threads (a second or more; concurrent first requests
+        share one render). plain and enhanced, front, 512 are rendered when the job runs.
+      parameters:
+        - {name: kind, in: query, schema: {type: string, enum: [plain, enhanced, opaque, color], default: enhanced}}
+        - {name: view, in: query, schema: {type: string, enum: [front, back, left, right, top], default: front}}
+        - {name: size, in: query, description: Image side in pixels (square)., schema: {type: integer, minimum: 64, maximum: 2048, default: 512}}
+      responses:
+        "200":
+          description: The PNG (8-bit RGB, size x size).
+          content:
+            image/png:
+              schema: {type: string, format: binary}
+        "400":
+          description: A query field is wrong (bad_kind, bad_view, bad_size); error.field names it.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404":
+          description: No such job, or it has no preview inputs (no_preview; it ran before previews existed).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "409": {$ref: "#/components/responses/Conflict"}
+        "503":
+          description: The server is stopping.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
   /api/v1/jobs/{id}/report.json:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -561,6 +600,14 @@ components:
             radius_mm: {type: number}
             iterations: {type: integer}
         strength: {type: number, minimum: 0, maximum: 10, default: 1}
+        amplitude:
+          description: |
+            What strength 1 means. percentile (the paper's mapping): d scaled by the 98th
+            percentile of |d|. balanced: d scaled by the blurred accessibility per vertex, so
+            that strength 1 makes the print show the opaque shading (see the README's method).
+          type: string
+          enum: [percentile, balanced]
+          default: percentile
         base_color:
           oneOf:
             - {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 3, maxItems: 3}

@@ -10,6 +10,8 @@ add_library(server STATIC
   metrics.cpp multipart_parser.cpp page_files.cpp router.cpp server.cpp sha256.cpp upload_file.cpp
   upload_receiver.cpp url.cpp)
 add_library(countershade::server ALIAS server)
+# Previews (issue 5): rendered off the I/O threads, cached in the job's folder.
+target_sources(server PRIVATE preview_route.cpp preview_service.cpp)
 # Printing (issue 4): the spooler in the server and its routes.
 target_sources(server PRIVATE print_service.cpp printer_routes.cpp)
 target_include_directories(server PUBLIC ${PROJECT_SOURCE_DIR})

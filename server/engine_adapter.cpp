@@ -7,9 +7,24 @@
 #include "engine/atomic_file.h"
 #include "engine/enhance.h"
 #include "engine/params.h"
+#include "engine/png_writer.h"
+#include "engine/preview.h"
+#include "engine/preview_inputs.h"
 
 namespace countershade::server {
 namespace {
+
+// Beside the results in a job's folder: what later previews are rendered from, and them.
+const std::filesystem::path kPreviewInputs = "preview-inputs.ply";
+const std::filesystem::path kPreviewsDir = "previews";
+
+void render_to(const PreviewRenderer& renderer, std::span<const Color3f> appearance,
+               const PreviewRequest& request, const std::filesystem::path& png_path,
+               const RunControl& control) {
+  std::filesystem::create_directories(png_path.parent_path());
+  write_png(png_path, renderer.render(appearance, preview_view_from_string(request.view),
+                                      request.size_px, 2, control));
+}
 
 class EngineAdapter final : public JobEngine {
  public:
@@ -35,8 +50,27 @@ class EngineAdapter final : public JobEngine {
     const Result result = enhance_file(input, params_from_json(params), control);
     write_result(out_dir / "result.ply", result);
     write_result(out_dir / "result.wrl", result);
+    // The page shows these as soon as the job has succeeded, so they are made now, from the
+    // result in memory, with one ray scene; before report.json, which marks the run complete.
+    write_preview_inputs(out_dir / kPreviewInputs, result);
+    const PreviewRenderer renderer(result.mesh_mm);
+    for (const PreviewRequest& request : default_previews) {
+      render_to(renderer, preview_appearance(result, preview_kind_from_string(request.kind)),
+                request, out_dir / kPreviewsDir / request.file_name(), control);
+    }
     write_file_atomically(out_dir / "report.json", result.report.dump(2));
     return result.report;
+  }
+
+  void render_preview(const std::filesystem::path& job_dir, const PreviewRequest& request,
+                      const std::filesystem::path& png_path, const RunControl& control) override {
+    const auto inputs_path = job_dir / kPreviewInputs;
+    if (!std::filesystem::exists(inputs_path))
+      throw PreviewUnavailable("the job has no preview inputs (it ran before previews existed)");
+    const PreviewInputs inputs = read_preview_inputs(inputs_path, control);
+    const PreviewRenderer renderer(inputs.mesh_mm);
+    render_to(renderer, preview_appearance(inputs, preview_kind_from_string(request.kind)), request,
+              png_path, control);
   }
 };
 

@@ -3,6 +3,7 @@
 #include <limits>
 
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/beast/core/string.hpp>
 
 #include "server/event_stream.h"
@@ -84,14 +85,30 @@ void HttpSession::on_small_body(beast::error_code ec, std::size_t) {
         ->run();
     return;
   }
+  if (auto* deferred = std::get_if<DeferredResponse>(&result)) return answer_later(*deferred);
   std::visit(
       [this](auto&& response) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(response)>, EventStreamStart>) {
+        using Alternative = std::decay_t<decltype(response)>;
+        if constexpr (!std::is_same_v<Alternative, EventStreamStart> &&
+                      !std::is_same_v<Alternative, DeferredResponse>) {
           write(std::move(response));
         }
       },
       result);
 }
+
+void HttpSession::answer_later(DeferredResponse& deferred) {
+  // The reply comes from another thread: back onto this connection's strand to write it.
+  deferred.start([self = shared_from_this()](DeferredResponse::Ready ready) {
+    auto shared = std::make_shared<DeferredResponse::Ready>(std::move(ready));
+    net::post(self->stream_.get_executor(), [self, shared] {
+      // The deadline set for the request ran on while the answer was made.
+      self->stream_.expires_after(self->context_.config.header_timeout);
+      std::visit([&](auto& response) { self->write(std::move(response)); }, *shared);
+    });
+  });
+}
+
 
 void HttpSession::start_upload() {
   try {

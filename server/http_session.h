@@ -27,6 +27,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void on_header(boost::beast::error_code ec, std::size_t bytes);
   void read_small_body();
   void on_small_body(boost::beast::error_code ec, std::size_t bytes);
+  void answer_later(DeferredResponse& deferred);
   void start_upload();
   void read_upload_chunk();
   void on_upload_chunk(boost::beast::error_code ec, std::size_t bytes);

@@ -78,6 +78,8 @@ class JobService {
   /// A result file of a succeeded job (result.wrl, result.ply, report.json); throws
   /// ApiError 404 (unknown) or 409 (not succeeded).
   std::filesystem::path result_file(const std::string& id, const std::string& name);
+  /// The engine jobs run on; previews render through it too (preview_service.h).
+  JobEngine& engine() { return engine_; }
 
   /// Spools a succeeded job to a printer (POST /api/v1/jobs/{id}/print). Throws ApiError 404
   /// (unknown job), 409 (not succeeded), 400 (unknown printer), 503 (spool full).

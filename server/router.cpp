@@ -5,6 +5,7 @@
 #include "server/job_id.h"
 #include "server/log.h"
 #include "server/page_files.h"
+#include "server/preview_route.h"
 #include "server/printer_routes.h"
 
 namespace countershade::server {
@@ -90,6 +91,7 @@ const std::vector<RouteInfo>& routes() {
       {http::verb::get, "/api/v1/jobs/{id}/result.wrl", RouteKind::plain, true},
       {http::verb::get, "/api/v1/jobs/{id}/result.ply", RouteKind::plain, true},
       {http::verb::get, "/api/v1/jobs/{id}/report.json", RouteKind::plain, true},
+      {http::verb::get, "/api/v1/jobs/{id}/preview.png", RouteKind::plain, true},
       {http::verb::post, "/api/v1/jobs/{id}/print", RouteKind::plain, true},
       {http::verb::get, "/api/v1/printers", RouteKind::plain, true},
       {http::verb::get, "/api/v1/spool", RouteKind::plain, true},
@@ -231,6 +233,8 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
     }
     return EventStreamStart{id, after};
   }
+  if (pattern == "/api/v1/jobs/{id}/preview.png")
+    return preview_route(previews_, *this, id, target, version, keep_alive);
   // The result files.
   const std::string name(pattern.substr(pattern.rfind('/') + 1));
   const auto path = service_.result_file(id, name);

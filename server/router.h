@@ -5,6 +5,7 @@
 // handle() or the upload pair begin_upload()/finish_upload().
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,6 +20,7 @@
 #include "server/config.h"
 #include "server/job_queue.h"
 #include "server/job_service.h"
+#include "server/preview_service.h"
 #include "server/upload_receiver.h"
 #include "server/url.h"
 
@@ -33,7 +35,14 @@ struct EventStreamStart {
   std::string job_id;
   std::uint64_t after_state_event = 0;
 };
-using RouteResult = std::variant<StringResponse, FileResponse, EventStreamStart>;
+/// A response made later, off the I/O thread (a preview being rendered). The session calls
+/// start once; start's reply may be called from any thread, once (never, if the server stops).
+struct DeferredResponse {
+  using Ready = std::variant<StringResponse, FileResponse>;
+  using Reply = std::function<void(Ready)>;
+  std::function<void(Reply)> start;
+};
+using RouteResult = std::variant<StringResponse, FileResponse, EventStreamStart, DeferredResponse>;
 
 enum class RouteKind { plain, upload };
 
@@ -70,6 +79,9 @@ class Router {
   /// The response for an error, in the API's format.
   StringResponse error_response(const ApiError& error, unsigned version, bool keep_alive) const;
 
+  /// Stops work that answers later (preview renders); before the I/O threads stop.
+  void stop() { previews_.stop(); }
+
  private:
   RouteResult dispatch(const http::request<http::string_body>& request, const Target& target);
   void require_auth(const http::request_header<>& header) const;
@@ -78,6 +90,7 @@ class Router {
   JobService& service_;
   Metrics& metrics_;
   Authenticator auth_;
+  PreviewService previews_{config_, service_};
 };
 
 }  // namespace countershade::server

@@ -41,6 +41,8 @@ void Server::stop() {
   if (listener_) listener_->stop();
   // Running jobs stop at their next checkpoint and go back to queued.
   service_->stop();
+  // Preview renders post their answers to the I/O threads: they end first.
+  router_->stop();
   work_.reset();
   ioc_.stop();
   for (auto& thread : threads_) thread.join();

@@ -79,6 +79,13 @@ nlohmann::json HoldingEngine::run(const std::filesystem::path&, const nlohmann::
   }
   throw SolverError("HoldingEngine: held for 60 s without a stop");
 }
+void HoldingEngine::render_preview(const std::filesystem::path& job_dir,
+                                   const server::PreviewRequest& request,
+                                   const std::filesystem::path& png_path,
+                                   const RunControl& control) {
+  real_->render_preview(job_dir, request, png_path, control);
+}
+
 
 std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -51,6 +51,9 @@ class HoldingEngine : public server::JobEngine {
   MeshHeader probe(const std::filesystem::path& file) override;
   nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
                      const std::filesystem::path& out_dir, const RunControl& control) override;
+  void render_preview(const std::filesystem::path& job_dir, const server::PreviewRequest& request,
+                      const std::filesystem::path& png_path, const RunControl& control) override;
+
 
  private:
   std::unique_ptr<server::JobEngine> real_;
