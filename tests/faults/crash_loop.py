@@ -367,6 +367,9 @@ class CrashLoop:
             time.sleep(1.0)  # a late duplicate would arrive now
             deliveries = self.consumer.counts()
         orphans = self.unreported_jobs()
+        for job_id, doc in cs.wait_terminal(self.server, orphans, self.args.finish_timeout).items():
+            if doc["state"] != "succeeded":
+                self.problems.append("job %s (no client heard of it) is %s" % (job_id, doc["state"]))
         self.server.stop()
         self.consumer.stopping.set()
         self.consumer.join()
