@@ -720,6 +720,9 @@ class PlyBodyReader {
 
   template <typename Source>
   void skip_elements(Source& source, const PlyElement& element, ReadProgress& progress) {
+    // Elements without properties take no bytes, so no size check bounds their count: a
+    // header declaring 2^64 of them must not cost a loop turn each.
+    if (element.properties.empty()) return;
     for (std::uint64_t i = 0; i < element.count; ++i) {
       source.set_context(element, i);
       for (const PlyProperty& property : element.properties) skip_property(source, property);

@@ -5,10 +5,10 @@ find_package(Boost 1.74 REQUIRED COMPONENTS system)
 find_package(OpenSSL REQUIRED)
 
 add_library(server STATIC
-  auth.cpp config.cpp engine_adapter.cpp error_mapping.cpp event_hub.cpp event_stream.cpp
+  auth.cpp client_json.cpp config.cpp engine_adapter.cpp error_mapping.cpp event_hub.cpp event_stream.cpp
   http_session.cpp job_id.cpp job_queue.cpp job_service.cpp job_store.cpp listener.cpp log.cpp
   metrics.cpp multipart_parser.cpp page_files.cpp router.cpp server.cpp sha256.cpp upload_file.cpp
-  upload_receiver.cpp url.cpp)
+  upload_receiver.cpp url.cpp utf8.cpp)
 add_library(countershade::server ALIAS server)
 # Previews (issue 5): rendered off the I/O threads, cached in the job's folder.
 target_sources(server PRIVATE preview_route.cpp preview_service.cpp)

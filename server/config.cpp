@@ -115,6 +115,12 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.retry_after = get_seconds(value, key);
     } else if (key == "sse_heartbeat_seconds") {
       config.sse_heartbeat = get_seconds(value, key);
+    } else if (key == "max_connections") {
+      config.max_connections = get_number<std::size_t>(value, key, 1, 100'000);
+    } else if (key == "header_limit_bytes") {
+      config.header_limit_bytes = get_number<std::size_t>(value, key, 1024, 1 << 20);
+    } else if (key == "max_header_fields") {
+      config.max_header_fields = get_number<std::size_t>(value, key, 8, 10'000);
     } else if (key == "printers") {
       if (!value.is_array()) throw ConfigError("printers: expected an array");
       config.printers = parse_printers_setting(value);

@@ -39,6 +39,12 @@ struct ServerConfig {
   std::chrono::seconds upload_stall_timeout{60};     // an upload without any byte arriving
   std::chrono::seconds retry_after{30};              // told to clients on 503
   std::chrono::seconds sse_heartbeat{15};            // comment lines on an idle event stream
+  // Hostile clients (README, "Security"): a connection past max_connections is answered 503
+  // and closed; a header over header_limit_bytes (request line included) or with more than
+  // max_header_fields fields is answered 431.
+  std::size_t max_connections = 256;
+  std::size_t header_limit_bytes = 16 * 1024;
+  std::size_t max_header_fields = 100;
   // For the spooler: the config file's "printers", then each --printer NAME=URI (same name
   // replaces).
   std::vector<printer::PrinterConfig> printers;

@@ -2,12 +2,16 @@
 
 #include "engine/errors.h"
 #include "server/job_engine.h"
+#include "server/utf8.h"
 
 namespace countershade::server {
 
 namespace http = boost::beast::http;
 
-api::JobError job_error_from(std::exception_ptr error) noexcept {
+namespace {
+
+// Engine messages quote the input file, whose bytes may be anything.
+api::JobError describe(std::exception_ptr error) noexcept {
   try {
     std::rethrow_exception(error);
   } catch (const MeshFormatError& e) {
@@ -29,6 +33,18 @@ api::JobError job_error_from(std::exception_ptr error) noexcept {
   } catch (...) {
     return {"internal", "unknown error"};
   }
+}
+
+}  // namespace
+
+api::JobError job_error_from(std::exception_ptr error) noexcept {
+  auto described = describe(error);
+  try {
+    described.message = valid_utf8(described.message);
+  } catch (...) {
+    described.message = "(the error message could not be kept)";
+  }
+  return described;
 }
 
 void throw_as_api_error(std::exception_ptr error) {

@@ -16,7 +16,8 @@ const std::string kEnd = "\x01end";  // marker in the queue: write the last chun
 }  // namespace
 
 EventStream::EventStream(beast::tcp_stream&& stream, JobService& service, std::string job_id,
-                         std::uint64_t after_state_event, std::chrono::seconds heartbeat)
+                         std::uint64_t after_state_event, std::chrono::seconds heartbeat,
+                         std::shared_ptr<void> connection_lease)
     : stream_(std::move(stream)),
       service_(service),
       job_id_(std::move(job_id)),
@@ -24,7 +25,8 @@ EventStream::EventStream(beast::tcp_stream&& stream, JobService& service, std::s
       heartbeat_(heartbeat),
       timer_(stream_.get_executor()),
       header_(http::status::ok, 11),
-      serializer_(header_) {
+      serializer_(header_),
+      connection_lease_(std::move(connection_lease)) {
   header_.set(http::field::content_type, "text/event-stream");
   header_.set(http::field::cache_control, "no-cache");
   header_.set("X-Accel-Buffering", "no");

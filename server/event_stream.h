@@ -23,7 +23,8 @@ namespace countershade::server {
 class EventStream : public std::enable_shared_from_this<EventStream> {
  public:
   EventStream(boost::beast::tcp_stream&& stream, JobService& service, std::string job_id,
-              std::uint64_t after_state_event, std::chrono::seconds heartbeat);
+              std::uint64_t after_state_event, std::chrono::seconds heartbeat,
+              std::shared_ptr<void> connection_lease = nullptr);
   ~EventStream();
   void run();
 
@@ -51,6 +52,7 @@ class EventStream : public std::enable_shared_from_this<EventStream> {
   bool finishing_ = false;  // the terminal event is queued: end after it
   bool closed_ = false;
   char sink_[256];
+  std::shared_ptr<void> connection_lease_;  // counts this connection against max_connections
 };
 
 }  // namespace countershade::server

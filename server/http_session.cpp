@@ -15,29 +15,64 @@ namespace {
 namespace beast = boost::beast;
 namespace net = boost::asio;
 
-constexpr std::size_t kHeaderLimitBytes = 16 * 1024;
+// After an error answer, what the client still sends is read and dropped for this long (or
+// this many bytes), so that closing does not reset the connection under the answer.
+constexpr auto kLingerTime = std::chrono::seconds(2);
+constexpr std::size_t kLingerBytes = 4 * 1024 * 1024;
 
 }  // namespace
 
-HttpSession::HttpSession(net::ip::tcp::socket&& socket, const SessionContext& context)
-    : stream_(std::move(socket)), context_(context) {}
+HttpSession::HttpSession(net::ip::tcp::socket&& socket, const SessionContext& context,
+                         std::shared_ptr<void> connection_lease)
+    : stream_(std::move(socket)),
+      context_(context),
+      connection_lease_(std::move(connection_lease)) {}
 
 void HttpSession::run() {
   // On the connection's strand from the first operation on.
-  net::dispatch(stream_.get_executor(),
-                beast::bind_front_handler(&HttpSession::read_header, shared_from_this()));
+  net::dispatch(stream_.get_executor(), [self = shared_from_this()] {
+    if (!self->connection_lease_) return self->refuse();
+    self->read_header();
+  });
+}
+
+void HttpSession::refuse() {
+  answer_error(ApiError(http::status::service_unavailable, "too_many_connections",
+                        "the server has " + std::to_string(context_.config.max_connections) +
+                            " connections open, its limit; retry later"),
+               false);
 }
 
 void HttpSession::read_header() {
   header_parser_.emplace();
-  header_parser_->header_limit(kHeaderLimitBytes);
+  header_parser_->header_limit(static_cast<std::uint32_t>(context_.config.header_limit_bytes));
   // This parser reads no body; the limit is set, per route, on the parser that will, before
   // any body byte. Without this the default 1 MB limit refuses large uploads' headers. (Not
   // boost::none: Beast 1.74 compares Content-Length > none as true and refuses every body.)
   header_parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
-  stream_.expires_after(first_request_ ? context_.config.header_timeout
-                                       : context_.config.idle_timeout);
-  first_request_ = false;
+  if (first_request_ || buffer_.size() > 0) {
+    // A new connection's first request, or a pipelined one already here: the header clock
+    // runs from now.
+    first_request_ = false;
+    return start_header_read();
+  }
+  // Keep-alive: wait up to the idle timeout for the next request's first byte.
+  stream_.expires_after(context_.config.idle_timeout);
+  stream_.async_read_some(
+      buffer_.prepare(4096),
+      beast::bind_front_handler(&HttpSession::on_first_bytes, shared_from_this()));
+}
+
+void HttpSession::on_first_bytes(beast::error_code ec, std::size_t bytes) {
+  // An idle connection that times out or that the client closes just ends.
+  if (ec) return;
+  buffer_.commit(bytes);
+  start_header_read();
+}
+
+void HttpSession::start_header_read() {
+  // One deadline for the whole header: a client trickling bytes is cut off, not kept alive.
+  stream_.expires_after(context_.config.header_timeout);
   http::async_read_header(stream_, buffer_, *header_parser_,
                           beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
 }
@@ -46,17 +81,40 @@ void HttpSession::on_header(beast::error_code ec, std::size_t) {
   if (ec == http::error::end_of_stream) return close();
   if (ec == http::error::header_limit) {
     return answer_error(ApiError(http::status::request_header_fields_too_large, "header_too_large",
-                                 "the request header is too large"),
+                                 "the request header is over the limit of " +
+                                     std::to_string(context_.config.header_limit_bytes) +
+                                     " bytes (request line included)"),
                         false);
   }
   if (ec) {
+    // A timed-out stream is already closed; anything else malformed gets its 400.
     if (ec != beast::error::timeout && ec != net::error::operation_aborted &&
         ec != net::error::connection_reset) {
-      answer_error(ApiError(http::status::bad_request, "bad_request", ec.message()), false);
+      answer_error(
+          ApiError(http::status::bad_request, "bad_request", "malformed request: " + ec.message()),
+          false);
     }
     return;
   }
-  version_ = header_parser_->get().version();
+  const auto& header = header_parser_->get();
+  version_ = header.version();
+  const auto fields = static_cast<std::size_t>(std::distance(header.begin(), header.end()));
+  if (fields > context_.config.max_header_fields) {
+    return answer_error(
+        ApiError(http::status::request_header_fields_too_large, "too_many_header_fields",
+                 "the request has " + std::to_string(fields) +
+                     " header fields, over the limit of " +
+                     std::to_string(context_.config.max_header_fields)),
+        false);
+  }
+  // Beast refuses chunked with Content-Length; a coding other than a final "chunked" would
+  // leave the body's length to guesswork (RFC 9112 6.3), the root of request smuggling.
+  if (header.find(http::field::transfer_encoding) != header.end() && !header.chunked()) {
+    return answer_error(
+        ApiError(http::status::bad_request, "bad_transfer_encoding",
+                 "Transfer-Encoding must be exactly 'chunked'", "Transfer-Encoding"),
+        false);
+  }
   stream_.expires_after(context_.config.header_timeout);
   const auto kind = context_.router.match(header_parser_->get());
   if (kind == RouteKind::upload) return start_upload();
@@ -81,7 +139,8 @@ void HttpSession::on_small_body(beast::error_code ec, std::size_t) {
   small_parser_.reset();
   if (auto* start = std::get_if<EventStreamStart>(&result)) {
     std::make_shared<EventStream>(std::move(stream_), context_.service, start->job_id,
-                                  start->after_state_event, context_.config.sse_heartbeat)
+                                  start->after_state_event, context_.config.sse_heartbeat,
+                                  std::move(connection_lease_))
         ->run();
     return;
   }
@@ -108,7 +167,6 @@ void HttpSession::answer_later(DeferredResponse& deferred) {
     });
   });
 }
-
 
 void HttpSession::start_upload() {
   try {
@@ -204,6 +262,24 @@ void HttpSession::on_write(bool close_after, beast::error_code ec, std::size_t) 
 void HttpSession::close() {
   beast::error_code ignored;
   stream_.socket().shutdown(net::ip::tcp::socket::shutdown_send, ignored);
+  // Lingering close (RFC 9112 9.6): closing with unread bytes would send a reset, which can
+  // destroy the answer in the client's receive buffer before it is read.
+  stream_.expires_after(kLingerTime);
+  buffer_.clear();
+  drain();
+}
+
+void HttpSession::drain() {
+  stream_.async_read_some(buffer_.prepare(16 * 1024),
+                          [self = shared_from_this()](beast::error_code ec, std::size_t bytes) {
+                            self->drained_bytes_ += bytes;
+                            if (ec || self->drained_bytes_ > kLingerBytes) {
+                              beast::error_code ignored;
+                              self->stream_.socket().close(ignored);
+                              return;
+                            }
+                            self->drain();
+                          });
 }
 
 }  // namespace countershade::server

@@ -4,6 +4,15 @@
 // file with the upload limit set before any body byte arrives and a timeout that restarts on
 // every chunk (progress, not a fixed total); other requests are read whole under a small
 // limit. Responses come from the Router; an event stream takes the connection over.
+//
+// Against hostile clients: a keep-alive connection waits idle_timeout for a request's first
+// byte, then the whole header must arrive within header_timeout (trickling bytes does not
+// extend it); the header is bounded in bytes and in fields (431); a Transfer-Encoding other
+// than chunked, or one with Content-Length, is 400. Bytes after a body are the next request,
+// parsed and authenticated as any other. The connection holds a lease on the listener's
+// connection count; without one (over max_connections) it is answered 503. Closing after an
+// error drains what the client still sends, for a bounded time, so the answer is not lost to
+// a reset.
 
 #include <array>
 #include <memory>
@@ -19,11 +28,16 @@ namespace countershade::server {
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(boost::asio::ip::tcp::socket&& socket, const SessionContext& context);
+  /// connection_lease: held while the connection is open; nullptr refuses it with 503.
+  HttpSession(boost::asio::ip::tcp::socket&& socket, const SessionContext& context,
+              std::shared_ptr<void> connection_lease);
   void run();
 
  private:
+  void refuse();
   void read_header();
+  void on_first_bytes(boost::beast::error_code ec, std::size_t bytes);
+  void start_header_read();
   void on_header(boost::beast::error_code ec, std::size_t bytes);
   void read_small_body();
   void on_small_body(boost::beast::error_code ec, std::size_t bytes);
@@ -36,6 +50,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void write(Response&& response);
   void on_write(bool close, boost::beast::error_code ec, std::size_t bytes);
   void close();
+  void drain();
 
   boost::beast::tcp_stream stream_;
   boost::beast::flat_buffer buffer_;
@@ -48,6 +63,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<UploadStart> upload_;
   std::unique_ptr<std::array<char, 64 * 1024>> chunk_;
   std::shared_ptr<void> response_;  // the response being written
+  std::shared_ptr<void> connection_lease_;
+  std::size_t drained_bytes_ = 0;
 };
 
 }  // namespace countershade::server

@@ -56,9 +56,19 @@ void Listener::on_accept(boost::beast::error_code ec, net::ip::tcp::socket socke
   } else {
     boost::beast::error_code ignored;
     socket.set_option(net::ip::tcp::no_delay(true), ignored);
-    std::make_shared<HttpSession>(std::move(socket), context_)->run();
+    std::make_shared<HttpSession>(std::move(socket), context_, lease_connection())->run();
   }
   accept();
+}
+
+std::shared_ptr<void> Listener::lease_connection() {
+  // Only this strand takes leases; sessions on other threads give them back.
+  if (open_->fetch_add(1) >= context_.config.max_connections) {
+    open_->fetch_sub(1);
+    return nullptr;
+  }
+  auto count = open_;
+  return std::shared_ptr<void>(count.get(), [count](void*) { count->fetch_sub(1); });
 }
 
 }  // namespace countershade::server

@@ -34,7 +34,11 @@ std::optional<std::string> header_parameter(std::string_view value, std::string_
     if (!rest.empty() && rest.front() == '"') {
       std::size_t i = 1;
       for (; i < rest.size() && rest[i] != '"'; ++i) {
-        if (rest[i] == '\\' && i + 1 < rest.size()) ++i;
+        // Only \" and \\ are escapes: browsers send a Windows path's backslashes as they are
+        // (HTML's form encoding escapes only '"'), and the name sanitiser must see them.
+        if (rest[i] == '\\' && i + 1 < rest.size() && (rest[i + 1] == '"' || rest[i + 1] == '\\')) {
+          ++i;
+        }
         parsed += rest[i];
       }
       consumed = std::min(i + 1, rest.size());

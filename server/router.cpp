@@ -62,7 +62,11 @@ StringResponse text_response(http::status status, std::string content_type, std:
 
 StringResponse json_response(http::status status, const nlohmann::json& body, unsigned version,
                              bool keep_alive) {
-  return text_response(status, "application/json", body.dump(), version, keep_alive);
+  // Sources are made valid UTF-8 where client bytes enter (server/utf8.h); replacing here
+  // too means a miss still gives a valid document, never a throw that would become a 500.
+  return text_response(status, "application/json",
+                       body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), version,
+                       keep_alive);
 }
 
 std::string content_type_of(const std::string& name) {

@@ -4,6 +4,7 @@
 #include <cctype>
 
 #include "server/api_error.h"
+#include "server/client_json.h"
 #include "server/job_service.h"
 
 namespace countershade::server {
@@ -17,14 +18,7 @@ ApiError bad_request(const std::string& code, const std::string& message,
 }
 
 nlohmann::json parse_params(std::string_view text) {
-  try {
-    auto json = nlohmann::json::parse(text);
-    if (!json.is_object())
-      throw bad_request("bad_params", "params must be a JSON object", "params");
-    return json;
-  } catch (const nlohmann::json::exception& e) {
-    throw bad_request("bad_params", std::string("params is not valid JSON: ") + e.what(), "params");
-  }
+  return parse_client_json(text, "params", "bad_params");
 }
 
 bool is_hex_sha256(const std::string& text) {
@@ -51,7 +45,9 @@ std::string sanitize_filename(std::string_view name) {
         std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_';
     out += safe ? c : '_';
   }
-  if (out.empty() || out.find_first_not_of('.') == std::string::npos) out = "upload";
+  // No hidden names, and nothing that reads as "." or "..".
+  out.erase(0, out.find_first_not_of('.'));
+  if (out.empty()) out = "upload";
   return out;
 }
 

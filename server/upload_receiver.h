@@ -39,7 +39,9 @@ struct UploadPlan {
 UploadPlan plan_upload(const boost::beast::http::request<boost::beast::http::empty_body>& header,
                        const Target& target, std::uint64_t upload_limit_bytes);
 
-/// A name safe to show and to keep: the base name only, [A-Za-z0-9._-] kept, others '_'.
+/// A name safe to show and to keep: the base name only (after the last '/' or '\\'), at most
+/// 200 bytes, [A-Za-z0-9._-] kept and every other byte (NUL, ':', non-ASCII) '_', no leading
+/// dots; "upload" when nothing is left. It only labels the job: stored files are named by id.
 std::string sanitize_filename(std::string_view name);
 
 class UploadReceiver {

@@ -1,7 +1,8 @@
 # Server tests: units of the HTTP pieces, then the real server in-process on an ephemeral
 # loopback port, spoken to over real HTTP.
 file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(server_tests ${SERVER_TEST_SOURCES} support/http_client.cpp support/test_server.cpp)
+add_executable(server_tests ${SERVER_TEST_SOURCES} support/http_client.cpp support/test_server.cpp
+  support/raw_connection.cpp)
 target_include_directories(server_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(server_tests PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(server_tests PRIVATE countershade::server test_support GTest::gtest_main)
