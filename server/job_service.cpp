@@ -22,17 +22,6 @@ ApiError not_found(const std::string& id) {
   return ApiError(http::status::not_found, "not_found", "no job " + id);
 }
 
-/// A run that did not succeed keeps no outputs: a complete PLY beside a VRML that did not fit
-/// is half a result, and holds the space. Everything in the job's folder but its input goes.
-void remove_outputs(const std::filesystem::path& dir, const std::filesystem::path& input) {
-  std::error_code ignored;
-  std::vector<std::filesystem::path> outputs;
-  for (const auto& entry : std::filesystem::directory_iterator(dir, ignored)) {
-    if (entry.path() != input) outputs.push_back(entry.path());
-  }
-  for (const auto& path : outputs) std::filesystem::remove_all(path, ignored);
-}
-
 /// The job, if it exists (else 404) and has succeeded (else 409, saying why that matters).
 const api::Job& succeeded(const std::optional<api::Job>& job, const std::string& id,
                           const std::string& why) {
@@ -42,6 +31,17 @@ const api::Job& succeeded(const std::optional<api::Job>& job, const std::string&
                    "job " + id + " is " + std::string(api::to_string(job->state)) + "; " + why);
   }
   return *job;
+}
+
+/// A run that did not succeed keeps no outputs: a complete PLY beside a VRML that did not fit
+/// is half a result, and holds the space. Everything in the job's folder but its input goes.
+void remove_outputs(const std::filesystem::path& dir, const std::filesystem::path& input) {
+  std::error_code ignored;
+  std::vector<std::filesystem::path> outputs;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ignored)) {
+    if (entry.path() != input) outputs.push_back(entry.path());
+  }
+  for (const auto& path : outputs) std::filesystem::remove_all(path, ignored);
 }
 
 }  // namespace

@@ -86,7 +86,6 @@ void HoldingEngine::render_preview(const std::filesystem::path& job_dir,
   real_->render_preview(job_dir, request, png_path, control);
 }
 
-
 std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream out;

@@ -54,7 +54,6 @@ class HoldingEngine : public server::JobEngine {
   void render_preview(const std::filesystem::path& job_dir, const server::PreviewRequest& request,
                       const std::filesystem::path& png_path, const RunControl& control) override;
 
-
  private:
   std::unique_ptr<server::JobEngine> real_;
 };
