@@ -4,6 +4,7 @@
 #include "engine/errors.h"
 #include "printer/printer_config.h"
 #include "server/api_error.h"
+#include "server/client_json.h"
 #include "server/job_id.h"
 
 namespace countershade::server {
@@ -20,11 +21,7 @@ ApiError no_spool_entry(std::string_view id) {
 
 /// The body of POST /api/v1/jobs/{id}/print: {"printer": NAME}.
 std::string printer_from_body(const std::string& body) {
-  const auto json = nlohmann::json::parse(body, nullptr, false);
-  if (json.is_discarded() || !json.is_object()) {
-    throw ApiError(http::status::bad_request, "bad_params",
-                   "the body must be a JSON object {\"printer\": NAME}", "printer");
-  }
+  const auto json = parse_client_json(body, "printer", "bad_params");
   for (const auto& [key, value] : json.items()) {
     if (key != "printer") {
       throw ApiError(http::status::bad_request, "unknown_field",

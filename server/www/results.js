@@ -116,9 +116,11 @@ async function sendToPrinter(event) {
     $("print-status").textContent = `Queued for ${printer} (${entry.state || "pending"}).`;
   } catch (error) {
     $("print-status").textContent = "";
-    $("print-error").textContent = error.status === 404 && error.code === "not_found"
+    $("print-error").textContent = error.code === "unknown_printer"
       ? `The printer ${printer} is not known to the server.`
-      : `The print could not be sent: ${error.message}`;
+      : error.code === "already_spooled"
+        ? `This job is already waiting for ${printer}.`
+        : `The print could not be sent: ${error.message}`;
   }
 }
 

@@ -383,6 +383,10 @@ TEST_F(Printing, UnknownPrintersAndJobsAreErrorsNamingTheField) {
   EXPECT_EQ(bad_body.status, 400u);
   EXPECT_EQ(bad_body.json()["error"]["field"], "printer");
   EXPECT_EQ(post_print(port(), held_id, "not json").status, 400u);
+  const auto deep =
+      post_print(port(), held_id, std::string(100000, '[') + std::string(100000, ']'));
+  EXPECT_EQ(deep.status, 400u) << deep.body;
+  EXPECT_EQ(deep.json()["error"]["field"], "printer");
   EXPECT_EQ(post_print(port(), held_id, "{\"printer\":\"lab\",\"x\":1}").json()["error"]["field"],
             "x");
 
