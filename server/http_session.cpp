@@ -244,12 +244,31 @@ void HttpSession::answer_error(const ApiError& error, bool keep_alive) {
 template <typename Response>
 void HttpSession::write(Response&& response) {
   context_.metrics.count_response(response.result_int());
-  auto message = std::make_shared<std::decay_t<Response>>(std::forward<Response>(response));
-  response_ = message;
-  const bool close_after = message->need_eof();
-  http::async_write(
-      stream_, *message,
-      beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), close_after));
+  using Message = std::decay_t<Response>;
+  struct Writing {
+    Message message;
+    http::serializer<false, typename Message::body_type, typename Message::fields_type> serializer{
+        message};
+    explicit Writing(Message&& m) : message(std::move(m)) {}
+  };
+  auto writing = std::make_shared<Writing>(std::forward<Response>(response));
+  response_ = writing;
+  const bool close_after = writing->message.need_eof();
+  write_some(writing, &writing->serializer, close_after);
+}
+
+template <typename Serializer>
+void HttpSession::write_some(std::shared_ptr<void> keep, Serializer* serializer, bool close_after) {
+  // The deadline restarts with every piece sent, as an upload's does with every piece
+  // received: a large result reaches a slow client; a client that stops reading is cut off.
+  stream_.expires_after(context_.config.header_timeout);
+  http::async_write_some(stream_, *serializer,
+                         [self = shared_from_this(), keep, serializer, close_after](
+                             beast::error_code ec, std::size_t) {
+                           if (ec || serializer->is_done())
+                             return self->on_write(close_after, ec, 0);
+                           self->write_some(keep, serializer, close_after);
+                         });
 }
 
 void HttpSession::on_write(bool close_after, beast::error_code ec, std::size_t) {

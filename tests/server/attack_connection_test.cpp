@@ -6,6 +6,7 @@
 // ambiguous lengths are 400).
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <future>
 #include <memory>
 #include <thread>
@@ -287,6 +288,49 @@ TEST_F(ConnectionAttacks, AmbiguousBodyLengthsAre400AndClose) {
   ASSERT_EQ(responses.size(), 1u);
   EXPECT_EQ(responses[0].status, 400u);
   EXPECT_TRUE(closed);
+  expect_healthy();
+}
+
+// The header timeout bounds each piece of a response, not the whole of it: a large result
+// reaches a client slower than the timeout allows for the whole file (a museum's Wi-Fi),
+// while a client that stops reading altogether is still cut off. A 12 MB page file stands
+// in for a large result; the client's small receive window keeps the kernel from buffering
+// most of it.
+class SlowReaders : public ConnectionAttacks {
+ protected:
+  static constexpr std::size_t kFileBytes = 12 * 1024 * 1024;
+  void SetUp() override {
+    ConnectionAttacks::SetUp();
+    const auto www = dir_ / "www";
+    std::filesystem::create_directories(www);
+    std::ofstream(www / "app.js", std::ios::binary) << std::string(kFileBytes, 'x');
+    auto config = this->config();
+    config.www_dir = www;
+    start(std::move(config));
+  }
+  static constexpr std::string_view kRequest =
+      "GET /app.js HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+};
+
+TEST_F(SlowReaders, ALargeResponseReachesAClientSlowerThanTheTimeout) {
+  RawConnection connection(port(), 32 * 1024);
+  ASSERT_TRUE(connection.send(kRequest));
+  const auto started = Clock::now();
+  const auto received = connection.read_paced(4 * 1024 * 1024, 30s);  // about 3 s in all
+  EXPECT_GT(Clock::now() - started, 2s) << "the client did not read slowly";
+  const auto responses = parse_responses(received.bytes);
+  ASSERT_EQ(responses.size(), 1u) << received.bytes.size() << " bytes arrived";
+  EXPECT_EQ(responses[0].status, 200u);
+  EXPECT_EQ(responses[0].body.size(), kFileBytes);
+}
+
+TEST_F(SlowReaders, AClientThatStopsReadingIsCutOff) {
+  RawConnection connection(port(), 32 * 1024);
+  ASSERT_TRUE(connection.send(kRequest));
+  std::this_thread::sleep_for(3s);  // three header timeouts without reading a byte
+  const auto received = connection.read_until_closed(10s);
+  EXPECT_TRUE(received.closed);
+  EXPECT_LT(received.bytes.size(), kFileBytes) << "the whole file was buffered: test is void";
   expect_healthy();
 }
 

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <system_error>
+#include <thread>
 
 #include <boost/asio/buffer.hpp>
 #include <boost/beast/http.hpp>
@@ -25,9 +26,13 @@ int milliseconds_left(Clock::time_point deadline) {
 
 }  // namespace
 
-RawConnection::RawConnection(std::uint16_t port) {
+RawConnection::RawConnection(std::uint16_t port, int receive_buffer_bytes) {
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "socket");
+  // Before connect, so that the window the server sees is small from the start.
+  if (receive_buffer_bytes > 0) {
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes, sizeof receive_buffer_bytes);
+  }
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_port = htons(port);
@@ -56,7 +61,13 @@ bool RawConnection::send(std::string_view bytes) {
 }
 
 RawConnection::Received RawConnection::read_until_closed(std::chrono::milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
+  return read_paced(0, timeout);
+}
+
+RawConnection::Received RawConnection::read_paced(std::size_t bytes_per_second,
+                                                  std::chrono::milliseconds timeout) {
+  const auto start = Clock::now();
+  const auto deadline = start + timeout;
   Received received;
   received.bytes = std::move(pending_);
   pending_.clear();
@@ -73,6 +84,12 @@ RawConnection::Received RawConnection::read_until_closed(std::chrono::millisecon
       break;
     }
     received.bytes.append(chunk, static_cast<std::size_t>(got));
+    if (bytes_per_second > 0) {
+      // Sleep until the bytes read so far are due at this pace.
+      const auto due = std::chrono::duration<double>(static_cast<double>(received.bytes.size()) /
+                                                     static_cast<double>(bytes_per_second));
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(due));
+    }
   }
   received.closed = eof_;
   return received;

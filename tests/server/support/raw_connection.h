@@ -15,8 +15,9 @@ namespace countershade::testing {
 
 class RawConnection {
  public:
-  /// Connects to 127.0.0.1:port; throws std::system_error when it cannot.
-  explicit RawConnection(std::uint16_t port);
+  /// Connects to 127.0.0.1:port; throws std::system_error when it cannot. A receive buffer
+  /// size (SO_RCVBUF, bytes; 0 = the system's) makes a slow reader's window small.
+  explicit RawConnection(std::uint16_t port, int receive_buffer_bytes = 0);
   ~RawConnection();
   RawConnection(const RawConnection&) = delete;
   RawConnection& operator=(const RawConnection&) = delete;
@@ -29,6 +30,8 @@ class RawConnection {
     bool closed = false;  // EOF or reset before the deadline
   };
   Received read_until_closed(std::chrono::milliseconds timeout);
+  /// As read_until_closed, but at most `bytes_per_second`: a slow client.
+  Received read_paced(std::size_t bytes_per_second, std::chrono::milliseconds timeout);
   /// Reads until `count` complete responses have arrived (or close, or the deadline).
   std::vector<HttpResponse> read_responses(std::size_t count, std::chrono::milliseconds timeout);
   /// True when the server has closed the connection (without waiting).
