@@ -38,6 +38,20 @@ float colour_scale(const draco::PointAttribute& colour) {
 std::vector<Color3f> read_colours(const ParseInput& input, const draco::Mesh& mesh,
                                   const draco::PointAttribute& position,
                                   const draco::PointAttribute& colour) {
+  // Colours are unsigned integers or floats. libdraco converts a DT_BOOL attribute by loading
+  // its bytes as bool, undefined for any byte but 0 and 1 (found by tests/fuzz/fuzz_drc), and
+  // signed or 64-bit colours are no colour format in use: refused before any conversion.
+  switch (colour.data_type()) {
+    case draco::DT_UINT8:
+    case draco::DT_UINT16:
+    case draco::DT_UINT32:
+    case draco::DT_FLOAT32:
+      break;
+    default:
+      fail(input, "colour attribute has data type " +
+                      std::to_string(static_cast<int>(colour.data_type())) +
+                      " (expected 8, 16 or 32-bit unsigned integers or 32-bit floats)");
+  }
   std::vector<Color3f> colours(position.size());
   const float scale = colour_scale(colour);
   for (draco::PointIndex p(0); p < mesh.num_points(); ++p) {

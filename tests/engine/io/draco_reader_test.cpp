@@ -168,31 +168,59 @@ TEST(DracoReader, RefusesMetadataThatDeclaresMoreThanTheFileHolds) {
 
 // A float colour attribute holding NaN passed through std::clamp into the mesh (found by
 // tests/fuzz/fuzz_drc); it is refused, as the PLY reader refuses non-finite colours.
-TEST(DracoReader, RefusesNonFiniteColours) {
+/// A Draco icosphere with a 3-component colour attribute of `type`, `colour` on every corner
+/// but the first of face 3, which gets `odd` (stored as is: sequential, not quantised).
+std::string coloured_icosphere_drc(draco::DataType type, const void* colour, const void* odd) {
   const TriangleMesh mesh = make_icosphere(1.0, 0);
   draco::TriangleSoupMeshBuilder builder;
   builder.Start(static_cast<int>(mesh.triangle_count()));
   const int position =
       builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const int colour = builder.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_FLOAT32);
-  const float grey[3] = {0.5f, 0.5f, 0.5f};
-  const float nan[3] = {std::nanf(""), 0.5f, 0.5f};
+  const int colours = builder.AddAttribute(draco::GeometryAttribute::COLOR, 3, type);
   for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
     const Triangle& tri = mesh.triangles[t];
     const draco::FaceIndex face(static_cast<std::uint32_t>(t));
     builder.SetAttributeValuesForFace(position, face, &mesh.positions[tri[0]],
                                       &mesh.positions[tri[1]], &mesh.positions[tri[2]]);
-    builder.SetAttributeValuesForFace(colour, face, t == 3 ? nan : grey, grey, grey);
+    builder.SetAttributeValuesForFace(colours, face, t == 3 ? odd : colour, colour, colour);
   }
   const std::unique_ptr<draco::Mesh> draco_mesh = builder.Finalize();
-  ASSERT_TRUE(draco_mesh);
+  EXPECT_TRUE(draco_mesh);
+  if (!draco_mesh) return {};
   draco::Encoder encoder;
-  encoder.SetSpeedOptions(10, 10);  // sequential, no quantisation: the NaN is stored as is
+  encoder.SetSpeedOptions(10, 10);
   draco::EncoderBuffer buffer;
-  ASSERT_TRUE(encoder.EncodeMeshToBuffer(*draco_mesh, &buffer).ok());
+  EXPECT_TRUE(encoder.EncodeMeshToBuffer(*draco_mesh, &buffer).ok());
+  return std::string(buffer.data(), buffer.size());
+}
+
+TEST(DracoReader, RefusesNonFiniteColours) {
+  const float grey[3] = {0.5f, 0.5f, 0.5f};
+  const float nan[3] = {std::nanf(""), 0.5f, 0.5f};
+  const std::string drc = coloured_icosphere_drc(draco::DT_FLOAT32, grey, nan);
+  expect_format_error([&] { read_text(drc, MeshFormat::drc); }, "has a non-finite colour");
+}
+
+TEST(DracoReader, RefusesBooleanAndSignedColoursBeforeConverting) {
+  // libdraco would load the byte 197 as a bool (undefined behaviour; found by fuzz_drc).
+  const std::uint8_t bools[3] = {1, 0, 1};
+  const std::uint8_t odd[3] = {197, 0, 1};
   expect_format_error(
-      [&] { read_text(std::string(buffer.data(), buffer.size()), MeshFormat::drc); },
-      "has a non-finite colour");
+      [&] { read_text(coloured_icosphere_drc(draco::DT_BOOL, bools, odd), MeshFormat::drc); },
+      "colour attribute has data type");
+  const std::int16_t signed_grey[3] = {100, 100, 100};
+  expect_format_error(
+      [&] {
+        read_text(coloured_icosphere_drc(draco::DT_INT16, signed_grey, signed_grey),
+                  MeshFormat::drc);
+      },
+      "colour attribute has data type");
+  // Unsigned 16-bit colours still read, scaled to [0, 1].
+  const std::uint16_t white[3] = {65535, 65535, 65535};
+  const ReadResult read =
+      read_text(coloured_icosphere_drc(draco::DT_UINT16, white, white), MeshFormat::drc);
+  ASSERT_TRUE(read.mesh.has_colors());
+  EXPECT_NEAR(read.mesh.colors[0].r, 1.0f, 1e-6f);
 }
 
 }  // namespace
