@@ -585,7 +585,7 @@ components:
         height_mm: {type: number, description: final Z height; exclusive with scale and fit}
         scale: {type: number, description: mm per input unit}
         fit: {type: boolean, description: the largest size inside the build volume}
-        orient: {type: string, enum: [keep, min-height]}
+        orient: {type: string, enum: [keep, y-up, min-height]}
         rays: {type: integer, minimum: 16, maximum: 65536, default: 256}
         lighting:
           type: object

@@ -186,10 +186,12 @@ Params params_from_json(const json& j) {
     if (!j["fit"].is_boolean()) throw ParamError("fit", "must be true or false");
     p.fit = j["fit"].get<bool>();
   }
-  if (j.contains("orient"))
-    p.orient = choice(j["orient"], "orient", {"keep", "min-height"}) == "keep"
-                   ? Orientation::keep
-                   : Orientation::min_height;
+  if (j.contains("orient")) {
+    const std::string orient = choice(j["orient"], "orient", {"keep", "y-up", "min-height"});
+    p.orient = orient == "keep"   ? Orientation::keep
+               : orient == "y-up" ? Orientation::y_up
+                                  : Orientation::min_height;
+  }
   if (j.contains("rays"))
     p.rays = static_cast<int>(integer_in(j["rays"], "rays", kMinRays, kMaxRays));
   if (j.contains("lighting")) parse_lighting(j["lighting"], p.lighting);
@@ -218,7 +220,9 @@ json params_to_json(const Params& p) {
   j["height_mm"] = p.height_mm ? json(*p.height_mm) : json(nullptr);
   j["scale"] = p.scale ? json(*p.scale) : json(nullptr);
   j["fit"] = p.fit;
-  j["orient"] = p.orient == Orientation::keep ? "keep" : "min-height";
+  j["orient"] = p.orient == Orientation::keep   ? "keep"
+                : p.orient == Orientation::y_up ? "y-up"
+                                                : "min-height";
   j["rays"] = p.rays;
   const char* model = p.lighting.model == Lighting::Model::uniform ? "uniform"
                       : p.lighting.model == Lighting::Model::top   ? "top"

@@ -7,7 +7,8 @@
 //   "height_mm": 100,          final Z height in mm          (exclusive with scale and fit)
 //   "scale": 1000,             mm per input unit
 //   "fit": false,              the largest size inside the build volume
-//   "orient": "keep",          or "min-height": turn so the Z height is smallest
+//   "orient": "keep",          Z up; "y-up": the file's Y is up; "min-height": turn so the
+//                              Z height is smallest
 //   "rays": 256,               AO directions per vertex, 16 .. 65536
 //   "lighting": {"model": "uniform" | "top" | "directional",
 //                "direction": [x, y, z], "spread_deg": 30},

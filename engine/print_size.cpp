@@ -17,6 +17,8 @@ namespace {
 using Rotation = std::array<std::array<double, 3>, 3>;
 
 constexpr Rotation identity{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+// (x, y, z) -> (x, -z, y): the file's +Y becomes the printer's +Z; a rotation, not a mirror.
+constexpr Rotation y_up_to_z_up{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
 
 /// The fit scale is taken this much below the exact limit so that the placed float
 /// coordinates stay inside the volume after rounding (0.2 um on 200 mm).
@@ -272,12 +274,14 @@ Placement place_for_print(std::span<const Vec3f> positions, const SizeRequest& r
     if (!is_finite(p)) throw Error("place_for_print: non-finite vertex coordinates");
   std::vector<Vec3d> all(positions.begin(), positions.end());
 
-  // Candidate orientations, best first; with keep there is only the part as it is.
+  // Candidate orientations, best first; with keep or y_up there is only the one.
   std::vector<std::vector<Rotation>> candidates;  // per up direction, its footprint options
   if (request.orient == Orientation::min_height) {
     const std::vector<Vec3d> sample = search_sample(positions);
     for (const Vec3d& d : thin_directions(sample))
       candidates.push_back(footprint_options(sample, d, volume));
+  } else if (request.orient == Orientation::y_up) {
+    candidates.push_back({y_up_to_z_up});
   } else {
     candidates.push_back({identity});
   }

@@ -17,7 +17,10 @@ struct BuildVolume {
   double x_mm = 203.0, y_mm = 254.0, z_mm = 204.0;
 };
 
-enum class Orientation { keep, min_height };
+/// keep: the file's Z is up. y_up: the file's Y is up (many OBJ and glTF exports and scanning
+/// tools), turned a quarter about X so the part stands as it was scanned. min_height: turned
+/// so the Z height, and with it the print time, is smallest.
+enum class Orientation { keep, y_up, min_height };
 
 struct SizeRequest {
   std::optional<double> height_mm;  // final Z height

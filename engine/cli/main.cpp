@@ -15,7 +15,7 @@ namespace {
 
 constexpr const char* kUsage = R"(usage:
   countershade enhance INPUT -o OUTPUT.wrl|.ply [options]
-      sizing:    --height-mm H | --scale S | --fit     [--orient keep|min-height]
+      sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
       occlusion: --rays K  --lighting uniform|top|directional  --light-dir x,y,z  --spread-deg D
       scatter:   --sss heat --radius-mm R | --sss laplacian --iterations N
       colour:    --strength S  --amplitude percentile|balanced  --base-color r,g,b|scan

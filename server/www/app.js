@@ -97,6 +97,7 @@ function paramsFromForm() {
   const light = document.querySelector("input[name=light]:checked").value;
   const params = {
     height_mm: Number($("height-input").value),
+    orient: $("orient-input").value,
     strength: STRENGTH_OF_LOOK[look],
     lighting: LIGHTING_OF_LIGHT[light],
     rays: Number(rays),

@@ -229,6 +229,7 @@ test("the bunny: upload, job progress, previews, score, estimates, VRML download
     await page.goto(baseUrl);
     await page.setInputFiles("#file-input", BUNNY);
     await page.fill("#height-input", "100");
+    await page.selectOption("#orient-input", "y-up");  // the bunny's file has Y up
     await page.click("summary");
     await page.fill("#rays-input", "16");
     await recordTexts(page, "upload-text");
@@ -250,6 +251,8 @@ test("the bunny: upload, job progress, previews, score, estimates, VRML download
       return list.jobs[0].id;
     });
     const report = await (await fetch(`${baseUrl}/api/v1/jobs/${jobId}/report.json`)).json();
+    const job = await (await fetch(`${baseUrl}/api/v1/jobs/${jobId}`)).json();
+    assert.equal(job.params.orient, "y-up", "the page sends the orientation chosen");
     const { plain, enhanced } = report.detail_score;
     assert.equal(await page.textContent("#score"),
       `Fine detail visible: ${plain.toFixed(2)} plain → ${enhanced.toFixed(2)} enhanced`);

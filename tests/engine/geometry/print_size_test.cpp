@@ -131,6 +131,31 @@ TEST(PrintSize, MinHeightTurnsATallThinBoxFlat) {
   EXPECT_NEAR(place_for_print(m.positions, keep).box_mm.size().z, 100.0, 1e-9);
 }
 
+TEST(PrintSize, YUpStandsTheFilesYAxisUpright) {
+  // 10 wide (X), 100 tall along the file's Y, 20 deep (Z): printed 100 mm high.
+  const TriangleMesh m = make_box(10, 100, 20, 3);
+  SizeRequest request;
+  request.scale = 1.0;
+  request.orient = Orientation::y_up;
+  const Placement p = place_for_print(m.positions, request);
+  EXPECT_NEAR(p.box_mm.size().x, 10.0, 1e-9);
+  EXPECT_NEAR(p.box_mm.size().y, 20.0, 1e-9);
+  EXPECT_NEAR(p.box_mm.size().z, 100.0, 1e-9);
+  EXPECT_NEAR(determinant(p.rotation), 1.0, 1e-12);  // turned, never mirrored
+  // The file's top (largest Y) is the print's top; its front (largest Z) faces -Y.
+  const Vec3f top = p.apply({0, 100, 0}), bottom = p.apply({0, 0, 0});
+  EXPECT_GT(top.z, bottom.z + 99);
+  EXPECT_LT(p.apply({0, 0, 20}).y, p.apply({0, 0, 0}).y - 19);
+  const Vec3f up_normal = p.apply_to_normal({0, 1, 0});
+  EXPECT_NEAR(up_normal.z, 1.0f, 1e-6f);
+  expect_placed_inside(m, p, {});
+  // A height then sizes the file's Y extent.
+  SizeRequest sized;
+  sized.height_mm = 50;
+  sized.orient = Orientation::y_up;
+  EXPECT_NEAR(place_for_print(m.positions, sized).box_mm.size().z, 50.0, 1e-9);
+}
+
 TEST(PrintSize, MinHeightFindsTheThinDirectionOfATiltedPart) {
   const TriangleMesh m = rotated(make_box(10, 20, 100, 3), axis_angle({0.3, -0.5, 0.8}, 1.1));
   SizeRequest request;

@@ -64,6 +64,18 @@ TEST(Params, RoundTripsThroughJson) {
   EXPECT_TRUE(out["scale"].is_null());
 }
 
+TEST(Params, EveryOrientationRoundTrips) {
+  const std::pair<const char*, Orientation> names[] = {{"keep", Orientation::keep},
+                                                       {"y-up", Orientation::y_up},
+                                                       {"min-height", Orientation::min_height}};
+  for (const auto& [name, orient] : names) {
+    const Params p = params_from_json({{"orient", name}});
+    EXPECT_EQ(p.orient, orient) << name;
+    EXPECT_EQ(params_to_json(p)["orient"], name);
+  }
+  EXPECT_EQ(rejected_key({{"orient", "z-up"}}), "orient");
+}
+
 TEST(Params, ScanBaseColourIsAKeyword) {
   EXPECT_TRUE(params_from_json({{"base_color", "scan"}}).base_color_from_scan);
   EXPECT_EQ(rejected_key({{"base_color", "red"}}), "base_color");
