@@ -252,23 +252,21 @@ void HttpSession::write(Response&& response) {
     explicit Writing(Message&& m) : message(std::move(m)) {}
   };
   auto writing = std::make_shared<Writing>(std::forward<Response>(response));
-  response_ = writing;
-  const bool close_after = writing->message.need_eof();
-  write_some(writing, &writing->serializer, close_after);
+  response_ = writing;  // alive until on_write
+  write_some(&writing->serializer, writing->message.need_eof());
 }
 
 template <typename Serializer>
-void HttpSession::write_some(std::shared_ptr<void> keep, Serializer* serializer, bool close_after) {
+void HttpSession::write_some(Serializer* serializer, bool close_after) {
   // The deadline restarts with every piece sent, as an upload's does with every piece
   // received: a large result reaches a slow client; a client that stops reading is cut off.
   stream_.expires_after(context_.config.header_timeout);
-  http::async_write_some(stream_, *serializer,
-                         [self = shared_from_this(), keep, serializer, close_after](
-                             beast::error_code ec, std::size_t) {
-                           if (ec || serializer->is_done())
-                             return self->on_write(close_after, ec, 0);
-                           self->write_some(keep, serializer, close_after);
-                         });
+  http::async_write_some(
+      stream_, *serializer,
+      [self = shared_from_this(), serializer, close_after](beast::error_code ec, std::size_t) {
+        if (ec || serializer->is_done()) return self->on_write(close_after, ec, 0);
+        self->write_some(serializer, close_after);
+      });
 }
 
 void HttpSession::on_write(bool close_after, beast::error_code ec, std::size_t) {

@@ -49,7 +49,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   template <typename Response>
   void write(Response&& response);
   template <typename Serializer>
-  void write_some(std::shared_ptr<void> keep, Serializer* serializer, bool close_after);
+  void write_some(Serializer* serializer, bool close_after);
   void on_write(bool close, boost::beast::error_code ec, std::size_t bytes);
   void close();
   void drain();
