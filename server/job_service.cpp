@@ -70,7 +70,8 @@ void JobService::start() {
   std::filesystem::create_directories(config_.data_dir / "uploads");
   std::filesystem::create_directories(config_.data_dir / "jobs");
   // A kill -9 while a result (or preview) was written leaves its temporary; no writer runs yet.
-  for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "jobs")) {
+  // Results sit in the job's folder, previews in a folder within it: both levels are cleaned.
+  for (const auto& dir : std::filesystem::recursive_directory_iterator(config_.data_dir / "jobs")) {
     if (dir.is_directory()) remove_stale_temporaries(dir.path());
   }
   for (const auto& id : store_.ids_in_state(JobState::running)) {
