@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.25)
 project(countershade VERSION 0.1.0 LANGUAGES C CXX)
 
 # Counter-shading of scanned meshes for colour powder printers (ZCorp Z450).
-# One library target per top-level folder; executables are thin layers on top.
+# Libraries: base and engine (engine/), api, printer, server; the executables countershade
+# (cli/) and countershade-server (server/main.cpp) are thin front ends on top.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -44,24 +45,19 @@ find_package(draco REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
 
 add_subdirectory(engine)
-if(EXISTS ${PROJECT_SOURCE_DIR}/api/CMakeLists.txt)
-  add_subdirectory(api)
-endif()
-if(EXISTS ${PROJECT_SOURCE_DIR}/printer/CMakeLists.txt)
-  add_subdirectory(printer)
-endif()
-if(EXISTS ${PROJECT_SOURCE_DIR}/server/CMakeLists.txt)
-  add_subdirectory(server)
-endif()
-add_subdirectory(engine/cli)
+add_subdirectory(api)
+add_subdirectory(printer)
+add_subdirectory(server)
+add_subdirectory(cli)
 
 # `cmake --install build` (prefix /usr/local by default) gives the layout deploy/countershade.service
 # expects: bin/countershade-server (server/), bin/countershade, the web page under
 # share/countershade/www, and the deployment files to copy into /etc under share/countershade/deploy.
 include(GNUInstallDirs)
-install(TARGETS countershade RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES deploy/countershade.service deploy/countershade.sysusers
               deploy/60-countershade-printer.rules deploy/countershade-server.example.json
               deploy/config.md

@@ -25,7 +25,7 @@ struct JobError {
   std::string message;  // for people; names the file position or parameter
 };
 
-/// The newest spool entry of a job (printer/spooler.h), in short; see GET /api/v1/spool/{id}.
+/// The newest spool entry of a job (printer/spool/spooler.h), in short; see GET /api/v1/spool/{id}.
 struct JobSpoolEntry {
   std::int64_t id = 0;
   std::string printer;

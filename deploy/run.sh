@@ -3,7 +3,7 @@
 # service on http://127.0.0.1:8080 with its data (SQLite job store, uploads, results) in
 # ./var. No other server is needed. Ctrl-C stops it gracefully; accepted jobs are kept.
 #   deploy/run.sh [countershade-server options, e.g. --listen 127.0.0.1:9090 --workers 2]
-# The command line alone: build/engine/cli/countershade enhance MESH -o OUT.wrl
+# The command line alone: build/cli/countershade enhance MESH -o OUT.wrl
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh

@@ -1,13 +1,49 @@
-# The engine: mesh I/O, preparation, ambient occlusion, scattering, counter-shading,
-# print sizing and estimates. No networking here.
-file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(engine STATIC ${ENGINE_SOURCES})
+# Two libraries. `base`: what every library of ours uses (errors, run control, atomic files,
+# the SQLite wrapper, small value types); it depends on no other folder of ours. `engine`: the
+# geometry -- mesh I/O, preparation, ambient occlusion, scattering, counter-shading, previews,
+# print sizing and estimates, and the pipeline that runs them. No networking here.
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET GLOBAL sqlite3)
+
+configure_file(base/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/engine/base/version.h @ONLY)
+
+add_library(base STATIC
+  base/atomic_file.cpp
+  base/errors.cpp
+  base/run_control.cpp
+  base/sqlite_database.cpp)
+add_library(countershade::base ALIAS base)
+target_include_directories(base PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_options(base PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(base PUBLIC Threads::Threads TBB::tbb PRIVATE PkgConfig::SQLITE3)
+
+add_library(engine STATIC
+  io/draco_reader.cpp
+  io/mesh_reader.cpp
+  io/obj_reader.cpp
+  io/off_reader.cpp
+  io/ply_reader.cpp
+  io/ply_writer.cpp
+  io/png_writer.cpp
+  io/stl_reader.cpp
+  io/vrml_writer.cpp
+  geometry/prepare.cpp
+  geometry/print_estimate.cpp
+  geometry/print_size.cpp
+  geometry/vertex_adjacency.cpp
+  geometry/vertex_normals.cpp
+  numerical/cotan_laplacian.cpp
+  numerical/scattering.cpp
+  ao/ambient_occlusion.cpp
+  ao/hemisphere_sampling.cpp
+  ao/ray_scene.cpp
+  shading/counter_shading.cpp
+  shading/detail_score.cpp
+  preview/preview.cpp
+  preview/preview_inputs.cpp
+  pipeline/enhance.cpp
+  pipeline/params.cpp)
 add_library(countershade::engine ALIAS engine)
-target_include_directories(engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})
-find_package(PNG REQUIRED)
 target_link_libraries(engine
-  PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE OpenMeshCore embree draco::draco TBB::tbb Eigen3::Eigen PNG::PNG)
-# draco's exported include path is not always set on Debian's package.
-target_include_directories(engine SYSTEM PRIVATE /usr/include/draco)
+  PUBLIC countershade::base nlohmann_json::nlohmann_json
+  PRIVATE OpenMeshCore embree draco::draco Eigen3::Eigen PNG::PNG)

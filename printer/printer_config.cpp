@@ -6,7 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace countershade::printer {
 namespace {

@@ -18,7 +18,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "engine/print_estimate.h"
+#include "engine/geometry/print_estimate.h"
 
 namespace countershade::printer {
 

@@ -1,25 +1,44 @@
 # The HTTP job service on Boost.Beast: library `server` (everything but main) and the thin
-# executable countershade-server. The SQLite wrapper comes from printer/, whose spool shares
-# the database file.
+# executable countershade-server. jobs/ is the job service (store, queue, workers, events,
+# the engine and spooler behind it), free of HTTP; http/ speaks HTTP and maps onto it.
 find_package(Boost 1.74 REQUIRED COMPONENTS system)
 find_package(OpenSSL REQUIRED)
 
 add_library(server STATIC
-  auth.cpp client_json.cpp config.cpp engine_adapter.cpp error_mapping.cpp event_hub.cpp event_stream.cpp
-  http_session.cpp job_id.cpp job_queue.cpp job_service.cpp job_store.cpp listener.cpp log.cpp
-  metrics.cpp multipart_parser.cpp page_files.cpp router.cpp server.cpp sha256.cpp upload_file.cpp
-  upload_receiver.cpp url.cpp utf8.cpp)
+  config.cpp
+  log.cpp
+  server.cpp
+  jobs/engine_adapter.cpp
+  jobs/event_hub.cpp
+  jobs/job_id.cpp
+  jobs/job_queue.cpp
+  jobs/job_service.cpp
+  jobs/job_store.cpp
+  jobs/metrics.cpp
+  jobs/preview_service.cpp
+  jobs/print_service.cpp
+  jobs/upload_file.cpp
+  http/auth.cpp
+  http/client_json.cpp
+  http/error_mapping.cpp
+  http/event_stream.cpp
+  http/http_session.cpp
+  http/listener.cpp
+  http/multipart_parser.cpp
+  http/page_files.cpp
+  http/preview_route.cpp
+  http/printer_routes.cpp
+  http/router.cpp
+  http/sha256.cpp
+  http/upload_receiver.cpp
+  http/url.cpp
+  http/utf8.cpp)
 add_library(countershade::server ALIAS server)
-# Previews (issue 5): rendered off the I/O threads, cached in the job's folder.
-target_sources(server PRIVATE preview_route.cpp preview_service.cpp)
-# Printing (issue 4): the spooler in the server and its routes.
-target_sources(server PRIVATE print_service.cpp printer_routes.cpp)
-target_include_directories(server PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(server SYSTEM PUBLIC ${Boost_INCLUDE_DIRS})
 target_compile_options(server PRIVATE ${COUNTERSHADE_WARNINGS})
 target_compile_definitions(server PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 # The web page's files when neither the config nor an installed copy names them.
-set_property(SOURCE page_files.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+set_property(SOURCE http/page_files.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   COUNTERSHADE_WWW_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/www")
 target_link_libraries(server
   PUBLIC countershade::api countershade::engine countershade::printer Boost::system

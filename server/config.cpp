@@ -5,7 +5,7 @@
 
 #include <boost/asio/ip/address.hpp>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace countershade::server {
 namespace {

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "api/job.h"
-#include "printer/spooler.h"
-#include "server/job_store.h"
+#include "printer/spool/spooler.h"
+#include "server/jobs/job_store.h"
 
 namespace countershade::server {
 namespace {

@@ -8,7 +8,7 @@
 #include <boost/asio/signal_set.hpp>
 
 #include "server/config.h"
-#include "server/engine_adapter.h"
+#include "server/jobs/engine_adapter.h"
 #include "server/log.h"
 #include "server/server.h"
 

@@ -1,6 +1,6 @@
 #include "server/server.h"
 
-#include "server/listener.h"
+#include "server/http/listener.h"
 #include "server/log.h"
 
 namespace countershade::server {

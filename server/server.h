@@ -14,11 +14,11 @@
 #include <boost/asio/io_context.hpp>
 
 #include "server/config.h"
-#include "server/job_engine.h"
-#include "server/job_service.h"
-#include "server/metrics.h"
-#include "server/router.h"
-#include "server/session_context.h"
+#include "server/http/router.h"
+#include "server/http/session_context.h"
+#include "server/jobs/job_engine.h"
+#include "server/jobs/job_service.h"
+#include "server/jobs/metrics.h"
 
 namespace countershade::server {
 

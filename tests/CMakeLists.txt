@@ -5,46 +5,75 @@ include(GoogleTest)
 # skip with a clear message when it is absent.
 get_filename_component(COUNTERSHADE_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" ABSOLUTE)
 
-# Generated meshes with known answers (planes, spheres, pits, walls), shared by tests and benchmarks.
-add_library(test_support STATIC support/test_meshes.cpp)
+# Shared helpers: generated meshes with known answers (planes, spheres, pits, walls), readers of
+# the PNG and mesh files the engine writes, and a fresh temporary folder per test.
+add_library(test_support STATIC support/test_meshes.cpp support/test_dirs.cpp)
 target_include_directories(test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(test_support PRIVATE ${COUNTERSHADE_WARNINGS})
-target_link_libraries(test_support PUBLIC countershade::engine)
+target_link_libraries(test_support PUBLIC countershade::engine GTest::gtest)
 
-# countershade_test(NAME DIR [LIBS ...]): every DIR/*_test.cpp in one GoogleTest executable.
-function(countershade_test name dir)
-  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
-  if(NOT sources)
-    return()
-  endif()
-  add_executable(${name} ${sources})
+# countershade_test(NAME LABEL SOURCES ... [LIBS ...]): one GoogleTest executable, its tests
+# discovered into ctest under LABEL (the source folder it mirrors).
+function(countershade_test name label)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
   target_compile_options(${name} PRIVATE ${COUNTERSHADE_WARNINGS})
   target_link_libraries(${name} PRIVATE test_support GTest::gtest_main GTest::gmock ${T_LIBS})
   target_compile_definitions(${name} PRIVATE
     COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}"
     COUNTERSHADE_CLI="$<TARGET_FILE:countershade>")
   add_dependencies(${name} countershade)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${dir})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${label})
 endfunction()
 
-countershade_test(io_tests engine/io LIBS draco::draco)
-countershade_test(ao_tests engine/ao)
-countershade_test(geometry_tests engine/geometry)
-countershade_test(pipeline_tests engine/pipeline)
-countershade_test(preview_tests engine/preview)
-if(TARGET io_tests)
-  target_include_directories(io_tests SYSTEM PRIVATE /usr/include/draco)
-endif()
+countershade_test(base_tests engine/base LIBS PkgConfig::SQLITE3 SOURCES
+  engine/base/atomic_file_test.cpp
+  engine/base/sqlite_database_test.cpp)
+countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
+  engine/io/corrupt_input_test.cpp
+  engine/io/draco_reader_test.cpp
+  engine/io/malformed_input_test.cpp
+  engine/io/mesh_reader_test.cpp
+  engine/io/mesh_writer_test.cpp
+  engine/io/ply_reader_test.cpp
+  engine/io/png_writer_test.cpp
+  engine/io/stl_reader_test.cpp
+  engine/io/text_formats_test.cpp)
+countershade_test(geometry_tests engine/geometry SOURCES
+  engine/geometry/large_mesh_timing_test.cpp
+  engine/geometry/prepare_test.cpp
+  engine/geometry/print_estimate_test.cpp
+  engine/geometry/print_size_test.cpp
+  engine/geometry/vertex_adjacency_test.cpp)
+countershade_test(numerical_tests engine/numerical SOURCES
+  engine/numerical/heat_diffusion_test.cpp
+  engine/numerical/laplacian_diffusion_test.cpp)
+countershade_test(ao_tests engine/ao SOURCES
+  engine/ao/ambient_occlusion_test.cpp
+  engine/ao/hemisphere_sampling_test.cpp
+  engine/ao/ray_scene_test.cpp)
+countershade_test(shading_tests engine/shading SOURCES
+  engine/shading/counter_shading_test.cpp
+  engine/shading/detail_score_test.cpp)
+countershade_test(preview_tests engine/preview LIBS PNG::PNG SOURCES
+  engine/preview/preview_inputs_test.cpp
+  engine/preview/preview_test.cpp)
+countershade_test(pipeline_tests engine/pipeline SOURCES
+  engine/pipeline/enhance_test.cpp
+  engine/pipeline/params_test.cpp)
+# The command line as a process: enhance, info, preview, printers and print.
+countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
+  cli/cli_test.cpp
+  cli/preview_cli_test.cpp
+  cli/print_cli_test.cpp)
 
 if(COUNTERSHADE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
-foreach(sub server printer web faults)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
-endforeach()
+add_subdirectory(printer)
+add_subdirectory(server)
+add_subdirectory(web)
+add_subdirectory(faults)
 
 # Deployment files (deploy/): the systemd unit, checked with systemd's tools.
 add_subdirectory(deploy)

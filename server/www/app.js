@@ -10,7 +10,7 @@ import {
 
 const $ = (id) => document.getElementById(id);
 
-// The Z450's build volume (engine/print_size.h, BuildVolume).
+// The Z450's build volume (engine/geometry/print_size.h, BuildVolume).
 const BUILD_VOLUME_MM = { x: 203, y: 254, z: 204 };
 
 const STRENGTH_OF_LOOK = { subtle: 0.5, natural: 1.0, exaggerated: 2.0 };

@@ -37,12 +37,12 @@
 #include <utility>
 #include <vector>
 
-#include "engine/ambient_occlusion.h"
+#include "engine/ao/ambient_occlusion.h"
 #include "engine/ao/ao_test_support.h"
-#include "engine/embree_ray.h"
-#include "engine/mesh_reader.h"
-#include "engine/ray_scene.h"
-#include "engine/thread_budget.h"
+#include "engine/ao/detail/embree_ray.h"
+#include "engine/ao/ray_scene.h"
+#include "engine/base/thread_budget.h"
+#include "engine/io/mesh_reader.h"
 #include "support/test_meshes.h"
 
 namespace countershade {

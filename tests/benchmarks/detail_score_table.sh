@@ -11,7 +11,7 @@ rays=${3:-256}
 shift $(( $# > 3 ? 3 : $# ))
 heights=("$@")
 [ ${#heights[@]} -gt 0 ] || heights=(30 50 100)
-cli=$build/engine/cli/countershade
+cli=$build/cli/countershade
 [ -x "$cli" ] || { echo "no $cli: build the countershade target first" >&2; exit 2; }
 [ -f "$mesh" ] || { echo "no mesh $mesh" >&2; exit 2; }
 work=$(mktemp -d)

@@ -30,15 +30,15 @@
 #include <string>
 #include <vector>
 
-#include "engine/ambient_occlusion.h"
-#include "engine/counter_shading.h"
-#include "engine/embree_ray.h"
-#include "engine/mesh_reader.h"
-#include "engine/mesh_writer.h"
-#include "engine/prepare.h"
-#include "engine/print_size.h"
-#include "engine/ray_scene.h"
-#include "engine/scattering.h"
+#include "engine/ao/ambient_occlusion.h"
+#include "engine/ao/detail/embree_ray.h"
+#include "engine/ao/ray_scene.h"
+#include "engine/geometry/prepare.h"
+#include "engine/geometry/print_size.h"
+#include "engine/io/mesh_reader.h"
+#include "engine/io/mesh_writer.h"
+#include "engine/numerical/scattering.h"
+#include "engine/shading/counter_shading.h"
 
 namespace countershade {
 namespace {

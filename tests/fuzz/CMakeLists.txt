@@ -7,12 +7,12 @@
 
 set(ENGINE ${PROJECT_SOURCE_DIR}/engine)
 add_library(fuzz_engine_io STATIC
-  ${ENGINE}/mesh_reader.cpp ${ENGINE}/ply_reader.cpp ${ENGINE}/obj_reader.cpp
-  ${ENGINE}/off_reader.cpp ${ENGINE}/stl_reader.cpp ${ENGINE}/draco_reader.cpp
-  ${ENGINE}/errors.cpp ${ENGINE}/run_control.cpp ${ENGINE}/params.cpp
-  ${ENGINE}/counter_shading.cpp)
-target_include_directories(fuzz_engine_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_include_directories(fuzz_engine_io SYSTEM PRIVATE /usr/include/draco)
+  ${ENGINE}/io/mesh_reader.cpp ${ENGINE}/io/ply_reader.cpp ${ENGINE}/io/obj_reader.cpp
+  ${ENGINE}/io/off_reader.cpp ${ENGINE}/io/stl_reader.cpp ${ENGINE}/io/draco_reader.cpp
+  ${ENGINE}/base/errors.cpp ${ENGINE}/base/run_control.cpp ${ENGINE}/pipeline/params.cpp
+  ${ENGINE}/shading/counter_shading.cpp)
+target_include_directories(fuzz_engine_io PUBLIC ${PROJECT_SOURCE_DIR}
+                                                 ${PROJECT_BINARY_DIR}/engine/generated)
 target_compile_options(fuzz_engine_io PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(fuzz_engine_io PUBLIC nlohmann_json::nlohmann_json Threads::Threads
                                       PRIVATE draco::draco)
@@ -30,8 +30,8 @@ foreach(format ply obj off stl drc)
   countershade_fuzzer(fuzz_${format} LIBS fuzz_engine_io)
 endforeach()
 countershade_fuzzer(fuzz_params LIBS fuzz_engine_io)
-countershade_fuzzer(fuzz_multipart SOURCES ${PROJECT_SOURCE_DIR}/server/multipart_parser.cpp)
-countershade_fuzzer(fuzz_device_id SOURCES ${PROJECT_SOURCE_DIR}/printer/device_id.cpp)
+countershade_fuzzer(fuzz_multipart SOURCES ${PROJECT_SOURCE_DIR}/server/http/multipart_parser.cpp)
+countershade_fuzzer(fuzz_device_id SOURCES ${PROJECT_SOURCE_DIR}/printer/backends/device_id.cpp)
 
 add_custom_target(fuzzers DEPENDS fuzz_ply fuzz_obj fuzz_off fuzz_stl fuzz_drc fuzz_params
                                   fuzz_multipart fuzz_device_id)

@@ -1,4 +1,4 @@
-// libFuzzer target: the IEEE-1284 device ID parser (printer/device_id.h) on the bytes of a
+// libFuzzer target: the IEEE-1284 device ID parser (printer/backends/device_id.h) on the bytes of a
 // GET_DEVICE_ID reply. The reply decoder must return exactly the bytes after the length it
 // chose, and never more than were received; the ID parser must keep its promises: upper-case
 // keys without ':' or ';', trimmed values without ';', the first of duplicate keys kept, and
@@ -13,7 +13,7 @@
 #include <string_view>
 
 #include "fuzz_check.h"
-#include "printer/device_id.h"
+#include "printer/backends/device_id.h"
 
 namespace {
 

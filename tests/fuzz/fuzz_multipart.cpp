@@ -1,4 +1,4 @@
-// libFuzzer target: the streaming multipart/form-data parser (server/multipart_parser.h).
+// libFuzzer target: the streaming multipart/form-data parser (server/http/multipart_parser.h).
 // Input: 4 control bytes (boundary length, header limit, part limit, chunking seed), the
 // boundary, then the body. The body is parsed twice, in one piece and in pseudo-random chunks
 // (down to single bytes, as a slow client sends them): both must reach the same verdict and, on
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "fuzz_check.h"
-#include "server/multipart_parser.h"
+#include "server/http/multipart_parser.h"
 
 namespace countershade::fuzz {
 namespace {

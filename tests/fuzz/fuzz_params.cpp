@@ -12,8 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "engine/errors.h"
-#include "engine/params.h"
+#include "engine/base/errors.h"
+#include "engine/pipeline/params.h"
 #include "fuzz_check.h"
 
 namespace countershade::fuzz {

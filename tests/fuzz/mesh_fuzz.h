@@ -1,6 +1,6 @@
 #pragma once
 // The body of every mesh-reader fuzzer: read the bytes as one format, then check what a reader
-// promises (engine/mesh_reader.h). A read either succeeds with a mesh the rest of the engine can
+// promises (engine/io/mesh_reader.h). A read either succeeds with a mesh the rest of the engine can
 // trust, or throws MeshFormatError with a short, located, printable message; any other
 // exception, a crash, a leak or a sanitizer report is a finding. probe_mesh, which the server
 // uses to accept uploads, must agree with what read_mesh then reads.
@@ -11,8 +11,8 @@
 #include <span>
 #include <string>
 
-#include "engine/errors.h"
-#include "engine/mesh_reader.h"
+#include "engine/base/errors.h"
+#include "engine/io/mesh_reader.h"
 #include "fuzz_check.h"
 
 namespace countershade::fuzz {

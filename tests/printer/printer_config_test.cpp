@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace cp = countershade::printer;
 using countershade::ParamError;

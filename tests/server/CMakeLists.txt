@@ -1,8 +1,24 @@
-# Server tests: units of the HTTP pieces, then the real server in-process on an ephemeral
-# loopback port, spoken to over real HTTP.
-file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(server_tests ${SERVER_TEST_SOURCES} support/http_client.cpp support/test_server.cpp
-  support/raw_connection.cpp)
+# Server tests: units of the HTTP pieces (http/), then the real server in-process on an
+# ephemeral loopback port or as a child process, spoken to over real HTTP (http/ for the
+# protocol, attacks and page files; jobs/ for the job lifecycle, store, recovery, previews
+# and printing).
+add_executable(server_tests
+  config_docs_test.cpp
+  http/attack_auth_test.cpp
+  http/attack_connection_test.cpp
+  http/attack_input_test.cpp
+  http/http_errors_test.cpp
+  http/multipart_chunking_test.cpp
+  http/page_test.cpp
+  http/units_test.cpp
+  jobs/lifecycle_test.cpp
+  jobs/preview_test.cpp
+  jobs/printing_test.cpp
+  jobs/recovery_test.cpp
+  jobs/store_queue_test.cpp
+  support/http_client.cpp
+  support/raw_connection.cpp
+  support/test_server.cpp)
 target_include_directories(server_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(server_tests PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(server_tests PRIVATE countershade::server test_support GTest::gtest_main)

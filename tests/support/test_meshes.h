@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "engine/mesh.h"
+#include "engine/base/mesh.h"
 
 namespace countershade::testing {
 

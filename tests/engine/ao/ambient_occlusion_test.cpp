@@ -1,6 +1,6 @@
 // Known answers and invariants of per-vertex ambient occlusion (accessibility, 1 = fully lit).
 
-#include "engine/ambient_occlusion.h"
+#include "engine/ao/ambient_occlusion.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "ao_test_support.h"
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace countershade {
 namespace {

@@ -5,8 +5,8 @@
 #include <span>
 #include <vector>
 
-#include "engine/ambient_occlusion.h"
-#include "engine/ray_scene.h"
+#include "engine/ao/ambient_occlusion.h"
+#include "engine/ao/ray_scene.h"
 #include "support/test_meshes.h"
 
 namespace countershade::testing {

@@ -1,6 +1,6 @@
 // Sample directions: frames, the shifted lattice, and its cosine weighting.
 
-#include "engine/hemisphere_sampling.h"
+#include "engine/ao/hemisphere_sampling.h"
 
 #include <gtest/gtest.h>
 

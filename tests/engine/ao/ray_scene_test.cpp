@@ -1,6 +1,6 @@
 // The Embree wrappers: building, querying and moving scenes, and error reporting.
 
-#include "engine/ray_scene.h"
+#include "engine/ao/ray_scene.h"
 
 #include <embree3/rtcore.h>
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 #include <string>
 #include <utility>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 #include "support/test_meshes.h"
 
 namespace countershade {

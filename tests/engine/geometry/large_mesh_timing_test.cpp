@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "engine/counter_shading.h"
-#include "engine/prepare.h"
-#include "engine/print_estimate.h"
-#include "engine/print_size.h"
-#include "engine/scattering.h"
-#include "geometry_meshes.h"
+#include "engine/geometry/prepare.h"
+#include "engine/geometry/print_estimate.h"
+#include "engine/geometry/print_size.h"
+#include "engine/numerical/scattering.h"
+#include "engine/shading/counter_shading.h"
+#include "support/geometry_meshes.h"
 
 namespace countershade {
 namespace {

@@ -1,4 +1,4 @@
-#include "engine/prepare.h"
+#include "engine/geometry/prepare.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "engine/errors.h"
-#include "geometry_meshes.h"
+#include "engine/base/errors.h"
+#include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
 
 namespace countershade {

@@ -1,9 +1,9 @@
-#include "engine/print_estimate.h"
+#include "engine/geometry/print_estimate.h"
 
 #include <gtest/gtest.h>
 
-#include "engine/errors.h"
-#include "geometry_meshes.h"
+#include "engine/base/errors.h"
+#include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
 
 namespace countershade {

@@ -1,4 +1,4 @@
-#include "engine/print_size.h"
+#include "engine/geometry/print_size.h"
 
 #include <cmath>
 #include <numbers>
@@ -6,8 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "engine/errors.h"
-#include "geometry_meshes.h"
+#include "engine/base/errors.h"
+#include "support/geometry_meshes.h"
 
 namespace countershade {
 namespace {

@@ -1,10 +1,10 @@
-#include "engine/vertex_adjacency.h"
+#include "engine/geometry/vertex_adjacency.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "engine/errors.h"
-#include "geometry_meshes.h"
+#include "engine/base/errors.h"
+#include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
 
 namespace countershade {

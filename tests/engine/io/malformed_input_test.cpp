@@ -10,8 +10,8 @@
 #include <limits>
 #include <new>
 
-#include "engine/mesh_reader.h"
-#include "io_test_support.h"
+#include "engine/io/mesh_reader.h"
+#include "support/io_test_support.h"
 #include "support/test_meshes.h"
 
 // Records the largest single allocation while a test watches, to prove that a lying header

@@ -6,9 +6,9 @@
 #include <chrono>
 #include <stop_token>
 
-#include "engine/errors.h"
-#include "engine/mesh_reader.h"
-#include "io_test_support.h"
+#include "engine/base/errors.h"
+#include "engine/io/mesh_reader.h"
+#include "support/io_test_support.h"
 #include "support/test_meshes.h"
 
 namespace countershade::testing {

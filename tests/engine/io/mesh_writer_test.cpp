@@ -2,15 +2,15 @@
 // indices with -1 terminators, per-vertex colours, the flags ZPrint needs), and the binary PLY
 // output read back by the engine's reader, float fields included. Vertex order is kept.
 
-#include "engine/mesh_writer.h"
+#include "engine/io/mesh_writer.h"
 
 #include <gtest/gtest.h>
 
 #include <sstream>
 
-#include "engine/errors.h"
-#include "engine/mesh_reader.h"
-#include "io_test_support.h"
+#include "engine/base/errors.h"
+#include "engine/io/mesh_reader.h"
+#include "support/io_test_support.h"
 #include "support/test_meshes.h"
 
 namespace countershade::testing {

@@ -5,8 +5,8 @@
 
 #include <set>
 
-#include "engine/mesh_reader.h"
-#include "io_test_support.h"
+#include "engine/io/mesh_reader.h"
+#include "support/io_test_support.h"
 #include "support/test_meshes.h"
 
 namespace countershade::testing {

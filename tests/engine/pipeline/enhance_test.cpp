@@ -7,9 +7,9 @@
 #include <numeric>
 #include <stop_token>
 
-#include "engine/enhance.h"
-#include "engine/errors.h"
-#include "engine/mesh_reader.h"
+#include "engine/base/errors.h"
+#include "engine/io/mesh_reader.h"
+#include "engine/pipeline/enhance.h"
 #include "support/test_meshes.h"
 
 namespace countershade {

@@ -3,8 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "engine/errors.h"
-#include "engine/params.h"
+#include "engine/base/errors.h"
+#include "engine/pipeline/params.h"
 
 namespace countershade {
 namespace {

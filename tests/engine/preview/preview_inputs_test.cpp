@@ -1,4 +1,4 @@
-#include "engine/preview_inputs.h"
+#include "engine/preview/preview_inputs.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 
 #include <unistd.h>
 
-#include "engine/errors.h"
-#include "preview_test_support.h"
+#include "engine/base/errors.h"
+#include "support/preview_test_support.h"
 
 namespace countershade {
 namespace {

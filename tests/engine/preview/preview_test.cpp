@@ -1,12 +1,12 @@
-#include "engine/preview.h"
+#include "engine/preview/preview.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <stop_token>
 
-#include "engine/errors.h"
-#include "preview_test_support.h"
+#include "engine/base/errors.h"
+#include "support/preview_test_support.h"
 
 namespace countershade {
 namespace {

@@ -13,9 +13,9 @@
 #include <sstream>
 #include <thread>
 
-#include "engine/errors.h"
-#include "engine/mesh_writer.h"
-#include "server/engine_adapter.h"
+#include "engine/base/errors.h"
+#include "engine/io/mesh_writer.h"
+#include "server/jobs/engine_adapter.h"
 #include "server/log.h"
 #include "support/test_meshes.h"
 

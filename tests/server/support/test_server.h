@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/config.h"
-#include "server/job_engine.h"
+#include "server/jobs/job_engine.h"
 #include "server/server.h"
 #include "support/http_client.h"
 

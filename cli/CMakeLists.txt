@@ -1,0 +1,17 @@
+# The `countershade` command line: a front end over the engine and the printer spooler.
+add_executable(countershade
+  arguments.cpp
+  cli_run.cpp
+  enhance_command.cpp
+  info_command.cpp
+  main.cpp
+  params_flags.cpp
+  preview_command.cpp
+  printer_commands.cpp
+  progress_display.cpp
+  signal_cancellation.cpp)
+target_compile_options(countershade PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(countershade PRIVATE countershade::engine countershade::printer)
+
+include(GNUInstallDirs)
+install(TARGETS countershade RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,19 @@
+#pragma once
+// Subcommands of the `countershade` command line. Each takes its own arguments (after the
+// subcommand name) and returns the process exit code:
+// 0 done, 2 usage, 3 unreadable or malformed input, 4 does not fit, 5 cancelled, 1 other.
+
+#include <span>
+#include <string_view>
+
+namespace countershade::cli {
+
+using Args = std::span<const std::string_view>;
+
+int run_enhance(Args args);
+int run_info(Args args);
+int run_preview(Args args);   // render a preview PNG of the print
+int run_printers(Args args);  // list configured printers and USB devices
+int run_print(Args args);     // send a result to a printer
+
+}  // namespace countershade::cli

@@ -1,0 +1,30 @@
+#pragma once
+// Writing results: VRML 2.0 for ZPrint (IndexedFaceSet, per-vertex Color node, millimetres),
+// binary PLY with uchar red/green/blue and optional named float fields per vertex. Files are
+// written to a temporary name beside the target and renamed when complete, so a failure never
+// leaves a partial file. Vertex order is kept exactly as given.
+
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/base/mesh.h"
+
+namespace countershade {
+
+/// A per-vertex float array written as a PLY property of that name (e.g. "ao").
+struct NamedField {
+  std::string name;
+  std::span<const float> values;  // one per vertex
+};
+
+/// VRML 2.0 with colorPerVertex TRUE. colors must have one entry per vertex.
+void write_vrml(const std::filesystem::path& path, const TriangleMesh& mesh,
+                std::span<const Color3f> colors);
+
+/// Binary little-endian PLY. colors may be empty (no colour properties) or one per vertex.
+void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh,
+               std::span<const Color3f> colors, std::span<const NamedField> fields = {});
+
+}  // namespace countershade

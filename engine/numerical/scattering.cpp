@@ -1,0 +1,233 @@
+#include "engine/numerical/scattering.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "engine/base/errors.h"
+#include "engine/base/thread_budget.h"
+#include "engine/numerical/cotan_laplacian.h"
+
+namespace countershade {
+namespace {
+
+/// Rows per parallel block. Reductions sum fixed blocks in a fixed order, so results do not
+/// depend on the thread count or on scheduling.
+constexpr std::size_t block_rows = 4096;
+
+template <typename F>
+double blocked_sum(std::size_t n, F&& partial_sum) {
+  const std::size_t blocks = (n + block_rows - 1) / block_rows;
+  std::vector<double> partial(blocks, 0.0);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+    partial[b] = partial_sum(b * block_rows, std::min(n, (b + 1) * block_rows));
+  });
+  return std::accumulate(partial.begin(), partial.end(), 0.0);
+}
+
+template <typename F>
+void blocked_for(std::size_t n, F&& body) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, block_rows),
+                    [&](const auto& r) { body(r.begin(), r.end()); });
+}
+
+void check_field(std::size_t field, std::size_t vertices, const char* what) {
+  if (field != vertices)
+    throw Error(std::string(what) + ": field has " + std::to_string(field) + " values for " +
+                std::to_string(vertices) + " vertices");
+}
+
+/// Relative residual, in the Jacobi preconditioner's norm, at which CG stops. The blurred AO
+/// is needed to about 1e-4 (an 8-bit grey step after normalisation); with the condition of
+/// M + tau L at most about 10 on print-sized meshes this leaves errors near 1e-5.
+constexpr double cg_tolerance = 1e-6;
+constexpr int cg_max_iterations = 2000;
+
+}  // namespace
+
+std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency,
+                                       std::span<const float> field, int iterations,
+                                       const RunControl& control) {
+  check_field(field.size(), adjacency.vertex_count(), "laplacian_diffusion");
+  if (iterations < 0) throw ParamError("scattering.iterations", "must not be negative");
+  std::vector<float> current(field.begin(), field.end()), next(field.size());
+  StageProgress progress(control, Stage::scattering, static_cast<std::size_t>(iterations));
+  with_thread_budget(control.threads, [&] {
+    for (int it = 0; it < iterations; ++it) {
+      // Jacobi: every vertex reads only the previous iterate (eq. 1 applied to all at once).
+      blocked_for(field.size(), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t v = begin; v < end; ++v) {
+          const auto neighbours = adjacency.neighbors_of(static_cast<std::uint32_t>(v));
+          if (neighbours.empty()) {
+            next[v] = current[v];
+            continue;
+          }
+          double sum = 0.0;
+          for (const std::uint32_t w : neighbours) sum += current[w];
+          next[v] = static_cast<float>(sum / static_cast<double>(neighbours.size()));
+        }
+      });
+      current.swap(next);
+      progress.advance(1);
+    }
+    return 0;
+  });
+  progress.finish();
+  return current;
+}
+
+struct HeatDiffusion::Impl {
+  CotanLaplacian laplacian;
+  /// Vertex areas used as the mass matrix; a vertex without area (isolated or only on
+  /// zero-area faces) gets mass 1 and no coupling, so it keeps its value.
+  std::vector<double> mass;
+};
+
+double HeatDiffusion::damping_factor(double lambda, double radius_mm) {
+  const double t = radius_mm * radius_mm / 2.0;
+  return std::pow(1.0 + t * lambda / substeps, -substeps);
+}
+
+HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm)
+    : HeatDiffusion(mesh_mm, build_vertex_adjacency(mesh_mm.vertex_count(), mesh_mm.triangles)) {}
+
+HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->laplacian = build_cotan_laplacian(mesh_mm, adjacency);
+  impl_->mass = impl_->laplacian.areas;
+  for (double& m : impl_->mass)
+    if (!(m > 0.0)) m = 1.0;
+}
+
+HeatDiffusion::~HeatDiffusion() = default;
+HeatDiffusion::HeatDiffusion(HeatDiffusion&&) noexcept = default;
+HeatDiffusion& HeatDiffusion::operator=(HeatDiffusion&&) noexcept = default;
+
+std::span<const double> HeatDiffusion::vertex_areas() const {
+  return impl_->laplacian.areas;
+}
+
+std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radius_mm,
+                                       const RunControl& control) const {
+  const CotanLaplacian& L = impl_->laplacian;
+  const std::vector<double>& mass = impl_->mass;
+  const std::size_t n = L.size();
+  check_field(field.size(), n, "HeatDiffusion::blur");
+  if (!std::isfinite(radius_mm) || radius_mm < 0)
+    throw ParamError("scattering.radius_mm", "must be a non-negative number of millimetres");
+  if (radius_mm == 0.0 || n == 0) return {field.begin(), field.end()};
+
+  const double tau = radius_mm * radius_mm / 2.0 / substeps;
+  std::vector<double> diagonal(n), inverse_diagonal(n);
+  double total_mass = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    diagonal[i] = mass[i] + tau * L.diagonal[i];
+    inverse_diagonal[i] = 1.0 / diagonal[i];
+    total_mass += mass[i];
+  }
+  // Row i of L x without its diagonal part: sum_j w_ij x_j.
+  auto coupled = [&](const std::vector<double>& x, std::size_t i) {
+    const std::uint32_t* col = L.pattern.neighbors.data() + L.pattern.offsets[i];
+    const float* w = L.weights.data() + L.pattern.offsets[i];
+    const std::uint32_t count = L.pattern.offsets[i + 1] - L.pattern.offsets[i];
+    double sum = 0.0;
+    for (std::uint32_t e = 0; e < count; ++e) sum += w[e] * x[col[e]];
+    return sum;
+  };
+
+  std::vector<double> x(field.begin(), field.end()), r(n), p(n), q(n);
+  StageProgress progress(control, Stage::scattering, substeps);
+  with_thread_budget(control.threads, [&] {
+    for (int step = 0; step < substeps; ++step) {
+      // The right-hand side is M u_prev and u_prev the starting guess, so the first residual
+      // is exactly -tau L u_prev: no cancellation, and a constant field needs no iteration.
+      double rz = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
+        double s = 0.0;
+        for (std::size_t i = begin; i < end; ++i) {
+          r[i] = -tau * (L.diagonal[i] * x[i] - coupled(x, i));
+          p[i] = inverse_diagonal[i] * r[i];
+          s += r[i] * p[i];
+        }
+        return s;
+      });
+      const double b_norm = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
+        double s = 0.0;
+        for (std::size_t i = begin; i < end; ++i)
+          s += mass[i] * x[i] * mass[i] * x[i] * inverse_diagonal[i];
+        return s;
+      });
+      const double stop = cg_tolerance * cg_tolerance * b_norm;
+      for (int iteration = 1; rz > stop; ++iteration) {
+        if (iteration > cg_max_iterations)
+          throw SolverError("heat diffusion: conjugate gradients did not converge in " +
+                            std::to_string(cg_max_iterations) + " iterations (relative residual " +
+                            std::to_string(std::sqrt(rz / b_norm)) + ")");
+        control.checkpoint();
+        const double pq = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
+          double s = 0.0;
+          for (std::size_t i = begin; i < end; ++i) {
+            q[i] = diagonal[i] * p[i] - tau * coupled(p, i);
+            s += p[i] * q[i];
+          }
+          return s;
+        });
+        const double alpha = rz / pq;
+        const double rz_next = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
+          double s = 0.0;
+          for (std::size_t i = begin; i < end; ++i) {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            s += r[i] * r[i] * inverse_diagonal[i];
+          }
+          return s;
+        });
+        const double beta = rz_next / rz;
+        rz = rz_next;
+        if (rz <= stop) break;
+        blocked_for(n, [&](std::size_t begin, std::size_t end) {
+          for (std::size_t i = begin; i < end; ++i) p[i] = inverse_diagonal[i] * r[i] + beta * p[i];
+        });
+      }
+      // sum(M x) = sum((M + tau L) x) = sum(b - r), since L's columns sum to zero: shifting by
+      // the mean residual per unit area restores the area-weighted mean to rounding, whatever
+      // the stopping tolerance left.
+      const double shift = blocked_sum(n,
+                                       [&](std::size_t begin, std::size_t end) {
+                                         double s = 0.0;
+                                         for (std::size_t i = begin; i < end; ++i) s += r[i];
+                                         return s;
+                                       }) /
+                           total_mass;
+      blocked_for(n, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) x[i] += shift;
+      });
+      progress.advance(1);
+    }
+    return 0;
+  });
+  progress.finish();
+  return {x.begin(), x.end()};
+}
+
+std::vector<float> simulate_scattering(const TriangleMesh& mesh_mm,
+                                       const VertexAdjacency& adjacency,
+                                       std::span<const float> field,
+                                       const ScatteringOptions& options,
+                                       const RunControl& control) {
+  switch (options.model) {
+    case ScatteringOptions::Model::laplacian:
+      return laplacian_diffusion(adjacency, field, options.iterations, control);
+    case ScatteringOptions::Model::heat:
+      check_field(field.size(), mesh_mm.vertex_count(), "simulate_scattering");
+      return with_thread_budget(control.threads, [&] {
+        return HeatDiffusion(mesh_mm, adjacency).blur(field, options.radius_mm, control);
+      });
+  }
+  throw ParamError("scattering.model", "unknown model");
+}
+
+}  // namespace countershade

@@ -1,0 +1,51 @@
+#pragma once
+// The engine's front door: counter-shade a scanned mesh for printing. read -> prepare ->
+// size -> ambient occlusion -> scattering -> shading, with progress and cancellation through
+// RunControl. Thread-safe: concurrent calls share nothing but the process's Embree device.
+
+#include <filesystem>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/base/mesh.h"
+#include "engine/base/run_control.h"
+#include "engine/geometry/prepare.h"
+#include "engine/geometry/print_estimate.h"
+#include "engine/geometry/print_size.h"
+#include "engine/io/mesh_reader.h"
+#include "engine/pipeline/params.h"
+
+namespace countershade {
+
+struct Result {
+  TriangleMesh mesh_mm;  // cleaned and placed for printing, in mm; input vertex order
+  std::vector<std::uint32_t> source_vertex;  // input index of each vertex
+  std::vector<float> ao;                     // accessibility, 1 = fully lit
+  std::vector<float> blurred;                // ao after the scattering simulation
+  std::vector<float> difference;             // ao - blurred
+  std::vector<Color3f> colors;               // the colours to print
+  Params params;                             // as applied
+  Placement placement;
+  PrepareReport prepare_report;
+  PrintEstimate estimate;
+  PartMeasures measures;
+  /// The whole report: parameters, counts, estimates, AO statistics, seconds per stage.
+  nlohmann::json report;
+};
+
+/// Runs the pipeline on a mesh already in memory (input units).
+Result enhance(TriangleMesh mesh, const Params& params, const RunControl& control = {});
+/// Reads the file and runs the pipeline; the report records the input file and format.
+Result enhance_file(const std::filesystem::path& input, const Params& params,
+                    const RunControl& control = {});
+
+/// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others.
+void write_result(const std::filesystem::path& output, const Result& result);
+/// The cleaning counts as they appear in reports (`mesh` in the job report, `countershade info`).
+nlohmann::json prepare_report_json(const PrepareReport& report);
+
+/// Binary PLY with the float fields ao, blurred and difference, for inspection.
+void write_fields(const std::filesystem::path& output, const Result& result);
+
+}  // namespace countershade

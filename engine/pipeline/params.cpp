@@ -1,0 +1,248 @@
+#include "engine/pipeline/params.h"
+
+#include <cmath>
+#include <initializer_list>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/base/errors.h"
+
+namespace countershade {
+namespace {
+
+using nlohmann::json;
+
+// Limits that keep a job meaningful and bounded; each names its unit.
+constexpr double kMaxHeightMm = 1000.0;
+constexpr int kMinRays = 16, kMaxRays = 65536;
+constexpr double kMaxSpreadDeg = 90.0;
+constexpr double kMaxRadiusMm = 50.0;
+constexpr int kMaxIterations = 100000;
+constexpr double kMaxStrength = 10.0;
+
+std::string path_of(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
+
+void reject_unknown_keys(const json& object, const std::string& parent,
+                         std::initializer_list<const char*> known) {
+  const std::set<std::string> allowed(known.begin(), known.end());
+  for (const auto& [key, value] : object.items()) {
+    // An empty key would make an empty key path, which names nothing (found by tests/fuzz).
+    if (key.empty()) {
+      throw ParamError(parent.empty() ? "params" : parent, "has an empty key \"\"");
+    }
+    if (!allowed.contains(key)) throw ParamError(path_of(parent, key), "unknown parameter");
+  }
+}
+
+double number_in(const json& value, const std::string& key, double lo, double hi,
+                 bool lo_inclusive = true) {
+  if (!value.is_number()) throw ParamError(key, "must be a number");
+  const double x = value.get<double>();
+  const bool above = lo_inclusive ? x >= lo : x > lo;
+  if (!std::isfinite(x) || !above || x > hi) {
+    throw ParamError(key, "must be " + std::string(lo_inclusive ? "in [" : "in (") +
+                              json(lo).dump() + ", " + json(hi).dump() + "], got " + value.dump());
+  }
+  return x;
+}
+
+long long integer_in(const json& value, const std::string& key, long long lo, long long hi) {
+  if (!value.is_number_integer() && !value.is_number_unsigned())
+    throw ParamError(key, "must be an integer");
+  if (value.is_number_unsigned() &&
+      value.get<unsigned long long>() > static_cast<unsigned long long>(hi))
+    throw ParamError(key, "must be at most " + std::to_string(hi));
+  const long long x = value.get<long long>();
+  if (x < lo || x > hi)
+    throw ParamError(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+std::string choice(const json& value, const std::string& key,
+                   std::initializer_list<const char*> options) {
+  std::string all;
+  for (const char* o : options) all += std::string(all.empty() ? "" : ", ") + o;
+  if (!value.is_string()) throw ParamError(key, "must be one of " + all);
+  const auto text = value.get<std::string>();
+  for (const char* o : options)
+    if (text == o) return text;
+  throw ParamError(key, "must be one of " + all + ", got \"" + text + "\"");
+}
+
+const json& object(const json& value, const std::string& key) {
+  if (!value.is_object()) throw ParamError(key, "must be an object");
+  return value;
+}
+
+Vec3f direction_from(const json& value, const std::string& key) {
+  if (!value.is_array() || value.size() != 3)
+    throw ParamError(key, "must be an array of 3 numbers");
+  Vec3f d;
+  for (int i = 0; i < 3; ++i) d[i] = static_cast<float>(number_in(value[i], key, -1e6, 1e6));
+  if (norm(d) < 1e-12f) throw ParamError(key, "must not be the zero vector");
+  return normalized(d);
+}
+
+Color3f color_from(const json& value, const std::string& key) {
+  if (!value.is_array() || value.size() != 3)
+    throw ParamError(key, "must be [r, g, b] with channels in [0, 1], or \"scan\"");
+  return {static_cast<float>(number_in(value[0], key, 0, 1)),
+          static_cast<float>(number_in(value[1], key, 0, 1)),
+          static_cast<float>(number_in(value[2], key, 0, 1))};
+}
+
+void parse_lighting(const json& j, Lighting& lighting) {
+  object(j, "lighting");
+  reject_unknown_keys(j, "lighting", {"model", "direction", "spread_deg"});
+  if (j.contains("model")) {
+    const auto m = choice(j["model"], "lighting.model", {"uniform", "top", "directional"});
+    lighting.model = m == "uniform" ? Lighting::Model::uniform
+                     : m == "top"   ? Lighting::Model::top
+                                    : Lighting::Model::directional;
+  }
+  if (j.contains("direction"))
+    lighting.direction = direction_from(j["direction"], "lighting.direction");
+  if (j.contains("spread_deg"))
+    lighting.spread_deg =
+        number_in(j["spread_deg"], "lighting.spread_deg", 0, kMaxSpreadDeg, false);
+}
+
+void parse_scattering(const json& j, ScatteringOptions& scattering) {
+  object(j, "scattering");
+  reject_unknown_keys(j, "scattering", {"model", "radius_mm", "iterations"});
+  if (j.contains("model")) {
+    scattering.model = choice(j["model"], "scattering.model", {"heat", "laplacian"}) == "heat"
+                           ? ScatteringOptions::Model::heat
+                           : ScatteringOptions::Model::laplacian;
+  }
+  if (j.contains("radius_mm"))
+    scattering.radius_mm = number_in(j["radius_mm"], "scattering.radius_mm", 0, kMaxRadiusMm);
+  if (j.contains("iterations"))
+    scattering.iterations =
+        static_cast<int>(integer_in(j["iterations"], "scattering.iterations", 0, kMaxIterations));
+}
+
+}  // namespace
+
+SizeRequest Params::size_request() const {
+  SizeRequest r;
+  r.height_mm = height_mm;
+  r.scale = scale;
+  r.fit = fit;
+  r.orient = orient;
+  return r;
+}
+
+AoOptions Params::ao_options() const {
+  AoOptions o;
+  o.rays = rays;
+  o.lighting = lighting;
+  o.seed = seed;
+  return o;
+}
+
+void validate(const Params& p) {
+  const int sizing = int(p.height_mm.has_value()) + int(p.scale.has_value()) + int(p.fit);
+  if (sizing > 1)
+    throw ParamError(p.fit ? "fit" : "scale", "height_mm, scale and fit are mutually exclusive");
+  if (p.height_mm && !(*p.height_mm > 0 && *p.height_mm <= kMaxHeightMm))
+    throw ParamError("height_mm", "must be in (0, " + json(kMaxHeightMm).dump() + "] mm");
+  if (p.scale && !(std::isfinite(*p.scale) && *p.scale > 0))
+    throw ParamError("scale", "must be a positive number (mm per input unit)");
+  if (p.rays < kMinRays || p.rays > kMaxRays)
+    throw ParamError(
+        "rays", "must be in [" + std::to_string(kMinRays) + ", " + std::to_string(kMaxRays) + "]");
+  if (!(p.lighting.spread_deg > 0 && p.lighting.spread_deg <= kMaxSpreadDeg))
+    throw ParamError("lighting.spread_deg", "must be in (0, 90] degrees");
+  if (!is_finite(p.lighting.direction) || norm(p.lighting.direction) < 1e-12f)
+    throw ParamError("lighting.direction", "must be a non-zero finite vector");
+  if (!(p.scattering.radius_mm >= 0 && p.scattering.radius_mm <= kMaxRadiusMm))
+    throw ParamError("scattering.radius_mm", "must be in [0, 50] mm");
+  if (p.scattering.iterations < 0 || p.scattering.iterations > kMaxIterations)
+    throw ParamError("scattering.iterations", "must be in [0, 100000]");
+  if (!(p.strength >= 0 && p.strength <= kMaxStrength))
+    throw ParamError("strength", "must be in [0, 10]");
+  for (float c : {p.base_color.r, p.base_color.g, p.base_color.b})
+    if (!(c >= 0 && c <= 1)) throw ParamError("base_color", "channels must be in [0, 1]");
+  if (std::abs(p.layer_mm - 0.102) > 1e-9 && std::abs(p.layer_mm - 0.089) > 1e-9)
+    throw ParamError("layer_mm", "must be 0.102 or 0.089 (the Z450's layer thicknesses)");
+}
+
+Params params_from_json(const json& j) {
+  if (!j.is_object()) throw ParamError("params", "must be a JSON object");
+  reject_unknown_keys(j, "",
+                      {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering",
+                       "strength", "amplitude", "base_color", "layer_mm", "seed"});
+  Params p;
+  if (j.contains("height_mm") && !j["height_mm"].is_null())
+    p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
+  if (j.contains("scale") && !j["scale"].is_null())
+    p.scale = number_in(j["scale"], "scale", 0, 1e9, false);
+  if (j.contains("fit")) {
+    if (!j["fit"].is_boolean()) throw ParamError("fit", "must be true or false");
+    p.fit = j["fit"].get<bool>();
+  }
+  if (j.contains("orient")) {
+    const std::string orient = choice(j["orient"], "orient", {"keep", "y-up", "min-height"});
+    p.orient = orient == "keep"   ? Orientation::keep
+               : orient == "y-up" ? Orientation::y_up
+                                  : Orientation::min_height;
+  }
+  if (j.contains("rays"))
+    p.rays = static_cast<int>(integer_in(j["rays"], "rays", kMinRays, kMaxRays));
+  if (j.contains("lighting")) parse_lighting(j["lighting"], p.lighting);
+  if (j.contains("scattering")) parse_scattering(j["scattering"], p.scattering);
+  if (j.contains("strength")) p.strength = number_in(j["strength"], "strength", 0, kMaxStrength);
+  if (j.contains("amplitude"))
+    p.amplitude = shading_amplitude_from_string(
+        choice(j["amplitude"], "amplitude", {"percentile", "balanced"}));
+  if (j.contains("base_color")) {
+    const auto& c = j["base_color"];
+    if (c.is_string() && c.get<std::string>() == "scan") {
+      p.base_color_from_scan = true;
+    } else {
+      p.base_color = color_from(c, "base_color");
+    }
+  }
+  if (j.contains("layer_mm")) p.layer_mm = number_in(j["layer_mm"], "layer_mm", 0, 1, false);
+  if (j.contains("seed"))
+    p.seed = static_cast<std::uint64_t>(integer_in(j["seed"], "seed", 0, 9007199254740991LL));
+  validate(p);
+  return p;
+}
+
+json params_to_json(const Params& p) {
+  json j;
+  j["height_mm"] = p.height_mm ? json(*p.height_mm) : json(nullptr);
+  j["scale"] = p.scale ? json(*p.scale) : json(nullptr);
+  j["fit"] = p.fit;
+  j["orient"] = p.orient == Orientation::keep   ? "keep"
+                : p.orient == Orientation::y_up ? "y-up"
+                                                : "min-height";
+  j["rays"] = p.rays;
+  const char* model = p.lighting.model == Lighting::Model::uniform ? "uniform"
+                      : p.lighting.model == Lighting::Model::top   ? "top"
+                                                                   : "directional";
+  j["lighting"] = {
+      {"model", model},
+      {"direction", {p.lighting.direction.x, p.lighting.direction.y, p.lighting.direction.z}},
+      {"spread_deg", p.lighting.spread_deg}};
+  j["scattering"] = {
+      {"model", p.scattering.model == ScatteringOptions::Model::heat ? "heat" : "laplacian"},
+      {"radius_mm", p.scattering.radius_mm},
+      {"iterations", p.scattering.iterations}};
+  j["strength"] = p.strength;
+  j["amplitude"] = shading_amplitude_name(p.amplitude);
+  j["base_color"] = p.base_color_from_scan
+                        ? json("scan")
+                        : json::array({p.base_color.r, p.base_color.g, p.base_color.b});
+  j["layer_mm"] = p.layer_mm;
+  j["seed"] = p.seed;
+  return j;
+}
+
+}  // namespace countershade

@@ -1,0 +1,62 @@
+#pragma once
+// The job parameters: one schema for the CLI's --params file and the REST API. Every key is
+// optional with the defaults below; unknown keys, wrong types and out-of-range values are
+// rejected with ParamError naming the key path (e.g. "lighting.spread_deg").
+//
+// {
+//   "height_mm": 100,          final Z height in mm          (exclusive with scale and fit)
+//   "scale": 1000,             mm per input unit
+//   "fit": false,              the largest size inside the build volume
+//   "orient": "keep",          Z up; "y-up": the file's Y is up; "min-height": turn so the
+//                              Z height is smallest
+//   "rays": 256,               AO directions per vertex, 16 .. 65536
+//   "lighting": {"model": "uniform" | "top" | "directional",
+//                "direction": [x, y, z], "spread_deg": 30},
+//   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10},
+//   "strength": 1.0,           0 .. 10
+//   "amplitude": "percentile", or "balanced": what strength 1 means (counter_shading.h)
+//   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours)
+//   "layer_mm": 0.102,         or 0.089
+//   "seed": 1
+// }
+
+#include <cstdint>
+#include <optional>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "engine/ao/ambient_occlusion.h"
+#include "engine/base/color.h"
+#include "engine/geometry/print_size.h"
+#include "engine/numerical/scattering.h"
+#include "engine/shading/counter_shading.h"
+
+namespace countershade {
+
+struct Params {
+  std::optional<double> height_mm;
+  std::optional<double> scale;
+  bool fit = false;
+  Orientation orient = Orientation::keep;
+  int rays = 256;
+  Lighting lighting;
+  ScatteringOptions scattering;
+  double strength = 1.0;
+  ShadingAmplitude amplitude = ShadingAmplitude::percentile;
+  Color3f base_color{0.5f, 0.5f, 0.5f};
+  bool base_color_from_scan = false;
+  double layer_mm = 0.102;
+  std::uint64_t seed = 1;
+
+  SizeRequest size_request() const;
+  AoOptions ao_options() const;
+};
+
+/// Parses and validates; throws ParamError naming the key.
+Params params_from_json(const nlohmann::json& json);
+/// Every key, as applied (defaults filled in).
+nlohmann::json params_to_json(const Params& params);
+/// Checks ranges and exclusivity of an already built Params (the CLI builds one from flags).
+void validate(const Params& params);
+
+}  // namespace countershade

@@ -1,0 +1,73 @@
+#include "engine/preview/preview_inputs.h"
+
+#include <algorithm>
+#include <array>
+#include <string>
+
+#include "engine/base/errors.h"
+#include "engine/io/mesh_reader.h"
+#include "engine/io/mesh_writer.h"
+
+namespace countershade {
+namespace {
+
+constexpr std::array<const char*, 5> field_names = {"ao", "blurred", "base_r", "base_g", "base_b"};
+
+std::vector<float> take_field(std::vector<VertexFieldValues>& fields, const char* name,
+                              std::size_t vertices, const std::filesystem::path& path) {
+  const auto it = std::find_if(fields.begin(), fields.end(),
+                               [&](const VertexFieldValues& f) { return f.name == name; });
+  if (it == fields.end() || it->values.size() != vertices)
+    throw MeshFormatError(
+        {path.string(), {}, {}},
+        std::string("not a preview inputs file: no vertex property '") + name + "'");
+  return std::move(it->values);
+}
+
+}  // namespace
+
+void write_preview_inputs(const std::filesystem::path& path, const Result& result) {
+  const std::size_t n = result.mesh_mm.vertex_count();
+  std::array<std::vector<float>, 3> base;
+  for (auto& channel : base) channel.resize(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const Color3f c =
+        result.params.base_color_from_scan ? result.mesh_mm.colors[v] : result.params.base_color;
+    base[0][v] = c.r;
+    base[1][v] = c.g;
+    base[2][v] = c.b;
+  }
+  const NamedField fields[] = {{field_names[0], result.ao},
+                               {field_names[1], result.blurred},
+                               {field_names[2], base[0]},
+                               {field_names[3], base[1]},
+                               {field_names[4], base[2]}};
+  write_ply(path, result.mesh_mm, result.colors, fields);
+}
+
+PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunControl& control) {
+  std::vector<VertexFieldValues> fields;
+  ReadResult read = read_ply_with_fields(path, fields, control);
+  const std::size_t n = read.mesh.vertex_count();
+  if (!read.mesh.has_colors())
+    throw MeshFormatError({path.string(), {}, {}}, "not a preview inputs file: no vertex colours");
+  PreviewInputs inputs;
+  inputs.ao = take_field(fields, field_names[0], n, path);
+  inputs.blurred = take_field(fields, field_names[1], n, path);
+  const auto r = take_field(fields, field_names[2], n, path);
+  const auto g = take_field(fields, field_names[3], n, path);
+  const auto b = take_field(fields, field_names[4], n, path);
+  inputs.base_colors.resize(n);
+  for (std::size_t v = 0; v < n; ++v) inputs.base_colors[v] = {r[v], g[v], b[v]};
+  inputs.colors = std::move(read.mesh.colors);
+  read.mesh.colors.clear();
+  inputs.mesh_mm = std::move(read.mesh);
+  return inputs;
+}
+
+std::vector<Color3f> preview_appearance(const PreviewInputs& inputs, PreviewKind kind) {
+  return preview_appearance(kind, inputs.ao, inputs.blurred, inputs.colors, Color3f{},
+                            inputs.base_colors);
+}
+
+}  // namespace countershade

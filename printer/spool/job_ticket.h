@@ -1,0 +1,35 @@
+#pragma once
+// The job ticket that travels with a print (the hot folder's "<job>.<entry>.json"): what the
+// operator at the printer needs to know without opening the file.
+//   {"job_id", "part_name", "size_mm": [x, y, z], "layers", "layer_mm", "estimated_minutes",
+//    "drying_minutes", "params", "printer_model"}
+// Absent values are left out. The spooler adds "spool_entry" when it sends.
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "engine/geometry/print_estimate.h"
+
+namespace countershade::printer {
+
+struct TicketInfo {
+  std::string job_id;
+  std::string part_name;
+  std::optional<double> size_x_mm, size_y_mm, size_z_mm;
+  std::optional<long> layers;
+  std::optional<double> layer_mm;
+  std::optional<double> estimated_minutes;
+  std::optional<double> drying_minutes;
+  nlohmann::json params = nlohmann::json::object();
+};
+
+nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model = z450());
+
+/// Fills a ticket from the engine's report (enhance --report, or the server's job report):
+/// estimate.size_mm.{x,y,z}, estimate.layers, estimate.layer_mm, estimate.print_minutes.nominal,
+/// estimate.drying_minutes and params. Missing or mistyped members are left out, never an error.
+TicketInfo ticket_info_from_report(const nlohmann::json& report, std::string job_id,
+                                   std::string part_name);
+
+}  // namespace countershade::printer

@@ -1,0 +1,161 @@
+#pragma once
+// The print spooler: a durable queue of spool entries in SQLite, one worker thread per printer.
+//
+// Contract
+// - submit() persists the entry (a committed transaction, synchronous=FULL) before it returns:
+//   an entry that was returned is never lost. It refuses (SpoolRefused) when the spooler is
+//   stopping or max_active entries are already pending or sending, and throws ParamError("printer")
+//   for an unknown printer. Submitting a job to a printer that already has an active entry for it
+//   returns that entry instead of queueing a second print.
+// - Per printer, entries are sent one at a time in submission order. A backend's retry outcome
+//   (offline, busy, unplugged) keeps the entry at the head of its printer's queue and tries again
+//   after an exponential backoff, up to max_attempts; failed ends it at once.
+// - States are IPP's: pending -> sending -> completed | failed | canceled. cancel() ends a pending
+//   entry at once; for a sending entry it asks the backend to stop at a safe point and the entry
+//   ends canceled, unless the print had already reached the device (then completed).
+// - start() recovers: entries found sending (the process died mid-send) go back to pending and
+//   are sent again, with handover_started telling the backend how far the earlier attempt got; the
+//   hot folder's names make that resend replace rather than double. start() takes an exclusive
+//   lock beside the database, so two processes never run workers on the same spool.
+// - stop() refuses new submissions, lets each running send finish (backends bound their own time)
+//   or, with StopMode::abort, stops them at a safe point and keeps their entries pending, and
+//   joins the workers. The destructor stops. No exception escapes a worker: whatever a backend
+//   throws becomes a failed attempt with its message.
+// - Queue time (created -> first send) and run time (first send -> finished) are kept apart.
+//
+// Thread-safe: every public member may be called from any thread.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/base/errors.h"
+#include "printer/backends/backend.h"
+#include "printer/printer_config.h"
+#include "printer/spool/job_ticket.h"
+
+namespace countershade::printer {
+
+enum class SpoolState { pending, sending, completed, failed, canceled };
+std::string_view state_name(SpoolState state);
+std::optional<SpoolState> state_from_name(std::string_view name);
+inline bool is_final(SpoolState s) {
+  return s == SpoolState::completed || s == SpoolState::failed || s == SpoolState::canceled;
+}
+
+struct SpoolEntry {
+  std::int64_t id = 0;
+  std::string job_id;
+  std::string printer;
+  std::filesystem::path print_file;
+  nlohmann::json ticket;
+  SpoolState state = SpoolState::pending;
+  int attempts = 0;
+  std::string last_error;  // the last attempt's message (also kept once the entry completes)
+  // Milliseconds since the Unix epoch.
+  std::int64_t created_ms = 0;
+  std::int64_t updated_ms = 0;
+  std::optional<std::int64_t> started_ms;       // first attempt began
+  std::optional<std::int64_t> finished_ms;      // reached a final state
+  std::optional<std::int64_t> next_attempt_ms;  // pending after a retry: not before this
+  bool cancel_requested = false;
+};
+
+/// {"id", "job_id", "printer", "state", "attempts", "last_error", "created_at", "updated_at",
+///  "started_at", "finished_at", "next_attempt_at" (ISO 8601 UTC or null), "cancel_requested",
+///  "queue_ms", "run_ms", "ticket"}
+nlohmann::json to_json(const SpoolEntry& entry);
+
+enum class PrinterState { idle, busy, offline };
+std::string_view state_name(PrinterState state);
+
+struct PrinterStatus {
+  std::string name;
+  std::string uri;
+  std::string model;
+  PrinterState state = PrinterState::idle;
+  std::string last_error;
+  std::size_t queue_length = 0;  // pending + sending
+};
+/// {"name", "uri", "model", "state", "last_error", "queue_length"}
+nlohmann::json to_json(const PrinterStatus& status);
+
+/// submit() refused: the spooler is stopping or full. The server answers 503.
+class SpoolRefused : public Error {
+ public:
+  using Error::Error;
+};
+/// No such entry (404), or it is already final and cannot be canceled (409).
+class SpoolNotFound : public Error {
+ public:
+  using Error::Error;
+};
+class SpoolConflict : public Error {
+ public:
+  using Error::Error;
+};
+
+struct SpoolerOptions {
+  /// SQLite file; may be the server's job store (the spooler keeps to its own table).
+  std::filesystem::path database;
+  int max_attempts = 20;
+  std::chrono::milliseconds initial_backoff{2'000};
+  std::chrono::milliseconds max_backoff{300'000};
+  double backoff_factor = 2.0;
+  std::size_t max_active = 1000;  // pending + sending entries over all printers
+  /// Which backend sends to a printer; default make_backend(). Tests inject their own.
+  std::function<std::unique_ptr<Backend>(const PrinterConfig&)> backend_factory;
+  /// Called after every state change of an entry, from the thread that made it; keep it short
+  /// and do not call back into the spooler from it.
+  std::function<void(const SpoolEntry&)> on_change;
+};
+
+class Spooler {
+ public:
+  Spooler(std::vector<PrinterConfig> printers, SpoolerOptions options);
+  ~Spooler();
+  Spooler(const Spooler&) = delete;
+  Spooler& operator=(const Spooler&) = delete;
+
+  /// Recovers interrupted entries and starts the workers. Throws SpoolRefused if another process
+  /// runs a spooler on the same database.
+  void start();
+  enum class StopMode {
+    wait,   // running sends finish (their backends bound the time they take)
+    abort,  // running sends are told to stop at their next safe point; their entries go back
+            // to pending and are sent again after the next start()
+  };
+  /// Stops accepting, ends or waits for running sends, joins the workers. Idempotent.
+  void stop(StopMode mode = StopMode::wait);
+
+  /// The ticket is the job ticket the backend delivers (hot folder: "<job>.<entry>.json"); see
+  /// make_ticket(). The print file must stay in place until the entry is final.
+  SpoolEntry submit(const std::string& job_id, const std::string& printer,
+                    const std::filesystem::path& print_file, nlohmann::json ticket = {});
+  SpoolEntry cancel(std::int64_t id);
+  std::optional<SpoolEntry> get(std::int64_t id) const;
+  /// Newest first; optionally of one printer / one job / in one state.
+  std::vector<SpoolEntry> list(std::optional<std::string> printer = std::nullopt,
+                               std::optional<std::string> job_id = std::nullopt,
+                               std::size_t limit = 1000,
+                               std::optional<SpoolState> state = std::nullopt) const;
+  /// Waits until the entry is final or the deadline passes; returns its latest state.
+  std::optional<SpoolEntry> wait(std::int64_t id,
+                                 std::chrono::steady_clock::time_point deadline) const;
+
+  std::vector<PrinterStatus> printers() const;
+  bool has_printer(const std::string& name) const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace countershade::printer

@@ -1,0 +1,139 @@
+#include "server/http/event_stream.h"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/write.hpp>
+
+namespace countershade::server {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace net = boost::asio;
+
+const std::string kEnd = "\x01end";  // marker in the queue: write the last chunk
+
+}  // namespace
+
+EventStream::EventStream(beast::tcp_stream&& stream, JobService& service, std::string job_id,
+                         std::uint64_t after_state_event, std::chrono::seconds heartbeat,
+                         std::shared_ptr<void> connection_lease)
+    : stream_(std::move(stream)),
+      service_(service),
+      job_id_(std::move(job_id)),
+      last_state_event_(after_state_event),
+      heartbeat_(heartbeat),
+      timer_(stream_.get_executor()),
+      header_(http::status::ok, 11),
+      serializer_(header_),
+      connection_lease_(std::move(connection_lease)) {
+  header_.set(http::field::content_type, "text/event-stream");
+  header_.set(http::field::cache_control, "no-cache");
+  header_.set("X-Accel-Buffering", "no");
+  header_.keep_alive(false);
+  header_.chunked(true);
+}
+
+EventStream::~EventStream() = default;
+
+void EventStream::run() {
+  net::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->start(); });
+}
+
+void EventStream::start() {
+  stream_.expires_never();
+  std::weak_ptr<EventStream> weak = shared_from_this();
+  auto executor = stream_.get_executor();
+  // Live first, then the stored history: an event in between arrives twice and is dropped.
+  subscription_ = service_.events().subscribe(job_id_, [weak, executor](const api::JobEvent& e) {
+    net::post(executor, [weak, e] {
+      if (auto self = weak.lock()) self->on_event(e);
+    });
+  });
+  for (const auto& event : service_.events_after(job_id_, last_state_event_)) on_event(event);
+  if (!finishing_) {
+    const auto job = service_.get(job_id_);
+    if (!job || api::is_terminal(job->state)) {
+      finishing_ = true;
+      pending_.push_back(kEnd);
+    }
+  }
+  http::async_write_header(stream_, serializer_,
+                           [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                             if (ec) return self->close();
+                             self->header_written_ = true;
+                             self->write_next();
+                           });
+  arm_heartbeat();
+  watch_for_close();
+}
+
+void EventStream::on_event(const api::JobEvent& event) {
+  if (closed_ || finishing_) return;
+  if (event.type == api::JobEventType::state) {
+    if (event.id <= last_state_event_) return;
+    last_state_event_ = event.id;
+  } else if (event.id < last_state_event_) {
+    return;  // progress of an earlier state
+  }
+  send(api::to_sse(event));
+  if (event.type == api::JobEventType::state && api::is_terminal(event.state)) {
+    finishing_ = true;
+    pending_.push_back(kEnd);
+    write_next();
+  }
+}
+
+void EventStream::send(std::string text) {
+  pending_.push_back(std::move(text));
+  write_next();
+}
+
+void EventStream::write_next() {
+  if (!header_written_ || writing_ || pending_.empty() || closed_) return;
+  writing_ = true;
+  auto done = [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    self->writing_ = false;
+    const bool was_end = self->pending_.front() == kEnd;
+    self->pending_.pop_front();
+    if (ec || was_end) return self->close();
+    self->write_next();
+  };
+  stream_.expires_after(heartbeat_ * 2);
+  if (pending_.front() == kEnd) {
+    net::async_write(stream_, http::make_chunk_last(), std::move(done));
+  } else {
+    net::async_write(stream_, http::make_chunk(net::buffer(pending_.front())), std::move(done));
+  }
+}
+
+void EventStream::arm_heartbeat() {
+  timer_.expires_after(heartbeat_);
+  timer_.async_wait([weak = std::weak_ptr<EventStream>(shared_from_this())](beast::error_code ec) {
+    auto self = weak.lock();
+    if (ec || !self || self->closed_) return;
+    if (self->pending_.empty() && !self->finishing_) self->send(": keep-alive\n\n");
+    self->arm_heartbeat();
+  });
+}
+
+void EventStream::watch_for_close() {
+  // The client sends nothing on an event stream: any read completing means it went away.
+  stream_.socket().async_read_some(net::buffer(sink_),
+                                   [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                                     if (ec) return self->close();
+                                     self->watch_for_close();
+                                   });
+}
+
+void EventStream::close() {
+  if (closed_) return;
+  closed_ = true;
+  subscription_.reset();
+  timer_.cancel();
+  beast::error_code ignored;
+  stream_.socket().shutdown(net::ip::tcp::socket::shutdown_both, ignored);
+  stream_.socket().close(ignored);
+}
+
+}  // namespace countershade::server

@@ -1,0 +1,58 @@
+#pragma once
+// GET /api/v1/jobs/{id}/events: a Server-Sent Event stream that owns its connection. It
+// subscribes to live events first, then replays the stored state events after the client's
+// Last-Event-ID, skipping live duplicates, so nothing falls in the gap between the two. The
+// body is chunked; comments keep an idle stream alive; it ends after the terminal state.
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+
+#include <boost/asio/steady_timer.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "api/job_event.h"
+#include "server/jobs/event_hub.h"
+#include "server/jobs/job_service.h"
+
+namespace countershade::server {
+
+class EventStream : public std::enable_shared_from_this<EventStream> {
+ public:
+  EventStream(boost::beast::tcp_stream&& stream, JobService& service, std::string job_id,
+              std::uint64_t after_state_event, std::chrono::seconds heartbeat,
+              std::shared_ptr<void> connection_lease = nullptr);
+  ~EventStream();
+  void run();
+
+ private:
+  void start();
+  void on_event(const api::JobEvent& event);
+  void send(std::string text);
+  void write_next();
+  void arm_heartbeat();
+  void watch_for_close();
+  void close();
+
+  boost::beast::tcp_stream stream_;
+  JobService& service_;
+  std::string job_id_;
+  std::uint64_t last_state_event_;
+  std::chrono::seconds heartbeat_;
+  boost::asio::steady_timer timer_;
+  std::unique_ptr<EventHub::Subscription> subscription_;
+  boost::beast::http::response<boost::beast::http::empty_body> header_;
+  boost::beast::http::response_serializer<boost::beast::http::empty_body> serializer_;
+  std::deque<std::string> pending_;
+  bool writing_ = false;
+  bool header_written_ = false;
+  bool finishing_ = false;  // the terminal event is queued: end after it
+  bool closed_ = false;
+  char sink_[256];
+  std::shared_ptr<void> connection_lease_;  // counts this connection against max_connections
+};
+
+}  // namespace countershade::server

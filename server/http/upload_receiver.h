@@ -1,0 +1,77 @@
+#pragma once
+// POST /api/v1/jobs without the networking: what the request's headers say (UploadPlan, checked
+// before any body byte is read) and the receiver the body's bytes are fed to as they arrive.
+// A raw body (application/octet-stream) goes straight to the file; multipart/form-data goes
+// through the streaming parser, its `file` part to the file and its small `params` and
+// `sha256` parts to memory.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <boost/beast/http/empty_body.hpp>
+#include <boost/beast/http/message.hpp>
+#include <nlohmann/json.hpp>
+
+#include "server/http/multipart_parser.h"
+#include "server/http/sha256.h"
+#include "server/http/url.h"
+#include "server/jobs/upload_file.h"
+
+namespace countershade::server {
+
+struct UploadedFile;
+
+struct UploadPlan {
+  bool multipart = false;
+  std::string boundary;
+  std::string filename;                  // sanitised; multipart may set it later
+  std::optional<nlohmann::json> params;  // from ?params= or X-Countershade-Params
+  std::optional<std::string> sha256;     // from ?sha256=
+  std::optional<std::uint64_t> content_length;
+};
+
+/// Checks an upload's headers; throws ApiError 400 (bad params JSON, no length), 413 (over
+/// the limit) or 415 (content type).
+UploadPlan plan_upload(const boost::beast::http::request<boost::beast::http::empty_body>& header,
+                       const Target& target, std::uint64_t upload_limit_bytes);
+
+/// A name safe to show and to keep: the base name only (after the last '/' or '\\'), at most
+/// 200 bytes, [A-Za-z0-9._-] kept and every other byte (NUL, ':', non-ASCII) '_', no leading
+/// dots; "upload" when nothing is left. It only labels the job: stored files are named by id.
+std::string sanitize_filename(std::string_view name);
+
+class UploadReceiver {
+ public:
+  UploadReceiver(UploadPlan plan, std::filesystem::path path, std::size_t small_part_limit_bytes);
+
+  /// Throws ApiError 400 for malformed multipart, IoError for a failed write.
+  void feed(std::string_view bytes);
+  /// The body is complete: fsyncs the file. Throws ApiError 400 (no file part, bad params).
+  UploadedFile finish(const std::string& job_id);
+
+  /// Params from the headers or the multipart `params` part; an empty object when none.
+  nlohmann::json params() const;
+  const std::optional<std::string>& expected_sha256() const { return plan_.sha256; }
+  std::uint64_t bytes_received() const { return received_; }
+
+ private:
+  void on_part_begin(const PartHeaders& part);
+  void on_part_data(std::string_view data);
+
+  UploadPlan plan_;
+  UploadFile file_;
+  Sha256 digest_;
+  std::optional<MultipartParser> multipart_;
+  std::size_t small_part_limit_;
+  std::uint64_t received_ = 0;
+  enum class Part { none, file, params, sha256 } part_ = Part::none;
+  bool file_seen_ = false;
+  std::string params_text_;
+  std::string sha256_text_;
+};
+
+}  // namespace countershade::server

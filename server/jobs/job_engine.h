@@ -1,0 +1,69 @@
+#pragma once
+// The seam between the job service and the engine: the server holds no geometry, it only
+// calls these. EngineAdapter (engine_adapter.h) is the real engine; tests of queueing and
+// HTTP policy may substitute their own.
+
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/base/run_control.h"
+#include "engine/io/mesh_reader.h"
+
+namespace countershade::server {
+
+/// A picture of a finished job (GET /api/v1/jobs/{id}/preview.png). Names, not engine types:
+/// the router checks them (preview_route.h); the engine renders.
+struct PreviewRequest {
+  std::string kind = "enhanced";  // plain, enhanced, opaque, color
+  std::string view = "front";     // front, back, left, right, top
+  int size_px = 512;
+
+  /// Its name in the job's previews/ folder: "enhanced-front-512.png".
+  std::string file_name() const {
+    return kind + "-" + view + "-" + std::to_string(size_px) + ".png";
+  }
+};
+
+/// The previews every succeeded job has from its run on, so that a page shows them at once.
+inline const PreviewRequest default_previews[] = {{"plain", "front", 512},
+                                                  {"enhanced", "front", 512}};
+
+/// A job has no stored preview inputs (it ran before the server kept them): HTTP 404.
+class PreviewUnavailable : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Neither the content nor the file name names a mesh format the engine reads (HTTP 415).
+class UnsupportedFormat : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class JobEngine {
+ public:
+  virtual ~JobEngine() = default;
+  /// The params as applied (every key); throws ParamError naming the key.
+  virtual nlohmann::json apply_params(const nlohmann::json& request) = 0;
+  /// The format from the file's first bytes, else from `filename`'s extension; throws
+  /// UnsupportedFormat when neither names one.
+  virtual MeshFormat recognise(const std::filesystem::path& file, const std::string& filename) = 0;
+  /// Parses the header only; throws MeshFormatError for an unreadable mesh.
+  virtual MeshHeader probe(const std::filesystem::path& file) = 0;
+  /// Runs the pipeline and writes result.wrl, result.ply and report.json into out_dir, each
+  /// atomically, and what previews need: preview inputs and previews/<default_previews>.
+  /// Returns the report. Throws the engine's errors (Cancelled on a stop).
+  virtual nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
+                             const std::filesystem::path& out_dir, const RunControl& control) = 0;
+  /// Renders a preview of the job whose run() wrote job_dir, as a PNG written atomically to
+  /// png_path. Slow (a second or more): never call it on an I/O thread. Throws
+  /// PreviewUnavailable when job_dir holds no preview inputs, Cancelled on a stop.
+  virtual void render_preview(const std::filesystem::path& job_dir, const PreviewRequest& request,
+                              const std::filesystem::path& png_path, const RunControl& control) = 0;
+};
+
+}  // namespace countershade::server

@@ -1,0 +1,456 @@
+#include "server/jobs/job_service.h"
+
+#include <cerrno>
+#include <system_error>
+
+#include "engine/base/atomic_file.h"
+#include "engine/base/errors.h"
+#include "server/http/error_mapping.h"
+#include "server/jobs/job_id.h"
+#include "server/jobs/upload_file.h"
+#include "server/log.h"
+
+namespace countershade::server {
+namespace {
+
+namespace http = boost::beast::http;
+using api::JobState;
+
+constexpr std::size_t kCacheEntries = 4096;
+
+ApiError not_found(const std::string& id) {
+  return ApiError(http::status::not_found, "not_found", "no job " + id);
+}
+
+/// The job, if it exists (else 404) and has succeeded (else 409, saying why that matters).
+const api::Job& succeeded(const std::optional<api::Job>& job, const std::string& id,
+                          const std::string& why) {
+  if (!job) throw not_found(id);
+  if (job->state != JobState::succeeded) {
+    throw ApiError(http::status::conflict, "wrong_state",
+                   "job " + id + " is " + std::string(api::to_string(job->state)) + "; " + why);
+  }
+  return *job;
+}
+
+/// A run that did not succeed keeps no outputs: a complete PLY beside a VRML that did not fit
+/// is half a result, and holds the space. Everything in the job's folder but its input goes.
+void remove_outputs(const std::filesystem::path& dir, const std::filesystem::path& input) {
+  std::error_code ignored;
+  std::vector<std::filesystem::path> outputs;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ignored)) {
+    if (entry.path() != input) outputs.push_back(entry.path());
+  }
+  for (const auto& path : outputs) std::filesystem::remove_all(path, ignored);
+}
+
+}  // namespace
+
+JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics)
+    : config_(config),
+      engine_(engine),
+      metrics_(metrics),
+      store_((std::filesystem::create_directories(config.data_dir),
+              config.data_dir / "countershade.db")),
+      printing_(config.printers, config.data_dir / "countershade.db",
+                [this](const std::string& job_id) { invalidate(job_id); }),
+      queue_(
+          config.queue_capacity, config.workers,
+          [this](const std::string& id, std::stop_token stop) { run_job(id, stop); },
+          config.worker_nice) {}
+
+JobService::~JobService() {
+  stop();
+}
+
+void JobService::start() {
+  printing_.start();
+  // Bodies of uploads a previous run was receiving were never answered 201: drop them.
+  std::filesystem::remove_all(config_.data_dir / "uploads");
+  std::filesystem::create_directories(config_.data_dir / "uploads");
+  std::filesystem::create_directories(config_.data_dir / "jobs");
+  // A kill -9 while a result (or preview) was written leaves its temporary; no writer runs yet.
+  // Results sit in the job's folder, previews in a folder within it: both levels are cleaned.
+  for (const auto& dir : std::filesystem::recursive_directory_iterator(config_.data_dir / "jobs")) {
+    if (dir.is_directory()) remove_stale_temporaries(dir.path());
+  }
+  for (const auto& id : store_.ids_in_state(JobState::running)) {
+    const auto job = store_.find(id);
+    if (job && job->cancel_requested) {
+      publish(
+          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
+    } else {
+      publish(store_.transition(id, {JobState::running}, {.to = JobState::queued}));
+      log_job_event("info", id, "requeued", {{"reason", "restart"}});
+    }
+  }
+  // Killed between "succeeded" and the spool's commit (or ours of the entry's id).
+  for (const auto& [id, printer] : store_.unspooled_prints()) auto_print(id, printer);
+  for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+}
+
+void JobService::stop() {
+  queue_.stop();
+  printing_.stop();
+}
+
+std::filesystem::path JobService::job_dir(const std::string& id) const {
+  return config_.data_dir / "jobs" / id;
+}
+
+std::filesystem::path JobService::upload_path(const std::string& job_id) const {
+  return config_.data_dir / "uploads" / (job_id + ".part");
+}
+
+nlohmann::json JobService::check_params(const nlohmann::json& request) {
+  nlohmann::json engine_request = request;
+  const auto print = printing_.take_print_request(engine_request);
+  try {
+    auto applied = engine_.apply_params(engine_request);
+    if (print) applied["print"] = {{"printer", print->printer}};
+    return applied;
+  } catch (...) {
+    throw_as_api_error(std::current_exception());
+  }
+}
+
+api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& request_params,
+                            const std::optional<std::string>& expected_sha256,
+                            JobQueue::Reservation reservation) {
+  const auto dir = job_dir(upload.job_id);
+  try {
+    if (expected_sha256 && *expected_sha256 != upload.sha256) {
+      throw ApiError(http::status::unprocessable_entity, "checksum_mismatch",
+                     "the upload's SHA-256 is " + upload.sha256 + ", not the expected " +
+                         *expected_sha256 + " (truncated or altered in transit?)",
+                     "sha256");
+    }
+    api::Job job;
+    job.id = upload.job_id;
+    job.filename = upload.filename;
+    job.size_bytes = upload.size_bytes;
+    job.sha256 = upload.sha256;
+    job.params = check_params(request_params);
+    // What a run uses: the engine's params only; the print request is kept in its own column.
+    nlohmann::json engine_request = request_params;
+    const auto print = printing_.take_print_request(engine_request);
+    MeshHeader header;
+    std::filesystem::path input;
+    try {
+      const auto format = engine_.recognise(upload.path, upload.filename);
+      job.format = std::string(format_name(format));
+      std::filesystem::create_directories(dir);
+      input = dir / ("input." + job.format);
+      std::filesystem::rename(upload.path, input);
+      fsync_directory(dir);
+      fsync_directory(dir.parent_path());
+      header = engine_.probe(input);
+    } catch (const ApiError&) {
+      throw;
+    } catch (...) {
+      throw_as_api_error(std::current_exception());
+    }
+    job.vertex_count = header.vertex_count;
+    job.face_count = header.face_count;
+    job.created_at_ms = now_ms();
+    const auto event =
+        store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
+    queue_.submit(std::move(reservation), job.id);
+    log_job_event("info", job.id, "accepted",
+                  {{"file", job.filename},
+                   {"format", job.format},
+                   {"bytes", std::to_string(job.size_bytes)},
+                   {"vertices", std::to_string(job.vertex_count.value_or(0))}});
+    publish(event);
+    return get(job.id).value_or(job);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(upload.path, ignored);
+    std::filesystem::remove_all(dir, ignored);
+    throw;
+  }
+}
+
+void JobService::invalidate(const std::string& id) {
+  std::lock_guard lock(cache_mutex_);
+  ++cache_generation_;
+  job_cache_.erase(id);
+  document_cache_.erase(id);
+}
+
+std::optional<api::Job> JobService::get(const std::string& id) {
+  if (!is_valid_job_id(id)) return std::nullopt;
+  std::optional<api::Job> job;
+  std::uint64_t generation = 0;
+  {
+    std::lock_guard lock(cache_mutex_);
+    if (const auto it = job_cache_.find(id); it != job_cache_.end()) job = it->second;
+    generation = cache_generation_;
+  }
+  if (!job) {
+    job = store_.find(id);
+    if (!job) return job;
+    std::lock_guard lock(cache_mutex_);
+    if (generation == cache_generation_) {
+      // Bounded: a full cache starts again (rows are cheap to read back).
+      if (job_cache_.size() >= kCacheEntries) job_cache_.clear();
+      job_cache_.emplace(id, *job);
+    }
+  }
+  if (job->state == JobState::queued) {
+    if (const auto position = queue_.position(id)) job->queue_position = *position;
+  } else if (job->state == JobState::running) {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(id); it != live_.end()) {
+      job->stage = it->second.stage;
+      job->progress = it->second.progress;
+    }
+    job->cancel_requested |= user_canceled_.contains(id);
+  } else if (job->state == JobState::succeeded) {
+    job->progress = 1;
+    add_spool_entry(*job);
+  }
+  return job;
+}
+
+std::optional<std::string> JobService::job_document(const std::string& id) {
+  std::uint64_t generation = 0;
+  {
+    std::lock_guard lock(cache_mutex_);
+    if (const auto it = document_cache_.find(id); it != document_cache_.end()) return *it->second;
+    generation = cache_generation_;
+  }
+  const auto job = get(id);
+  if (!job) return std::nullopt;
+  auto document = std::make_shared<const std::string>(nlohmann::json(*job).dump());
+  if (api::is_terminal(job->state)) {
+    std::lock_guard lock(cache_mutex_);
+    if (generation == cache_generation_) {
+      if (document_cache_.size() >= kCacheEntries) document_cache_.clear();
+      document_cache_.emplace(id, document);
+    }
+  }
+  return *document;
+}
+
+api::JobListPage JobService::list(std::optional<JobState> state, std::optional<std::string> cursor,
+                                  int limit) {
+  try {
+    auto page = store_.list(state, std::move(cursor), limit);
+    for (auto& job : page.jobs) {
+      if (job.state == JobState::succeeded) add_spool_entry(job);
+    }
+    return page;
+  } catch (const std::invalid_argument&) {
+    throw ApiError(http::status::bad_request, "bad_cursor",
+                   "the cursor is not one this server gave", "cursor");
+  }
+}
+
+api::Job JobService::cancel(const std::string& id) {
+  auto job = get(id);
+  if (!job) throw not_found(id);
+  if (api::is_terminal(job->state)) {
+    throw ApiError(http::status::conflict, "wrong_state",
+                   "job " + id + " is already " + std::string(api::to_string(job->state)));
+  }
+  if (queue_.remove_queued(id)) {
+    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    log_job_event("info", id, "canceled", {{"while", "queued"}});
+    return get(id).value();
+  }
+  // Running (or just taken by a worker): the engine stops at its next checkpoint.
+  store_.set_cancel_requested(id);
+  invalidate(id);
+  {
+    std::lock_guard lock(live_mutex_);
+    user_canceled_.insert(id);
+  }
+  queue_.request_stop(id);
+  log_job_event("info", id, "cancel_requested");
+  return get(id).value();
+}
+
+void JobService::add_spool_entry(api::Job& job) const {
+  if (const auto entry = printing_.newest_entry(job.id)) {
+    job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer,
+                                         std::string(printer::state_name(entry->state))};
+  }
+}
+
+JobService::PrintOutcome JobService::print(const std::string& id, const std::string& printer) {
+  const auto found = get(id);
+  const auto& job = succeeded(found, id, "only a succeeded job can be printed");
+  printing_.require_printer(printer, "printer");
+  if (auto active = printing_.newest_entry(id, printer);
+      active && !printer::is_final(active->state)) {
+    return {std::move(*active), true};
+  }
+  auto entry = printing_.submit(job, printer, job_dir(id) / "result.wrl");
+  log_job_event("info", id, "spooled",
+                {{"printer", printer}, {"entry", std::to_string(entry.id)}, {"auto", "no"}});
+  return {std::move(entry), false};
+}
+
+void JobService::auto_print(const std::string& id, const std::string& printer) {
+  try {
+    // An entry may exist already: a crash came between the spool's commit and ours.
+    auto entry = printing_.newest_entry(id, printer);
+    if (!entry) {
+      const auto job = store_.find(id);
+      if (!job) return;
+      entry = printing_.submit(*job, printer, job_dir(id) / "result.wrl");
+      log_job_event("info", id, "spooled",
+                    {{"printer", printer}, {"entry", std::to_string(entry->id)}, {"auto", "yes"}});
+    }
+    store_.set_print_entry(id, entry->id);
+    invalidate(id);
+  } catch (const std::exception& e) {
+    // Tried again at the next start.
+    log_job_event("warning", id, "spool_error", {{"printer", printer}, {"error", e.what()}});
+  }
+}
+
+std::filesystem::path JobService::result_file(const std::string& id, const std::string& name) {
+  succeeded(get(id), id, "results exist once it has succeeded");
+  return job_dir(id) / name;
+}
+
+Gauges JobService::gauges() {
+  return {store_.count_by_state(), queue_.depth(), queue_.running(), hub_.listener_count()};
+}
+
+void JobService::publish(const std::optional<api::JobEvent>& event) {
+  if (!event) return;
+  invalidate(event->job_id);
+  {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(event->job_id); it != live_.end()) {
+      it->second.state_event = event->id;
+      it->second.progress_index = 0;
+    }
+  }
+  hub_.publish(*event);
+}
+
+void JobService::finish_stage(Live& live) {
+  if (live.stage.empty()) return;
+  const double seconds = static_cast<double>(now_ms() - live.stage_started_ms) / 1000.0;
+  metrics_.observe_stage_seconds(live.stage, seconds);
+  if (live.stage == "ambient_occlusion" && seconds > 0 && live.ao_rays > 0) {
+    metrics_.observe_rays_per_second(live.ao_rays / seconds);
+  }
+}
+
+void JobService::on_progress(const std::string& id, const std::string& stage, double fraction) {
+  api::JobEvent event;
+  {
+    std::lock_guard lock(live_mutex_);
+    auto& live = live_[id];
+    const bool new_stage = stage != live.stage;
+    if (new_stage) {
+      finish_stage(live);
+      live.stage = stage;
+      live.stage_started_ms = now_ms();
+      live.last_published = -1;
+      log_job_event("info", id, "stage", {{"stage", stage}});
+    }
+    live.progress = fraction;
+    // At most one event per 1 % of a stage, plus its start and end.
+    if (!new_stage && fraction < 1.0 && fraction - live.last_published < 0.01) return;
+    live.last_published = fraction;
+    event.id = live.state_event;
+    event.progress_index = ++live.progress_index;
+  }
+  event.type = api::JobEventType::progress;
+  event.job_id = id;
+  event.state = JobState::running;
+  event.stage = stage;
+  event.progress = fraction;
+  event.at_ms = now_ms();
+  hub_.publish(event);
+}
+
+void JobService::run_job(const std::string& id, std::stop_token stop) {
+  const auto job = store_.find(id);
+  if (!job || job->state != JobState::queued) return;
+  if (job->cancel_requested) {
+    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    return;
+  }
+  {
+    std::lock_guard lock(live_mutex_);
+    live_[id] = Live{};
+    const auto rays = job->params.value("rays", 0);
+    live_[id].ao_rays =
+        static_cast<double>(rays) * static_cast<double>(job->vertex_count.value_or(0));
+  }
+  publish(
+      store_.transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
+  if (job->attempts == 0) {
+    metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job->created_at_ms) / 1000.0);
+  }
+  const auto started_ms = now_ms();
+  log_job_event(
+      "info", id, "started",
+      {{"attempt", std::to_string(job->attempts + 1)},
+       {"queued_s", log_seconds(static_cast<double>(started_ms - job->created_at_ms) / 1000.0)}});
+
+  RunControl control;
+  control.stop = stop;
+  control.threads = config_.engine_threads;
+  control.on_progress = [this, &id](Stage stage, double fraction) {
+    on_progress(id, std::string(stage_name(stage)), fraction);
+  };
+  const auto input = job_dir(id) / ("input." + job->format);
+  std::optional<api::JobEvent> event;
+  bool succeeded = false;
+  try {
+    auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
+    // The cleaned mesh that is printed, as the report gives it.
+    const auto printed_vertices =
+        report.value("/mesh/vertices"_json_pointer, job->vertex_count.value_or(0));
+    event =
+        store_.transition(id, {JobState::running},
+                          {.to = JobState::succeeded, .report = std::move(report), .finish = true});
+    succeeded = true;
+    log_job_event("info", id, "succeeded",
+                  {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
+                   {"vertices", std::to_string(printed_vertices)}});
+    if (job->params.contains("print")) {
+      auto_print(id, job->params["print"].value("printer", std::string()));
+    }
+  } catch (...) {
+    if (!succeeded) remove_outputs(job_dir(id), input);
+    const auto error = job_error_from(std::current_exception());
+    bool user_cancel = false;
+    {
+      std::lock_guard lock(live_mutex_);
+      user_cancel = user_canceled_.contains(id);
+    }
+    if (error.code == "canceled" && !user_cancel) {
+      // Stopped by a server shutdown: the job runs again at the next start.
+      event = store_.transition(id, {JobState::running}, {.to = JobState::queued});
+      log_job_event("info", id, "requeued", {{"reason", "shutdown"}});
+    } else if (error.code == "canceled") {
+      event =
+          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
+      log_job_event("info", id, "canceled", {{"while", "running"}});
+    } else {
+      event = store_.transition(id, {JobState::running},
+                                {.to = JobState::failed, .error = error, .finish = true});
+      log_job_event("warning", id, "failed", {{"code", error.code}, {"message", error.message}});
+    }
+  }
+  {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(id); it != live_.end()) {
+      finish_stage(it->second);
+      live_.erase(it);
+    }
+    user_canceled_.erase(id);
+  }
+  publish(event);
+}
+
+}  // namespace countershade::server

@@ -1,0 +1,141 @@
+#pragma once
+// The job service: what the HTTP layer asks for, independent of HTTP. Owns the store, the
+// queue, the event hub and the print service; runs jobs on the queue's workers through the
+// JobEngine, and hands a job whose params ask for it ("print": {"printer": NAME}) to the
+// spooler once it has succeeded.
+//
+// Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
+// received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
+// report.json once the job succeeded.
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "api/job.h"
+#include "api/job_list.h"
+#include "server/config.h"
+#include "server/jobs/event_hub.h"
+#include "server/jobs/job_engine.h"
+#include "server/jobs/job_queue.h"
+#include "server/jobs/job_store.h"
+#include "server/jobs/metrics.h"
+#include "server/jobs/print_service.h"
+
+namespace countershade::server {
+
+/// A received upload, fsynced, in uploads/.
+struct UploadedFile {
+  std::string job_id;
+  std::filesystem::path path;
+  std::string filename;  // sanitised base name
+  std::uint64_t size_bytes = 0;
+  std::string sha256;
+};
+
+class JobService {
+ public:
+  JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics);
+  ~JobService();
+  JobService(const JobService&) = delete;
+  JobService& operator=(const JobService&) = delete;
+
+  /// Starts the spooler, re-queues jobs a previous run left running, queues the queued ones,
+  /// spools succeeded jobs whose print request a crash kept from the spool, starts the workers.
+  void start();
+  /// Stops the running jobs (they go back to queued) and waits for the workers, then stops the
+  /// spooler (sends in progress stay pending for the next start).
+  void stop();
+
+  /// A queue slot for an upload about to be read; nullopt when full (503).
+  std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }
+  /// The params as applied, with the print request if any; throws ApiError 400 naming the
+  /// field ("print.printer" for a printer that is not configured).
+  nlohmann::json check_params(const nlohmann::json& request);
+  std::filesystem::path upload_path(const std::string& job_id) const;
+  /// Recognises and probes the upload, verifies the checksum, stores the job durably and
+  /// queues it. Throws ApiError (400, 415, 422); removes the upload on any failure.
+  api::Job create(const UploadedFile& upload, const nlohmann::json& request_params,
+                  const std::optional<std::string>& expected_sha256,
+                  JobQueue::Reservation reservation);
+
+  /// With live stage, progress and queue position.
+  std::optional<api::Job> get(const std::string& id);
+  /// The JSON document of get(id), served from memory for finished jobs (status polling is
+  /// the hot path: no SQLite read and no JSON parse per request).
+  std::optional<std::string> job_document(const std::string& id);
+  api::JobListPage list(std::optional<api::JobState> state, std::optional<std::string> cursor,
+                        int limit);
+  /// Cancels a queued job at once, or asks a running one to stop. Throws ApiError 404/409.
+  api::Job cancel(const std::string& id);
+  /// A result file of a succeeded job (result.wrl, result.ply, report.json); throws
+  /// ApiError 404 (unknown) or 409 (not succeeded).
+  std::filesystem::path result_file(const std::string& id, const std::string& name);
+  /// The engine jobs run on; previews render through it too (preview_service.h).
+  JobEngine& engine() { return engine_; }
+
+  /// Spools a succeeded job to a printer (POST /api/v1/jobs/{id}/print). Throws ApiError 404
+  /// (unknown job), 409 (not succeeded), 400 (unknown printer), 503 (spool full).
+  struct PrintOutcome {
+    printer::SpoolEntry entry;
+    bool already_spooled = false;  // an unfinished entry of this job on this printer existed
+  };
+  PrintOutcome print(const std::string& id, const std::string& printer);
+  PrintService& printing() { return printing_; }
+
+  std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) {
+    return store_.events_after(id, after);
+  }
+  EventHub& events() { return hub_; }
+  Gauges gauges();
+
+ private:
+  struct Live {
+    std::string stage;
+    double progress = 0;
+    std::uint64_t state_event = 0;
+    std::uint32_t progress_index = 0;
+    double last_published = -1;
+    std::int64_t stage_started_ms = 0;
+    double ao_rays = 0;  // rays x vertices, for the rays-per-second gauge
+  };
+
+  void run_job(const std::string& id, std::stop_token stop);
+  /// Spools a succeeded job's print request and records the entry; logs when it cannot (the
+  /// next start tries again).
+  void auto_print(const std::string& id, const std::string& printer);
+  /// The newest spool entry of a succeeded job, into its document.
+  void add_spool_entry(api::Job& job) const;
+  void on_progress(const std::string& id, const std::string& stage, double fraction);
+  void finish_stage(Live& live);
+  void publish(const std::optional<api::JobEvent>& event);
+  std::filesystem::path job_dir(const std::string& id) const;
+  /// Drops the cached copies of a job; called after every change of its row.
+  void invalidate(const std::string& id);
+
+  const ServerConfig& config_;
+  JobEngine& engine_;
+  Metrics& metrics_;
+  JobStore store_;
+  EventHub hub_;
+  std::mutex live_mutex_;
+  std::map<std::string, Live> live_;
+  std::set<std::string> user_canceled_;
+  // Rows as last read, and finished jobs' documents. All changes go through this service, so
+  // invalidate() keeps them exact; the generation keeps a read racing a change out.
+  std::mutex cache_mutex_;
+  std::uint64_t cache_generation_ = 0;
+  std::map<std::string, api::Job> job_cache_;
+  std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
+  PrintService printing_;
+  JobQueue queue_;  // last: its workers use everything above
+};
+
+}  // namespace countershade::server

@@ -1,0 +1,117 @@
+#include "server/jobs/preview_service.h"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <boost/asio/post.hpp>
+
+#include "engine/base/errors.h"
+#include "server/log.h"
+
+namespace countershade::server {
+namespace {
+
+namespace http = boost::beast::http;
+
+// Two renders at once: a large picture does not hold up a small one, and the machine keeps
+// its cores for jobs and I/O.
+constexpr std::size_t kRenderThreads = 2;
+
+ApiError error_of(const std::exception_ptr& failure, const std::string& what) {
+  try {
+    std::rethrow_exception(failure);
+  } catch (const PreviewUnavailable& e) {
+    return ApiError(http::status::not_found, "no_preview", what + ": " + e.what());
+  } catch (const Cancelled&) {
+    return ApiError(http::status::service_unavailable, "stopping",
+                    what + ": the server is stopping; retry later");
+  } catch (const std::exception& e) {
+    log_line("error", what + ": " + e.what());
+    return ApiError(http::status::internal_server_error, "internal", what + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+PreviewService::PreviewService(const ServerConfig& config, JobService& service)
+    : config_(config), service_(service), pool_(kRenderThreads) {}
+
+PreviewService::~PreviewService() {
+  stop();
+}
+
+PreviewService::Location PreviewService::locate(const std::string& job_id,
+                                                const PreviewRequest& request) {
+  Location where;
+  where.png = service_.result_file(job_id, "previews/" + request.file_name());
+  where.job_dir = where.png.parent_path().parent_path();
+  where.cached = std::filesystem::exists(where.png);
+  return where;
+}
+
+void PreviewService::render(const Location& where, const PreviewRequest& request, Done done) {
+  enum class Then { wait, answer_cached, answer_stopping } then = Then::wait;
+  {
+    std::lock_guard lock(mutex_);
+    if (stopped_) {
+      then = Then::answer_stopping;
+    } else if (std::filesystem::exists(where.png)) {
+      then = Then::answer_cached;  // a render finished since locate()
+    } else {
+      auto& waiters = waiting_[where.png];
+      waiters.push_back(std::move(done));
+      if (waiters.size() == 1)
+        boost::asio::post(pool_, [this, where, request] { run(where, request); });
+    }
+  }
+  if (then == Then::answer_cached) done(where.png);
+  if (then == Then::answer_stopping)
+    done(ApiError(http::status::service_unavailable, "stopping",
+                  "the server is stopping; retry later"));
+}
+
+void PreviewService::run(Location where, PreviewRequest request) {
+  if (stop_.stop_requested()) return;  // stop() has dropped the callers
+  // Like job threads (job_queue.cpp): best effort, so status calls keep the CPU first.
+  if (config_.worker_nice != 0)
+    setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), config_.worker_nice);
+  RunControl control;
+  control.stop = stop_.get_token();
+  control.threads = config_.engine_threads;
+  std::optional<ApiError> error;
+  try {
+    service_.engine().render_preview(where.job_dir, request, where.png, control);
+  } catch (...) {
+    error = error_of(std::current_exception(), "preview " + where.png.filename().string());
+  }
+  std::vector<Done> waiters;
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = waiting_.find(where.png);
+    if (it == waiting_.end()) return;  // stop() dropped them
+    waiters = std::move(it->second);
+    waiting_.erase(it);
+  }
+  for (auto& done : waiters) {
+    if (error) {
+      done(*error);
+    } else {
+      done(where.png);
+    }
+  }
+}
+
+void PreviewService::stop() {
+  std::map<std::filesystem::path, std::vector<Done>> dropped;
+  {
+    std::lock_guard lock(mutex_);
+    if (stopped_) return;
+    stopped_ = true;
+    dropped.swap(waiting_);
+  }
+  dropped.clear();  // outside the lock: a caller's destructor may close its connection
+  stop_.request_stop();
+  pool_.join();
+}
+
+}  // namespace countershade::server

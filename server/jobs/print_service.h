@@ -1,0 +1,73 @@
+#pragma once
+// The server's side of printing: the spooler (printer/spool/spooler.h) on the data dir's database
+// (its own table beside the jobs) with the configured printers, and what jobs need from it:
+// the "print" request a job's params may carry, and the hand-over of a succeeded job's VRML
+// with the job ticket made from its report.
+//
+// Auto-print is exactly-once across a crash because the job store remembers which spool entry
+// a job's print request became (JobStore::set_print_entry): a succeeded job with a request and
+// no entry is spooled at the next start, after looking for an entry of the same job on the same
+// printer that the crash kept from being recorded.
+
+#include <exception>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/job.h"
+#include "printer/printer_config.h"
+#include "printer/spool/spooler.h"
+
+namespace countershade::server {
+
+/// The "print" member of a job's params: {"printer": NAME}.
+struct PrintRequest {
+  std::string printer;
+};
+
+class PrintService {
+ public:
+  /// on_job_change(job_id) runs after every state change of one of a job's spool entries, on
+  /// the spooler's threads; it must be short and must not call back into the spooler.
+  PrintService(std::vector<printer::PrinterConfig> printers, const std::filesystem::path& database,
+               std::function<void(const std::string& job_id)> on_job_change);
+
+  /// Puts entries a crash left sending back to pending and starts one worker per printer.
+  /// Throws SpoolRefused when another process runs a spooler on the same data dir.
+  void start();
+  /// Running sends stop at a safe point and stay pending, to be sent after the next start.
+  void stop();
+
+  /// Takes "print" out of `params` (the engine rejects keys it does not know) and checks it.
+  /// Throws ApiError 400 naming "print" or "print.printer".
+  std::optional<PrintRequest> take_print_request(nlohmann::json& params) const;
+  /// Throws ApiError 400 (unknown_printer) naming `field` when no printer has this name.
+  void require_printer(const std::string& name, const std::string& field) const;
+
+  /// Spools a succeeded job's print file with the ticket from its report; an active entry of
+  /// the same job on the same printer is returned instead of a second one. Throws ApiError
+  /// (400 unknown printer, 503 spool full or stopping).
+  printer::SpoolEntry submit(const api::Job& job, const std::string& printer,
+                             const std::filesystem::path& print_file);
+  /// The newest entry of a job (on one printer), if any.
+  std::optional<printer::SpoolEntry> newest_entry(
+      const std::string& job_id, std::optional<std::string> printer = std::nullopt) const;
+
+  printer::Spooler& spooler() { return spooler_; }
+
+ private:
+  const printer::PrinterConfig* find(const std::string& name) const;
+
+  std::vector<printer::PrinterConfig> printers_;
+  printer::Spooler spooler_;
+};
+
+/// Rethrows a spooler error as the ApiError to answer: SpoolNotFound 404, SpoolConflict 409,
+/// SpoolRefused 503, ParamError 400 naming the field; anything else unchanged.
+[[noreturn]] void throw_as_spool_api_error(std::exception_ptr error);
+
+}  // namespace countershade::server

@@ -1,0 +1,267 @@
+// The countershade command line, run as a real process: exit codes, messages, outputs, and
+// the sample scan end to end.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/io/mesh_reader.h"
+#include "support/test_meshes.h"
+
+extern char** environ;
+
+namespace countershade {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("countershade-cli-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  pid_t spawn(const std::vector<std::string>& args) {
+    std::vector<std::string> all{COUNTERSHADE_CLI};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, (dir_ / "stdout").c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, (dir_ / "stderr").c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = -1;
+    EXPECT_EQ(posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&actions);
+    return pid;
+  }
+
+  Outcome wait_for(pid_t pid) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    Outcome o;
+    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    o.out = slurp(dir_ / "stdout");
+    o.err = slurp(dir_ / "stderr");
+    return o;
+  }
+
+  Outcome run(const std::vector<std::string>& args) { return wait_for(spawn(args)); }
+
+  /// Writes a mesh as OBJ text, the simplest format to produce by hand.
+  fs::path write_obj(const std::string& name, const TriangleMesh& m) {
+    std::ofstream out(dir_ / name);
+    for (const auto& p : m.positions) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+    for (const auto& t : m.triangles)
+      out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+    return dir_ / name;
+  }
+
+  /// Files other than the test's own stdout/stderr captures.
+  std::vector<std::string> outputs() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      const auto n = e.path().filename().string();
+      if (n != "stdout" && n != "stderr" && n.find(".obj") == std::string::npos &&
+          n.find(".ply.in") == std::string::npos)
+        names.push_back(n);
+    }
+    return names;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliTest, NoArgumentsIsAUsageError) {
+  const Outcome o = run({});
+  EXPECT_EQ(o.exit_code, 2);
+  EXPECT_NE(o.err.find("usage:"), std::string::npos);
+}
+
+TEST_F(CliTest, UnknownOptionAndBadValuesAreUsageErrors) {
+  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 2));
+  EXPECT_EQ(run({"enhance", mesh, "-o", (dir_ / "o.wrl").string(), "--colour", "red"}).exit_code,
+            2);
+  const Outcome rays = run({"enhance", mesh, "-o", (dir_ / "o.wrl").string(), "--rays", "8"});
+  EXPECT_EQ(rays.exit_code, 2);
+  EXPECT_NE(rays.err.find("'rays'"), std::string::npos) << rays.err;
+  EXPECT_EQ(run({"enhance", mesh, "-o", (dir_ / "o.stl").string()}).exit_code, 2);
+  EXPECT_EQ(run({"enhance", mesh, "-o", (dir_ / "o.wrl").string(), "--fit", "--height-mm", "50"})
+                .exit_code,
+            2);
+  EXPECT_TRUE(outputs().empty());
+}
+
+TEST_F(CliTest, MalformedInputExitsThreeNamingTheFile) {
+  { std::ofstream(dir_ / "notes.ply.in") << "this is a shopping list, not a mesh\n"; }
+  fs::rename(dir_ / "notes.ply.in", dir_ / "notes.ply");
+  const Outcome o =
+      run({"enhance", (dir_ / "notes.ply").string(), "-o", (dir_ / "o.wrl").string()});
+  EXPECT_EQ(o.exit_code, 3) << o.err;
+  EXPECT_NE(o.err.find("notes.ply"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "o.wrl"));
+  const Outcome missing = run({"info", (dir_ / "absent.obj").string()});
+  EXPECT_EQ(missing.exit_code, 3) << missing.err;
+}
+
+TEST_F(CliTest, TooLargeExitsFourNamingTheAxis) {
+  TriangleMesh spindle = testing::make_icosphere(1.0, 2);
+  for (auto& v : spindle.positions) v.z *= 5.0f;
+  const auto mesh = write_obj("spindle.obj", spindle);
+  const Outcome o =
+      run({"enhance", mesh, "-o", (dir_ / "o.wrl").string(), "--height-mm", "300", "--rays", "16"});
+  EXPECT_EQ(o.exit_code, 4) << o.err;
+  EXPECT_NE(o.err.find("Z"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("96.0 mm"), std::string::npos) << o.err;
+  const Outcome info = run({"info", mesh, "--height-mm", "300"});
+  EXPECT_EQ(info.exit_code, 4);
+  EXPECT_TRUE(outputs().empty());
+}
+
+TEST_F(CliTest, EnhanceWritesVrmlReportAndFields) {
+  const auto mesh = write_obj("bumpy.obj", testing::make_bumpy_sphere(1.0, 3, 0.05, 12.0));
+  const Outcome o = run({"enhance", mesh, "-o", (dir_ / "bumpy.wrl").string(), "--height-mm", "40",
+                         "--rays", "32", "--report", (dir_ / "report.json").string(), "--fields",
+                         (dir_ / "fields.ply").string()});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_NE(o.out.find("bumpy.wrl"), std::string::npos);
+  const std::string wrl = slurp(dir_ / "bumpy.wrl");
+  EXPECT_EQ(wrl.rfind("#VRML V2.0 utf8", 0), 0u);
+  EXPECT_NE(wrl.find("colorPerVertex TRUE"), std::string::npos);
+  const auto report = nlohmann::json::parse(slurp(dir_ / "report.json"));
+  EXPECT_NEAR(report["estimate"]["size_mm"]["z"].get<double>(), 40.0, 1e-3);
+  EXPECT_EQ(report["estimate"]["layers"], 393);  // ceil(40 / 0.102)
+  EXPECT_EQ(report["params"]["rays"], 32);
+  const ReadResult fields = read_mesh(dir_ / "fields.ply");
+  EXPECT_EQ(fields.mesh.vertex_count(),
+            testing::make_bumpy_sphere(1.0, 3, 0.05, 12.0).vertex_count());
+  for (const auto& name : outputs()) EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+}
+
+TEST_F(CliTest, ParamsFileWithFlagOverrides) {
+  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 2));
+  { std::ofstream(dir_ / "params.json") << R"({"height_mm": 30, "rays": 16, "strength": 2})"; }
+  const Outcome o = run({"enhance", mesh, "-o", (dir_ / "b.ply").string(), "--params",
+                         (dir_ / "params.json").string(), "--fit", "--report",
+                         (dir_ / "r.json").string(), "--quiet"});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_TRUE(o.out.empty());
+  const auto report = nlohmann::json::parse(slurp(dir_ / "r.json"));
+  EXPECT_EQ(report["params"]["fit"], true);
+  EXPECT_TRUE(report["params"]["height_mm"].is_null());
+  EXPECT_EQ(report["params"]["strength"], 2.0);
+  const ReadResult ply = read_mesh(dir_ / "b.ply");
+  EXPECT_TRUE(ply.mesh.has_colors());
+  { std::ofstream(dir_ / "bad.json") << R"({"height_mm": 30,)"; }
+  const Outcome bad = run(
+      {"enhance", mesh, "-o", (dir_ / "c.ply").string(), "--params", (dir_ / "bad.json").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
+}
+
+// nlohmann's parser reports a number beyond double's range as out_of_range, not parse_error;
+// it once escaped as an internal error (exit 1). Found by tests/fuzz/fuzz_params.
+TEST_F(CliTest, ParamsFileWithAnOverflowingNumberIsAParamsError) {
+  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 1));
+  { std::ofstream(dir_ / "huge.json") << R"({"height_mm": 1e999})"; }
+  const Outcome o = run({"enhance", mesh, "-o", (dir_ / "c.ply").string(), "--params",
+                         (dir_ / "huge.json").string()});
+  EXPECT_EQ(o.exit_code, 2) << o.err;
+  EXPECT_NE(o.err.find("huge.json: not valid JSON"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir_ / "c.ply"));
+}
+
+TEST_F(CliTest, SigintCancelsWithExitFiveAndNoOutput) {
+  const auto mesh = write_obj("big.obj", testing::make_bumpy_sphere(1.0, 6, 0.03, 20.0));
+  const pid_t pid = spawn({"enhance", mesh, "-o", (dir_ / "big.wrl").string(), "--rays", "4096"});
+  // Wait until occlusion has started (it reports on stderr), with a deadline.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (slurp(dir_ / "stderr").find("ambient_occlusion") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const auto sent = std::chrono::steady_clock::now();
+  kill(pid, SIGINT);
+  const Outcome o = wait_for(pid);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+  EXPECT_EQ(o.exit_code, 5) << o.err;
+  EXPECT_LT(seconds, 5.0);
+  EXPECT_TRUE(outputs().empty());
+}
+
+TEST_F(CliTest, InfoPrintsCountsAndEstimates) {
+  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 2));
+  const Outcome o = run({"info", mesh, "--height-mm", "10", "--json"});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const auto info = nlohmann::json::parse(o.out);
+  EXPECT_EQ(info["vertices"], 162);
+  EXPECT_EQ(info["triangles"], 320);
+  EXPECT_EQ(info["print"]["layers"], 99);
+  EXPECT_NEAR(info["print"]["print_minutes"]["nominal"].get<double>(), 30.0, 0.5);
+}
+
+TEST_F(CliTest, StanfordBunnyEndToEnd) {
+  const fs::path bunny = fs::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
+  if (!fs::exists(bunny))
+    GTEST_SKIP() << "sample scan not found at " << bunny << " (../shared/meshes is absent)";
+  const Outcome wrl = run({"enhance", bunny.string(), "-o", (dir_ / "bunny.wrl").string(), "--rays",
+                           "64", "--report", (dir_ / "bunny.json").string()});
+  ASSERT_EQ(wrl.exit_code, 0) << wrl.err;
+  const Outcome ply =
+      run({"enhance", bunny.string(), "-o", (dir_ / "bunny.ply").string(), "--rays", "64"});
+  ASSERT_EQ(ply.exit_code, 0) << ply.err;
+  const ReadResult back = read_mesh(dir_ / "bunny.ply");
+  const auto report = nlohmann::json::parse(slurp(dir_ / "bunny.json"));
+  EXPECT_EQ(report["input"]["vertices"], 35947);
+  EXPECT_EQ(report["input"]["triangles"], 69451);
+  EXPECT_EQ(back.mesh.vertex_count(), report["mesh"]["vertices"].get<std::size_t>());
+  EXPECT_EQ(back.mesh.triangle_count(), report["mesh"]["triangles"].get<std::size_t>());
+  ASSERT_TRUE(back.mesh.has_colors());
+  // The bunny's ears and folds are occluded: the colours must vary around mid grey.
+  double lo = 1, hi = 0, mean = 0;
+  for (const auto& c : back.mesh.colors)
+    lo = std::min<double>(lo, c.r), hi = std::max<double>(hi, c.r), mean += c.r;
+  mean /= static_cast<double>(back.mesh.colors.size());
+  EXPECT_LT(lo, 0.3);
+  EXPECT_GT(hi, 0.7);
+  EXPECT_NEAR(mean, 0.5, 0.05);
+  EXPECT_NEAR(report["estimate"]["size_mm"]["z"].get<double>(), 100.0, 0.01);
+  const std::string vrml = slurp(dir_ / "bunny.wrl");
+  EXPECT_NE(vrml.find("colorPerVertex TRUE"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace countershade

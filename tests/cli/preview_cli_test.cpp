@@ -1,0 +1,120 @@
+// `countershade preview` run as a process: the PNG it writes, exit codes and messages.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "engine/io/mesh_writer.h"
+#include "engine/preview/preview.h"
+#include "support/preview_test_support.h"
+
+namespace countershade {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PreviewCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("countershade-preview-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    write_ply(dir_ / "sphere.ply", testing::make_icosphere(10.0, 3), {});
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// Runs the CLI through the shell with stdout and stderr captured; returns the exit code.
+  int run(const std::string& args) {
+    const std::string command = std::string(COUNTERSHADE_CLI) + " " + args + " >" +
+                                (dir_ / "out").string() + " 2>" + (dir_ / "err").string();
+    const int status = std::system(command.c_str());
+    out_ = read_text(dir_ / "out");
+    err_ = read_text(dir_ / "err");
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  static std::string read_text(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+  }
+
+  std::optional<Image> read_png(const fs::path& p) {
+    const std::string bytes = read_text(p);
+    return testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
+  }
+
+  std::string path(const char* name) const { return (dir_ / name).string(); }
+
+  fs::path dir_;
+  std::string out_, err_;
+};
+
+TEST_F(PreviewCli, WritesAPngOfTheRequestedSizeAndView) {
+  ASSERT_EQ(run("preview " + path("sphere.ply") +
+                " --kind enhanced --view top --size 128 --rays 16 --height-mm 20 --quiet -o " +
+                path("top.png")),
+            0)
+      << err_;
+  const auto image = read_png(dir_ / "top.png");
+  ASSERT_TRUE(image.has_value());
+  EXPECT_EQ(image->width(), 128);
+  EXPECT_EQ(image->height(), 128);
+  EXPECT_FALSE(image->at(64, 55) == preview_background);
+  EXPECT_TRUE(image->at(1, 1) == preview_background);
+  EXPECT_TRUE(out_.empty()) << out_;
+}
+
+TEST_F(PreviewCli, ReportsTheRenderAndTheDetailScore) {
+  ASSERT_EQ(run("preview " + path("sphere.ply") + " --kind plain --rays 16 --score -o " +
+                path("p.png") + " --view=1,1,0 --size=64"),
+            0)
+      << err_;
+  EXPECT_NE(out_.find("plain preview, 64 x 64 px"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("fine detail visible:"), std::string::npos) << out_;
+}
+
+TEST_F(PreviewCli, UsageErrorsExitTwoAndWriteNothing) {
+  const std::string in = path("sphere.ply") + " --rays 16 ";
+  EXPECT_EQ(run("preview " + in + "--kind shiny -o " + path("a.png")), 2);
+  EXPECT_NE(err_.find("kind"), std::string::npos) << err_;
+  EXPECT_EQ(run("preview " + in + "--view under -o " + path("a.png")), 2);
+  EXPECT_NE(err_.find("view"), std::string::npos) << err_;
+  EXPECT_EQ(run("preview " + in + "--size 20 -o " + path("a.png")), 2);
+  EXPECT_NE(err_.find("--size"), std::string::npos) << err_;
+  EXPECT_EQ(run("preview " + in + "-o " + path("a.jpg")), 2);
+  EXPECT_EQ(run("preview " + in), 2);
+  EXPECT_EQ(run("preview " + in + "--strength -1 -o " + path("a.png")), 2);
+  EXPECT_FALSE(fs::exists(dir_ / "a.png"));
+  EXPECT_FALSE(fs::exists(dir_ / "a.jpg"));
+}
+
+TEST_F(PreviewCli, UnreadableInputExitsThree) {
+  EXPECT_EQ(run("preview " + path("missing.ply") + " -o " + path("a.png")), 3);
+  EXPECT_FALSE(fs::exists(dir_ / "a.png"));
+}
+
+TEST_F(PreviewCli, BunnyEndToEnd) {
+  const fs::path bunny = fs::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
+  if (!fs::exists(bunny)) GTEST_SKIP() << bunny << " is absent (../shared not mounted)";
+  ASSERT_EQ(run("preview " + bunny.string() + " --kind enhanced --rays 32 --quiet -o " +
+                path("bunny.png")),
+            0)
+      << err_;
+  const auto image = read_png(dir_ / "bunny.png");
+  ASSERT_TRUE(image.has_value());
+  EXPECT_EQ(image->width(), 512);
+  std::size_t foreground = 0;
+  for (const Rgb8& p : image->pixels()) foreground += !(p == preview_background);
+  EXPECT_GT(foreground, 512u * 512u / 10);
+}
+
+}  // namespace
+}  // namespace countershade
