@@ -11,7 +11,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "engine/base/detail/os_error.h"
+#include "engine/base/os_error.h"
 
 namespace countershade {
 namespace {

@@ -14,7 +14,7 @@
 #include <cstring>
 #include <memory>
 
-#include "engine/base/detail/os_error.h"
+#include "engine/base/os_error.h"
 #include "engine/io/detail/binary_cursor.h"
 #include "engine/io/detail/mesh_parsers.h"
 #include "engine/io/detail/text_scanner.h"

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: IoError for a failed system call, naming the action, the path and the OS's reason
+// IoError for a failed system call, naming the action, the path and the OS's reason
 // ("No space left on device"). std::error_code's message is thread-safe, unlike strerror.
 
 #include <filesystem>
