@@ -74,6 +74,7 @@ add_subdirectory(printer)
 add_subdirectory(server)
 add_subdirectory(web)
 add_subdirectory(faults)
+add_subdirectory(layout)
 
 # Deployment files (deploy/): the systemd unit, checked with systemd's tools.
 add_subdirectory(deploy)
