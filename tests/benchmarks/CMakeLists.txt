@@ -1,8 +1,8 @@
+# Google Benchmark programs: rays (ao_bench) and the whole pipeline stage by stage
+# (pipeline_bench). They print figures; no pass or fail.
 find_package(benchmark REQUIRED)
-file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
-foreach(src ${BENCH_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
+foreach(name ao_bench pipeline_bench)
+  add_executable(${name} ${name}.cpp)
   target_compile_options(${name} PRIVATE ${COUNTERSHADE_WARNINGS})
   target_link_libraries(${name} PRIVATE test_support benchmark::benchmark embree TBB::tbb)
   target_compile_definitions(${name} PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}"
