@@ -7,6 +7,8 @@
 #include <climits>
 #include <cstdio>
 #include <fstream>
+#include <memory>
+#include <variant>
 
 #include "engine/base/errors.h"
 
@@ -186,10 +188,6 @@ void read_strings(libusb_device* device, libusb_device_handle* handle, UsbPrinte
   info.device_id = parse_device_id(info.device_id_text);
 }
 
-std::string counted(std::uint64_t sent, std::uint64_t total) {
-  return std::to_string(sent) + " of " + std::to_string(total) + " bytes";
-}
-
 }  // namespace
 
 std::string PortStatus::problem() const {
@@ -247,6 +245,152 @@ std::vector<UsbPrinterInfo> list_usb_printers() {
   return printers;
 }
 
+namespace {
+
+// A connected printer interface that matches the URI, opened and claimed.
+struct ClaimedPrinter {
+  std::unique_ptr<OpenDevice> device;
+  UsbPrinterInfo info;
+};
+
+// Opens and claims the first connected printer that matches the URI, or says why the attempt
+// ends here. VID:PID is checked before opening; names and serials need the device's answers,
+// so those are read only once the interface is claimed.
+std::variant<ClaimedPrinter, SendOutcome> claim_matching_printer(
+    const DeviceList& list, const UsbUri& uri, std::chrono::milliseconds control_timeout) {
+  std::string why_not = "no USB printer matching the URI is connected";
+  for (libusb_device* device : list.devices()) {
+    auto info = printer_interface(device);
+    if (!info) continue;
+    if (uri.vendor_id &&
+        (*uri.vendor_id != info->vendor_id || *uri.product_id != info->product_id)) {
+      continue;
+    }
+    int error = 0;
+    auto open = std::make_unique<OpenDevice>(device, error);
+    if (error == LIBUSB_ERROR_ACCESS) {
+      return SendOutcome::failed("permission denied opening USB device " + info->uri() +
+                                 " (a udev rule or group must grant access)");
+    }
+    if (error != 0) {
+      why_not = "cannot open USB device: " + usb_error(error);
+      continue;
+    }
+    if (const int r = open->claim(info->interface_number, info->alt_setting); r != 0) {
+      if (r == LIBUSB_ERROR_NO_DEVICE) return SendOutcome::retry("printer disconnected", true);
+      return SendOutcome::retry("cannot claim the printer interface: " + usb_error(r));
+    }
+    read_strings(device, open->handle(), *info, control_timeout);
+    if (!matches(uri, *info)) continue;
+    return ClaimedPrinter{std::move(open), std::move(*info)};
+  }
+  return SendOutcome::retry(why_not, true);
+}
+
+// A printer that reports paper empty, an error or offline is a retry before any data goes out.
+std::optional<SendOutcome> not_ready(const ClaimedPrinter& printer,
+                                     std::chrono::milliseconds control_timeout) {
+  const auto status =
+      read_port_status(printer.device->handle(), printer.info.interface_number, control_timeout);
+  if (!status) return std::nullopt;
+  const std::string problem = status->problem();
+  if (problem.empty()) return std::nullopt;
+  return SendOutcome::retry(problem, problem.find("offline") != std::string::npos);
+}
+
+// Bytes the device has taken so far, and what the stall rules need to know about them.
+struct WriteProgress {
+  std::uint64_t sent = 0;
+  std::uint64_t total = 0;
+  SteadyClock::time_point last_progress = SteadyClock::now();
+  int halts = 0;  // consecutive stalls without progress
+
+  /// "S of T bytes", for messages about where an attempt ended.
+  std::string counted() const {
+    return std::to_string(sent) + " of " + std::to_string(total) + " bytes";
+  }
+};
+
+// What a bulk transfer that did not complete means: go on offering the rest (nullopt) or end
+// the attempt. A timeout waits up to the stall limit and a stall is cleared a few times, since
+// both are normal for a printer that is busy.
+std::optional<SendOutcome> after_transfer_error(int r, const ClaimedPrinter& printer,
+                                                WriteProgress& progress,
+                                                const UsbOptions& options) {
+  if (r == LIBUSB_ERROR_TIMEOUT) {
+    if (SteadyClock::now() - progress.last_progress < options.stall_limit) return std::nullopt;
+    return SendOutcome::retry("printer accepted no data for " +
+                              std::to_string(options.stall_limit.count() / 1000) + " s after " +
+                              progress.counted());
+  }
+  if (r == LIBUSB_ERROR_PIPE) {
+    if (++progress.halts > options.max_clear_halts) {
+      return SendOutcome::retry("bulk endpoint keeps stalling after " + progress.counted());
+    }
+    libusb_clear_halt(printer.device->handle(), printer.info.endpoint_out);
+    return std::nullopt;
+  }
+  if (r == LIBUSB_ERROR_NO_DEVICE) {
+    return SendOutcome::retry("printer disconnected after " + progress.counted(), true);
+  }
+  return SendOutcome::retry("USB write failed after " + progress.counted() + ": " + usb_error(r));
+}
+
+// Offers one chunk until the device has taken all of it. Every byte the device took is counted
+// and only the rest is offered again, so nothing reaches the printer twice.
+std::optional<SendOutcome> write_chunk(const ClaimedPrinter& printer,
+                                       std::span<unsigned char> chunk, WriteProgress& progress,
+                                       const UsbOptions& options, const std::stop_token& stop) {
+  std::size_t offset = 0;
+  while (offset < chunk.size()) {
+    if (stop.stop_requested()) return SendOutcome::canceled("canceled after " + progress.counted());
+    int transferred = 0;
+    const int length = static_cast<int>(std::min<std::size_t>(chunk.size() - offset, INT_MAX));
+    const int r = libusb_bulk_transfer(printer.device->handle(), printer.info.endpoint_out,
+                                       chunk.data() + offset, length, &transferred,
+                                       static_cast<unsigned>(options.transfer_timeout.count()));
+    if (transferred > 0) {
+      offset += static_cast<std::size_t>(transferred);
+      progress.sent += static_cast<std::uint64_t>(transferred);
+      progress.last_progress = SteadyClock::now();
+      progress.halts = 0;
+    }
+    if (r == 0) continue;
+    if (auto outcome = after_transfer_error(r, printer, progress, options)) return outcome;
+  }
+  return std::nullopt;
+}
+
+// Streams the print file in chunks; an outcome when the attempt ends before the last byte.
+std::optional<SendOutcome> write_print(std::ifstream& in, const ClaimedPrinter& printer,
+                                       WriteProgress& progress, const UsbOptions& options,
+                                       const std::stop_token& stop) {
+  std::vector<unsigned char> chunk(options.chunk_bytes);
+  while (progress.sent < progress.total) {
+    in.read(reinterpret_cast<char*>(chunk.data()), static_cast<std::streamsize>(chunk.size()));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (got == 0)
+      return SendOutcome::failed("print file shrank while sending: " + progress.counted());
+    if (auto outcome = write_chunk(printer, std::span(chunk.data(), got), progress, options, stop))
+      return outcome;
+  }
+  return std::nullopt;
+}
+
+// The whole print went out; a problem the printer reports afterwards is noted, not an error.
+SendOutcome completed(const ClaimedPrinter& printer, std::uint64_t sent,
+                      std::chrono::milliseconds control_timeout) {
+  std::string note = "sent " + std::to_string(sent) + " bytes";
+  if (const auto status = read_port_status(printer.device->handle(), printer.info.interface_number,
+                                           control_timeout)) {
+    if (const std::string problem = status->problem(); !problem.empty())
+      note += "; then: " + problem;
+  }
+  return SendOutcome::ok(note);
+}
+
+}  // namespace
+
 UsbBackend::UsbBackend(UsbUri uri, UsbOptions options) : uri_(std::move(uri)), options_(options) {}
 
 SendOutcome UsbBackend::send(const SendRequest& request, std::stop_token stop) {
@@ -262,97 +406,14 @@ SendOutcome UsbBackend::send(const SendRequest& request, std::stop_token stop) {
     return SendOutcome::retry(e.what(), true);
   }
   const DeviceList list(*ctx);
-  std::string why_not = "no USB printer matching the URI is connected";
-  for (libusb_device* device : list.devices()) {
-    auto info = printer_interface(device);
-    if (!info) continue;
-    // VID:PID can be checked before opening; names and serials need the device's answers.
-    if (uri_.vendor_id &&
-        (*uri_.vendor_id != info->vendor_id || *uri_.product_id != info->product_id)) {
-      continue;
-    }
-    int error = 0;
-    OpenDevice open(device, error);
-    if (error == LIBUSB_ERROR_ACCESS) {
-      return SendOutcome::failed("permission denied opening USB device " + info->uri() +
-                                 " (a udev rule or group must grant access)");
-    }
-    if (error != 0) {
-      why_not = "cannot open USB device: " + usb_error(error);
-      continue;
-    }
-    if (const int r = open.claim(info->interface_number, info->alt_setting); r != 0) {
-      if (r == LIBUSB_ERROR_NO_DEVICE) return SendOutcome::retry("printer disconnected", true);
-      return SendOutcome::retry("cannot claim the printer interface: " + usb_error(r));
-    }
-    read_strings(device, open.handle(), *info, options_.control_timeout);
-    if (!matches(uri_, *info)) continue;
+  auto claimed = claim_matching_printer(list, uri_, options_.control_timeout);
+  if (auto* outcome = std::get_if<SendOutcome>(&claimed)) return std::move(*outcome);
+  const auto& printer = std::get<ClaimedPrinter>(claimed);
 
-    if (const auto status =
-            read_port_status(open.handle(), info->interface_number, options_.control_timeout)) {
-      if (const std::string problem = status->problem(); !problem.empty()) {
-        return SendOutcome::retry(problem, problem.find("offline") != std::string::npos);
-      }
-    }
-
-    // Stream the file; every byte the device took is counted, and only the rest is offered
-    // again after a timeout or a cleared stall, so nothing reaches the printer twice.
-    std::vector<unsigned char> chunk(options_.chunk_bytes);
-    std::uint64_t sent = 0;
-    auto last_progress = SteadyClock::now();
-    int halts = 0;
-    while (sent < total) {
-      in.read(reinterpret_cast<char*>(chunk.data()), static_cast<std::streamsize>(chunk.size()));
-      const auto got = static_cast<std::size_t>(in.gcount());
-      if (got == 0)
-        return SendOutcome::failed("print file shrank while sending: " + counted(sent, total));
-      std::size_t offset = 0;
-      while (offset < got) {
-        if (stop.stop_requested())
-          return SendOutcome::canceled("canceled after " + counted(sent, total));
-        int transferred = 0;
-        const int length = static_cast<int>(std::min<std::size_t>(got - offset, INT_MAX));
-        const int r = libusb_bulk_transfer(
-            open.handle(), info->endpoint_out, chunk.data() + offset, length, &transferred,
-            static_cast<unsigned>(options_.transfer_timeout.count()));
-        if (transferred > 0) {
-          offset += static_cast<std::size_t>(transferred);
-          sent += static_cast<std::uint64_t>(transferred);
-          last_progress = SteadyClock::now();
-          halts = 0;
-        }
-        if (r == 0) continue;
-        if (r == LIBUSB_ERROR_TIMEOUT) {
-          if (SteadyClock::now() - last_progress >= options_.stall_limit) {
-            return SendOutcome::retry("printer accepted no data for " +
-                                      std::to_string(options_.stall_limit.count() / 1000) +
-                                      " s after " + counted(sent, total));
-          }
-          continue;
-        }
-        if (r == LIBUSB_ERROR_PIPE) {
-          if (++halts > options_.max_clear_halts) {
-            return SendOutcome::retry("bulk endpoint keeps stalling after " + counted(sent, total));
-          }
-          libusb_clear_halt(open.handle(), info->endpoint_out);
-          continue;
-        }
-        if (r == LIBUSB_ERROR_NO_DEVICE) {
-          return SendOutcome::retry("printer disconnected after " + counted(sent, total), true);
-        }
-        return SendOutcome::retry("USB write failed after " + counted(sent, total) + ": " +
-                                  usb_error(r));
-      }
-    }
-    std::string note = "sent " + std::to_string(sent) + " bytes";
-    if (const auto status =
-            read_port_status(open.handle(), info->interface_number, options_.control_timeout)) {
-      if (const std::string problem = status->problem(); !problem.empty())
-        note += "; then: " + problem;
-    }
-    return SendOutcome::ok(note);
-  }
-  return SendOutcome::retry(why_not, true);
+  if (auto outcome = not_ready(printer, options_.control_timeout)) return std::move(*outcome);
+  WriteProgress progress{.total = total};
+  if (auto outcome = write_print(in, printer, progress, options_, stop)) return std::move(*outcome);
+  return completed(printer, progress.sent, options_.control_timeout);
 }
 
 }  // namespace countershade::printer
