@@ -11,7 +11,7 @@ struct Vec3 {
   T x{}, y{}, z{};
 
   constexpr Vec3() = default;
-  constexpr Vec3(T x_, T y_, T z_) : x(x_), y(y_), z(z_) {}
+  constexpr Vec3(T x0, T y0, T z0) : x(x0), y(y0), z(z0) {}
   template <typename U>
   constexpr explicit Vec3(const Vec3<U>& o)
       : x(static_cast<T>(o.x)), y(static_cast<T>(o.y)), z(static_cast<T>(o.z)) {}

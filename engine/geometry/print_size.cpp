@@ -16,16 +16,16 @@ namespace {
 
 using Rotation = std::array<std::array<double, 3>, 3>;
 
-constexpr Rotation identity{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+constexpr Rotation kIdentity{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
 // (x, y, z) -> (x, -z, y): the file's +Y becomes the printer's +Z; a rotation, not a mirror.
-constexpr Rotation y_up_to_z_up{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
+constexpr Rotation kYUpToZUp{{{1, 0, 0}, {0, 0, -1}, {0, 1, 0}}};
 
 /// The fit scale is taken this much below the exact limit so that the placed float
 /// coordinates stay inside the volume after rounding (0.2 um on 200 mm).
-constexpr double fit_margin = 1e-6;
+constexpr double kFitMargin = 1e-6;
 /// A candidate orientation must beat the current one by this relative amount to replace it,
 /// so ties keep the simpler (earlier) choice and the part is not turned for nothing.
-constexpr double improvement = 1e-6;
+constexpr double kImprovement = 1e-6;
 
 Vec3d rotate(const Rotation& r, const Vec3d& p) {
   return {r[0][0] * p.x + r[0][1] * p.y + r[0][2] * p.z,
@@ -122,7 +122,7 @@ std::vector<Vec3d> thin_directions(std::span<const Vec3d> points) {
   std::vector<std::pair<double, Vec3d>> scored;
   for (const Vec3d& d : seeds) scored.emplace_back(width(points, d), d);
   std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) {
-    return a.first < b.first * (1 - improvement);
+    return a.first < b.first * (1 - kImprovement);
   });
 
   // Spacing of the Fibonacci set: each direction covers 2 pi / sampled steradians.
@@ -134,7 +134,7 @@ std::vector<Vec3d> thin_directions(std::span<const Vec3d> points) {
     refined.emplace_back(width(points, d), d);
   }
   std::stable_sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) {
-    return a.first < b.first * (1 - improvement);
+    return a.first < b.first * (1 - kImprovement);
   });
   std::vector<Vec3d> result;
   for (const auto& [w, d] : refined) result.push_back(d);
@@ -146,7 +146,7 @@ double fit_scale(const Vec3d& extent, const BuildVolume& volume) {
   double s = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i)
     if (extent[i] > 0) s = std::min(s, limit[i] / extent[i]);
-  return s * (1.0 - fit_margin);
+  return s * (1.0 - kFitMargin);
 }
 
 /// The yaw about the up axis d that maximises score(yaw): 1 degree steps over half a turn,
@@ -157,7 +157,7 @@ double search_yaw(Score score) {
   for (int step = 1; step < 180; ++step) {
     const double yaw = step * std::numbers::pi / 180.0;
     const double value = score(yaw);
-    if (value > best + improvement * std::abs(best)) best = value, best_yaw = yaw;
+    if (value > best + kImprovement * std::abs(best)) best = value, best_yaw = yaw;
   }
   for (double delta = std::numbers::pi / 360.0; delta > 1e-5; delta *= 0.5)
     for (const double yaw : {best_yaw - delta, best_yaw + delta}) {
@@ -174,10 +174,12 @@ double search_yaw(Score score) {
 std::vector<Rotation> footprint_options(std::span<const Vec3d> points, const Vec3d& d,
                                         const BuildVolume& volume) {
   const bool upright = d.z > 1 - 1e-12;
-  const auto [u, w] = upright ? std::pair{Vec3d{1, 0, 0}, Vec3d{0, 1, 0}} : tangent_frame(d);
-  auto at = [&](double yaw) { return frame_rotation(u, w, d, yaw); };
+  // A named pair, not a structured binding: lambdas capture bindings only from C++20 compilers
+  // newer than clang 14 (which the fuzz build and clang-tidy use).
+  const auto frame = upright ? std::pair{Vec3d{1, 0, 0}, Vec3d{0, 1, 0}} : tangent_frame(d);
+  auto at = [&](double yaw) { return frame_rotation(frame.first, frame.second, d, yaw); };
   std::vector<Rotation> options;
-  if (upright) options.push_back(identity);
+  if (upright) options.push_back(kIdentity);
   options.push_back(
       at(search_yaw([&](double yaw) { return -rotated_box(points, at(yaw)).size().x; })));
   options.push_back(at(search_yaw(
@@ -187,10 +189,10 @@ std::vector<Rotation> footprint_options(std::span<const Vec3d> points, const Vec
 
 /// The search runs on at most this many points (every k-th vertex); the final box is
 /// always measured on all of them, so sampling can only cost optimality, never a misfit.
-constexpr std::size_t search_points = 40000;
+constexpr std::size_t kSearchPoints = 40000;
 
 std::vector<Vec3d> search_sample(std::span<const Vec3f> positions) {
-  const std::size_t stride = std::max<std::size_t>(1, positions.size() / search_points);
+  const std::size_t stride = std::max<std::size_t>(1, positions.size() / kSearchPoints);
   std::vector<Vec3d> sample;
   for (std::size_t i = 0; i < positions.size(); i += stride) sample.emplace_back(positions[i]);
   return sample;
@@ -281,9 +283,9 @@ Placement place_for_print(std::span<const Vec3f> positions, const SizeRequest& r
     for (const Vec3d& d : thin_directions(sample))
       candidates.push_back(footprint_options(sample, d, volume));
   } else if (request.orient == Orientation::y_up) {
-    candidates.push_back({y_up_to_z_up});
+    candidates.push_back({kYUpToZUp});
   } else {
-    candidates.push_back({identity});
+    candidates.push_back({kIdentity});
   }
 
   struct Option {
@@ -308,7 +310,7 @@ Placement place_for_print(std::span<const Vec3f> positions, const SizeRequest& r
       if (!chosen) {
         chosen = option;
         if (!volume_sized) break;
-      } else if (option.sizing.scale > chosen->sizing.scale * (1 + improvement)) {
+      } else if (option.sizing.scale > chosen->sizing.scale * (1 + kImprovement)) {
         chosen = option;
       }
     }

@@ -20,12 +20,12 @@ namespace {
 
 // Layout as fractions of the image side: an outer margin, and a band under the part for the
 // scale bar and its label.
-constexpr double margin_fraction = 0.06;
-constexpr double bar_band_fraction = 0.10;
+constexpr double kMarginFraction = 0.06;
+constexpr double kBarBandFraction = 0.10;
 // The bar falls back from 10 mm when it would take more than this share of the width, or be
 // shorter than this many pixels.
-constexpr double bar_max_fraction = 0.45;
-constexpr double bar_min_px = 8;
+constexpr double kBarMaxFraction = 0.45;
+constexpr double kBarMinPx = 8;
 
 // A tiny bitmap font, 5 rows high, for the scale bar's label: only the glyphs it needs.
 struct Glyph {
@@ -33,7 +33,7 @@ struct Glyph {
   int width;
   std::array<const char*, 5> rows;
 };
-constexpr Glyph glyphs[] = {
+constexpr Glyph kGlyphs[] = {
     {'1', 3, {" X ", "XX ", " X ", " X ", "XXX"}},
     {'5', 3, {"XXX", "X  ", "XXX", "  X", "XXX"}},
     {'c', 3, {"   ", "XXX", "X  ", "X  ", "XXX"}},
@@ -42,7 +42,7 @@ constexpr Glyph glyphs[] = {
 };
 
 const Glyph* find_glyph(char c) {
-  for (const Glyph& g : glyphs)
+  for (const Glyph& g : kGlyphs)
     if (g.c == c) return &g;
   return nullptr;
 }
@@ -186,8 +186,8 @@ PreviewFraming preview_framing(const BoundingBox& box_mm, const PreviewView& vie
     half_v = std::max(half_v, std::abs(dot(c - f.center_mm, f.up)));
   }
   const double size = size_px;
-  const double margin = std::round(margin_fraction * size);
-  const double band = std::round(bar_band_fraction * size);
+  const double margin = std::round(kMarginFraction * size);
+  const double band = std::round(kBarBandFraction * size);
   const double width = size - 2 * margin, height = size - 2 * margin - band;
   constexpr double tiny = 1e-9;
   f.pixels_per_mm =
@@ -196,9 +196,9 @@ PreviewFraming preview_framing(const BoundingBox& box_mm, const PreviewView& vie
   f.center_px_y = margin + height / 2;
 
   f.scale_bar_mm = 10;
-  if (10 * f.pixels_per_mm > bar_max_fraction * size)
+  if (10 * f.pixels_per_mm > kBarMaxFraction * size)
     f.scale_bar_mm = 1;
-  else if (10 * f.pixels_per_mm < bar_min_px)
+  else if (10 * f.pixels_per_mm < kBarMinPx)
     f.scale_bar_mm = 50;
   f.scale_bar_px = std::max(1, static_cast<int>(std::lround(f.scale_bar_mm * f.pixels_per_mm)));
   f.scale_bar_thickness_px = std::max(2, static_cast<int>(std::lround(size / 170)));

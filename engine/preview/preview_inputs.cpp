@@ -11,7 +11,7 @@
 namespace countershade {
 namespace {
 
-constexpr std::array<const char*, 5> field_names = {"ao", "blurred", "base_r", "base_g", "base_b"};
+constexpr std::array<const char*, 5> kFieldNames = {"ao", "blurred", "base_r", "base_g", "base_b"};
 
 std::vector<float> take_field(std::vector<VertexFieldValues>& fields, const char* name,
                               std::size_t vertices, const std::filesystem::path& path) {
@@ -37,11 +37,11 @@ void write_preview_inputs(const std::filesystem::path& path, const Result& resul
     base[1][v] = c.g;
     base[2][v] = c.b;
   }
-  const NamedField fields[] = {{field_names[0], result.ao},
-                               {field_names[1], result.blurred},
-                               {field_names[2], base[0]},
-                               {field_names[3], base[1]},
-                               {field_names[4], base[2]}};
+  const NamedField fields[] = {{kFieldNames[0], result.ao},
+                               {kFieldNames[1], result.blurred},
+                               {kFieldNames[2], base[0]},
+                               {kFieldNames[3], base[1]},
+                               {kFieldNames[4], base[2]}};
   write_ply(path, result.mesh_mm, result.colors, fields);
 }
 
@@ -52,11 +52,11 @@ PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunCo
   if (!read.mesh.has_colors())
     throw MeshFormatError({path.string(), {}, {}}, "not a preview inputs file: no vertex colours");
   PreviewInputs inputs;
-  inputs.ao = take_field(fields, field_names[0], n, path);
-  inputs.blurred = take_field(fields, field_names[1], n, path);
-  const auto r = take_field(fields, field_names[2], n, path);
-  const auto g = take_field(fields, field_names[3], n, path);
-  const auto b = take_field(fields, field_names[4], n, path);
+  inputs.ao = take_field(fields, kFieldNames[0], n, path);
+  inputs.blurred = take_field(fields, kFieldNames[1], n, path);
+  const auto r = take_field(fields, kFieldNames[2], n, path);
+  const auto g = take_field(fields, kFieldNames[3], n, path);
+  const auto b = take_field(fields, kFieldNames[4], n, path);
   inputs.base_colors.resize(n);
   for (std::size_t v = 0; v < n; ++v) inputs.base_colors[v] = {r[v], g[v], b[v]};
   inputs.colors = std::move(read.mesh.colors);

@@ -10,7 +10,7 @@ namespace countershade {
 namespace {
 
 /// Below this spread d is taken as constant: far under an 8-bit grey step of any AO.
-constexpr float constant_spread = 1e-6f;
+constexpr float kConstantSpread = 1e-6f;
 
 /// The p-quantile of |d| (the smallest value with at least a fraction p of |d| at or below).
 float percentile_of_magnitude(std::span<const float> d, double p) {
@@ -62,7 +62,7 @@ CounterShade counter_shade(std::span<const float> ao, std::span<const float> blu
   double uniform_gain = 0.0;
   if (!balanced) {
     const auto [lo, hi] = std::minmax_element(out.difference.begin(), out.difference.end());
-    if (*hi - *lo > constant_spread)
+    if (*hi - *lo > kConstantSpread)
       out.normaliser = percentile_of_magnitude(out.difference, options.percentile);
     uniform_gain = out.normaliser > 0 ? options.strength / out.normaliser : 0.0;
   }
