@@ -95,10 +95,11 @@ void to_json(nlohmann::json& json, const Job& job) {
   json["created_at"] = format_timestamp(job.created_at_ms);
   put_timestamp(json, "started_at", job.started_at_ms);
   put_timestamp(json, "finished_at", job.finished_at_ms);
-  json["spool_entry"] = job.spool_entry ? nlohmann::json{{"id", job.spool_entry->id},
-                                                         {"printer", job.spool_entry->printer},
-                                                         {"state", job.spool_entry->state}}
-                                        : nlohmann::json(nullptr);
+  json["spool_entry"] = job.spool_entry
+                            ? nlohmann::json{{"id", job.spool_entry->id},
+                                             {"printer", job.spool_entry->printer},
+                                             {"state", to_string(job.spool_entry->state)}}
+                            : nlohmann::json(nullptr);
 }
 
 void from_json(const nlohmann::json& json, Job& job) {
@@ -130,9 +131,10 @@ void from_json(const nlohmann::json& json, Job& job) {
   job.spool_entry.reset();
   if (json.contains("spool_entry") && !json.at("spool_entry").is_null()) {
     const auto& entry = json.at("spool_entry");
-    job.spool_entry =
-        JobSpoolEntry{entry.at("id").get<std::int64_t>(), entry.at("printer").get<std::string>(),
-                      entry.at("state").get<std::string>()};
+    const auto spool_state = spool_state_from_string(entry.at("state").get<std::string>());
+    if (!spool_state) throw std::invalid_argument("unknown spool state");
+    job.spool_entry = JobSpoolEntry{entry.at("id").get<std::int64_t>(),
+                                    entry.at("printer").get<std::string>(), *spool_state};
   }
 }
 

@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/spool_entry.h"
+
 namespace countershade::api {
 
 enum class JobState { queued, running, succeeded, failed, canceled };
@@ -25,11 +27,11 @@ struct JobError {
   std::string message;  // for people; names the file position or parameter
 };
 
-/// The newest spool entry of a job (printer/spool/spooler.h), in short; see GET /api/v1/spool/{id}.
+/// The newest spool entry of a job, in short; see GET /api/v1/spool/{id} (api/spool_entry.h).
 struct JobSpoolEntry {
   std::int64_t id = 0;
   std::string printer;
-  std::string state;  // pending, sending, completed, failed, canceled
+  SpoolState state = SpoolState::pending;
 };
 
 struct Job {

@@ -8,8 +8,10 @@ add_library(server STATIC
   config.cpp
   log.cpp
   server.cpp
+  utf8.cpp
   jobs/engine_adapter.cpp
   jobs/event_hub.cpp
+  jobs/job_failure.cpp
   jobs/job_id.cpp
   jobs/job_queue.cpp
   jobs/job_service.cpp
@@ -17,6 +19,8 @@ add_library(server STATIC
   jobs/metrics.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
+  jobs/service_error.cpp
+  jobs/task_pool.cpp
   jobs/upload_file.cpp
   http/auth.cpp
   http/client_json.cpp
@@ -31,8 +35,7 @@ add_library(server STATIC
   http/router.cpp
   http/sha256.cpp
   http/upload_receiver.cpp
-  http/url.cpp
-  http/utf8.cpp)
+  http/url.cpp)
 add_library(countershade::server ALIAS server)
 target_include_directories(server SYSTEM PUBLIC ${Boost_INCLUDE_DIRS})
 target_compile_options(server PRIVATE ${COUNTERSHADE_WARNINGS})

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
-#include <ctime>
 #include <mutex>
 #include <thread>
 
@@ -21,16 +20,6 @@ using Clock = std::chrono::system_clock;
 std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now().time_since_epoch())
       .count();
-}
-
-std::string iso8601(std::int64_t ms) {
-  const std::time_t seconds = static_cast<std::time_t>(ms / 1000);
-  std::tm utc{};
-  gmtime_r(&seconds, &utc);
-  char text[40];
-  const std::size_t n = std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%S", &utc);
-  std::snprintf(text + n, sizeof text - n, ".%03dZ", static_cast<int>(ms % 1000));
-  return text;
 }
 
 // Version 1 of the spooler's own table; the job store keeps its tables beside it.
@@ -122,39 +111,6 @@ std::string_view state_name(PrinterState state) {
       return "offline";
   }
   return "offline";
-}
-
-nlohmann::json to_json(const SpoolEntry& e) {
-  const auto time = [](const std::optional<std::int64_t>& ms) -> nlohmann::json {
-    return ms ? nlohmann::json(iso8601(*ms)) : nlohmann::json(nullptr);
-  };
-  nlohmann::json j = {{"id", e.id},
-                      {"job_id", e.job_id},
-                      {"printer", e.printer},
-                      {"state", state_name(e.state)},
-                      {"attempts", e.attempts},
-                      {"last_error", e.last_error},
-                      {"created_at", iso8601(e.created_ms)},
-                      {"updated_at", iso8601(e.updated_ms)},
-                      {"started_at", time(e.started_ms)},
-                      {"finished_at", time(e.finished_ms)},
-                      {"next_attempt_at", time(e.next_attempt_ms)},
-                      {"cancel_requested", e.cancel_requested},
-                      {"ticket", e.ticket}};
-  j["queue_ms"] =
-      e.started_ms ? nlohmann::json(*e.started_ms - e.created_ms) : nlohmann::json(nullptr);
-  j["run_ms"] = e.started_ms && e.finished_ms ? nlohmann::json(*e.finished_ms - *e.started_ms)
-                                              : nlohmann::json(nullptr);
-  return j;
-}
-
-nlohmann::json to_json(const PrinterStatus& s) {
-  return {{"name", s.name},
-          {"uri", s.uri},
-          {"model", s.model},
-          {"state", state_name(s.state)},
-          {"last_error", s.last_error},
-          {"queue_length", s.queue_length}};
 }
 
 // ---- Implementation -----------------------------------------------------------------------
@@ -271,41 +227,56 @@ struct Spooler::Impl {
     tx.commit();
   }
 
-  // Sends the head of this printer's queue once it is due; false when there was nothing to do.
+  // Sends the head of this printer's queue once it is due; waits when there is nothing to do.
   void work(Worker& w, std::unique_lock<std::mutex>& lock) {
-    auto head_query = db.prepare(std::string("SELECT ") + kColumns +
-                                 " FROM spool_entries WHERE printer = ?1 AND state = 'pending'"
-                                 " ORDER BY id LIMIT 1");
-    head_query.bind(1, w.config.name);
-    if (!head_query.step()) {
+    const auto head = pending_head(w);
+    if (!head) {
       // Entries may also arrive from another process's submit: look again now and then.
-      changed.wait_for(lock, std::chrono::seconds(2));
+      changed.wait_for(lock, options.idle_poll_interval);
       return;
     }
-    const Row head = read_row(head_query);
-    head_query.reset();
     const std::int64_t now = now_ms();
-    if (head.entry.next_attempt_ms && *head.entry.next_attempt_ms > now) {
-      changed.wait_for(lock, std::chrono::milliseconds(*head.entry.next_attempt_ms - now));
+    if (head->entry.next_attempt_ms && *head->entry.next_attempt_ms > now) {
+      changed.wait_for(lock, std::chrono::milliseconds(*head->entry.next_attempt_ms - now));
       return;
     }
-    {
-      sqlite::Transaction tx(db);
-      const int claimed =
-          db.prepare(
-                "UPDATE spool_entries SET state = 'sending', attempts = attempts + 1,"
-                " started_ms = COALESCE(started_ms, ?2), updated_ms = ?2, next_attempt_ms = NULL"
-                " WHERE id = ?1 AND state = 'pending'")
-              .bind_all(head.entry.id, now)
-              .run();
-      tx.commit();
-      if (claimed == 0) return;  // canceled or taken by another process meanwhile
-    }
-    const std::int64_t id = head.entry.id;
+    if (!claim(head->entry.id, now)) return;  // canceled or taken by another process meanwhile
+    const std::int64_t id = head->entry.id;
     w.current = id;
     w.current_stop = std::stop_source();
     announce(id);
+    const SendOutcome outcome = send(w, send_request(*head), lock);
+    record(w, id, outcome);  // if the database fails here, run() puts the entry back
+    w.current.reset();
+    announce(id);
+  }
 
+  std::optional<Row> pending_head(const Worker& w) const {
+    auto query = db.prepare(std::string("SELECT ") + kColumns +
+                            " FROM spool_entries WHERE printer = ?1 AND state = 'pending'"
+                            " ORDER BY id LIMIT 1");
+    query.bind(1, w.config.name);
+    if (!query.step()) return std::nullopt;
+    return read_row(query);
+  }
+
+  // Marks a pending entry sending; false when it is no longer pending.
+  bool claim(std::int64_t id, std::int64_t now) {
+    sqlite::Transaction tx(db);
+    const int claimed =
+        db.prepare(
+              "UPDATE spool_entries SET state = 'sending', attempts = attempts + 1,"
+              " started_ms = COALESCE(started_ms, ?2), updated_ms = ?2, next_attempt_ms = NULL"
+              " WHERE id = ?1 AND state = 'pending'")
+            .bind_all(id, now)
+            .run();
+    tx.commit();
+    return claimed != 0;
+  }
+
+  // What the backend gets for this attempt at the entry (as read before it was claimed).
+  SendRequest send_request(const Row& head) {
+    const std::int64_t id = head.entry.id;
     SendRequest request;
     request.entry_id = id;
     request.job_id = head.entry.job_id;
@@ -324,8 +295,12 @@ struct Spooler::Impl {
         // Without the mark a restart resends into the same name, which replaces the file.
       }
     };
-    const std::stop_token stop = w.current_stop.get_token();
+    return request;
+  }
 
+  // Runs the backend without the lock; whatever it throws becomes a failed attempt.
+  SendOutcome send(Worker& w, const SendRequest& request, std::unique_lock<std::mutex>& lock) {
+    const std::stop_token stop = w.current_stop.get_token();
     lock.unlock();
     SendOutcome outcome;
     try {
@@ -336,10 +311,7 @@ struct Spooler::Impl {
       outcome = SendOutcome::failed("backend error: unknown exception");
     }
     lock.lock();
-
-    record(w, id, outcome);  // if the database fails here, run() puts the entry back
-    w.current.reset();
-    announce(id);
+    return outcome;
   }
 
   void run(Worker& w) {
@@ -361,10 +333,10 @@ struct Spooler::Impl {
           }
           w.current.reset();
         }
-        changed.wait_for(lock, std::chrono::seconds(1));
+        changed.wait_for(lock, options.database_retry_interval);
       } catch (...) {
         w.last_error = "spool worker: unknown exception";
-        changed.wait_for(lock, std::chrono::seconds(1));
+        changed.wait_for(lock, options.database_retry_interval);
       }
     }
   }
@@ -542,7 +514,7 @@ std::optional<SpoolEntry> Spooler::wait(std::int64_t id,
     }
     // Re-read now and then too: another process may own the workers for this database.
     impl_->changed.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() +
-                                                           std::chrono::milliseconds(250)));
+                                                           impl_->options.wait_poll_interval));
   }
 }
 

@@ -67,11 +67,6 @@ struct SpoolEntry {
   bool cancel_requested = false;
 };
 
-/// {"id", "job_id", "printer", "state", "attempts", "last_error", "created_at", "updated_at",
-///  "started_at", "finished_at", "next_attempt_at" (ISO 8601 UTC or null), "cancel_requested",
-///  "queue_ms", "run_ms", "ticket"}
-nlohmann::json to_json(const SpoolEntry& entry);
-
 enum class PrinterState { idle, busy, offline };
 std::string_view state_name(PrinterState state);
 
@@ -83,8 +78,6 @@ struct PrinterStatus {
   std::string last_error;
   std::size_t queue_length = 0;  // pending + sending
 };
-/// {"name", "uri", "model", "state", "last_error", "queue_length"}
-nlohmann::json to_json(const PrinterStatus& status);
 
 /// submit() refused: the spooler is stopping or full. The server answers 503.
 class SpoolRefused : public Error {
@@ -109,6 +102,14 @@ struct SpoolerOptions {
   std::chrono::milliseconds max_backoff{300'000};
   double backoff_factor = 2.0;
   std::size_t max_active = 1000;  // pending + sending entries over all printers
+  /// How often an idle worker looks for entries that another process's submit() added; its own
+  /// process's submits wake it at once.
+  std::chrono::milliseconds idle_poll_interval{2'000};
+  /// How long a worker pauses after the database failed (disk full, I/O error) before it tries
+  /// again, rather than spin.
+  std::chrono::milliseconds database_retry_interval{1'000};
+  /// How often wait() reads the entry again, for workers of another process on the database.
+  std::chrono::milliseconds wait_poll_interval{250};
   /// Which backend sends to a printer; default make_backend(). Tests inject their own.
   std::function<std::unique_ptr<Backend>(const PrinterConfig&)> backend_factory;
   /// Called after every state change of an entry, from the thread that made it; keep it short

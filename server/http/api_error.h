@@ -10,7 +10,7 @@
 #include <boost/beast/http/status.hpp>
 
 #include "api/error_body.h"
-#include "server/http/utf8.h"
+#include "server/utf8.h"
 
 namespace countershade::server {
 

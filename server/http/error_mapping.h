@@ -1,19 +1,15 @@
 #pragma once
-// The one place where engine errors get their meaning for the service: the error code and
-// message a failed job shows, and the HTTP answer to an upload the engine refuses.
+// The one place where the job service's refusals get their HTTP meaning: each ServiceErrorCode
+// has its status and its code in the API's error document.
 
-#include <exception>
-
-#include "api/job.h"
 #include "server/http/api_error.h"
+#include "server/jobs/service_error.h"
 
 namespace countershade::server {
 
-/// What a job that ended with this exception shows in "error". Never throws.
-api::JobError job_error_from(std::exception_ptr error) noexcept;
-
-/// Rethrows an engine error met while accepting an upload as the ApiError to answer:
-/// ParamError 400 naming the key, UnsupportedFormat 415, MeshFormatError 422, else rethrows.
-[[noreturn]] void throw_as_api_error(std::exception_ptr error);
+/// not_found 404, wrong_state 409, bad_params / unknown_printer / bad_cursor 400,
+/// checksum_mismatch / unreadable_mesh 422, unsupported_format 415, spool_unavailable /
+/// stopping 503 (with Retry-After), no_preview 404, internal 500; message and field unchanged.
+ApiError to_api_error(const ServiceError& error);
 
 }  // namespace countershade::server

@@ -89,83 +89,95 @@ void MultipartParser::finish() const {
 
 bool MultipartParser::step() {
   switch (state_) {
-    case State::preamble: {
-      const auto at = buffer_.find(delimiter_);
-      if (at == std::string::npos) {
-        // Keep only what could still be the start of the delimiter.
-        if (buffer_.size() >= delimiter_.size()) {
-          buffer_.erase(0, buffer_.size() - delimiter_.size() + 1);
-        }
-        return false;
-      }
-      buffer_.erase(0, at + delimiter_.size());
-      state_ = State::after_boundary;
-      return true;
-    }
-    case State::after_boundary: {
-      if (buffer_.size() < 2) return false;
-      if (buffer_.compare(0, 2, "--") == 0) {
-        state_ = State::epilogue;
-        buffer_.clear();
-        return false;
-      }
-      // Transport padding (spaces, tabs) may precede the line break. Its limit is checked on
-      // the padding itself, not on what has arrived so far, so that the verdict does not depend
-      // on how the body is split into chunks (found by tests/fuzz/fuzz_multipart).
-      constexpr std::size_t kMaxPadding = 256;
-      std::size_t i = 0;
-      while (i < buffer_.size() && (buffer_[i] == ' ' || buffer_[i] == '\t')) ++i;
-      if (i > kMaxPadding) throw MultipartError("multipart: bad boundary line");
-      if (i + 2 > buffer_.size()) return false;
-      if (buffer_.compare(i, 2, "\r\n") != 0) throw MultipartError("multipart: bad boundary line");
-      buffer_.erase(0, i + 2);
-      if (++parts_ > max_parts_) throw MultipartError("multipart: too many parts");
-      state_ = State::headers;
-      return true;
-    }
-    case State::headers: {
-      const auto end = buffer_.find("\r\n\r\n");
-      const bool empty_headers = buffer_.compare(0, 2, "\r\n") == 0;
-      if (end == std::string::npos && !empty_headers) {
-        // Headers of header_limit_ bytes are allowed, so refuse only once their end could no
-        // longer fall within it: the last 3 bytes may be the start of the blank line. (Checking
-        // the bytes buffered alone made the verdict depend on the chunking; tests/fuzz.)
-        if (buffer_.size() > header_limit_ + 3)
-          throw MultipartError("multipart: part headers too large");
-        return false;
-      }
-      if (empty_headers) {
-        parse_headers({});
-        buffer_.erase(0, 2);
-      } else {
-        if (end > header_limit_) throw MultipartError("multipart: part headers too large");
-        parse_headers(std::string_view(buffer_).substr(0, end));
-        buffer_.erase(0, end + 4);
-      }
-      state_ = State::data;
-      return true;
-    }
-    case State::data: {
-      const auto at = buffer_.find(delimiter_);
-      if (at == std::string::npos) {
-        // All but a possible partial delimiter at the end is part data.
-        if (buffer_.size() >= delimiter_.size()) {
-          const auto safe = buffer_.size() - delimiter_.size() + 1;
-          callbacks_.on_part_data(std::string_view(buffer_).substr(0, safe));
-          buffer_.erase(0, safe);
-        }
-        return false;
-      }
-      if (at > 0) callbacks_.on_part_data(std::string_view(buffer_).substr(0, at));
-      callbacks_.on_part_end();
-      buffer_.erase(0, at + delimiter_.size());
-      state_ = State::after_boundary;
-      return true;
-    }
+    case State::preamble:
+      return skip_preamble();
+    case State::after_boundary:
+      return read_boundary_line();
+    case State::headers:
+      return read_part_headers();
+    case State::data:
+      return read_part_data();
     case State::epilogue:
       return false;
   }
   return false;
+}
+
+bool MultipartParser::skip_preamble() {
+  const auto at = buffer_.find(delimiter_);
+  if (at == std::string::npos) {
+    // Keep only what could still be the start of the delimiter.
+    if (buffer_.size() >= delimiter_.size()) {
+      buffer_.erase(0, buffer_.size() - delimiter_.size() + 1);
+    }
+    return false;
+  }
+  buffer_.erase(0, at + delimiter_.size());
+  state_ = State::after_boundary;
+  return true;
+}
+
+bool MultipartParser::read_boundary_line() {
+  if (buffer_.size() < 2) return false;
+  if (buffer_.compare(0, 2, "--") == 0) {
+    state_ = State::epilogue;
+    buffer_.clear();
+    return false;
+  }
+  // Transport padding (spaces, tabs) may precede the line break. Its limit is checked on the
+  // padding itself, not on what has arrived so far, so that the verdict does not depend on how
+  // the body is split into chunks (found by tests/fuzz/fuzz_multipart).
+  constexpr std::size_t kMaxPadding = 256;
+  std::size_t i = 0;
+  while (i < buffer_.size() && (buffer_[i] == ' ' || buffer_[i] == '\t')) ++i;
+  if (i > kMaxPadding) throw MultipartError("multipart: bad boundary line");
+  if (i + 2 > buffer_.size()) return false;
+  if (buffer_.compare(i, 2, "\r\n") != 0) throw MultipartError("multipart: bad boundary line");
+  buffer_.erase(0, i + 2);
+  if (++parts_ > max_parts_) throw MultipartError("multipart: too many parts");
+  state_ = State::headers;
+  return true;
+}
+
+bool MultipartParser::read_part_headers() {
+  const auto end = buffer_.find("\r\n\r\n");
+  const bool empty_headers = buffer_.compare(0, 2, "\r\n") == 0;
+  if (end == std::string::npos && !empty_headers) {
+    // Headers of header_limit_ bytes are allowed, so refuse only once their end could no longer
+    // fall within it: the last 3 bytes may be the start of the blank line. (Checking the bytes
+    // buffered alone made the verdict depend on the chunking; tests/fuzz.)
+    if (buffer_.size() > header_limit_ + 3)
+      throw MultipartError("multipart: part headers too large");
+    return false;
+  }
+  if (empty_headers) {
+    parse_headers({});
+    buffer_.erase(0, 2);
+  } else {
+    if (end > header_limit_) throw MultipartError("multipart: part headers too large");
+    parse_headers(std::string_view(buffer_).substr(0, end));
+    buffer_.erase(0, end + 4);
+  }
+  state_ = State::data;
+  return true;
+}
+
+bool MultipartParser::read_part_data() {
+  const auto at = buffer_.find(delimiter_);
+  if (at == std::string::npos) {
+    // All but a possible partial delimiter at the end is part data.
+    if (buffer_.size() >= delimiter_.size()) {
+      const auto safe = buffer_.size() - delimiter_.size() + 1;
+      callbacks_.on_part_data(std::string_view(buffer_).substr(0, safe));
+      buffer_.erase(0, safe);
+    }
+    return false;
+  }
+  if (at > 0) callbacks_.on_part_data(std::string_view(buffer_).substr(0, at));
+  callbacks_.on_part_end();
+  buffer_.erase(0, at + delimiter_.size());
+  state_ = State::after_boundary;
+  return true;
 }
 
 void MultipartParser::parse_headers(std::string_view block) {

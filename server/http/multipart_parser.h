@@ -49,7 +49,12 @@ class MultipartParser {
 
  private:
   enum class State { preamble, after_boundary, headers, data, epilogue };
+  /// One step of the state machine; false when it needs more bytes (or is done).
   bool step();
+  bool skip_preamble();
+  bool read_boundary_line();  // after a delimiter: "--" ends the body, else a part begins
+  bool read_part_headers();
+  bool read_part_data();
   void parse_headers(std::string_view block);
 
   std::string delimiter_;  // "\r\n--" + boundary

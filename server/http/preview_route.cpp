@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "engine/preview/preview.h"
+#include "server/http/error_mapping.h"
 
 namespace countershade::server {
 namespace {
@@ -76,7 +77,7 @@ RouteResult preview_route(PreviewService& previews, const Router& router, const 
         where, request,
         [&router, version, keep_alive, reply = std::move(reply)](PreviewService::Outcome outcome) {
           try {
-            if (const auto* error = std::get_if<ApiError>(&outcome)) throw *error;
+            if (const auto* error = std::get_if<ServiceError>(&outcome)) throw to_api_error(*error);
             reply(png_response(std::get<std::filesystem::path>(outcome), version, keep_alive));
           } catch (const ApiError& error) {
             reply(router.error_response(error, version, keep_alive));

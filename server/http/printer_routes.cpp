@@ -1,11 +1,14 @@
 #include "server/http/printer_routes.h"
 
 #include "api/error_body.h"
+#include "api/spool_entry.h"
 #include "engine/base/errors.h"
 #include "printer/printer_config.h"
 #include "server/http/api_error.h"
 #include "server/http/client_json.h"
 #include "server/jobs/job_id.h"
+#include "server/jobs/print_service.h"
+#include "server/jobs/service_error.h"
 
 namespace countershade::server {
 namespace {
@@ -35,23 +38,8 @@ std::string printer_from_body(const std::string& body) {
   return json["printer"].get<std::string>();
 }
 
-JsonReply print_job(JobService& jobs, const std::string& id, const std::string& body) {
-  if (!is_valid_job_id(id)) throw ApiError(http::status::not_found, "not_found", "no job " + id);
-  const auto printer = printer_from_body(body);
-  auto outcome = jobs.print(id, printer);
-  if (!outcome.already_spooled) return {http::status::created, printer::to_json(outcome.entry)};
-  // Not a second print: the client may be retrying; it gets the entry it already has.
-  nlohmann::json reply =
-      api::ErrorBody{"already_spooled",
-                     "job " + id + " is already spooled to " + printer + " as entry " +
-                         std::to_string(outcome.entry.id) + " (" +
-                         std::string(printer::state_name(outcome.entry.state)) + ")",
-                     "printer"};
-  reply["spool_entry"] = printer::to_json(outcome.entry);
-  return {http::status::conflict, std::move(reply)};
-}
-
-JsonReply list_spool(JobService& jobs, const Target& target) {
+/// The ?printer= of GET /api/v1/spool, checked like a configured name.
+std::optional<std::string> printer_query(const Target& target) {
   std::optional<std::string> printer_name = target.get("printer");
   if (printer_name) {
     try {
@@ -60,53 +48,29 @@ JsonReply list_spool(JobService& jobs, const Target& target) {
       throw ApiError(http::status::bad_request, "bad_params", e.what(), "printer");
     }
   }
-  std::optional<printer::SpoolState> state;
-  if (const auto text = target.get("state")) {
-    state = printer::state_from_name(*text);
-    if (!state) {
-      throw ApiError(http::status::bad_request, "bad_state",
-                     "state must be pending, sending, completed, failed or canceled", "state");
-    }
-  }
-  const auto job_id = target.get("job_id");
-  if (job_id && !is_valid_job_id(*job_id)) {
-    throw ApiError(http::status::bad_request, "bad_params",
-                   "job_id must be 32 lower-case hex digits", "job_id");
-  }
-  std::size_t limit = kDefaultSpoolLimit;
-  if (const auto text = target.get("limit")) {
-    const auto parsed = parse_spool_id(*text);  // the same shape: 1, 2, ... without zeros
-    if (!parsed || *parsed > static_cast<std::int64_t>(kMaxSpoolLimit)) {
-      throw ApiError(http::status::bad_request, "bad_limit",
-                     "limit must be 1 .. " + std::to_string(kMaxSpoolLimit), "limit");
-    }
-    limit = static_cast<std::size_t>(*parsed);
-  }
-  nlohmann::json entries = nlohmann::json::array();
-  for (const auto& entry : jobs.printing().spooler().list(printer_name, job_id, limit, state)) {
-    entries.push_back(printer::to_json(entry));
-  }
-  return {http::status::ok, {{"entries", std::move(entries)}}};
+  return printer_name;
 }
 
-JsonReply spool_entry(JobService& jobs, http::verb method, const std::string& id) {
-  const auto entry_id = parse_spool_id(id);
-  if (!entry_id) throw no_spool_entry(id);
-  auto& spooler = jobs.printing().spooler();
-  if (method == http::verb::delete_) {
-    try {
-      const auto entry = spooler.cancel(*entry_id);
-      // A pending entry ends at once; a sending one stops at the backend's next safe point.
-      const auto status =
-          entry.state == printer::SpoolState::canceled ? http::status::ok : http::status::accepted;
-      return {status, printer::to_json(entry)};
-    } catch (...) {
-      throw_as_spool_api_error(std::current_exception());
-    }
+std::optional<printer::SpoolState> state_query(const Target& target) {
+  const auto text = target.get("state");
+  if (!text) return std::nullopt;
+  const auto state = api::spool_state_from_string(*text);
+  if (!state) {
+    throw ApiError(http::status::bad_request, "bad_state",
+                   "state must be pending, sending, completed, failed or canceled", "state");
   }
-  const auto entry = spooler.get(*entry_id);
-  if (!entry) throw no_spool_entry(id);
-  return {http::status::ok, printer::to_json(*entry)};
+  return from_api(*state);
+}
+
+std::size_t limit_query(const Target& target) {
+  const auto text = target.get("limit");
+  if (!text) return kDefaultSpoolLimit;
+  const auto parsed = parse_spool_id(*text);  // the same shape: 1, 2, ... without zeros
+  if (!parsed || *parsed > static_cast<std::int64_t>(kMaxSpoolLimit)) {
+    throw ApiError(http::status::bad_request, "bad_limit",
+                   "limit must be 1 .. " + std::to_string(kMaxSpoolLimit), "limit");
+  }
+  return static_cast<std::size_t>(*parsed);
 }
 
 }  // namespace
@@ -122,21 +86,66 @@ std::optional<std::int64_t> parse_spool_id(std::string_view text) {
   return value;
 }
 
-std::optional<JsonReply> handle_printer_route(JobService& jobs,
-                                              const http::request<http::string_body>& request,
-                                              const Target& target, std::string_view pattern,
-                                              const std::string& id) {
-  if (pattern == "/api/v1/printers") {
-    nlohmann::json printers = nlohmann::json::array();
-    for (const auto& status : jobs.printing().spooler().printers()) {
-      printers.push_back(printer::to_json(status));
-    }
-    return JsonReply{http::status::ok, {{"printers", std::move(printers)}}};
+JsonReply list_printers(JobService& jobs) {
+  nlohmann::json printers = nlohmann::json::array();
+  for (const auto& status : jobs.printing().spooler().printers()) {
+    printers.push_back(to_api(status));
   }
-  if (pattern == "/api/v1/jobs/{id}/print") return print_job(jobs, id, request.body());
-  if (pattern == "/api/v1/spool") return list_spool(jobs, target);
-  if (pattern == "/api/v1/spool/{id}") return spool_entry(jobs, request.method(), id);
-  return std::nullopt;
+  return {http::status::ok, {{"printers", std::move(printers)}}};
+}
+
+JsonReply print_job(JobService& jobs, const std::string& id, const std::string& body) {
+  if (!is_valid_job_id(id)) throw ApiError(http::status::not_found, "not_found", "no job " + id);
+  const auto printer = printer_from_body(body);
+  auto outcome = jobs.print(id, printer);
+  const auto entry = to_api(outcome.entry);
+  if (!outcome.already_spooled) return {http::status::created, entry};
+  // Not a second print: the client may be retrying; it gets the entry it already has.
+  nlohmann::json reply = api::ErrorBody{"already_spooled",
+                                        "job " + id + " is already spooled to " + printer +
+                                            " as entry " + std::to_string(entry.id) + " (" +
+                                            std::string(api::to_string(entry.state)) + ")",
+                                        "printer"};
+  reply["spool_entry"] = entry;
+  return {http::status::conflict, std::move(reply)};
+}
+
+JsonReply list_spool(JobService& jobs, const Target& target) {
+  const auto printer_name = printer_query(target);
+  const auto state = state_query(target);
+  const auto job_id = target.get("job_id");
+  if (job_id && !is_valid_job_id(*job_id)) {
+    throw ApiError(http::status::bad_request, "bad_params",
+                   "job_id must be 32 lower-case hex digits", "job_id");
+  }
+  const auto limit = limit_query(target);
+  nlohmann::json entries = nlohmann::json::array();
+  for (const auto& entry : jobs.printing().spooler().list(printer_name, job_id, limit, state)) {
+    entries.push_back(to_api(entry));
+  }
+  return {http::status::ok, {{"entries", std::move(entries)}}};
+}
+
+JsonReply get_spool_entry(JobService& jobs, const std::string& id) {
+  const auto entry_id = parse_spool_id(id);
+  if (!entry_id) throw no_spool_entry(id);
+  const auto entry = jobs.printing().spooler().get(*entry_id);
+  if (!entry) throw no_spool_entry(id);
+  return {http::status::ok, to_api(*entry)};
+}
+
+JsonReply cancel_spool_entry(JobService& jobs, const std::string& id) {
+  const auto entry_id = parse_spool_id(id);
+  if (!entry_id) throw no_spool_entry(id);
+  try {
+    const auto entry = jobs.printing().spooler().cancel(*entry_id);
+    // A pending entry ends at once; a sending one stops at the backend's next safe point.
+    const auto status =
+        entry.state == printer::SpoolState::canceled ? http::status::ok : http::status::accepted;
+    return {status, to_api(entry)};
+  } catch (...) {
+    throw_as_service_error(std::current_exception());
+  }
 }
 
 }  // namespace countershade::server

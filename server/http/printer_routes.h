@@ -1,9 +1,10 @@
 #pragma once
-// The printer and spool routes, beside the router (router.cpp keeps only their table lines
-// and one call): GET /api/v1/printers, POST /api/v1/jobs/{id}/print, GET /api/v1/spool,
-// GET and DELETE /api/v1/spool/{id}. Plain functions from a request to a JSON answer; errors
-// are thrown as ApiError and answered by the router like every other.
+// The printer and spool routes, beside the router (router.cpp keeps only their table lines):
+// GET /api/v1/printers, POST /api/v1/jobs/{id}/print, GET /api/v1/spool, GET and DELETE
+// /api/v1/spool/{id}. Plain functions from a request to a JSON answer; errors are thrown (as
+// ApiError or the service's ServiceError) and answered by the router like every other.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -21,11 +22,15 @@ struct JsonReply {
   nlohmann::json body;
 };
 
-/// The answer when `pattern` is one of the printer routes, else nullopt. `id` is the path's
-/// {id} as matched (a job id for /print, a spool entry id for /spool/{id}), not yet checked.
-std::optional<JsonReply> handle_printer_route(
-    JobService& jobs, const boost::beast::http::request<boost::beast::http::string_body>& request,
-    const Target& target, std::string_view pattern, const std::string& id);
+/// GET /api/v1/printers.
+JsonReply list_printers(JobService& jobs);
+/// POST /api/v1/jobs/{id}/print; `id` is the path's {id} as matched, not yet checked.
+JsonReply print_job(JobService& jobs, const std::string& id, const std::string& body);
+/// GET /api/v1/spool?printer=&job_id=&state=&limit=.
+JsonReply list_spool(JobService& jobs, const Target& target);
+/// GET and DELETE /api/v1/spool/{id}; `id` as matched, not yet checked.
+JsonReply get_spool_entry(JobService& jobs, const std::string& id);
+JsonReply cancel_spool_entry(JobService& jobs, const std::string& id);
 
 /// A spool entry id as the API writes it: a decimal integer from 1, without sign or leading
 /// zeros; nullopt for anything else.

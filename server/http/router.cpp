@@ -2,6 +2,7 @@
 
 #include "api/job_list.h"
 #include "api/openapi_document.h"
+#include "server/http/error_mapping.h"
 #include "server/http/page_files.h"
 #include "server/http/preview_route.h"
 #include "server/http/printer_routes.h"
@@ -13,11 +14,225 @@ namespace {
 
 const std::string kJobs = "/api/v1/jobs";
 
-struct Match {
-  const RouteInfo* route = nullptr;
-  std::string id;
-  bool path_known = false;  // some route has this path (for 405)
+StringResponse text_response(http::status status, std::string content_type, std::string body,
+                             unsigned version, bool keep_alive) {
+  StringResponse response{status, version};
+  response.set(http::field::content_type, std::move(content_type));
+  response.set(http::field::cache_control, "no-store");
+  response.keep_alive(keep_alive);
+  response.body() = std::move(body);
+  response.prepare_payload();
+  return response;
+}
+
+StringResponse json_response(http::status status, const nlohmann::json& body, unsigned version,
+                             bool keep_alive) {
+  // Sources are made valid UTF-8 where client bytes enter (server/utf8.h); replacing here too
+  // means a miss still gives a valid document, never a throw that would become a 500.
+  return text_response(status, "application/json",
+                       body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), version,
+                       keep_alive);
+}
+
+std::string content_type_of(const std::string& name) {
+  if (name.ends_with(".wrl")) return "model/vrml";
+  if (name.ends_with(".ply")) return "application/octet-stream";
+  return "application/json";
+}
+
+ApiError no_job(const std::string& id) {
+  return ApiError(http::status::not_found, "not_found", "no job " + id);
+}
+
+// ---- The handlers: one per route, each a plain function of the request -------------------
+
+/// What a handler gets: the request, its parsed target, the route's pattern and the path's
+/// {id}, and the parts of the server it may use.
+struct Call {
+  const http::request<http::string_body>& request;
+  const Target& target;
+  std::string_view pattern;
+  const std::string& id;  // as matched, unchecked ("" for a route without {id})
+  const ServerConfig& config;
+  JobService& jobs;
+  Metrics& metrics;
+  PreviewService& previews;
+  const Router& router;
+
+  unsigned version() const { return request.version(); }
+  bool keep_alive() const { return request.keep_alive(); }
+  StringResponse json(http::status status, const nlohmann::json& body) const {
+    return json_response(status, body, version(), keep_alive());
+  }
+  StringResponse json(const JsonReply& reply) const { return json(reply.status, reply.body); }
+  /// The {id} of a job route: one that cannot be a job's is as unknown as a job that is not.
+  const std::string& job_id() const {
+    if (!is_valid_job_id(id)) throw no_job(id);
+    return id;
+  }
 };
+
+using Handler = RouteResult (*)(const Call&);
+
+RouteResult page_file(const Call& call) {
+  return serve_page_file(call.config.www_dir, call.pattern, call.request);
+}
+
+RouteResult healthz(const Call& call) {
+  return call.json(http::status::ok, {{"status", "ok"}});
+}
+
+RouteResult metrics(const Call& call) {
+  return text_response(http::status::ok, "text/plain; version=0.0.4",
+                       call.metrics.render(call.jobs.gauges()), call.version(), call.keep_alive());
+}
+
+RouteResult openapi(const Call& call) {
+  return text_response(http::status::ok, "application/yaml", std::string(api::openapi_yaml()),
+                       call.version(), call.keep_alive());
+}
+
+std::optional<api::JobState> state_query(const Target& target) {
+  const auto text = target.get("state");
+  if (!text) return std::nullopt;
+  const auto state = api::job_state_from_string(*text);
+  if (!state) {
+    throw ApiError(http::status::bad_request, "bad_state",
+                   "state must be queued, running, succeeded, failed or canceled", "state");
+  }
+  return state;
+}
+
+int limit_query(const Target& target) {
+  const auto text = target.get("limit");
+  if (!text) return 50;
+  int limit = 0;
+  try {
+    limit = std::stoi(*text);
+  } catch (const std::exception&) {
+    limit = 0;
+  }
+  if (limit < 1 || limit > 200) {
+    throw ApiError(http::status::bad_request, "bad_limit", "limit must be 1 .. 200", "limit");
+  }
+  return limit;
+}
+
+RouteResult list_jobs(const Call& call) {
+  const auto state = state_query(call.target);
+  const auto limit = limit_query(call.target);
+  return call.json(http::status::ok, call.jobs.list(state, call.target.get("cursor"), limit));
+}
+
+RouteResult get_job(const Call& call) {
+  const auto& id = call.job_id();
+  auto document = call.jobs.job_document(id);
+  if (!document) throw no_job(id);
+  return text_response(http::status::ok, "application/json", std::move(*document), call.version(),
+                       call.keep_alive());
+}
+
+RouteResult cancel_job(const Call& call) {
+  const auto job = call.jobs.cancel(call.job_id());
+  // Queued: canceled at once. Running: the engine stops at its next checkpoint.
+  const auto status =
+      job.state == api::JobState::canceled ? http::status::ok : http::status::accepted;
+  return call.json(status, job);
+}
+
+RouteResult job_events(const Call& call) {
+  const auto& id = call.job_id();
+  if (!call.jobs.get(id)) throw no_job(id);
+  std::uint64_t after = 0;
+  if (const auto last = call.request["Last-Event-ID"]; !last.empty()) {
+    const auto parsed = api::state_id_of(last);
+    if (!parsed) {
+      throw ApiError(http::status::bad_request, "bad_last_event_id",
+                     "Last-Event-ID must be an id this server sent", "Last-Event-ID");
+    }
+    after = *parsed;
+  }
+  return EventStreamStart{id, after};
+}
+
+RouteResult job_preview(const Call& call) {
+  return preview_route(call.previews, call.router, call.job_id(), call.target, call.version(),
+                       call.keep_alive());
+}
+
+/// result.wrl, result.ply and report.json: the last part of the pattern names the file.
+RouteResult job_result(const Call& call) {
+  const auto& id = call.job_id();
+  const std::string name(call.pattern.substr(call.pattern.rfind('/') + 1));
+  const auto path = call.jobs.result_file(id, name);
+  FileResponse response{http::status::ok, call.version()};
+  boost::beast::error_code ec;
+  response.body().open(path.c_str(), boost::beast::file_mode::scan, ec);
+  if (ec) {
+    throw ApiError(http::status::not_found, "not_found", name + " of job " + id + " is missing");
+  }
+  response.set(http::field::content_type, content_type_of(name));
+  response.set(http::field::content_disposition,
+               "attachment; filename=\"" + id.substr(0, 8) + "-" + name + "\"");
+  response.keep_alive(call.keep_alive());
+  response.prepare_payload();
+  return response;
+}
+
+// Spool entry ids are numbers: printer_routes.h checks its own ids.
+RouteResult printers(const Call& call) {
+  return call.json(list_printers(call.jobs));
+}
+RouteResult print(const Call& call) {
+  return call.json(print_job(call.jobs, call.id, call.request.body()));
+}
+RouteResult spool(const Call& call) {
+  return call.json(list_spool(call.jobs, call.target));
+}
+RouteResult spool_entry(const Call& call) {
+  return call.json(get_spool_entry(call.jobs, call.id));
+}
+RouteResult cancel_spool(const Call& call) {
+  return call.json(cancel_spool_entry(call.jobs, call.id));
+}
+
+// ---- The route table ------------------------------------------------------------------------
+
+struct Route {
+  RouteInfo info;
+  Handler handler;
+};
+
+const std::vector<Route>& table() {
+  using enum http::verb;
+  constexpr auto plain = RouteKind::plain;
+  static const std::vector<Route> routes = {
+      {{get, "/", plain, false}, page_file},
+      {{get, "/app.js", plain, false}, page_file},
+      {{get, "/api.js", plain, false}, page_file},
+      {{get, "/results.js", plain, false}, page_file},
+      {{get, "/style.css", plain, false}, page_file},
+      {{get, "/healthz", plain, false}, healthz},
+      {{get, "/metrics", plain, true}, metrics},
+      {{get, "/api/v1/openapi.yaml", plain, false}, openapi},
+      // The body streams to a file: begin_upload() and finish_upload(), never a handler.
+      {{post, "/api/v1/jobs", RouteKind::upload, true}, nullptr},
+      {{get, "/api/v1/jobs", plain, true}, list_jobs},
+      {{get, "/api/v1/jobs/{id}", plain, true}, get_job},
+      {{delete_, "/api/v1/jobs/{id}", plain, true}, cancel_job},
+      {{get, "/api/v1/jobs/{id}/events", plain, true}, job_events},
+      {{get, "/api/v1/jobs/{id}/result.wrl", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/result.ply", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/report.json", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/preview.png", plain, true}, job_preview},
+      {{post, "/api/v1/jobs/{id}/print", plain, true}, print},
+      {{get, "/api/v1/printers", plain, true}, printers},
+      {{get, "/api/v1/spool", plain, true}, spool},
+      {{get, "/api/v1/spool/{id}", plain, true}, spool_entry},
+      {{delete_, "/api/v1/spool/{id}", plain, true}, cancel_spool},
+  };
+  return routes;
+}
 
 bool path_matches(std::string_view pattern, std::string_view path, std::string& id) {
   const auto brace = pattern.find("{id}");
@@ -34,13 +249,19 @@ bool path_matches(std::string_view pattern, std::string_view path, std::string& 
   return true;
 }
 
+struct Match {
+  const Route* route = nullptr;
+  std::string id;
+  bool path_known = false;  // some route has this path (for 405)
+};
+
 Match find_route(http::verb method, std::string_view path) {
   Match match;
-  for (const auto& route : routes()) {
+  for (const auto& route : table()) {
     std::string id;
-    if (!path_matches(route.pattern, path, id)) continue;
+    if (!path_matches(route.info.pattern, path, id)) continue;
     match.path_known = true;
-    if (route.method == method) {
+    if (route.info.method == method) {
       match.route = &route;
       match.id = std::move(id);
       return match;
@@ -49,60 +270,23 @@ Match find_route(http::verb method, std::string_view path) {
   return match;
 }
 
-StringResponse text_response(http::status status, std::string content_type, std::string body,
-                             unsigned version, bool keep_alive) {
-  StringResponse response{status, version};
-  response.set(http::field::content_type, std::move(content_type));
-  response.set(http::field::cache_control, "no-store");
-  response.keep_alive(keep_alive);
-  response.body() = std::move(body);
-  response.prepare_payload();
-  return response;
-}
-
-StringResponse json_response(http::status status, const nlohmann::json& body, unsigned version,
-                             bool keep_alive) {
-  // Sources are made valid UTF-8 where client bytes enter (server/http/utf8.h); replacing here
-  // too means a miss still gives a valid document, never a throw that would become a 500.
-  return text_response(status, "application/json",
-                       body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), version,
-                       keep_alive);
-}
-
-std::string content_type_of(const std::string& name) {
-  if (name.ends_with(".wrl")) return "model/vrml";
-  if (name.ends_with(".ply")) return "application/octet-stream";
-  return "application/json";
+Target parse_target_or_400(std::string_view target) {
+  try {
+    return parse_target(target);
+  } catch (const std::invalid_argument& e) {
+    throw ApiError(http::status::bad_request, "bad_target", e.what());
+  }
 }
 
 }  // namespace
 
 const std::vector<RouteInfo>& routes() {
-  static const std::vector<RouteInfo> table = {
-      {http::verb::get, "/", RouteKind::plain, false},
-      {http::verb::get, "/app.js", RouteKind::plain, false},
-      {http::verb::get, "/api.js", RouteKind::plain, false},
-      {http::verb::get, "/results.js", RouteKind::plain, false},
-      {http::verb::get, "/style.css", RouteKind::plain, false},
-      {http::verb::get, "/healthz", RouteKind::plain, false},
-      {http::verb::get, "/metrics", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/openapi.yaml", RouteKind::plain, false},
-      {http::verb::post, "/api/v1/jobs", RouteKind::upload, true},
-      {http::verb::get, "/api/v1/jobs", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/jobs/{id}", RouteKind::plain, true},
-      {http::verb::delete_, "/api/v1/jobs/{id}", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/jobs/{id}/events", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/jobs/{id}/result.wrl", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/jobs/{id}/result.ply", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/jobs/{id}/report.json", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/jobs/{id}/preview.png", RouteKind::plain, true},
-      {http::verb::post, "/api/v1/jobs/{id}/print", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/printers", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/spool", RouteKind::plain, true},
-      {http::verb::get, "/api/v1/spool/{id}", RouteKind::plain, true},
-      {http::verb::delete_, "/api/v1/spool/{id}", RouteKind::plain, true},
-  };
-  return table;
+  static const std::vector<RouteInfo> infos = [] {
+    std::vector<RouteInfo> out;
+    for (const auto& route : table()) out.push_back(route.info);
+    return out;
+  }();
+  return infos;
 }
 
 Router::Router(const ServerConfig& config, JobService& service, Metrics& metrics)
@@ -111,7 +295,7 @@ Router::Router(const ServerConfig& config, JobService& service, Metrics& metrics
 std::optional<RouteKind> Router::match(const http::request_header<>& header) const {
   try {
     const auto match = find_route(header.method(), parse_target(header.target()).path);
-    if (match.route) return match.route->kind;
+    if (match.route) return match.route->info.kind;
   } catch (const std::invalid_argument&) {
   }
   return std::nullopt;
@@ -137,15 +321,11 @@ StringResponse Router::error_response(const ApiError& error, unsigned version,
 
 RouteResult Router::handle(const http::request<http::string_body>& request) {
   try {
-    Target target;
-    try {
-      target = parse_target(request.target());
-    } catch (const std::invalid_argument& e) {
-      throw ApiError(http::status::bad_request, "bad_target", e.what());
-    }
-    return dispatch(request, target);
+    return dispatch(request, parse_target_or_400(request.target()));
   } catch (const ApiError& error) {
     return error_response(error, request.version(), request.keep_alive());
+  } catch (const ServiceError& error) {
+    return error_response(to_api_error(error), request.version(), request.keep_alive());
   } catch (const std::exception& e) {
     log_line("error", std::string(request.method_string()) + " " + std::string(request.target()) +
                           ": " + e.what());
@@ -156,8 +336,6 @@ RouteResult Router::handle(const http::request<http::string_body>& request) {
 
 RouteResult Router::dispatch(const http::request<http::string_body>& request,
                              const Target& target) {
-  const auto version = request.version();
-  const bool keep_alive = request.keep_alive();
   const auto match = find_route(request.method(), target.path);
   if (!match.route) {
     if (match.path_known) {
@@ -166,106 +344,26 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
     }
     throw ApiError(http::status::not_found, "not_found", "no route " + target.path);
   }
-  if (match.route->needs_auth) require_auth(request);
-  const std::string_view pattern = match.route->pattern;
-  const std::string& id = match.id;
-  // Before the job-id check: spool entry ids are numbers (printer_routes.h checks its ids).
-  if (auto reply = handle_printer_route(service_, request, target, pattern, id)) {
-    return json_response(reply->status, reply->body, version, keep_alive);
+  const auto& route = *match.route;
+  if (route.info.needs_auth) require_auth(request);
+  if (!route.handler) {
+    // An upload route reached with its body read whole: the session streams these instead.
+    throw ApiError(http::status::internal_server_error, "internal",
+                   "no handler for " + std::string(route.info.pattern));
   }
-  if (!id.empty() && !is_valid_job_id(id)) {
-    throw ApiError(http::status::not_found, "not_found", "no job " + id);
-  }
-
-  if (is_page_route(pattern)) return serve_page_file(config_.www_dir, pattern, request);
-  if (pattern == "/healthz") {
-    return json_response(http::status::ok, {{"status", "ok"}}, version, keep_alive);
-  }
-  if (pattern == "/metrics") {
-    return text_response(http::status::ok, "text/plain; version=0.0.4",
-                         metrics_.render(service_.gauges()), version, keep_alive);
-  }
-  if (pattern == "/api/v1/openapi.yaml") {
-    return text_response(http::status::ok, "application/yaml", std::string(api::openapi_yaml()),
-                         version, keep_alive);
-  }
-  if (pattern == kJobs) {
-    std::optional<api::JobState> state;
-    if (const auto text = target.get("state")) {
-      state = api::job_state_from_string(*text);
-      if (!state) {
-        throw ApiError(http::status::bad_request, "bad_state",
-                       "state must be queued, running, succeeded, failed or canceled", "state");
-      }
-    }
-    int limit = 50;
-    if (const auto text = target.get("limit")) {
-      try {
-        limit = std::stoi(*text);
-      } catch (const std::exception&) {
-        limit = 0;
-      }
-      if (limit < 1 || limit > 200) {
-        throw ApiError(http::status::bad_request, "bad_limit", "limit must be 1 .. 200", "limit");
-      }
-    }
-    const auto page = service_.list(state, target.get("cursor"), limit);
-    return json_response(http::status::ok, page, version, keep_alive);
-  }
-  if (pattern == "/api/v1/jobs/{id}") {
-    if (request.method() == http::verb::delete_) {
-      const auto job = service_.cancel(id);
-      const auto status =
-          job.state == api::JobState::canceled ? http::status::ok : http::status::accepted;
-      return json_response(status, job, version, keep_alive);
-    }
-    auto document = service_.job_document(id);
-    if (!document) throw ApiError(http::status::not_found, "not_found", "no job " + id);
-    return text_response(http::status::ok, "application/json", std::move(*document), version,
-                         keep_alive);
-  }
-  if (pattern == "/api/v1/jobs/{id}/events") {
-    if (!service_.get(id)) throw ApiError(http::status::not_found, "not_found", "no job " + id);
-    std::uint64_t after = 0;
-    if (const auto last = request["Last-Event-ID"]; !last.empty()) {
-      const auto parsed = api::state_id_of(last);
-      if (!parsed) {
-        throw ApiError(http::status::bad_request, "bad_last_event_id",
-                       "Last-Event-ID must be an id this server sent", "Last-Event-ID");
-      }
-      after = *parsed;
-    }
-    return EventStreamStart{id, after};
-  }
-  if (pattern == "/api/v1/jobs/{id}/preview.png")
-    return preview_route(previews_, *this, id, target, version, keep_alive);
-  // The result files.
-  const std::string name(pattern.substr(pattern.rfind('/') + 1));
-  const auto path = service_.result_file(id, name);
-  FileResponse response{http::status::ok, version};
-  boost::beast::error_code ec;
-  response.body().open(path.c_str(), boost::beast::file_mode::scan, ec);
-  if (ec) {
-    throw ApiError(http::status::not_found, "not_found", name + " of job " + id + " is missing");
-  }
-  response.set(http::field::content_type, content_type_of(name));
-  response.set(http::field::content_disposition,
-               "attachment; filename=\"" + id.substr(0, 8) + "-" + name + "\"");
-  response.keep_alive(keep_alive);
-  response.prepare_payload();
-  return response;
+  return route.handler(Call{request, target, route.info.pattern, match.id, config_, service_,
+                            metrics_, previews_, *this});
 }
 
 UploadStart Router::begin_upload(const http::request<http::empty_body>& header) {
   require_auth(header);
-  Target target;
-  try {
-    target = parse_target(header.target());
-  } catch (const std::invalid_argument& e) {
-    throw ApiError(http::status::bad_request, "bad_target", e.what());
-  }
+  const Target target = parse_target_or_400(header.target());
   auto plan = plan_upload(header, target, config_.upload_limit_bytes);
-  if (plan.params) service_.check_params(*plan.params);
+  try {
+    if (plan.params) service_.check_params(*plan.params);
+  } catch (const ServiceError& error) {
+    throw to_api_error(error);
+  }
   auto reservation = service_.reserve();
   if (!reservation) {
     throw ApiError(http::status::service_unavailable, "queue_full",
@@ -291,6 +389,8 @@ StringResponse Router::finish_upload(UploadStart start,
     return response;
   } catch (const ApiError& error) {
     return error_response(error, header.version(), header.keep_alive());
+  } catch (const ServiceError& error) {
+    return error_response(to_api_error(error), header.version(), header.keep_alive());
   }
 }
 

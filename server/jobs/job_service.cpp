@@ -5,30 +5,31 @@
 
 #include "engine/base/atomic_file.h"
 #include "engine/base/errors.h"
-#include "server/http/error_mapping.h"
+#include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
+#include "server/jobs/service_error.h"
 #include "server/jobs/upload_file.h"
 #include "server/log.h"
 
 namespace countershade::server {
 namespace {
 
-namespace http = boost::beast::http;
 using api::JobState;
 
 constexpr std::size_t kCacheEntries = 4096;
 
-ApiError not_found(const std::string& id) {
-  return ApiError(http::status::not_found, "not_found", "no job " + id);
+ServiceError not_found(const std::string& id) {
+  return ServiceError(ServiceErrorCode::not_found, "no job " + id);
 }
 
-/// The job, if it exists (else 404) and has succeeded (else 409, saying why that matters).
+/// The job, if it exists (else not_found) and has succeeded (else wrong_state, saying why that
+/// matters).
 const api::Job& succeeded(const std::optional<api::Job>& job, const std::string& id,
                           const std::string& why) {
   if (!job) throw not_found(id);
   if (job->state != JobState::succeeded) {
-    throw ApiError(http::status::conflict, "wrong_state",
-                   "job " + id + " is " + std::string(api::to_string(job->state)) + "; " + why);
+    throw ServiceError(ServiceErrorCode::wrong_state,
+                       "job " + id + " is " + std::string(api::to_string(job->state)) + "; " + why);
   }
   return *job;
 }
@@ -110,7 +111,7 @@ nlohmann::json JobService::check_params(const nlohmann::json& request) {
     if (print) applied["print"] = {{"printer", print->printer}};
     return applied;
   } catch (...) {
-    throw_as_api_error(std::current_exception());
+    throw_as_service_error(std::current_exception());
   }
 }
 
@@ -120,10 +121,10 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
   const auto dir = job_dir(upload.job_id);
   try {
     if (expected_sha256 && *expected_sha256 != upload.sha256) {
-      throw ApiError(http::status::unprocessable_entity, "checksum_mismatch",
-                     "the upload's SHA-256 is " + upload.sha256 + ", not the expected " +
-                         *expected_sha256 + " (truncated or altered in transit?)",
-                     "sha256");
+      throw ServiceError(ServiceErrorCode::checksum_mismatch,
+                         "the upload's SHA-256 is " + upload.sha256 + ", not the expected " +
+                             *expected_sha256 + " (truncated or altered in transit?)",
+                         "sha256");
     }
     api::Job job;
     job.id = upload.job_id;
@@ -145,10 +146,8 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
       fsync_directory(dir);
       fsync_directory(dir.parent_path());
       header = engine_.probe(input);
-    } catch (const ApiError&) {
-      throw;
     } catch (...) {
-      throw_as_api_error(std::current_exception());
+      throw_as_service_error(std::current_exception());
     }
     job.vertex_count = header.vertex_count;
     job.face_count = header.face_count;
@@ -242,8 +241,8 @@ api::JobListPage JobService::list(std::optional<JobState> state, std::optional<s
     }
     return page;
   } catch (const std::invalid_argument&) {
-    throw ApiError(http::status::bad_request, "bad_cursor",
-                   "the cursor is not one this server gave", "cursor");
+    throw ServiceError(ServiceErrorCode::bad_cursor, "the cursor is not one this server gave",
+                       "cursor");
   }
 }
 
@@ -251,8 +250,8 @@ api::Job JobService::cancel(const std::string& id) {
   auto job = get(id);
   if (!job) throw not_found(id);
   if (api::is_terminal(job->state)) {
-    throw ApiError(http::status::conflict, "wrong_state",
-                   "job " + id + " is already " + std::string(api::to_string(job->state)));
+    throw ServiceError(ServiceErrorCode::wrong_state,
+                       "job " + id + " is already " + std::string(api::to_string(job->state)));
   }
   if (queue_.remove_queued(id)) {
     publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
@@ -273,8 +272,7 @@ api::Job JobService::cancel(const std::string& id) {
 
 void JobService::add_spool_entry(api::Job& job) const {
   if (const auto entry = printing_.newest_entry(job.id)) {
-    job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer,
-                                         std::string(printer::state_name(entry->state))};
+    job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer, to_api(entry->state)};
   }
 }
 
@@ -378,38 +376,50 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
     publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
     return;
   }
+  const auto started_ms = start_run(*job);
+  const auto event = run_engine(*job, std::move(stop), started_ms);
+  end_run(id);
+  publish(event);
+}
+
+std::int64_t JobService::start_run(const api::Job& job) {
   {
     std::lock_guard lock(live_mutex_);
-    live_[id] = Live{};
-    const auto rays = job->params.value("rays", 0);
-    live_[id].ao_rays =
-        static_cast<double>(rays) * static_cast<double>(job->vertex_count.value_or(0));
+    auto& live = live_[job.id];
+    live = Live{};
+    const auto rays = job.params.value("rays", 0);
+    live.ao_rays = static_cast<double>(rays) * static_cast<double>(job.vertex_count.value_or(0));
   }
-  publish(
-      store_.transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
-  if (job->attempts == 0) {
-    metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job->created_at_ms) / 1000.0);
+  publish(store_.transition(job.id, {JobState::queued},
+                            {.to = JobState::running, .start_attempt = true}));
+  if (job.attempts == 0) {
+    metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job.created_at_ms) / 1000.0);
   }
   const auto started_ms = now_ms();
   log_job_event(
-      "info", id, "started",
-      {{"attempt", std::to_string(job->attempts + 1)},
-       {"queued_s", log_seconds(static_cast<double>(started_ms - job->created_at_ms) / 1000.0)}});
+      "info", job.id, "started",
+      {{"attempt", std::to_string(job.attempts + 1)},
+       {"queued_s", log_seconds(static_cast<double>(started_ms - job.created_at_ms) / 1000.0)}});
+  return started_ms;
+}
 
+std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::stop_token stop,
+                                                    std::int64_t started_ms) {
+  const std::string& id = job.id;
   RunControl control;
-  control.stop = stop;
+  control.stop = std::move(stop);
   control.threads = config_.engine_threads;
   control.on_progress = [this, &id](Stage stage, double fraction) {
     on_progress(id, std::string(stage_name(stage)), fraction);
   };
-  const auto input = job_dir(id) / ("input." + job->format);
+  const auto input = job_dir(id) / ("input." + job.format);
   std::optional<api::JobEvent> event;
   bool succeeded = false;
   try {
     auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
     // The cleaned mesh that is printed, as the report gives it.
     const auto printed_vertices =
-        report.value("/mesh/vertices"_json_pointer, job->vertex_count.value_or(0));
+        report.value("/mesh/vertices"_json_pointer, job.vertex_count.value_or(0));
     event =
         store_.transition(id, {JobState::running},
                           {.to = JobState::succeeded, .report = std::move(report), .finish = true});
@@ -417,40 +427,50 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
     log_job_event("info", id, "succeeded",
                   {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
                    {"vertices", std::to_string(printed_vertices)}});
-    if (job->params.contains("print")) {
-      auto_print(id, job->params["print"].value("printer", std::string()));
+    if (job.params.contains("print")) {
+      auto_print(id, job.params["print"].value("printer", std::string()));
     }
   } catch (...) {
     if (!succeeded) remove_outputs(job_dir(id), input);
-    const auto error = job_error_from(std::current_exception());
-    bool user_cancel = false;
-    {
-      std::lock_guard lock(live_mutex_);
-      user_cancel = user_canceled_.contains(id);
-    }
-    if (error.code == "canceled" && !user_cancel) {
-      // Stopped by a server shutdown: the job runs again at the next start.
-      event = store_.transition(id, {JobState::running}, {.to = JobState::queued});
-      log_job_event("info", id, "requeued", {{"reason", "shutdown"}});
-    } else if (error.code == "canceled") {
-      event =
-          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
-      log_job_event("info", id, "canceled", {{"while", "running"}});
-    } else {
-      event = store_.transition(id, {JobState::running},
-                                {.to = JobState::failed, .error = error, .finish = true});
-      log_job_event("warning", id, "failed", {{"code", error.code}, {"message", error.message}});
-    }
+    event = record_unsucceeded(id, job_failure_from(std::current_exception()));
   }
+  return event;
+}
+
+std::optional<api::JobEvent> JobService::record_unsucceeded(const std::string& id,
+                                                            const JobFailure& failure) {
+  bool user_cancel = false;
   {
     std::lock_guard lock(live_mutex_);
-    if (const auto it = live_.find(id); it != live_.end()) {
-      finish_stage(it->second);
-      live_.erase(it);
-    }
-    user_canceled_.erase(id);
+    user_cancel = user_canceled_.contains(id);
   }
-  publish(event);
+  if (failure.code == FailureCode::canceled && !user_cancel) {
+    // Stopped by a server shutdown: the job runs again at the next start.
+    auto event = store_.transition(id, {JobState::running}, {.to = JobState::queued});
+    log_job_event("info", id, "requeued", {{"reason", "shutdown"}});
+    return event;
+  }
+  if (failure.code == FailureCode::canceled) {
+    auto event =
+        store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
+    log_job_event("info", id, "canceled", {{"while", "running"}});
+    return event;
+  }
+  auto event = store_.transition(
+      id, {JobState::running}, {.to = JobState::failed, .error = to_api(failure), .finish = true});
+  log_job_event(
+      "warning", id, "failed",
+      {{"code", std::string(failure_code_name(failure.code))}, {"message", failure.message}});
+  return event;
+}
+
+void JobService::end_run(const std::string& id) {
+  std::lock_guard lock(live_mutex_);
+  if (const auto it = live_.find(id); it != live_.end()) {
+    finish_stage(it->second);
+    live_.erase(it);
+  }
+  user_canceled_.erase(id);
 }
 
 }  // namespace countershade::server

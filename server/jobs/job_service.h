@@ -1,5 +1,6 @@
 #pragma once
-// The job service: what the HTTP layer asks for, independent of HTTP. Owns the store, the
+// The job service: what the HTTP layer asks for, independent of HTTP (it refuses with a
+// ServiceError; server/http/error_mapping.h gives each its answer). Owns the store, the
 // queue, the event hub and the print service; runs jobs on the queue's workers through the
 // JobEngine, and hands a job whose params ask for it ("print": {"printer": NAME}) to the
 // spooler once it has succeeded.
@@ -24,10 +25,12 @@
 #include "server/config.h"
 #include "server/jobs/event_hub.h"
 #include "server/jobs/job_engine.h"
+#include "server/jobs/job_failure.h"
 #include "server/jobs/job_queue.h"
 #include "server/jobs/job_store.h"
 #include "server/jobs/metrics.h"
 #include "server/jobs/print_service.h"
+#include "server/jobs/service_error.h"
 
 namespace countershade::server {
 
@@ -54,14 +57,15 @@ class JobService {
   /// spooler (sends in progress stay pending for the next start).
   void stop();
 
-  /// A queue slot for an upload about to be read; nullopt when full (503).
+  /// A queue slot for an upload about to be read; nullopt when full.
   std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }
-  /// The params as applied, with the print request if any; throws ApiError 400 naming the
-  /// field ("print.printer" for a printer that is not configured).
+  /// The params as applied, with the print request if any; throws ServiceError bad_params or
+  /// unknown_printer naming the field ("print.printer" for a printer that is not configured).
   nlohmann::json check_params(const nlohmann::json& request);
   std::filesystem::path upload_path(const std::string& job_id) const;
   /// Recognises and probes the upload, verifies the checksum, stores the job durably and
-  /// queues it. Throws ApiError (400, 415, 422); removes the upload on any failure.
+  /// queues it. Throws ServiceError (bad_params, unknown_printer, unsupported_format,
+  /// unreadable_mesh, checksum_mismatch); removes the upload on any failure.
   api::Job create(const UploadedFile& upload, const nlohmann::json& request_params,
                   const std::optional<std::string>& expected_sha256,
                   JobQueue::Reservation reservation);
@@ -73,16 +77,17 @@ class JobService {
   std::optional<std::string> job_document(const std::string& id);
   api::JobListPage list(std::optional<api::JobState> state, std::optional<std::string> cursor,
                         int limit);
-  /// Cancels a queued job at once, or asks a running one to stop. Throws ApiError 404/409.
+  /// Cancels a queued job at once, or asks a running one to stop. Throws ServiceError
+  /// not_found or wrong_state (already finished).
   api::Job cancel(const std::string& id);
   /// A result file of a succeeded job (result.wrl, result.ply, report.json); throws
-  /// ApiError 404 (unknown) or 409 (not succeeded).
+  /// ServiceError not_found (unknown) or wrong_state (not succeeded).
   std::filesystem::path result_file(const std::string& id, const std::string& name);
   /// The engine jobs run on; previews render through it too (preview_service.h).
   JobEngine& engine() { return engine_; }
 
-  /// Spools a succeeded job to a printer (POST /api/v1/jobs/{id}/print). Throws ApiError 404
-  /// (unknown job), 409 (not succeeded), 400 (unknown printer), 503 (spool full).
+  /// Spools a succeeded job to a printer (POST /api/v1/jobs/{id}/print). Throws ServiceError
+  /// not_found (unknown job), wrong_state (not succeeded), unknown_printer, spool_unavailable.
   struct PrintOutcome {
     printer::SpoolEntry entry;
     bool already_spooled = false;  // an unfinished entry of this job on this printer existed
@@ -107,7 +112,16 @@ class JobService {
     double ao_rays = 0;  // rays x vertices, for the rays-per-second gauge
   };
 
+  /// A queued job's run, in steps: start_run marks it running, run_engine runs the pipeline
+  /// and records how it ended, end_run drops its live state.
   void run_job(const std::string& id, std::stop_token stop);
+  /// Returns when the run started (ms since the epoch).
+  std::int64_t start_run(const api::Job& job);
+  std::optional<api::JobEvent> run_engine(const api::Job& job, std::stop_token stop,
+                                          std::int64_t started_ms);
+  /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.
+  std::optional<api::JobEvent> record_unsucceeded(const std::string& id, const JobFailure& failure);
+  void end_run(const std::string& id);
   /// Spools a succeeded job's print request and records the entry; logs when it cannot (the
   /// next start tries again).
   void auto_print(const std::string& id, const std::string& printer);

@@ -3,31 +3,27 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-#include <boost/asio/post.hpp>
-
 #include "engine/base/errors.h"
 #include "server/log.h"
 
 namespace countershade::server {
 namespace {
 
-namespace http = boost::beast::http;
-
 // Two renders at once: a large picture does not hold up a small one, and the machine keeps
 // its cores for jobs and I/O.
 constexpr std::size_t kRenderThreads = 2;
 
-ApiError error_of(const std::exception_ptr& failure, const std::string& what) {
+ServiceError error_of(const std::exception_ptr& failure, const std::string& what) {
+  using Code = ServiceErrorCode;
   try {
     std::rethrow_exception(failure);
   } catch (const PreviewUnavailable& e) {
-    return ApiError(http::status::not_found, "no_preview", what + ": " + e.what());
-  } catch (const Cancelled&) {
-    return ApiError(http::status::service_unavailable, "stopping",
-                    what + ": the server is stopping; retry later");
+    return ServiceError(Code::no_preview, what + ": " + e.what());
+  } catch (const Canceled&) {
+    return ServiceError(Code::stopping, what + ": the server is stopping; retry later");
   } catch (const std::exception& e) {
     log_line("error", what + ": " + e.what());
-    return ApiError(http::status::internal_server_error, "internal", what + ": " + e.what());
+    return ServiceError(Code::internal, what + ": " + e.what());
   }
 }
 
@@ -60,14 +56,12 @@ void PreviewService::render(const Location& where, const PreviewRequest& request
     } else {
       auto& waiters = waiting_[where.png];
       waiters.push_back(std::move(done));
-      if (waiters.size() == 1)
-        boost::asio::post(pool_, [this, where, request] { run(where, request); });
+      if (waiters.size() == 1) pool_.post([this, where, request] { run(where, request); });
     }
   }
   if (then == Then::answer_cached) done(where.png);
   if (then == Then::answer_stopping)
-    done(ApiError(http::status::service_unavailable, "stopping",
-                  "the server is stopping; retry later"));
+    done(ServiceError(ServiceErrorCode::stopping, "the server is stopping; retry later"));
 }
 
 void PreviewService::run(Location where, PreviewRequest request) {
@@ -78,7 +72,7 @@ void PreviewService::run(Location where, PreviewRequest request) {
   RunControl control;
   control.stop = stop_.get_token();
   control.threads = config_.engine_threads;
-  std::optional<ApiError> error;
+  std::optional<ServiceError> error;
   try {
     service_.engine().render_preview(where.job_dir, request, where.png, control);
   } catch (...) {

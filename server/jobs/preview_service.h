@@ -15,19 +15,18 @@
 #include <variant>
 #include <vector>
 
-#include <boost/asio/thread_pool.hpp>
-
 #include "server/config.h"
-#include "server/http/api_error.h"
 #include "server/jobs/job_engine.h"
 #include "server/jobs/job_service.h"
+#include "server/jobs/service_error.h"
+#include "server/jobs/task_pool.h"
 
 namespace countershade::server {
 
 class PreviewService {
  public:
-  /// The cached file, or why there is none (404 no preview inputs, 503 stopping, 500).
-  using Outcome = std::variant<std::filesystem::path, ApiError>;
+  /// The cached file, or why there is none (no_preview: no preview inputs; stopping; internal).
+  using Outcome = std::variant<std::filesystem::path, ServiceError>;
   using Done = std::function<void(Outcome)>;
 
   PreviewService(const ServerConfig& config, JobService& service);
@@ -36,7 +35,7 @@ class PreviewService {
   PreviewService& operator=(const PreviewService&) = delete;
 
   /// Where the picture of a succeeded job is cached, and whether it is there yet. Throws
-  /// ApiError 404 (unknown job) or 409 (not succeeded).
+  /// ServiceError not_found (unknown job) or wrong_state (not succeeded).
   struct Location {
     std::filesystem::path job_dir;
     std::filesystem::path png;
@@ -49,7 +48,7 @@ class PreviewService {
   void render(const Location& where, const PreviewRequest& request, Done done);
 
   /// Cancels renders in progress, drops the callers still waiting and joins the pool; render()
-  /// afterwards answers 503. Called before the I/O threads stop (callers post to them).
+  /// afterwards answers stopping. Called before the I/O threads stop (callers post to them).
   void stop();
 
  private:
@@ -61,7 +60,7 @@ class PreviewService {
   std::map<std::filesystem::path, std::vector<Done>> waiting_;  // by png, renders in flight
   bool stopped_ = false;
   std::stop_source stop_;
-  boost::asio::thread_pool pool_;  // last: its threads use everything above
+  TaskPool pool_;  // last: its threads use everything above
 };
 
 }  // namespace countershade::server

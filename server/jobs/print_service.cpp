@@ -2,16 +2,14 @@
 
 #include "engine/base/errors.h"
 #include "printer/spool/job_ticket.h"
-#include "server/http/api_error.h"
+#include "server/jobs/service_error.h"
 #include "server/log.h"
 
 namespace countershade::server {
 namespace {
 
-namespace http = boost::beast::http;
-
-ApiError bad_print(const std::string& field, const std::string& message) {
-  return ApiError(http::status::bad_request, "bad_params", message, field);
+ServiceError bad_print(const std::string& field, const std::string& message) {
+  return ServiceError(ServiceErrorCode::bad_params, message, field);
 }
 
 printer::SpoolerOptions spooler_options(const std::filesystem::path& database,
@@ -52,10 +50,10 @@ void PrintService::require_printer(const std::string& name, const std::string& f
   if (find(name)) return;
   std::string known;
   for (const auto& p : printers_) known += (known.empty() ? "" : ", ") + p.name;
-  throw ApiError(http::status::bad_request, "unknown_printer",
-                 "no printer named '" + name +
-                     "' (configured: " + (known.empty() ? std::string("none") : known) + ")",
-                 field);
+  throw ServiceError(ServiceErrorCode::unknown_printer,
+                     "no printer named '" + name +
+                         "' (configured: " + (known.empty() ? std::string("none") : known) + ")",
+                     field);
 }
 
 std::optional<PrintRequest> PrintService::take_print_request(nlohmann::json& params) const {
@@ -84,7 +82,7 @@ printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string&
   try {
     return spooler_.submit(job.id, printer, print_file, ticket);
   } catch (...) {
-    throw_as_spool_api_error(std::current_exception());
+    throw_as_service_error(std::current_exception());
   }
 }
 
@@ -95,18 +93,75 @@ std::optional<printer::SpoolEntry> PrintService::newest_entry(
   return std::move(entries.front());
 }
 
-void throw_as_spool_api_error(std::exception_ptr error) {
-  try {
-    std::rethrow_exception(error);
-  } catch (const printer::SpoolNotFound& e) {
-    throw ApiError(http::status::not_found, "not_found", e.what());
-  } catch (const printer::SpoolConflict& e) {
-    throw ApiError(http::status::conflict, "wrong_state", e.what());
-  } catch (const printer::SpoolRefused& e) {
-    throw ApiError(http::status::service_unavailable, "spool_unavailable", e.what());
-  } catch (const ParamError& e) {
-    throw ApiError(http::status::bad_request, "bad_params", e.what(), e.key());
+api::SpoolState to_api(printer::SpoolState state) {
+  switch (state) {
+    case printer::SpoolState::pending:
+      return api::SpoolState::pending;
+    case printer::SpoolState::sending:
+      return api::SpoolState::sending;
+    case printer::SpoolState::completed:
+      return api::SpoolState::completed;
+    case printer::SpoolState::failed:
+      return api::SpoolState::failed;
+    case printer::SpoolState::canceled:
+      return api::SpoolState::canceled;
   }
+  return api::SpoolState::failed;
+}
+
+printer::SpoolState from_api(api::SpoolState state) {
+  switch (state) {
+    case api::SpoolState::pending:
+      return printer::SpoolState::pending;
+    case api::SpoolState::sending:
+      return printer::SpoolState::sending;
+    case api::SpoolState::completed:
+      return printer::SpoolState::completed;
+    case api::SpoolState::failed:
+      return printer::SpoolState::failed;
+    case api::SpoolState::canceled:
+      return printer::SpoolState::canceled;
+  }
+  return printer::SpoolState::failed;
+}
+
+api::SpoolEntry to_api(const printer::SpoolEntry& entry) {
+  api::SpoolEntry out;
+  out.id = entry.id;
+  out.job_id = entry.job_id;
+  out.printer = entry.printer;
+  out.state = to_api(entry.state);
+  out.attempts = entry.attempts;
+  out.last_error = entry.last_error;
+  out.created_ms = entry.created_ms;
+  out.updated_ms = entry.updated_ms;
+  out.started_ms = entry.started_ms;
+  out.finished_ms = entry.finished_ms;
+  out.next_attempt_ms = entry.next_attempt_ms;
+  out.cancel_requested = entry.cancel_requested;
+  out.ticket = entry.ticket;
+  return out;
+}
+
+api::PrinterStatus to_api(const printer::PrinterStatus& status) {
+  api::PrinterStatus out;
+  out.name = status.name;
+  out.uri = status.uri;
+  out.model = status.model;
+  switch (status.state) {
+    case printer::PrinterState::idle:
+      out.state = api::PrinterState::idle;
+      break;
+    case printer::PrinterState::busy:
+      out.state = api::PrinterState::busy;
+      break;
+    case printer::PrinterState::offline:
+      out.state = api::PrinterState::offline;
+      break;
+  }
+  out.last_error = status.last_error;
+  out.queue_length = status.queue_length;
+  return out;
 }
 
 }  // namespace countershade::server

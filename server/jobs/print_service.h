@@ -9,7 +9,6 @@
 // no entry is spooled at the next start, after looking for an entry of the same job on the same
 // printer that the crash kept from being recorded.
 
-#include <exception>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -19,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/job.h"
+#include "api/spool_entry.h"
 #include "printer/printer_config.h"
 #include "printer/spool/spooler.h"
 
@@ -43,14 +43,14 @@ class PrintService {
   void stop();
 
   /// Takes "print" out of `params` (the engine rejects keys it does not know) and checks it.
-  /// Throws ApiError 400 naming "print" or "print.printer".
+  /// Throws ServiceError bad_params naming "print" or "print.printer", or unknown_printer.
   std::optional<PrintRequest> take_print_request(nlohmann::json& params) const;
-  /// Throws ApiError 400 (unknown_printer) naming `field` when no printer has this name.
+  /// Throws ServiceError unknown_printer naming `field` when no printer has this name.
   void require_printer(const std::string& name, const std::string& field) const;
 
   /// Spools a succeeded job's print file with the ticket from its report; an active entry of
-  /// the same job on the same printer is returned instead of a second one. Throws ApiError
-  /// (400 unknown printer, 503 spool full or stopping).
+  /// the same job on the same printer is returned instead of a second one. Throws ServiceError
+  /// (unknown_printer; spool_unavailable when the spool is full or stopping).
   printer::SpoolEntry submit(const api::Job& job, const std::string& printer,
                              const std::filesystem::path& print_file);
   /// The newest entry of a job (on one printer), if any.
@@ -66,8 +66,10 @@ class PrintService {
   printer::Spooler spooler_;
 };
 
-/// Rethrows a spooler error as the ApiError to answer: SpoolNotFound 404, SpoolConflict 409,
-/// SpoolRefused 503, ParamError 400 naming the field; anything else unchanged.
-[[noreturn]] void throw_as_spool_api_error(std::exception_ptr error);
+/// The spool as the API shows it (api/spool_entry.h); the states map one to one.
+api::SpoolState to_api(printer::SpoolState state);
+printer::SpoolState from_api(api::SpoolState state);
+api::SpoolEntry to_api(const printer::SpoolEntry& entry);
+api::PrinterStatus to_api(const printer::PrinterStatus& status);
 
 }  // namespace countershade::server

@@ -15,6 +15,7 @@ add_executable(server_tests
   jobs/preview_test.cpp
   jobs/printing_test.cpp
   jobs/recovery_test.cpp
+  jobs/spool_json_test.cpp
   jobs/store_queue_test.cpp
   support/http_client.cpp
   support/raw_connection.cpp

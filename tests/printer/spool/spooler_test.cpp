@@ -111,11 +111,12 @@ TEST_F(SpoolerTest, SendsAndCompletes) {
   EXPECT_EQ(script_.calls[0].job_id, "job-1");
   EXPECT_EQ(script_.calls[0].ticket["part_name"], "a");
   EXPECT_EQ(script_.calls[0].ticket["spool_entry"], entry.id);
-  const auto json = cp::to_json(done);
-  EXPECT_EQ(json["state"], "completed");
-  EXPECT_TRUE(json["run_ms"].is_number());
-  EXPECT_EQ(json["cancel_requested"], false);
-  EXPECT_EQ(json["created_at"].get<std::string>().size(), 24u);  // 2026-12-13T10:00:00.000Z
+  // What the API shows of it (run time, the timestamps) is checked in
+  // tests/server/jobs/spool_json_test.cpp, where the entry becomes JSON.
+  EXPECT_GE(*done.finished_ms, *done.started_ms);
+  EXPECT_GE(*done.started_ms, done.created_ms);
+  EXPECT_GT(done.created_ms, 0);
+  EXPECT_FALSE(done.cancel_requested);
 }
 
 TEST_F(SpoolerTest, OfflinePrinterIsRetriedWithBackoffThenSucceeds) {
@@ -155,7 +156,6 @@ TEST_F(SpoolerTest, PrinterStatusShowsOfflineAndQueueLength) {
   const auto after = spooler->printers().at(0);
   EXPECT_EQ(after.state, cp::PrinterState::idle);
   EXPECT_EQ(after.queue_length, 0u);
-  EXPECT_EQ(cp::to_json(after)["state"], "idle");
 }
 
 TEST_F(SpoolerTest, RetryLimitFailsTheEntry) {
@@ -344,3 +344,24 @@ TEST_F(SpoolerTest, ObserverSeesEveryStateChange) {
 }
 
 }  // namespace
+
+TEST_F(SpoolerTest, IdleWorkerFindsAnotherProcesssEntryWithinItsPollInterval) {
+  const std::vector<cp::PrinterConfig> printers = {cp::parse_printer_argument("lab=hotfolder:/x")};
+  cp::SpoolerOptions options;
+  options.database = dir_ / "spool.db";
+  options.idle_poll_interval = 50ms;  // the default is 2 s
+  options.backend_factory = [this](const cp::PrinterConfig&) {
+    return std::make_unique<ScriptedBackend>(script_);
+  };
+  cp::Spooler running(printers, options);
+  running.start();
+  // A second spooler on the database that is never started stands for another process: its
+  // submit wakes no worker of the first, which has to find the entry by looking again.
+  cp::Spooler other(printers, options);
+  const auto submitted = std::chrono::steady_clock::now();
+  const auto id = other.submit("job-1", "lab", write_file("a.wrl", "x")).id;
+  EXPECT_EQ(finish(running, id).state, cp::SpoolState::completed);
+  std::lock_guard lock(script_.mutex);
+  ASSERT_EQ(script_.call_times.size(), 1u);
+  EXPECT_LT(script_.call_times[0] - submitted, 1500ms);
+}

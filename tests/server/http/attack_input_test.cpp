@@ -8,7 +8,7 @@
 #include <fstream>
 #include <regex>
 
-#include "server/http/utf8.h"
+#include "server/utf8.h"
 #include "support/test_server.h"
 
 namespace countershade::testing {

@@ -1,4 +1,4 @@
-#include "server/http/utf8.h"
+#include "server/utf8.h"
 
 #include <cstddef>
 

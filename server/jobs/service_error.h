@@ -1,0 +1,49 @@
+#pragma once
+// Why the job service refuses a request, in its own terms: a code, a message for people and the
+// request field at fault. The service knows nothing of HTTP; server/http/error_mapping.h gives
+// each code its status and its name in the API, in one place.
+
+#include <exception>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace countershade::server {
+
+enum class ServiceErrorCode {
+  not_found,           // no such job, spool entry or preview file
+  wrong_state,         // the job or entry is not in a state that allows it
+  bad_params,          // a parameter (the engine's or the print request's) is refused
+  unknown_printer,     // no configured printer has the name asked for
+  bad_cursor,          // a list cursor this server did not give
+  checksum_mismatch,   // the upload is not what its expected SHA-256 says
+  unsupported_format,  // the upload is no mesh format the engine reads
+  unreadable_mesh,     // the upload's header cannot be parsed
+  spool_unavailable,   // the spool refuses: full, stopping, or run by another process
+  no_preview,          // the job keeps nothing to render previews from
+  stopping,            // the server is stopping; retry later
+  internal,            // anything else
+};
+
+class ServiceError : public std::runtime_error {
+ public:
+  ServiceError(ServiceErrorCode code, const std::string& message,
+               std::optional<std::string> field = std::nullopt)
+      : std::runtime_error(message), code_(code), field_(std::move(field)) {}
+
+  ServiceErrorCode code() const { return code_; }
+  /// The parameter or form field at fault, if any ("print.printer", "file", "cursor").
+  const std::optional<std::string>& field() const { return field_; }
+
+ private:
+  ServiceErrorCode code_;
+  std::optional<std::string> field_;
+};
+
+/// Rethrows an engine or spooler error met while serving a request as the ServiceError it means:
+/// ParamError bad_params naming its key, UnsupportedFormat and MeshFormatError naming "file",
+/// SpoolNotFound not_found, SpoolConflict wrong_state, SpoolRefused spool_unavailable. A
+/// ServiceError and anything else are rethrown unchanged.
+[[noreturn]] void throw_as_service_error(std::exception_ptr error);
+
+}  // namespace countershade::server
