@@ -1,7 +1,7 @@
 #pragma once
 // Subcommands of the `countershade` command line. Each takes its own arguments (after the
-// subcommand name) and returns the process exit code:
-// 0 done, 2 usage, 3 unreadable or malformed input, 4 does not fit, 5 cancelled, 1 other.
+// subcommand name) and returns the process exit code, to_int(ExitCode::...) of
+// cli/exit_code.h.
 
 #include <span>
 #include <string_view>

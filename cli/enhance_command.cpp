@@ -6,6 +6,7 @@
 #include "cli/arguments.h"
 #include "cli/cli_run.h"
 #include "cli/commands.h"
+#include "cli/exit_code.h"
 #include "cli/params_flags.h"
 #include "cli/progress_display.h"
 #include "engine/base/atomic_file.h"
@@ -50,8 +51,8 @@ int run_enhance(Args args) {
     write_result(*out, result);
     if (fields_path) write_fields(*fields_path, result);
     if (report_path) {
-      result.report["output"] = std::filesystem::path(*out).filename().string();
-      write_file_atomically(*report_path, result.report.dump(2) + "\n");
+      result.report.output = std::filesystem::path(*out).filename().string();
+      write_file_atomically(*report_path, to_json(result.report).dump(2) + "\n");
     }
   } catch (const IoError& e) {
     // Exit code 3 is for unreadable input; a failed write is a plain failure.
@@ -61,18 +62,17 @@ int run_enhance(Args args) {
   display.close();
 
   if (!quiet) {
-    const auto& e = result.report["estimate"];
+    const Vec3d& size = result.report.estimate.size_mm;
     std::printf(
         "wrote %s: %zu vertices, %zu triangles, %.1f x %.1f x %.1f mm, %ld layers of %.3f mm, "
         "about %.0f min to print (+%.0f min drying)\n",
-        out->c_str(), result.mesh_mm.vertex_count(), result.mesh_mm.triangle_count(),
-        e["size_mm"]["x"].get<double>(), e["size_mm"]["y"].get<double>(),
-        e["size_mm"]["z"].get<double>(), result.estimate.layers, result.estimate.layer_mm,
+        out->c_str(), result.mesh_mm.vertex_count(), result.mesh_mm.triangle_count(), size.x,
+        size.y, size.z, result.estimate.layers, result.estimate.layer_mm,
         result.estimate.minutes_nominal, result.estimate.drying_minutes);
     if (report_path) std::printf("report: %s\n", report_path->c_str());
     if (fields_path) std::printf("fields: %s\n", fields_path->c_str());
   }
-  return 0;
+  return to_int(ExitCode::ok);
 }
 
 }  // namespace countershade::cli

@@ -1,102 +1,150 @@
 // `countershade info`: what a scan holds, how big it prints and how long it takes.
 #include <cstdio>
+#include <optional>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
+#include "cli/exit_code.h"
 #include "engine/base/errors.h"
 #include "engine/geometry/prepare.h"
 #include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
 #include "engine/io/mesh_reader.h"
-#include "engine/pipeline/enhance.h"
+#include "engine/pipeline/enhance_report.h"
 
 namespace countershade::cli {
+namespace {
 
-int run_info(Args args) {
-  Arguments a(args);
+struct InfoOptions {
+  std::string input;
   SizeRequest request;
-  if (auto h = a.value("--height-mm")) request.height_mm = Arguments::to_number(*h, "--height-mm");
-  double layer_mm = 0.102;
-  if (auto l = a.value("--layer-mm")) layer_mm = Arguments::to_number(*l, "--layer-mm");
-  const bool as_json = a.flag("--json");
+  double layer_mm = z450().layer_choices_mm.front();
+  bool as_json = false;
+};
+
+InfoOptions info_options(Args args) {
+  Arguments a(args);
+  InfoOptions o;
+  if (auto h = a.value("--height-mm"))
+    o.request.height_mm = Arguments::to_number(*h, "--height-mm");
+  if (auto l = a.value("--layer-mm")) o.layer_mm = Arguments::to_number(*l, "--layer-mm");
+  o.as_json = a.flag("--json");
   const auto inputs = a.positionals();
   if (inputs.size() != 1) throw UsageError("info takes exactly one INPUT mesh");
+  o.input = inputs[0];
+  return o;
+}
 
-  ReadResult read = read_mesh(inputs[0]);
-  const BoundingBox input_box = bounding_box(read.mesh.positions);
-  const PreparedMesh prepared = prepare_mesh(std::move(read.mesh));
-  const PrepareReport& r = prepared.report;
+/// The scan as read and cleaned, and how it prints: a summary, or why it does not fit.
+struct Scan {
+  MeshFormat format;
+  bool had_colors = false;
+  BoundingBox input_box;
+  PreparedMesh prepared;
+  std::optional<PrintSummary> print;
+  std::optional<DoesNotFitError> does_not_fit;
+};
 
-  nlohmann::json info{{"file", inputs[0]},
-                      {"format", format_name(read.stats.format)},
-                      {"vertices", prepared.mesh.vertex_count()},
-                      {"triangles", prepared.mesh.triangle_count()},
-                      {"cleaning", prepare_report_json(r)},
-                      {"has_colors", read.stats.had_colors},
-                      {"bounding_box_input_units",
-                       {{"min", {input_box.min.x, input_box.min.y, input_box.min.z}},
-                        {"max", {input_box.max.x, input_box.max.y, input_box.max.z}}}}};
-
-  int code = 0;
-  std::string fit_message;
+Scan scan(const InfoOptions& o) {
+  ReadResult read = read_mesh(o.input);
+  Scan s{read.stats.format,
+         read.stats.had_colors,
+         bounding_box(read.mesh.positions),
+         prepare_mesh(std::move(read.mesh)),
+         std::nullopt,
+         std::nullopt};
   try {
-    const Placement placement = place_for_print(prepared.mesh.positions, request);
-    const Vec3d size = placement.box_mm.size();
-    const PrintEstimate e = estimate_print(size.z, layer_mm);
-    info["print"] = {{"size_mm", {size.x, size.y, size.z}},
-                     {"scale_mm_per_unit", placement.scale},
-                     {"shrunk_to_fit", placement.shrunk_to_fit},
-                     {"fits", true},
-                     {"layer_mm", e.layer_mm},
-                     {"layers", e.layers},
-                     {"print_minutes",
-                      {{"nominal", e.minutes_nominal},
-                       {"fastest", e.minutes_fastest},
-                       {"slowest", e.minutes_slowest}}},
-                     {"drying_minutes", e.drying_minutes}};
+    const Placement placement = place_for_print(s.prepared.mesh.positions, o.request);
+    s.print = summarize_print(placement, estimate_print(placement.box_mm.size().z, o.layer_mm));
   } catch (const DoesNotFitError& e) {
+    s.does_not_fit = e;
+  }
+  return s;
+}
+
+/// `info --json`'s "print": the part's size as an array and no placement beyond the scale.
+nlohmann::json print_json(const PrintSummary& s) {
+  const PrintEstimate& e = s.estimate;
+  return {{"size_mm", {s.size_mm.x, s.size_mm.y, s.size_mm.z}},
+          {"scale_mm_per_unit", s.scale_mm_per_unit},
+          {"shrunk_to_fit", s.shrunk_to_fit},
+          {"fits", true},
+          {"layer_mm", e.layer_mm},
+          {"layers", e.layers},
+          {"print_minutes",
+           {{"nominal", e.minutes_nominal},
+            {"fastest", e.minutes_fastest},
+            {"slowest", e.minutes_slowest}}},
+          {"drying_minutes", e.drying_minutes}};
+}
+
+nlohmann::json info_json(const InfoOptions& o, const Scan& s) {
+  const BoundingBox& box = s.input_box;
+  nlohmann::json info{
+      {"file", o.input},
+      {"format", format_name(s.format)},
+      {"vertices", s.prepared.mesh.vertex_count()},
+      {"triangles", s.prepared.mesh.triangle_count()},
+      {"cleaning", prepare_report_json(s.prepared.report)},
+      {"has_colors", s.had_colors},
+      {"bounding_box_input_units",
+       {{"min", {box.min.x, box.min.y, box.min.z}}, {"max", {box.max.x, box.max.y, box.max.z}}}}};
+  if (s.print) {
+    info["print"] = print_json(*s.print);
+  } else {
+    const DoesNotFitError& e = *s.does_not_fit;
     info["print"] = {{"fits", false},
                      {"error", e.what()},
                      {"axis", std::string(1, e.axis())},
                      {"excess_mm", e.excess_mm()}};
-    fit_message = e.what();
-    code = 4;
   }
+  return info;
+}
 
-  if (as_json) {
-    std::printf("%s\n", info.dump(2).c_str());
-    return code;
-  }
-  std::printf("%s: %s, %zu vertices, %zu triangles", inputs[0].c_str(),
-              info["format"].get<std::string>().c_str(), prepared.mesh.vertex_count(),
-              prepared.mesh.triangle_count());
-  std::printf("%s\n", read.stats.had_colors ? ", with vertex colours" : "");
+void print_text(const InfoOptions& o, const Scan& s) {
+  const PrepareReport& r = s.prepared.report;
+  std::printf("%s: %s, %zu vertices, %zu triangles", o.input.c_str(),
+              std::string(format_name(s.format)).c_str(), s.prepared.mesh.vertex_count(),
+              s.prepared.mesh.triangle_count());
+  std::printf("%s\n", s.had_colors ? ", with vertex colours" : "");
   std::printf(
       "  cleaned: %zu degenerate and %zu duplicate faces, %zu unreferenced vertices removed; "
       "%zu non-manifold faces kept, %zu boundary edges\n",
       r.degenerate_faces_removed, r.duplicate_faces_removed, r.unreferenced_vertices_removed,
       r.non_manifold_faces, r.boundary_edges);
-  const Vec3d in = input_box.size();
+  const Vec3d in = s.input_box.size();
   std::printf("  size in file units: %g x %g x %g\n", in.x, in.y, in.z);
-  if (code == 0) {
-    const auto& p = info["print"];
-    std::printf(
-        "  printed: %.1f x %.1f x %.1f mm (%.4g mm per unit)%s, fits the Z450 (203 x 254 x 204 "
-        "mm)\n",
-        p["size_mm"][0].get<double>(), p["size_mm"][1].get<double>(), p["size_mm"][2].get<double>(),
-        p["scale_mm_per_unit"].get<double>(),
-        p["shrunk_to_fit"].get<bool>() ? ", shrunk to fit" : "");
-    std::printf(
-        "  %ld layers of %.3f mm, about %.0f min to print (%.0f to %.0f), then %.0f min drying\n",
-        p["layers"].get<long>(), layer_mm, p["print_minutes"]["nominal"].get<double>(),
-        p["print_minutes"]["fastest"].get<double>(), p["print_minutes"]["slowest"].get<double>(),
-        p["drying_minutes"].get<double>());
-  } else {
-    std::printf("  %s\n", fit_message.c_str());
+  if (!s.print) {
+    std::printf("  %s\n", s.does_not_fit->what());
+    return;
   }
-  return code;
+  const PrintSummary& p = *s.print;
+  const PrintEstimate& e = p.estimate;
+  std::printf(
+      "  printed: %.1f x %.1f x %.1f mm (%.4g mm per unit)%s, fits the Z450 (203 x 254 x 204 "
+      "mm)\n",
+      p.size_mm.x, p.size_mm.y, p.size_mm.z, p.scale_mm_per_unit,
+      p.shrunk_to_fit ? ", shrunk to fit" : "");
+  std::printf(
+      "  %ld layers of %.3f mm, about %.0f min to print (%.0f to %.0f), then %.0f min drying\n",
+      e.layers, e.layer_mm, e.minutes_nominal, e.minutes_fastest, e.minutes_slowest,
+      e.drying_minutes);
+}
+
+}  // namespace
+
+int run_info(Args args) {
+  const InfoOptions options = info_options(args);
+  const Scan s = scan(options);
+  if (options.as_json) {
+    std::printf("%s\n", info_json(options, s).dump(2).c_str());
+  } else {
+    print_text(options, s);
+  }
+  return to_int(s.print ? ExitCode::ok : ExitCode::does_not_fit);
 }
 
 }  // namespace countershade::cli

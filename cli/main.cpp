@@ -1,6 +1,6 @@
 // countershade: the command line over the engine. Maps the engine's typed errors to exit
-// codes once, here: 0 done, 2 usage, 3 unreadable or malformed input, 4 does not fit the
-// build volume, 5 cancelled, 1 anything else.
+// codes (cli/exit_code.h) once, here: 0 done, 2 usage, 3 unreadable or malformed input, 4 does
+// not fit the build volume, 5 canceled, 1 anything else.
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -9,6 +9,7 @@
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
+#include "cli/exit_code.h"
 #include "engine/base/errors.h"
 
 namespace {
@@ -28,12 +29,21 @@ constexpr const char* kUsage = R"(usage:
   countershade print RESULT.wrl --printer NAME [--config FILE]
 
 INPUT: .ply (ascii/binary, tristrips), .obj, .off, .stl, .drc. Sizes are in millimetres.
-exit codes: 0 done, 2 usage, 3 unreadable input, 4 does not fit the build volume, 5 cancelled.
+exit codes: 0 done, 2 usage, 3 unreadable input, 4 does not fit the build volume, 5 canceled.
 )";
+
+using countershade::cli::ExitCode;
+using countershade::cli::to_int;
 
 int usage_error(const char* message) {
   std::fprintf(stderr, "countershade: %s\n\n%s", message, kUsage);
-  return 2;
+  return to_int(ExitCode::usage);
+}
+
+/// The error's message on stderr; the exit code for its kind.
+int failed(ExitCode code, const std::exception& e) {
+  std::fprintf(stderr, "countershade: %s\n", e.what());
+  return to_int(code);
 }
 
 int dispatch(std::string_view command, countershade::cli::Args rest) {
@@ -45,7 +55,7 @@ int dispatch(std::string_view command, countershade::cli::Args rest) {
   if (command == "print") return run_print(rest);
   if (command == "help" || command == "--help" || command == "-h") {
     std::fputs(kUsage, stdout);
-    return 0;
+    return to_int(ExitCode::ok);
   }
   throw UsageError("unknown command '" + std::string(command) + "'");
 }
@@ -61,22 +71,21 @@ int main(int argc, char** argv) {
   } catch (const cli::UsageError& e) {
     return usage_error(e.what());
   } catch (const ParamError& e) {
-    std::fprintf(stderr, "countershade: %s\n", e.what());
-    return 2;
+    return failed(ExitCode::usage, e);
   } catch (const MeshFormatError& e) {
-    std::fprintf(stderr, "countershade: %s\n", e.what());
-    return 3;
+    return failed(ExitCode::bad_input, e);
+  } catch (const ReportError& e) {
+    // A --report file that is JSON but not a report: unreadable input, like a broken mesh.
+    return failed(ExitCode::bad_input, e);
   } catch (const DoesNotFitError& e) {
-    std::fprintf(stderr, "countershade: %s\n", e.what());
-    return 4;
-  } catch (const Cancelled&) {
-    std::fprintf(stderr, "countershade: cancelled, no output written\n");
-    return 5;
+    return failed(ExitCode::does_not_fit, e);
+  } catch (const Canceled&) {
+    std::fprintf(stderr, "countershade: canceled, no output written\n");
+    return to_int(ExitCode::canceled);
   } catch (const IoError& e) {
-    std::fprintf(stderr, "countershade: %s\n", e.what());
-    return 3;
+    return failed(ExitCode::bad_input, e);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "countershade: error: %s\n", e.what());
-    return 1;
+    return to_int(ExitCode::other);
   }
 }

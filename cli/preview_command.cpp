@@ -7,6 +7,7 @@
 #include "cli/arguments.h"
 #include "cli/cli_run.h"
 #include "cli/commands.h"
+#include "cli/exit_code.h"
 #include "cli/params_flags.h"
 #include "cli/progress_display.h"
 #include "engine/base/errors.h"
@@ -80,7 +81,7 @@ int run_preview(Args args) {
     const DetailScore s = detail_score(result, control);
     std::printf("fine detail visible: %.2f plain -> %.2f enhanced\n", s.plain, s.enhanced);
   }
-  return 0;
+  return to_int(ExitCode::ok);
 }
 
 }  // namespace countershade::cli

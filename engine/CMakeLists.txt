@@ -31,6 +31,7 @@ add_library(engine STATIC
   geometry/print_size.cpp
   geometry/vertex_adjacency.cpp
   geometry/vertex_normals.cpp
+  numerical/conjugate_gradient.cpp
   numerical/cotan_laplacian.cpp
   numerical/scattering.cpp
   ao/ambient_occlusion.cpp
@@ -41,6 +42,7 @@ add_library(engine STATIC
   preview/preview.cpp
   preview/preview_inputs.cpp
   pipeline/enhance.cpp
+  pipeline/enhance_report.cpp
   pipeline/params.cpp)
 add_library(countershade::engine ALIAS engine)
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})

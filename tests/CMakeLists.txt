@@ -59,6 +59,7 @@ countershade_test(preview_tests engine/preview LIBS PNG::PNG SOURCES
   engine/preview/preview_inputs_test.cpp
   engine/preview/preview_test.cpp)
 countershade_test(pipeline_tests engine/pipeline SOURCES
+  engine/pipeline/enhance_report_test.cpp
   engine/pipeline/enhance_test.cpp
   engine/pipeline/params_test.cpp)
 # The command line as a process: enhance, info, preview, printers and print.

@@ -26,6 +26,9 @@ MeshFormatError::MeshFormatError(Location where, const std::string& what)
 ParamError::ParamError(std::string key, const std::string& what)
     : Error("parameter '" + key + "': " + what), key_(std::move(key)) {}
 
+ReportError::ReportError(std::string key, const std::string& what)
+    : Error("report: " + (key.empty() ? std::string() : key + ": ") + what), key_(std::move(key)) {}
+
 DoesNotFitError::DoesNotFitError(char axis, double size_mm, double limit_mm)
     : Error(std::string("part does not fit the build volume: ") + axis + " is " +
             millimetres(size_mm) + " mm, the limit is " + millimetres(limit_mm) + " mm (" +

@@ -67,10 +67,21 @@ class SolverError : public Error {
   using Error::Error;
 };
 
-/// The run was cancelled through its stop token.
-class Cancelled : public Error {
+/// A saved report (report.json) lacks a member or holds one of the wrong type. key() is the
+/// member's path ("estimate.layers"); the message reads "report: estimate.layers: ...".
+class ReportError : public Error {
  public:
-  Cancelled() : Error("cancelled") {}
+  ReportError(std::string key, const std::string& what);
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
+/// The run was canceled through its stop token.
+class Canceled : public Error {
+ public:
+  Canceled() : Error("canceled") {}
 };
 
 }  // namespace countershade

@@ -27,7 +27,7 @@ std::string_view stage_name(Stage stage) {
 }
 
 void RunControl::checkpoint() const {
-  if (stop_requested()) throw Cancelled();
+  if (stop_requested()) throw Canceled();
 }
 
 StageProgress::StageProgress(const RunControl& control, Stage stage, std::size_t total_work)

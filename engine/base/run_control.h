@@ -21,14 +21,14 @@ struct RunControl {
   /// Called with the stage and its completed fraction in [0, 1]. It may be called from any
   /// engine thread but never concurrently with itself; keep it short.
   std::function<void(Stage, double fraction)> on_progress;
-  /// Cancellation: when stop is requested, the run throws Cancelled at its next checkpoint
+  /// Cancellation: when stop is requested, the run throws Canceled at its next checkpoint
   /// (long loops check at least every few milliseconds of work).
   std::stop_token stop;
   /// Worker threads for this run; 0 means all hardware threads.
   int threads = 0;
 
   bool stop_requested() const { return stop.stop_requested(); }
-  /// Throws Cancelled when a stop was requested.
+  /// Throws Canceled when a stop was requested.
   void checkpoint() const;
 };
 
@@ -40,7 +40,7 @@ class StageProgress {
   StageProgress(const StageProgress&) = delete;
   StageProgress& operator=(const StageProgress&) = delete;
 
-  /// Adds done units of work; may throw Cancelled.
+  /// Adds done units of work; may throw Canceled.
   void advance(std::size_t done);
   /// Reports the stage complete.
   void finish();

@@ -1,5 +1,6 @@
 #include "engine/geometry/print_estimate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -13,13 +14,15 @@ const PrinterModel& z450() {
   return model;
 }
 
+bool PrinterModel::prints_layer(double layer_mm) const {
+  return std::any_of(layer_choices_mm.begin(), layer_choices_mm.end(),
+                     [&](double choice) { return std::abs(layer_mm - choice) <= 1e-9 * choice; });
+}
+
 PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterModel& model) {
   if (!std::isfinite(height_mm) || height_mm < 0)
     throw ParamError("height_mm", "must be a non-negative number of millimetres");
-  bool known = false;
-  for (const double choice : model.layer_choices_mm)
-    known = known || std::abs(layer_mm - choice) <= 1e-9 * choice;
-  if (!known) {
+  if (!model.prints_layer(layer_mm)) {
     std::string choices;
     for (const double choice : model.layer_choices_mm)
       choices += (choices.empty() ? "" : " or ") + std::to_string(choice);

@@ -16,11 +16,14 @@ namespace countershade {
 struct PrinterModel {
   std::string name = "z450";
   BuildVolume volume;
-  std::vector<double> layer_choices_mm{0.102, 0.089};
+  std::vector<double> layer_choices_mm{0.102, 0.089};  // the first is the default
   double layers_per_minute_min = 2.0;
   double layers_per_minute_nominal = 3.3;
   double layers_per_minute_max = 4.0;
   double drying_minutes = 90.0;
+
+  /// Whether layer_mm is one of layer_choices_mm (to a relative 1e-9).
+  bool prints_layer(double layer_mm) const;
 };
 
 /// The Z450 as described in the paper.

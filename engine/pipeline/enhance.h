@@ -6,14 +6,13 @@
 #include <filesystem>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "engine/base/mesh.h"
 #include "engine/base/run_control.h"
 #include "engine/geometry/prepare.h"
 #include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
 #include "engine/io/mesh_reader.h"
+#include "engine/pipeline/enhance_report.h"
 #include "engine/pipeline/params.h"
 
 namespace countershade {
@@ -31,7 +30,7 @@ struct Result {
   PrintEstimate estimate;
   PartMeasures measures;
   /// The whole report: parameters, counts, estimates, AO statistics, seconds per stage.
-  nlohmann::json report;
+  EnhanceReport report;
 };
 
 /// Runs the pipeline on a mesh already in memory (input units).
@@ -42,8 +41,6 @@ Result enhance_file(const std::filesystem::path& input, const Params& params,
 
 /// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others.
 void write_result(const std::filesystem::path& output, const Result& result);
-/// The cleaning counts as they appear in reports (`mesh` in the job report, `countershade info`).
-nlohmann::json prepare_report_json(const PrepareReport& report);
 
 /// Binary PLY with the float fields ao, blurred and difference, for inspection.
 void write_fields(const std::filesystem::path& output, const Result& result);

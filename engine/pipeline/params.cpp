@@ -1,5 +1,6 @@
 #include "engine/pipeline/params.h"
 
+#include <cctype>
 #include <cmath>
 #include <initializer_list>
 #include <set>
@@ -126,6 +127,16 @@ void parse_scattering(const json& j, ScatteringOptions& scattering) {
         static_cast<int>(integer_in(j["iterations"], "scattering.iterations", 0, kMaxIterations));
 }
 
+// "must be 0.102 or 0.089 (the Z450's layer thicknesses)"
+std::string layer_choices_message(const PrinterModel& model) {
+  std::string choices;
+  for (const double choice : model.layer_choices_mm)
+    choices += (choices.empty() ? "" : " or ") + json(choice).dump();
+  std::string name = model.name;
+  for (char& c : name) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return "must be " + choices + " (the " + name + "'s layer thicknesses)";
+}
+
 }  // namespace
 
 SizeRequest Params::size_request() const {
@@ -168,8 +179,7 @@ void validate(const Params& p) {
     throw ParamError("strength", "must be in [0, 10]");
   for (float c : {p.base_color.r, p.base_color.g, p.base_color.b})
     if (!(c >= 0 && c <= 1)) throw ParamError("base_color", "channels must be in [0, 1]");
-  if (std::abs(p.layer_mm - 0.102) > 1e-9 && std::abs(p.layer_mm - 0.089) > 1e-9)
-    throw ParamError("layer_mm", "must be 0.102 or 0.089 (the Z450's layer thicknesses)");
+  if (!z450().prints_layer(p.layer_mm)) throw ParamError("layer_mm", layer_choices_message(z450()));
 }
 
 Params params_from_json(const json& j) {

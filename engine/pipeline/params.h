@@ -16,7 +16,7 @@
 //   "strength": 1.0,           0 .. 10
 //   "amplitude": "percentile", or "balanced": what strength 1 means (counter_shading.h)
 //   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours)
-//   "layer_mm": 0.102,         or 0.089
+//   "layer_mm": 0.102,         or 0.089: one of z450().layer_choices_mm, the first by default
 //   "seed": 1
 // }
 
@@ -27,6 +27,7 @@
 
 #include "engine/ao/ambient_occlusion.h"
 #include "engine/base/color.h"
+#include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
 #include "engine/numerical/scattering.h"
 #include "engine/shading/counter_shading.h"
@@ -45,7 +46,7 @@ struct Params {
   ShadingAmplitude amplitude = ShadingAmplitude::percentile;
   Color3f base_color{0.5f, 0.5f, 0.5f};
   bool base_color_from_scan = false;
-  double layer_mm = 0.102;
+  double layer_mm = z450().layer_choices_mm.front();
   std::uint64_t seed = 1;
 
   SizeRequest size_request() const;

@@ -1,22 +1,6 @@
 #include "printer/spool/job_ticket.h"
 
 namespace countershade::printer {
-namespace {
-
-// report/a/b/c as a number, if it is one.
-std::optional<double> number_at(const nlohmann::json& report,
-                                const nlohmann::json::json_pointer& at) {
-  try {
-    if (!report.contains(at)) return std::nullopt;
-    const auto& value = report.at(at);
-    if (value.is_number()) return value.get<double>();
-  } catch (const nlohmann::json::exception&) {
-    // A path through a non-object (e.g. "estimate": 3) is simply absent.
-  }
-  return std::nullopt;
-}
-
-}  // namespace
 
 nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model) {
   nlohmann::json t = {{"job_id", info.job_id}, {"part_name", info.part_name}};
@@ -32,22 +16,25 @@ nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model) {
   return t;
 }
 
-TicketInfo ticket_info_from_report(const nlohmann::json& report, std::string job_id,
-                                   std::string part_name) {
-  using P = nlohmann::json::json_pointer;
+TicketInfo ticket_info(std::string job_id, std::string part_name) {
   TicketInfo info;
   info.job_id = std::move(job_id);
   info.part_name = std::move(part_name);
-  if (!report.is_object()) return info;
-  info.size_x_mm = number_at(report, P("/estimate/size_mm/x"));
-  info.size_y_mm = number_at(report, P("/estimate/size_mm/y"));
-  info.size_z_mm = number_at(report, P("/estimate/size_mm/z"));
-  if (const auto layers = number_at(report, P("/estimate/layers")))
-    info.layers = static_cast<long>(*layers);
-  info.layer_mm = number_at(report, P("/estimate/layer_mm"));
-  info.estimated_minutes = number_at(report, P("/estimate/print_minutes/nominal"));
-  info.drying_minutes = number_at(report, P("/estimate/drying_minutes"));
-  if (report.contains("params") && report["params"].is_object()) info.params = report["params"];
+  return info;
+}
+
+TicketInfo ticket_info_from_report(const EnhanceReport& report, std::string job_id,
+                                   std::string part_name) {
+  const PrintSummary& print = report.estimate;
+  TicketInfo info = ticket_info(std::move(job_id), std::move(part_name));
+  info.size_x_mm = print.size_mm.x;
+  info.size_y_mm = print.size_mm.y;
+  info.size_z_mm = print.size_mm.z;
+  info.layers = print.estimate.layers;
+  info.layer_mm = print.estimate.layer_mm;
+  info.estimated_minutes = print.estimate.minutes_nominal;
+  info.drying_minutes = print.estimate.drying_minutes;
+  info.params = params_to_json(report.params);
   return info;
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "engine/geometry/print_estimate.h"
+#include "engine/pipeline/enhance_report.h"
 
 namespace countershade::printer {
 
@@ -26,10 +27,13 @@ struct TicketInfo {
 
 nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model = z450());
 
-/// Fills a ticket from the engine's report (enhance --report, or the server's job report):
-/// estimate.size_mm.{x,y,z}, estimate.layers, estimate.layer_mm, estimate.print_minutes.nominal,
-/// estimate.drying_minutes and params. Missing or mistyped members are left out, never an error.
-TicketInfo ticket_info_from_report(const nlohmann::json& report, std::string job_id,
+/// A ticket with names only, for a print whose report is not at hand.
+TicketInfo ticket_info(std::string job_id, std::string part_name);
+
+/// Fills a ticket from the engine's report (enhance --report, or the server's job report; read
+/// saved ones with report_from_json, which names what a broken one lacks): the part's size,
+/// layers, layer thickness, nominal print minutes, drying minutes and the parameters.
+TicketInfo ticket_info_from_report(const EnhanceReport& report, std::string job_id,
                                    std::string part_name);
 
 }  // namespace countershade::printer

@@ -58,8 +58,9 @@ class EngineAdapter final : public JobEngine {
       render_to(renderer, preview_appearance(result, preview_kind_from_string(request.kind)),
                 request, out_dir / kPreviewsDir / request.file_name(), control);
     }
-    write_file_atomically(out_dir / "report.json", result.report.dump(2));
-    return result.report;
+    nlohmann::json report = to_json(result.report);
+    write_file_atomically(out_dir / "report.json", report.dump(2));
+    return report;
   }
 
   void render_preview(const std::filesystem::path& job_dir, const PreviewRequest& request,

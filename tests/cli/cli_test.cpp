@@ -218,8 +218,28 @@ TEST_F(CliTest, SigintCancelsWithExitFiveAndNoOutput) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
   EXPECT_EQ(o.exit_code, 5) << o.err;
+  EXPECT_NE(o.err.find("countershade: canceled, no output written"), std::string::npos) << o.err;
   EXPECT_LT(seconds, 5.0);
   EXPECT_TRUE(outputs().empty());
+}
+
+TEST_F(CliTest, PrintRefusesABrokenReportNamingTheMember) {
+  const auto mesh = write_obj("ball.obj", testing::make_icosphere(1.0, 2));
+  const auto part = (dir_ / "ball.wrl").string();
+  const Outcome enhanced = run({"enhance", mesh, "-o", part, "--rays", "16", "--quiet", "--report",
+                                (dir_ / "ball.json").string()});
+  ASSERT_EQ(enhanced.exit_code, 0) << enhanced.err;
+  auto report = nlohmann::json::parse(slurp(dir_ / "ball.json"));
+  EXPECT_EQ(report["output"], "ball.wrl");
+  report["estimate"].erase("layers");
+  std::ofstream(dir_ / "broken.json") << report.dump(2);
+  fs::create_directories(dir_ / "hot");
+  const Outcome o =
+      run({"print", part, "--printer", "lab=hotfolder:" + (dir_ / "hot").string(), "--spool-db",
+           (dir_ / "spool.db").string(), "--report", (dir_ / "broken.json").string(), "--no-wait"});
+  EXPECT_EQ(o.exit_code, 3) << o.err;
+  EXPECT_NE(o.err.find("report: estimate.layers: missing"), std::string::npos) << o.err;
+  EXPECT_TRUE(fs::is_empty(dir_ / "hot"));
 }
 
 TEST_F(CliTest, InfoPrintsCountsAndEstimates) {

@@ -62,9 +62,13 @@ TEST_F(PrintCliTest, PrintersListsConfiguredAndUsb) {
 
 TEST_F(PrintCliTest, PrintDeliversToTheHotFolder) {
   std::ofstream(dir_ / "bunny.wrl") << "#VRML V2.0 utf8\n";
-  std::ofstream(dir_ / "report.json")
-      << R"({"estimate": {"size_mm": {"x": 50, "y": 40, "z": 30}, "layers": 295,
-             "layer_mm": 0.102, "print_minutes": {"nominal": 89.4}}, "params": {"strength": 0.5}})";
+  // The ticket is made from a whole report, as enhance writes it: 30 mm at 0.102 mm layers.
+  std::ofstream(dir_ / "part.off")
+      << "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const auto enhanced =
+      run("enhance " + (dir_ / "part.off").string() + " -o " + (dir_ / "part.wrl").string() +
+          " --height-mm 30 --rays 16 --quiet" + " --report " + (dir_ / "report.json").string());
+  ASSERT_EQ(enhanced.exit_code, 0) << enhanced.output;
   const auto r = run("print " + (dir_ / "bunny.wrl").string() + " " + printer_ + " " + db_ +
                      " --report " + (dir_ / "report.json").string());
   EXPECT_EQ(r.exit_code, 0) << r.output;

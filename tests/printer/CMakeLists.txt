@@ -5,6 +5,7 @@ add_executable(printer_tests
   printer_config_test.cpp
   backends/device_id_test.cpp
   backends/hotfolder_test.cpp
+  spool/job_ticket_test.cpp
   spool/spooler_test.cpp)
 target_compile_options(printer_tests PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(printer_tests PRIVATE countershade::printer test_support GTest::gtest_main)

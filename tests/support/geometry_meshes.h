@@ -115,7 +115,7 @@ inline std::optional<TriangleMesh> load_bunny() {
   return std::nullopt;
 }
 
-/// A RunControl whose stop was already requested: the next checkpoint throws Cancelled.
+/// A RunControl whose stop was already requested: the next checkpoint throws Canceled.
 inline RunControl cancelled_control() {
   std::stop_source stop;
   stop.request_stop();

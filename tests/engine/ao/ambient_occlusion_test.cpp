@@ -169,7 +169,7 @@ TEST(AmbientOcclusion, StopTokenCancels) {
   before.request_stop();
   RunControl control;
   control.stop = before.get_token();
-  EXPECT_THROW(bumpy.ao(ao_options(64), control), Cancelled);
+  EXPECT_THROW(bumpy.ao(ao_options(64), control), Canceled);
 
   // A stop requested part-way is honoured within a few thousand rays.
   std::stop_source during;
@@ -180,7 +180,7 @@ TEST(AmbientOcclusion, StopTokenCancels) {
     last = fraction;
     if (fraction > 0.1) during.request_stop();
   };
-  EXPECT_THROW(bumpy.ao(ao_options(256), midway), Cancelled);
+  EXPECT_THROW(bumpy.ao(ao_options(256), midway), Canceled);
   EXPECT_LT(last, 0.5);
 }
 

@@ -164,7 +164,7 @@ TEST(Prepare, ReportsProgressAndHonoursCancellation) {
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
 
   EXPECT_THROW(prepare_mesh(testing::make_icosphere(1.0, 2), testing::cancelled_control()),
-               Cancelled);
+               Canceled);
 }
 
 TEST(VertexNormals, SphereNormalsPointOutwardForBothWeightings) {

@@ -131,7 +131,7 @@ TEST(MeshReader, CancelsWhileReading) {
     last = fraction;
     if (fraction > 0.2) stop.request_stop();
   };
-  EXPECT_THROW(read_mesh(bytes_of(data), MeshFormat::ply, "big.ply", control), Cancelled);
+  EXPECT_THROW(read_mesh(bytes_of(data), MeshFormat::ply, "big.ply", control), Canceled);
   EXPECT_LT(last, 1.0);
 
   ScratchDir dir;
@@ -140,7 +140,7 @@ TEST(MeshReader, CancelsWhileReading) {
   stopped.request_stop();
   RunControl already;
   already.stop = stopped.get_token();
-  EXPECT_THROW(read_mesh(dir / "big.ply", already), Cancelled);
+  EXPECT_THROW(read_mesh(dir / "big.ply", already), Canceled);
 }
 
 TEST(MeshReader, ConcurrentReadsAreIndependent) {

@@ -205,7 +205,7 @@ TEST(HeatDiffusion, ZeroRadiusBadInputProgressAndCancellation) {
   EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
 
-  EXPECT_THROW(heat.blur(f, 0.5, testing::cancelled_control()), Cancelled);
+  EXPECT_THROW(heat.blur(f, 0.5, testing::cancelled_control()), Canceled);
 }
 
 }  // namespace

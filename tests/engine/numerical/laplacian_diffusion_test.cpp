@@ -69,7 +69,7 @@ TEST(LaplacianDiffusion, ProgressCancellationAndErrors) {
   ASSERT_FALSE(fractions.empty());
   EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
 
-  EXPECT_THROW(laplacian_diffusion(a, f, 5, testing::cancelled_control()), Cancelled);
+  EXPECT_THROW(laplacian_diffusion(a, f, 5, testing::cancelled_control()), Canceled);
   EXPECT_THROW(laplacian_diffusion(a, std::vector<float>{1, 2}, 1), Error);
   EXPECT_THROW(laplacian_diffusion(a, f, -1), ParamError);
 }

@@ -7,6 +7,8 @@
 #include <numeric>
 #include <stop_token>
 
+#include <nlohmann/json.hpp>
+
 #include "engine/base/errors.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/pipeline/enhance.h"
@@ -47,15 +49,16 @@ TEST(Enhance, DefaultSizeIs100MmTallWithEstimates) {
   EXPECT_NEAR(r.placement.box_mm.size().z, 100.0, 1e-3);
   EXPECT_NEAR(r.placement.box_mm.min.z, 0.0, 1e-6);
   EXPECT_EQ(r.estimate.layers, 981);  // ceil(100 / 0.102)
-  const auto& e = r.report.at("estimate");
+  const nlohmann::json report = to_json(r.report);
+  const auto& e = report.at("estimate");
   EXPECT_EQ(e.at("layers"), 981);
   EXPECT_NEAR(e.at("size_mm").at("z").get<double>(), 100.0, 1e-3);
   EXPECT_GT(e.at("volume_cm3").get<double>(), 0.0);
   for (const char* key :
        {"engine", "input", "mesh", "params", "estimate", "ambient_occlusion", "shading", "seconds"})
-    EXPECT_TRUE(r.report.contains(key)) << key;
-  EXPECT_TRUE(r.report["seconds"].contains("ambient_occlusion"));
-  EXPECT_EQ(r.report["params"]["rays"], 32);
+    EXPECT_TRUE(report.contains(key)) << key;
+  EXPECT_TRUE(report["seconds"].contains("ambient_occlusion"));
+  EXPECT_EQ(report["params"]["rays"], 32);
 }
 
 TEST(Enhance, BumpsGetContrastThatGrowsWithStrength) {
@@ -91,7 +94,7 @@ TEST(Enhance, StopRequestedBeforeStartCancels) {
   stop.request_stop();
   RunControl control;
   control.stop = stop.get_token();
-  EXPECT_THROW(enhance(testing::make_icosphere(1.0, 3), quick_params(), control), Cancelled);
+  EXPECT_THROW(enhance(testing::make_icosphere(1.0, 3), quick_params(), control), Canceled);
 }
 
 TEST(Enhance, CancelDuringOcclusionStopsPromptly) {
@@ -105,7 +108,7 @@ TEST(Enhance, CancelDuringOcclusionStopsPromptly) {
   };
   Params p;
   p.rays = 1024;
-  EXPECT_THROW(enhance(testing::make_bumpy_sphere(1.0, 5, 0.05, 10.0), p, control), Cancelled);
+  EXPECT_THROW(enhance(testing::make_bumpy_sphere(1.0, 5, 0.05, 10.0), p, control), Canceled);
   EXPECT_FALSE(saw_scattering.load());
 }
 
@@ -191,18 +194,18 @@ TEST(Enhance, ReportsADetailScoreThatBalancedCounterShadingRaises) {
   p.height_mm = 20;
   p.scattering.radius_mm = 0.3;
   const Result first = enhance(bumpy, p);
-  const double normaliser = first.report["shading"]["normaliser"].get<double>();
-  const double mean_blurred = first.report["ambient_occlusion"]["mean"].get<double>();
+  const double normaliser = to_json(first.report)["shading"]["normaliser"].get<double>();
+  const double mean_blurred = to_json(first.report)["ambient_occlusion"]["mean"].get<double>();
   ASSERT_GT(normaliser, 0.0);
   p.strength = normaliser / mean_blurred;
   const Result balanced = enhance(bumpy, p);
-  const auto& score = balanced.report.at("detail_score");
+  const nlohmann::json score = to_json(balanced.report).at("detail_score");
   EXPECT_GT(score.at("enhanced").get<double>(), score.at("plain").get<double>() + 0.02) << score;
   EXPECT_LE(score.at("enhanced").get<double>(), 1.0);
   p.strength = 0;
   const Result flat = enhance(bumpy, p);
-  EXPECT_DOUBLE_EQ(flat.report["detail_score"]["plain"].get<double>(),
-                   flat.report["detail_score"]["enhanced"].get<double>());
+  EXPECT_DOUBLE_EQ(to_json(flat.report)["detail_score"]["plain"].get<double>(),
+                   to_json(flat.report)["detail_score"]["enhanced"].get<double>());
 }
 
 }  // namespace

@@ -279,7 +279,7 @@ TEST(Preview, CancelledRenderThrows) {
   RunControl control;
   control.stop = stop.get_token();
   PreviewOptions options;
-  EXPECT_THROW(render_preview(r, options, control), Cancelled);
+  EXPECT_THROW(render_preview(r, options, control), Canceled);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <stop_token>
 
+#include <nlohmann/json.hpp>
+
 #include "engine/base/errors.h"
 #include "engine/numerical/scattering.h"
 #include "support/preview_test_support.h"
@@ -97,8 +99,8 @@ TEST(DetailScore, BalancedAmplitudeAtStrengthOneRecoversTheOpaqueDetail) {
   params.amplitude = ShadingAmplitude::balanced;
   const Result r = enhance(bumpy_sphere(), params);
   const DetailScore s = detail_score(r);
-  EXPECT_EQ(r.report["shading"]["amplitude"], "balanced");
-  const auto clamped = r.report["shading"]["clamped_vertices"].get<std::size_t>();
+  EXPECT_EQ(to_json(r.report)["shading"]["amplitude"], "balanced");
+  const auto clamped = to_json(r.report)["shading"]["clamped_vertices"].get<std::size_t>();
   EXPECT_LT(clamped, r.ao.size() / 100) << "clamping should be rare on gentle bumps";
   EXPECT_GT(s.enhanced, 0.99) << s.plain << " -> " << s.enhanced << ", " << clamped << " clamped";
   EXPECT_EQ(s.plain, detail_score(enhance(bumpy_sphere(), bumpy_params(1.0))).plain);
@@ -132,7 +134,7 @@ TEST(DetailScore, MismatchedFieldsAndCancellationThrow) {
   control.stop = stop.get_token();
   std::vector<float> ao = ones;
   ao[0] = 0.5f;
-  EXPECT_THROW(detail_score(mesh, ao, ones, grey, {}, control), Cancelled);
+  EXPECT_THROW(detail_score(mesh, ao, ones, grey, {}, control), Canceled);
 }
 
 }  // namespace
