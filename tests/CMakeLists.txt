@@ -46,6 +46,7 @@ countershade_test(geometry_tests engine/geometry SOURCES
   engine/geometry/print_size_test.cpp
   engine/geometry/vertex_adjacency_test.cpp)
 countershade_test(numerical_tests engine/numerical SOURCES
+  engine/numerical/conjugate_gradient_test.cpp
   engine/numerical/heat_diffusion_test.cpp
   engine/numerical/laplacian_diffusion_test.cpp)
 countershade_test(ao_tests engine/ao SOURCES

@@ -1,39 +1,19 @@
 #include "engine/numerical/scattering.h"
 
-#include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <string>
-
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include "engine/base/errors.h"
 #include "engine/base/thread_budget.h"
+#include "engine/numerical/conjugate_gradient.h"
 #include "engine/numerical/cotan_laplacian.h"
+#include "engine/numerical/detail/blocked_loops.h"
 
 namespace countershade {
 namespace {
 
-/// Rows per parallel block. Reductions sum fixed blocks in a fixed order, so results do not
-/// depend on the thread count or on scheduling.
-constexpr std::size_t block_rows = 4096;
-
-template <typename F>
-double blocked_sum(std::size_t n, F&& partial_sum) {
-  const std::size_t blocks = (n + block_rows - 1) / block_rows;
-  std::vector<double> partial(blocks, 0.0);
-  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
-    partial[b] = partial_sum(b * block_rows, std::min(n, (b + 1) * block_rows));
-  });
-  return std::accumulate(partial.begin(), partial.end(), 0.0);
-}
-
-template <typename F>
-void blocked_for(std::size_t n, F&& body) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, block_rows),
-                    [&](const auto& r) { body(r.begin(), r.end()); });
-}
+using numerical_detail::blocked_for;
+using numerical_detail::blocked_sum;
 
 void check_field(std::size_t field, std::size_t vertices, const char* what) {
   if (field != vertices)
@@ -44,8 +24,7 @@ void check_field(std::size_t field, std::size_t vertices, const char* what) {
 /// Relative residual, in the Jacobi preconditioner's norm, at which CG stops. The blurred AO
 /// is needed to about 1e-4 (an 8-bit grey step after normalisation); with the condition of
 /// M + tau L at most about 10 on print-sized meshes this leaves errors near 1e-5.
-constexpr double cg_tolerance = 1e-6;
-constexpr int cg_max_iterations = 2000;
+constexpr ConjugateGradientOptions cg_options{.tolerance = 1e-6, .max_iterations = 2000};
 
 }  // namespace
 
@@ -130,7 +109,7 @@ std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radi
     total_mass += mass[i];
   }
   // Row i of L x without its diagonal part: sum_j w_ij x_j.
-  auto coupled = [&](const std::vector<double>& x, std::size_t i) {
+  auto coupled = [&](std::span<const double> x, std::size_t i) {
     const std::uint32_t* col = L.pattern.neighbors.data() + L.pattern.offsets[i];
     const float* w = L.weights.data() + L.pattern.offsets[i];
     const std::uint32_t count = L.pattern.offsets[i + 1] - L.pattern.offsets[i];
@@ -138,60 +117,33 @@ std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radi
     for (std::uint32_t e = 0; e < count; ++e) sum += w[e] * x[col[e]];
     return sum;
   };
+  std::vector<double> x(field.begin(), field.end()), r(n), rhs(n);
+  const SpdSystem system{
+      .multiply =
+          [&](std::size_t begin, std::size_t end, std::span<const double> p, std::span<double> q) {
+            for (std::size_t i = begin; i < end; ++i)
+              q[i] = diagonal[i] * p[i] - tau * coupled(p, i);
+          },
+      .inverse_diagonal = inverse_diagonal,
+      .rhs = rhs};
 
-  std::vector<double> x(field.begin(), field.end()), r(n), p(n), q(n);
   StageProgress progress(control, Stage::scattering, substeps);
   with_thread_budget(control.threads, [&] {
     for (int step = 0; step < substeps; ++step) {
       // The right-hand side is M u_prev and u_prev the starting guess, so the first residual
       // is exactly -tau L u_prev: no cancellation, and a constant field needs no iteration.
-      double rz = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
-        double s = 0.0;
+      blocked_for(n, [&](std::size_t begin, std::size_t end) {
         for (std::size_t i = begin; i < end; ++i) {
+          rhs[i] = mass[i] * x[i];
           r[i] = -tau * (L.diagonal[i] * x[i] - coupled(x, i));
-          p[i] = inverse_diagonal[i] * r[i];
-          s += r[i] * p[i];
         }
-        return s;
       });
-      const double b_norm = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
-        double s = 0.0;
-        for (std::size_t i = begin; i < end; ++i)
-          s += mass[i] * x[i] * mass[i] * x[i] * inverse_diagonal[i];
-        return s;
-      });
-      const double stop = cg_tolerance * cg_tolerance * b_norm;
-      for (int iteration = 1; rz > stop; ++iteration) {
-        if (iteration > cg_max_iterations)
-          throw SolverError("heat diffusion: conjugate gradients did not converge in " +
-                            std::to_string(cg_max_iterations) + " iterations (relative residual " +
-                            std::to_string(std::sqrt(rz / b_norm)) + ")");
-        control.checkpoint();
-        const double pq = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
-          double s = 0.0;
-          for (std::size_t i = begin; i < end; ++i) {
-            q[i] = diagonal[i] * p[i] - tau * coupled(p, i);
-            s += p[i] * q[i];
-          }
-          return s;
-        });
-        const double alpha = rz / pq;
-        const double rz_next = blocked_sum(n, [&](std::size_t begin, std::size_t end) {
-          double s = 0.0;
-          for (std::size_t i = begin; i < end; ++i) {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
-            s += r[i] * r[i] * inverse_diagonal[i];
-          }
-          return s;
-        });
-        const double beta = rz_next / rz;
-        rz = rz_next;
-        if (rz <= stop) break;
-        blocked_for(n, [&](std::size_t begin, std::size_t end) {
-          for (std::size_t i = begin; i < end; ++i) p[i] = inverse_diagonal[i] * r[i] + beta * p[i];
-        });
-      }
+      const ConjugateGradientResult solved = conjugate_gradient(system, x, r, cg_options, control);
+      if (!solved.converged)
+        throw SolverError("heat diffusion: conjugate gradients did not converge in " +
+                          std::to_string(cg_options.max_iterations) +
+                          " iterations (relative residual " +
+                          std::to_string(solved.relative_residual) + ")");
       // sum(M x) = sum((M + tau L) x) = sum(b - r), since L's columns sum to zero: shifting by
       // the mean residual per unit area restores the area-weighted mean to rounding, whatever
       // the stopping tolerance left.
