@@ -53,7 +53,8 @@ struct RouteInfo {
   bool needs_auth;
 };
 
-/// Every route served, for the OpenAPI cross-check.
+/// Every route served (the route table without its handlers), for the OpenAPI cross-check and
+/// the auth tests.
 const std::vector<RouteInfo>& routes();
 
 /// An upload whose headers passed: reserved queue slot, receiver for the body.

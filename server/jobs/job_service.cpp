@@ -135,22 +135,7 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     // What a run uses: the engine's params only; the print request is kept in its own column.
     nlohmann::json engine_request = request_params;
     const auto print = printing_.take_print_request(engine_request);
-    MeshHeader header;
-    std::filesystem::path input;
-    try {
-      const auto format = engine_.recognise(upload.path, upload.filename);
-      job.format = std::string(format_name(format));
-      std::filesystem::create_directories(dir);
-      input = dir / ("input." + job.format);
-      std::filesystem::rename(upload.path, input);
-      fsync_directory(dir);
-      fsync_directory(dir.parent_path());
-      header = engine_.probe(input);
-    } catch (...) {
-      throw_as_service_error(std::current_exception());
-    }
-    job.vertex_count = header.vertex_count;
-    job.face_count = header.face_count;
+    store_input(upload, dir, job);
     job.created_at_ms = now_ms();
     const auto event =
         store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
@@ -167,6 +152,24 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     std::filesystem::remove(upload.path, ignored);
     std::filesystem::remove_all(dir, ignored);
     throw;
+  }
+}
+
+void JobService::store_input(const UploadedFile& upload, const std::filesystem::path& dir,
+                             api::Job& job) {
+  try {
+    const auto format = engine_.recognise(upload.path, upload.filename);
+    job.format = std::string(format_name(format));
+    std::filesystem::create_directories(dir);
+    const auto input = dir / ("input." + job.format);
+    std::filesystem::rename(upload.path, input);
+    fsync_directory(dir);
+    fsync_directory(dir.parent_path());
+    const MeshHeader header = engine_.probe(input);
+    job.vertex_count = header.vertex_count;
+    job.face_count = header.face_count;
+  } catch (...) {
+    throw_as_service_error(std::current_exception());
   }
 }
 
@@ -201,7 +204,7 @@ std::optional<api::Job> JobService::get(const std::string& id) {
   } else if (job->state == JobState::running) {
     std::lock_guard lock(live_mutex_);
     if (const auto it = live_.find(id); it != live_.end()) {
-      job->stage = it->second.stage;
+      if (it->second.stage) job->stage = stage_name(*it->second.stage);
       job->progress = it->second.progress;
     }
     job->cancel_requested |= user_canceled_.contains(id);
@@ -332,15 +335,15 @@ void JobService::publish(const std::optional<api::JobEvent>& event) {
 }
 
 void JobService::finish_stage(Live& live) {
-  if (live.stage.empty()) return;
+  if (!live.stage) return;
   const double seconds = static_cast<double>(now_ms() - live.stage_started_ms) / 1000.0;
-  metrics_.observe_stage_seconds(live.stage, seconds);
-  if (live.stage == "ambient_occlusion" && seconds > 0 && live.ao_rays > 0) {
+  metrics_.observe_stage_seconds(std::string(stage_name(*live.stage)), seconds);
+  if (*live.stage == Stage::ambient_occlusion && seconds > 0 && live.ao_rays > 0) {
     metrics_.observe_rays_per_second(live.ao_rays / seconds);
   }
 }
 
-void JobService::on_progress(const std::string& id, const std::string& stage, double fraction) {
+void JobService::on_progress(const std::string& id, Stage stage, double fraction) {
   api::JobEvent event;
   {
     std::lock_guard lock(live_mutex_);
@@ -351,7 +354,7 @@ void JobService::on_progress(const std::string& id, const std::string& stage, do
       live.stage = stage;
       live.stage_started_ms = now_ms();
       live.last_published = -1;
-      log_job_event("info", id, "stage", {{"stage", stage}});
+      log_job_event("info", id, "stage", {{"stage", std::string(stage_name(stage))}});
     }
     live.progress = fraction;
     // At most one event per 1 % of a stage, plus its start and end.
@@ -363,7 +366,7 @@ void JobService::on_progress(const std::string& id, const std::string& stage, do
   event.type = api::JobEventType::progress;
   event.job_id = id;
   event.state = JobState::running;
-  event.stage = stage;
+  event.stage = stage_name(stage);
   event.progress = fraction;
   event.at_ms = now_ms();
   hub_.publish(event);
@@ -410,7 +413,7 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
   control.stop = std::move(stop);
   control.threads = config_.engine_threads;
   control.on_progress = [this, &id](Stage stage, double fraction) {
-    on_progress(id, std::string(stage_name(stage)), fraction);
+    on_progress(id, stage, fraction);
   };
   const auto input = job_dir(id) / ("input." + job.format);
   std::optional<api::JobEvent> event;

@@ -103,7 +103,7 @@ class JobService {
 
  private:
   struct Live {
-    std::string stage;
+    std::optional<Stage> stage;  // none before the engine reports its first
     double progress = 0;
     std::uint64_t state_event = 0;
     std::uint32_t progress_index = 0;
@@ -112,6 +112,9 @@ class JobService {
     double ao_rays = 0;  // rays x vertices, for the rays-per-second gauge
   };
 
+  /// Recognises the upload's format, moves it into the job's folder as its input (durably)
+  /// and reads its header into `job`.
+  void store_input(const UploadedFile& upload, const std::filesystem::path& dir, api::Job& job);
   /// A queued job's run, in steps: start_run marks it running, run_engine runs the pipeline
   /// and records how it ended, end_run drops its live state.
   void run_job(const std::string& id, std::stop_token stop);
@@ -127,7 +130,7 @@ class JobService {
   void auto_print(const std::string& id, const std::string& printer);
   /// The newest spool entry of a succeeded job, into its document.
   void add_spool_entry(api::Job& job) const;
-  void on_progress(const std::string& id, const std::string& stage, double fraction);
+  void on_progress(const std::string& id, Stage stage, double fraction);
   void finish_stage(Live& live);
   void publish(const std::optional<api::JobEvent>& event);
   std::filesystem::path job_dir(const std::string& id) const;

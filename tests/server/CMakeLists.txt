@@ -7,6 +7,7 @@ add_executable(server_tests
   http/attack_auth_test.cpp
   http/attack_connection_test.cpp
   http/attack_input_test.cpp
+  http/error_mapping_test.cpp
   http/http_errors_test.cpp
   http/multipart_chunking_test.cpp
   http/page_test.cpp
@@ -17,6 +18,7 @@ add_executable(server_tests
   jobs/recovery_test.cpp
   jobs/spool_json_test.cpp
   jobs/store_queue_test.cpp
+  jobs/task_pool_test.cpp
   support/http_client.cpp
   support/raw_connection.cpp
   support/test_server.cpp)

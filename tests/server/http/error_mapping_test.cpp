@@ -1,0 +1,81 @@
+// The one table from the job service's refusals to HTTP answers (server/http/error_mapping.h):
+// each code has its status and its code string, and message and field pass unchanged.
+
+#include "server/http/error_mapping.h"
+
+#include <gtest/gtest.h>
+
+#include <boost/beast/http/status.hpp>
+
+#include "engine/base/errors.h"
+#include "printer/spool/spooler.h"
+#include "server/jobs/job_engine.h"
+
+namespace countershade::testing {
+namespace {
+
+namespace http = boost::beast::http;
+using server::ServiceError;
+using Code = server::ServiceErrorCode;
+
+TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
+  const struct {
+    Code code;
+    http::status status;
+    const char* name;
+  } table[] = {
+      {Code::not_found, http::status::not_found, "not_found"},
+      {Code::wrong_state, http::status::conflict, "wrong_state"},
+      {Code::bad_params, http::status::bad_request, "bad_params"},
+      {Code::unknown_printer, http::status::bad_request, "unknown_printer"},
+      {Code::bad_cursor, http::status::bad_request, "bad_cursor"},
+      {Code::checksum_mismatch, http::status::unprocessable_entity, "checksum_mismatch"},
+      {Code::unsupported_format, http::status::unsupported_media_type, "unsupported_format"},
+      {Code::unreadable_mesh, http::status::unprocessable_entity, "unreadable_mesh"},
+      {Code::spool_unavailable, http::status::service_unavailable, "spool_unavailable"},
+      {Code::no_preview, http::status::not_found, "no_preview"},
+      {Code::stopping, http::status::service_unavailable, "stopping"},
+      {Code::internal, http::status::internal_server_error, "internal"},
+  };
+  for (const auto& row : table) {
+    SCOPED_TRACE(row.name);
+    const auto answer = server::to_api_error(ServiceError(row.code, "why", "field"));
+    EXPECT_EQ(answer.status(), row.status);
+    EXPECT_EQ(answer.body().code, row.name);
+    EXPECT_EQ(answer.body().message, "why");
+    EXPECT_EQ(answer.body().field, "field");
+  }
+  EXPECT_FALSE(server::to_api_error(ServiceError(Code::not_found, "no job x")).body().field);
+}
+
+ServiceError rethrown(std::exception_ptr error) {
+  try {
+    server::throw_as_service_error(std::move(error));
+  } catch (const ServiceError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "not rethrown as a ServiceError";
+  return ServiceError(Code::internal, "");
+}
+
+TEST(ErrorMapping, EngineAndSpoolerErrorsBecomeServiceErrors) {
+  const auto params = rethrown(std::make_exception_ptr(ParamError("rays", "too many")));
+  EXPECT_EQ(params.code(), Code::bad_params);
+  EXPECT_EQ(params.field(), "rays");
+  const auto format = rethrown(std::make_exception_ptr(server::UnsupportedFormat("no mesh")));
+  EXPECT_EQ(format.code(), Code::unsupported_format);
+  EXPECT_EQ(format.field(), "file");
+  EXPECT_EQ(rethrown(std::make_exception_ptr(printer::SpoolNotFound("x"))).code(), Code::not_found);
+  EXPECT_EQ(rethrown(std::make_exception_ptr(printer::SpoolConflict("x"))).code(),
+            Code::wrong_state);
+  EXPECT_EQ(rethrown(std::make_exception_ptr(printer::SpoolRefused("x"))).code(),
+            Code::spool_unavailable);
+  EXPECT_EQ(rethrown(std::make_exception_ptr(ServiceError(Code::bad_cursor, "x"))).code(),
+            Code::bad_cursor);
+  // Anything else passes unchanged (the router answers it 500 and logs it).
+  EXPECT_THROW(server::throw_as_service_error(std::make_exception_ptr(std::logic_error("x"))),
+               std::logic_error);
+}
+
+}  // namespace
+}  // namespace countershade::testing
