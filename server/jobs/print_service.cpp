@@ -78,7 +78,8 @@ printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string&
                                          const std::filesystem::path& print_file) {
   require_printer(printer, "printer");
   const auto ticket = printer::make_ticket(
-      printer::ticket_info_from_report(job.report, job.id, job.filename), find(printer)->model);
+      printer::ticket_info_from_report(report_from_json(job.report), job.id, job.filename),
+      find(printer)->model);
   try {
     return spooler_.submit(job.id, printer, print_file, ticket);
   } catch (...) {
