@@ -1,6 +1,7 @@
 // `countershade printers` and `countershade print`: the command line over printer/, the same
-// spooler the server runs. Exit codes: 0 done, 2 usage, 3 unreadable input (print file, config,
-// report), 1 anything else (the print failed, timed out or was canceled).
+// spooler the server runs. Exit codes (cli/exit_code.h): ok, usage, bad_input for unreadable
+// input (print file, config, report), other for anything else (the print failed, timed out or
+// was canceled).
 #include <unistd.h>
 #include <chrono>
 #include <cstdio>
@@ -8,11 +9,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "cli/arguments.h"
 #include "cli/commands.h"
+#include "cli/exit_code.h"
 #include "engine/base/errors.h"
 #include "printer/backends/usb_backend.h"
 #include "printer/printer_config.h"
@@ -24,7 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 using printer::PrinterConfig;
 
-// A config file that cannot be used is bad input (exit 3), whatever the reason.
+// A config file that cannot be used is bad input, whatever the reason.
 class BadConfig : public Error {
  public:
   using Error::Error;
@@ -91,6 +94,175 @@ std::string quoted(const std::string& text) {
   return out + "\"";
 }
 
+// Connected USB printers, or why USB cannot be asked.
+struct UsbDevices {
+  std::vector<printer::UsbPrinterInfo> devices;
+  std::string problem;
+};
+
+UsbDevices usb_devices() {
+  UsbDevices usb;
+  try {
+    usb.devices = printer::list_usb_printers();
+  } catch (const Error& e) {
+    usb.problem = e.what();
+  }
+  return usb;
+}
+
+void print_printers_json(const std::vector<PrinterConfig>& printers, const UsbDevices& usb) {
+  nlohmann::json out = {{"printers", nlohmann::json::array()},
+                        {"usb_devices", nlohmann::json::array()}};
+  for (const auto& p : printers) {
+    out["printers"].push_back({{"name", p.name},
+                               {"uri", p.uri},
+                               {"model", p.model.name},
+                               {"status", probe(p, usb.devices)}});
+  }
+  for (const auto& d : usb.devices) {
+    out["usb_devices"].push_back({{"uri", d.uri()},
+                                  {"description", d.description()},
+                                  {"device_id", d.device_id_text},
+                                  {"bus", d.bus},
+                                  {"address", d.address},
+                                  {"interface", d.interface_number},
+                                  {"protocol", d.protocol}});
+  }
+  if (!usb.problem.empty()) out["usb_error"] = usb.problem;
+  std::printf("%s\n", out.dump(2).c_str());
+}
+
+void print_printers_text(const std::vector<PrinterConfig>& printers, const UsbDevices& usb) {
+  std::printf("configured printers:\n");
+  if (printers.empty()) std::printf("  (none; use --config FILE or --printer NAME=URI)\n");
+  for (const auto& p : printers) {
+    std::printf("  %-16s %-40s %-5s %s\n", p.name.c_str(), p.uri.c_str(), p.model.name.c_str(),
+                probe(p, usb.devices).c_str());
+  }
+  // The USB devices as a CUPS backend lists them: class, URI, make and model, info, device ID.
+  std::printf("USB printer-class devices:\n");
+  if (!usb.problem.empty()) std::printf("  (USB unavailable: %s)\n", usb.problem.c_str());
+  if (usb.devices.empty() && usb.problem.empty()) std::printf("  (none)\n");
+  for (const auto& d : usb.devices) {
+    std::printf("  direct %s %s %s %s\n", d.uri().c_str(), quoted(d.description()).c_str(),
+                quoted(d.description() + " (bus " + std::to_string(d.bus) + " device " +
+                       std::to_string(d.address) + ")")
+                    .c_str(),
+                quoted(d.device_id_text).c_str());
+  }
+}
+
+// What `print` was asked to do, from its flags and its one positional argument.
+struct PrintRequest {
+  PrinterFlags flags;
+  std::string target;  // the printer's name
+  fs::path file;
+  std::optional<std::string> spool_db, job_id, report_path;
+  double timeout_s = 600.0;
+  bool no_wait = false;
+};
+
+// The printer to print to: the one named, or the only one configured.
+std::string target_printer(const PrinterFlags& flags) {
+  if (flags.names.size() == 1) return flags.names[0];
+  if (flags.names.empty() && flags.printers.size() == 1) return flags.printers[0].name;
+  throw UsageError("say which printer: --printer NAME (with --config FILE or --printer NAME=URI)");
+}
+
+// Throws BadConfig for an unusable config, UsageError for the rest.
+PrintRequest print_request(Arguments& a) {
+  PrintRequest request;
+  request.spool_db = a.value("--spool-db");
+  request.job_id = a.value("--job-id");
+  request.report_path = a.value("--report");
+  const auto timeout_flag = a.value("--timeout");
+  request.no_wait = a.flag("--no-wait");
+  request.flags = printer_flags(a);
+  const auto files = a.positionals();
+  if (files.size() != 1) throw UsageError("print takes exactly one RESULT file");
+  request.target = target_printer(request.flags);
+  if (timeout_flag) request.timeout_s = Arguments::to_number(*timeout_flag, "--timeout");
+  if (request.timeout_s < 0) throw UsageError("--timeout must not be negative");
+  request.file = files[0];
+  return request;
+}
+
+bool readable_file(const fs::path& file) {
+  std::error_code ec;
+  return fs::is_regular_file(file, ec) && ::access(file.c_str(), R_OK) == 0;
+}
+
+// The enhance report the ticket is made from: an empty object without --report, nothing (and a
+// message) when the file is not readable JSON.
+std::optional<nlohmann::json> read_report(const std::optional<std::string>& path) {
+  if (!path) return nlohmann::json::object();
+  std::ifstream in(*path);
+  nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
+  if (!in || report.is_discarded()) {
+    std::fprintf(stderr, "countershade print: %s is not a readable JSON report\n", path->c_str());
+    return std::nullopt;
+  }
+  return report;
+}
+
+// Puts the print in the spool with its ticket, for the target printer's model.
+printer::SpoolEntry submit_print(printer::Spooler& spooler, const PrintRequest& request,
+                                 const nlohmann::json& report) {
+  const fs::path& file = request.file;
+  const std::string job_id = request.job_id ? *request.job_id : file.stem().string();
+  PrinterModel model = z450();
+  for (const auto& p : request.flags.printers) {
+    if (p.name == request.target) model = p.model;
+  }
+  const auto ticket = printer::make_ticket(
+      report.empty() ? printer::ticket_info(job_id, file.stem().string())
+                     : printer::ticket_info_from_report(report_from_json(report), job_id,
+                                                        file.stem().string()),
+      model);
+  return spooler.submit(job_id, request.target, file, ticket);
+}
+
+// Runs the spool until the entry is final or the timeout passes. Another process that already
+// runs this spool (the server, another print command) sends the entry instead.
+std::optional<printer::SpoolEntry> wait_for(printer::Spooler& spooler, std::int64_t entry_id,
+                                            double timeout_s) {
+  try {
+    spooler.start();
+  } catch (const printer::SpoolRefused& e) {
+    std::printf("%s; it will send the entry\n", e.what());
+  }
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000));
+  auto done = spooler.wait(entry_id, deadline);
+  spooler.stop();
+  return done;
+}
+
+// Says how the entry ended; only a completed print is a success.
+ExitCode print_outcome(const std::optional<printer::SpoolEntry>& done, std::int64_t entry_id,
+                       double timeout_s) {
+  if (!done) {
+    std::fprintf(stderr, "countershade print: spool entry %lld vanished\n",
+                 static_cast<long long>(entry_id));
+    return ExitCode::other;
+  }
+  const std::string note = done->last_error.empty() ? "" : ": " + done->last_error;
+  if (done->state == printer::SpoolState::completed) {
+    std::printf("completed after %d attempt%s%s\n", done->attempts, done->attempts == 1 ? "" : "s",
+                note.c_str());
+    return ExitCode::ok;
+  }
+  if (!printer::is_final(done->state)) {
+    std::fprintf(stderr,
+                 "countershade print: still %s after %g s%s; the entry stays in the spool\n",
+                 std::string(printer::state_name(done->state)).c_str(), timeout_s, note.c_str());
+    return ExitCode::other;
+  }
+  std::fprintf(stderr, "countershade print: %s%s\n",
+               std::string(printer::state_name(done->state)).c_str(), note.c_str());
+  return ExitCode::other;
+}
+
 }  // namespace
 
 int run_printers(Args args) {
@@ -101,150 +273,46 @@ int run_printers(Args args) {
     flags = printer_flags(a);
   } catch (const BadConfig& e) {
     std::fprintf(stderr, "countershade printers: %s\n", e.what());
-    return 3;
+    return to_int(ExitCode::bad_input);
   }
   if (!flags.names.empty()) throw UsageError("--printer takes NAME=URI here");
   if (!a.positionals().empty()) throw UsageError("printers takes no file arguments");
 
-  std::vector<printer::UsbPrinterInfo> usb;
-  std::string usb_problem;
-  try {
-    usb = printer::list_usb_printers();
-  } catch (const Error& e) {
-    usb_problem = e.what();
-  }
-
+  const UsbDevices usb = usb_devices();
   if (json) {
-    nlohmann::json out = {{"printers", nlohmann::json::array()},
-                          {"usb_devices", nlohmann::json::array()}};
-    for (const auto& p : flags.printers) {
-      out["printers"].push_back(
-          {{"name", p.name}, {"uri", p.uri}, {"model", p.model.name}, {"status", probe(p, usb)}});
-    }
-    for (const auto& d : usb) {
-      out["usb_devices"].push_back({{"uri", d.uri()},
-                                    {"description", d.description()},
-                                    {"device_id", d.device_id_text},
-                                    {"bus", d.bus},
-                                    {"address", d.address},
-                                    {"interface", d.interface_number},
-                                    {"protocol", d.protocol}});
-    }
-    if (!usb_problem.empty()) out["usb_error"] = usb_problem;
-    std::printf("%s\n", out.dump(2).c_str());
-    return 0;
+    print_printers_json(flags.printers, usb);
+  } else {
+    print_printers_text(flags.printers, usb);
   }
-
-  std::printf("configured printers:\n");
-  if (flags.printers.empty()) std::printf("  (none; use --config FILE or --printer NAME=URI)\n");
-  for (const auto& p : flags.printers) {
-    std::printf("  %-16s %-40s %-5s %s\n", p.name.c_str(), p.uri.c_str(), p.model.name.c_str(),
-                probe(p, usb).c_str());
-  }
-  // The USB devices as a CUPS backend lists them: class, URI, make and model, info, device ID.
-  std::printf("USB printer-class devices:\n");
-  if (!usb_problem.empty()) std::printf("  (USB unavailable: %s)\n", usb_problem.c_str());
-  if (usb.empty() && usb_problem.empty()) std::printf("  (none)\n");
-  for (const auto& d : usb) {
-    std::printf("  direct %s %s %s %s\n", d.uri().c_str(), quoted(d.description()).c_str(),
-                quoted(d.description() + " (bus " + std::to_string(d.bus) + " device " +
-                       std::to_string(d.address) + ")")
-                    .c_str(),
-                quoted(d.device_id_text).c_str());
-  }
-  return 0;
+  return to_int(ExitCode::ok);
 }
 
 int run_print(Args args) {
   Arguments a(args);
-  const auto spool_db = a.value("--spool-db");
-  const auto job_id_flag = a.value("--job-id");
-  const auto report_flag = a.value("--report");
-  const auto timeout_flag = a.value("--timeout");
-  const bool no_wait = a.flag("--no-wait");
-  PrinterFlags flags;
+  PrintRequest request;
   try {
-    flags = printer_flags(a);
+    request = print_request(a);
   } catch (const BadConfig& e) {
     std::fprintf(stderr, "countershade print: %s\n", e.what());
-    return 3;
+    return to_int(ExitCode::bad_input);
   }
-  const auto files = a.positionals();
-  if (files.size() != 1) throw UsageError("print takes exactly one RESULT file");
-  std::string target;
-  if (flags.names.size() == 1) {
-    target = flags.names[0];
-  } else if (flags.names.empty() && flags.printers.size() == 1) {
-    target = flags.printers[0].name;
-  } else {
-    throw UsageError(
-        "say which printer: --printer NAME (with --config FILE or --printer NAME=URI)");
+  if (!readable_file(request.file)) {
+    std::fprintf(stderr, "countershade print: cannot read %s\n", request.file.c_str());
+    return to_int(ExitCode::bad_input);
   }
-  const double timeout_s = timeout_flag ? Arguments::to_number(*timeout_flag, "--timeout") : 600.0;
-  if (timeout_s < 0) throw UsageError("--timeout must not be negative");
-
-  const fs::path file = files[0];
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec) || ::access(file.c_str(), R_OK) != 0) {
-    std::fprintf(stderr, "countershade print: cannot read %s\n", file.c_str());
-    return 3;
-  }
-  nlohmann::json report = nlohmann::json::object();
-  if (report_flag) {
-    std::ifstream in(*report_flag);
-    report = nlohmann::json::parse(in, nullptr, false);
-    if (!in || report.is_discarded()) {
-      std::fprintf(stderr, "countershade print: %s is not a readable JSON report\n",
-                   report_flag->c_str());
-      return 3;
-    }
-  }
+  const auto report = read_report(request.report_path);
+  if (!report) return to_int(ExitCode::bad_input);
 
   printer::SpoolerOptions options;
-  options.database = spool_db ? fs::path(*spool_db) : default_spool_db();
+  options.database = request.spool_db ? fs::path(*request.spool_db) : default_spool_db();
   if (options.database.has_parent_path()) fs::create_directories(options.database.parent_path());
-  const std::string job_id = job_id_flag ? *job_id_flag : file.stem().string();
-  PrinterModel model = z450();
-  for (const auto& p : flags.printers) {
-    if (p.name == target) model = p.model;
-  }
-  printer::Spooler spooler(flags.printers, options);
-  const auto ticket = printer::make_ticket(
-      printer::ticket_info_from_report(report, job_id, file.stem().string()), model);
-  const auto entry = spooler.submit(job_id, target, file, ticket);
+  printer::Spooler spooler(request.flags.printers, options);
+  const auto entry = submit_print(spooler, request, *report);
   std::printf("spool entry %lld: %s to %s (%s)\n", static_cast<long long>(entry.id),
-              file.filename().c_str(), target.c_str(), options.database.c_str());
-  if (no_wait) return 0;
-  try {
-    spooler.start();
-  } catch (const printer::SpoolRefused& e) {
-    // The server (or another print command) runs this spool: it will send the entry.
-    std::printf("%s; it will send the entry\n", e.what());
-  }
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::milliseconds(static_cast<long long>(timeout_s * 1000));
-  const auto done = spooler.wait(entry.id, deadline);
-  spooler.stop();
-  if (!done) {
-    std::fprintf(stderr, "countershade print: spool entry %lld vanished\n",
-                 static_cast<long long>(entry.id));
-    return 1;
-  }
-  const std::string note = done->last_error.empty() ? "" : ": " + done->last_error;
-  if (done->state == printer::SpoolState::completed) {
-    std::printf("completed after %d attempt%s%s\n", done->attempts, done->attempts == 1 ? "" : "s",
-                note.c_str());
-    return 0;
-  }
-  if (!printer::is_final(done->state)) {
-    std::fprintf(stderr,
-                 "countershade print: still %s after %g s%s; the entry stays in the spool\n",
-                 std::string(printer::state_name(done->state)).c_str(), timeout_s, note.c_str());
-    return 1;
-  }
-  std::fprintf(stderr, "countershade print: %s%s\n",
-               std::string(printer::state_name(done->state)).c_str(), note.c_str());
-  return 1;
+              request.file.filename().c_str(), request.target.c_str(), options.database.c_str());
+  if (request.no_wait) return to_int(ExitCode::ok);
+  return to_int(
+      print_outcome(wait_for(spooler, entry.id, request.timeout_s), entry.id, request.timeout_s));
 }
 
 }  // namespace countershade::cli
