@@ -45,8 +45,8 @@ class EngineAdapter final : public JobEngine {
 
   MeshHeader probe(const std::filesystem::path& file) override { return probe_mesh(file); }
 
-  nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
-                     const std::filesystem::path& out_dir, const RunControl& control) override {
+  EnhanceReport run(const std::filesystem::path& input, const nlohmann::json& params,
+                    const std::filesystem::path& out_dir, const RunControl& control) override {
     const Result result = enhance_file(input, params_from_json(params), control);
     write_result(out_dir / "result.ply", result);
     write_result(out_dir / "result.wrl", result);
@@ -58,9 +58,8 @@ class EngineAdapter final : public JobEngine {
       render_to(renderer, preview_appearance(result, preview_kind_from_string(request.kind)),
                 request, out_dir / kPreviewsDir / request.file_name(), control);
     }
-    nlohmann::json report = to_json(result.report);
-    write_file_atomically(out_dir / "report.json", report.dump(2));
-    return report;
+    write_file_atomically(out_dir / "report.json", to_json(result.report).dump(2));
+    return result.report;
   }
 
   void render_preview(const std::filesystem::path& job_dir, const PreviewRequest& request,

@@ -12,6 +12,7 @@
 
 #include "engine/base/run_control.h"
 #include "engine/io/mesh_reader.h"
+#include "engine/pipeline/enhance_report.h"
 
 namespace countershade::server {
 
@@ -56,9 +57,10 @@ class JobEngine {
   virtual MeshHeader probe(const std::filesystem::path& file) = 0;
   /// Runs the pipeline and writes result.wrl, result.ply and report.json into out_dir, each
   /// atomically, and what previews need: preview inputs and previews/<default_previews>.
-  /// Returns the report. Throws the engine's errors (Canceled on a stop).
-  virtual nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
-                             const std::filesystem::path& out_dir, const RunControl& control) = 0;
+  /// Returns the report (report.json holds its to_json). Throws the engine's errors (Canceled
+  /// on a stop).
+  virtual EnhanceReport run(const std::filesystem::path& input, const nlohmann::json& params,
+                            const std::filesystem::path& out_dir, const RunControl& control) = 0;
   /// Renders a preview of the job whose run() wrote job_dir, as a PNG written atomically to
   /// png_path. Slow (a second or more): never call it on an I/O thread. Throws
   /// PreviewUnavailable when job_dir holds no preview inputs, Canceled on a stop.

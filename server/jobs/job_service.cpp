@@ -419,17 +419,14 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
   std::optional<api::JobEvent> event;
   bool succeeded = false;
   try {
-    auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
-    // The cleaned mesh that is printed, as the report gives it.
-    const auto printed_vertices =
-        report.value("/mesh/vertices"_json_pointer, job.vertex_count.value_or(0));
+    const auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
     event =
         store_.transition(id, {JobState::running},
-                          {.to = JobState::succeeded, .report = std::move(report), .finish = true});
+                          {.to = JobState::succeeded, .report = to_json(report), .finish = true});
     succeeded = true;
     log_job_event("info", id, "succeeded",
                   {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
-                   {"vertices", std::to_string(printed_vertices)}});
+                   {"vertices", std::to_string(report.mesh.vertices)}});  // as printed
     if (job.params.contains("print")) {
       auto_print(id, job.params["print"].value("printer", std::string()));
     }

@@ -35,8 +35,8 @@ class GatedEngine : public server::JobEngine {
     return real_->recognise(file, filename);
   }
   MeshHeader probe(const std::filesystem::path& file) override { return real_->probe(file); }
-  nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
-                     const std::filesystem::path& out_dir, const RunControl& control) override {
+  EnhanceReport run(const std::filesystem::path& input, const nlohmann::json& params,
+                    const std::filesystem::path& out_dir, const RunControl& control) override {
     return real_->run(input, params, out_dir, control);
   }
   void render_preview(const std::filesystem::path& job_dir, const server::PreviewRequest& request,

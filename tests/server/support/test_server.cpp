@@ -69,8 +69,8 @@ MeshFormat HoldingEngine::recognise(const std::filesystem::path& file,
 MeshHeader HoldingEngine::probe(const std::filesystem::path& file) {
   return real_->probe(file);
 }
-nlohmann::json HoldingEngine::run(const std::filesystem::path&, const nlohmann::json&,
-                                  const std::filesystem::path&, const RunControl& control) {
+EnhanceReport HoldingEngine::run(const std::filesystem::path&, const nlohmann::json&,
+                                 const std::filesystem::path&, const RunControl& control) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline) {
     control.checkpoint();

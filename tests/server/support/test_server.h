@@ -49,8 +49,8 @@ class HoldingEngine : public server::JobEngine {
   nlohmann::json apply_params(const nlohmann::json& request) override;
   MeshFormat recognise(const std::filesystem::path& file, const std::string& filename) override;
   MeshHeader probe(const std::filesystem::path& file) override;
-  nlohmann::json run(const std::filesystem::path& input, const nlohmann::json& params,
-                     const std::filesystem::path& out_dir, const RunControl& control) override;
+  EnhanceReport run(const std::filesystem::path& input, const nlohmann::json& params,
+                    const std::filesystem::path& out_dir, const RunControl& control) override;
   void render_preview(const std::filesystem::path& job_dir, const server::PreviewRequest& request,
                       const std::filesystem::path& png_path, const RunControl& control) override;
 
