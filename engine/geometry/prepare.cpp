@@ -10,6 +10,7 @@
 
 #include "engine/base/errors.h"
 #include "engine/base/thread_budget.h"
+#include "engine/geometry/vertex_normals.h"
 
 namespace countershade {
 namespace {

@@ -17,10 +17,9 @@
 #include "engine/base/mesh.h"
 #include "engine/base/run_control.h"
 #include "engine/geometry/vertex_adjacency.h"
+#include "engine/geometry/vertex_normals.h"  // NormalWeighting
 
 namespace countershade {
-
-enum class NormalWeighting { area, angle };
 
 struct PrepareReport {
   std::size_t input_vertices = 0, input_triangles = 0;
@@ -44,11 +43,5 @@ struct PreparedMesh {
 /// Throws Error when no valid face is left (the message says why the faces were removed).
 PreparedMesh prepare_mesh(TriangleMesh mesh, const RunControl& control = {},
                           NormalWeighting weighting = NormalWeighting::angle);
-
-/// Unit vertex normals from the faces around each vertex.
-std::vector<Vec3f> vertex_normals(const TriangleMesh& mesh, NormalWeighting weighting);
-/// The same, reusing the faces around each vertex when they are already at hand.
-std::vector<Vec3f> vertex_normals(const TriangleMesh& mesh, const VertexFaces& around,
-                                  NormalWeighting weighting);
 
 }  // namespace countershade

@@ -1,12 +1,11 @@
-// Vertex normals, gathered per vertex from its faces so that the loop runs in parallel
-// without write conflicts.
+// Gathered per vertex from its faces, so that the loop runs in parallel without write
+// conflicts.
+#include "engine/geometry/vertex_normals.h"
 
 #include <cmath>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-
-#include "engine/geometry/prepare.h"
 
 namespace countershade {
 

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/base/errors.h"
+#include "engine/geometry/vertex_normals.h"
 #include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
 
