@@ -201,4 +201,13 @@ void write_fields(const std::filesystem::path& output, const Result& result) {
   write_ply(output, result.mesh_mm, result.colors, fields);
 }
 
+DetailScore detail_score(const Result& result, const RunControl& control,
+                         const HeatDiffusion* heat) {
+  const std::span<const Color3f> base_colors = result.params.base_color_from_scan
+                                                   ? std::span<const Color3f>(result.mesh_mm.colors)
+                                                   : std::span<const Color3f>();
+  return detail_score(result.mesh_mm, result.ao, result.blurred, result.colors,
+                      result.params.scattering, control, heat, base_colors);
+}
+
 }  // namespace countershade

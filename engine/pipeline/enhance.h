@@ -14,6 +14,7 @@
 #include "engine/io/mesh_reader.h"
 #include "engine/pipeline/enhance_report.h"
 #include "engine/pipeline/params.h"
+#include "engine/shading/detail_score.h"
 
 namespace countershade {
 
@@ -44,5 +45,10 @@ void write_result(const std::filesystem::path& output, const Result& result);
 
 /// Binary PLY with the float fields ao, blurred and difference, for inspection.
 void write_fields(const std::filesystem::path& output, const Result& result);
+
+/// The detail score of a finished run (its scattering options and base colours). heat: a
+/// solver already built for result.mesh_mm, reused for the heat model (else one is built).
+DetailScore detail_score(const Result& result, const RunControl& control = {},
+                         const HeatDiffusion* heat = nullptr);
 
 }  // namespace countershade

@@ -324,7 +324,7 @@ EnhanceReport make_report(const Result& result, InputSummary input, const Counte
       seconds.ambient_occlusion > 0 ? rays_cast / seconds.ambient_occlusion : 0.0};
   r.shading = {result.params.amplitude, shade.normaliser, shade.clamped_vertices,
                shade.clipped_fraction, field_statistics(result.difference)};
-  r.detail_score = {score.plain, score.enhanced};
+  r.detail_score = score;
   r.seconds = seconds;
   return r;
 }

@@ -23,6 +23,7 @@
 #include "engine/geometry/print_size.h"
 #include "engine/pipeline/params.h"
 #include "engine/shading/counter_shading.h"
+#include "engine/shading/detail_score.h"
 
 namespace countershade {
 
@@ -77,12 +78,6 @@ struct ShadingSummary {
   std::optional<FieldStatistics> difference;  // ao - blurred
 };
 
-/// detail_score() of the result: how much fine detail a print shows, plain and enhanced. Its
-/// own struct because shading/detail_score.h reads a whole Result and so includes this header.
-struct DetailScoreSummary {
-  double plain = 0, enhanced = 0;
-};
-
 /// Wall-clock seconds per stage. read is absent for a mesh handed over in memory.
 struct StageSeconds {
   std::optional<double> read;
@@ -101,13 +96,12 @@ struct EnhanceReport {
   PartMeasures part;  // written into "estimate" beside the print figures
   OcclusionSummary ambient_occlusion;
   ShadingSummary shading;
-  DetailScoreSummary detail_score;
+  DetailScore detail_score;  // how much fine detail a print shows, plain and enhanced
   StageSeconds seconds;
   std::optional<std::string> output;  // the print file's name, when the CLI wrote one
 };
 
 struct Result;
-struct DetailScore;
 
 /// The report of a finished run: its result, the input as read, the shading and detail figures
 /// the result does not keep, and the seconds per stage (read and total may still be added).

@@ -147,13 +147,4 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, std::span<const float> ao,
   return score;
 }
 
-DetailScore detail_score(const Result& result, const RunControl& control,
-                         const HeatDiffusion* heat) {
-  const std::span<const Color3f> base_colors = result.params.base_color_from_scan
-                                                   ? std::span<const Color3f>(result.mesh_mm.colors)
-                                                   : std::span<const Color3f>();
-  return detail_score(result.mesh_mm, result.ao, result.blurred, result.colors,
-                      result.params.scattering, control, heat, base_colors);
-}
-
 }  // namespace countershade

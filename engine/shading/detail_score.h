@@ -19,7 +19,6 @@
 #include "engine/base/mesh.h"
 #include "engine/base/run_control.h"
 #include "engine/numerical/scattering.h"
-#include "engine/pipeline/enhance.h"
 
 namespace countershade {
 
@@ -38,10 +37,6 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, std::span<const float> ao,
                          const ScatteringOptions& scattering, const RunControl& control = {},
                          const HeatDiffusion* heat = nullptr,
                          std::span<const Color3f> base_colors = {});
-
-/// The same for a finished job (its scattering options and base colours).
-DetailScore detail_score(const Result& result, const RunControl& control = {},
-                         const HeatDiffusion* heat = nullptr);
 
 /// Rec. 709 luminance of a linear RGB colour.
 inline float luminance(const Color3f& c) {

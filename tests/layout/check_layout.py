@@ -8,6 +8,7 @@ names the file, the line and the rule:
 
   base-is-the-bottom    engine/base/ includes nothing of ours outside engine/base/
   engine-is-a-library   engine/ includes nothing of server/, printer/, api/ or cli/
+  engine-layers         inside engine/, a folder includes only the folders below it (ENGINE_BELOW)
   api-is-types-only     api/ includes nothing of ours outside api/
   printer-below-fronts  printer/ includes nothing of server/, cli/ or api/
   only-fronts-on-top    nothing outside cli/ includes cli/; nothing outside server/ includes server/
@@ -36,6 +37,20 @@ CODE_SUFFIXES = (".h", ".cpp", ".in")
 QUOTED_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 ANGLE_INCLUDE = re.compile(r"^\s*#\s*include\s+<([^>]+)>")
 HTTP_STATUS = re.compile(r"\bhttp::status\b")
+
+
+# What each engine folder may include besides itself: the layers from base up to the pipeline and
+# the previews of its results.
+ENGINE_BELOW = {
+    "base": set(),
+    "io": {"base"},
+    "geometry": {"base", "io"},
+    "ao": {"base", "geometry"},
+    "numerical": {"base", "geometry"},
+    "shading": {"base", "geometry", "numerical"},
+    "pipeline": {"base", "io", "geometry", "ao", "numerical", "shading"},
+    "preview": {"base", "io", "geometry", "ao", "numerical", "shading", "pipeline"},
+}
 
 
 def code_files(root):
@@ -89,6 +104,12 @@ def check_include(source, target, line_number, problems):
         report("base-is-the-bottom", f"engine/base/ includes {target}")
     if under(source, "engine") and under(target, "server", "printer", "api", "cli"):
         report("engine-is-a-library", f"the engine includes {target}")
+    if (under(source, "engine") and under(target, "engine") and len(source.parts) > 2
+            and len(target.parts) > 2 and source.parts[1] != target.parts[1]):
+        below = ENGINE_BELOW.get(source.parts[1])
+        if below is None or target.parts[1] not in below:
+            report("engine-layers", f"engine/{source.parts[1]}/ includes {target}, "
+                   f"which is not below it")
     if under(source, "api") and not under(target, "api"):
         report("api-is-types-only", f"api/ includes {target}")
     if under(source, "printer") and under(target, "server", "cli", "api"):
@@ -146,6 +167,8 @@ def check_tree(root):
 BREAKAGES = [
     ("base-is-the-bottom", "engine/base/errors.cpp", '#include "engine/io/mesh_reader.h"'),
     ("engine-is-a-library", "engine/geometry/prepare.cpp", '#include "printer/printer_config.h"'),
+    ("engine-layers", "engine/shading/detail_score.h", '#include "engine/pipeline/enhance.h"'),
+    ("engine-layers", "engine/io/mesh_reader.cpp", '#include "engine/ao/ray_scene.h"'),
     ("api-is-types-only", "api/job.cpp", '#include "engine/base/errors.h"'),
     ("printer-below-fronts", "printer/printer_config.cpp", '#include "api/job.h"'),
     ("only-fronts-on-top", "printer/printer_config.cpp", '#include "cli/arguments.h"'),
