@@ -21,6 +21,7 @@ add_library(engine STATIC
   io/mesh_reader.cpp
   io/obj_reader.cpp
   io/off_reader.cpp
+  io/ply_header.cpp
   io/ply_reader.cpp
   io/ply_writer.cpp
   io/png_writer.cpp

@@ -1,6 +1,7 @@
 // Draco (.drc) through libdraco's decoder. Draco stores per-corner "points" that may split a
 // position where normals or texture coordinates differ; vertices here are the position
 // attribute's values, so those splits do not break connectivity.
+#include "engine/io/detail/draco_reader.h"
 
 #include <draco/compression/decode.h>
 
@@ -13,7 +14,7 @@
 #include <vector>
 
 #include "engine/base/errors.h"
-#include "engine/io/detail/mesh_parsers.h"
+#include "engine/io/detail/parse_input.h"
 
 namespace countershade::detail {
 namespace {

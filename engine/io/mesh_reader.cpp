@@ -16,7 +16,12 @@
 
 #include "engine/base/os_error.h"
 #include "engine/io/detail/binary_cursor.h"
-#include "engine/io/detail/mesh_parsers.h"
+#include "engine/io/detail/draco_reader.h"
+#include "engine/io/detail/obj_reader.h"
+#include "engine/io/detail/off_reader.h"
+#include "engine/io/detail/parse_input.h"
+#include "engine/io/detail/ply_reader.h"
+#include "engine/io/detail/stl_reader.h"
 #include "engine/io/detail/text_scanner.h"
 
 namespace countershade {

@@ -1,12 +1,13 @@
 // Wavefront OBJ: `v x y z [r g b]` and `f` with v, v/vt, v//vn or v/vt/vn corners, negative
 // (relative) indices and polygons. Everything else (vt, vn, groups, materials, lines) is
 // ignored. Positive indices may refer forward, so their range is checked once at the end.
+#include "engine/io/detail/obj_reader.h"
 
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "engine/io/detail/mesh_parsers.h"
+#include "engine/io/detail/parse_input.h"
 #include "engine/io/detail/text_scanner.h"
 
 namespace countershade::detail {

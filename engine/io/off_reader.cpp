@@ -1,12 +1,13 @@
 // OFF (Geomview): an optional [ST][C][N][4]OFF keyword, counts, then one vertex and one face per
 // line. '#' starts a comment anywhere. COFF carries per-vertex colours as three or four values,
 // integers 0-255 or reals 0-1; per-face colours after the indices are ignored.
+#include "engine/io/detail/off_reader.h"
 
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "engine/io/detail/mesh_parsers.h"
+#include "engine/io/detail/parse_input.h"
 #include "engine/io/detail/text_scanner.h"
 
 namespace countershade::detail {

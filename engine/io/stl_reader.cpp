@@ -2,6 +2,7 @@
 // exactly equal coordinates are welded through a hash table into shared vertices, so the mesh
 // has connectivity. A file is binary when its size is exactly 84 + 50 n for the n its header
 // declares (binary files may start with "solid" too), or when it does not start with "solid".
+#include "engine/io/detail/stl_reader.h"
 
 #include <bit>
 #include <cmath>
@@ -10,7 +11,7 @@
 #include <string>
 
 #include "engine/io/detail/binary_cursor.h"
-#include "engine/io/detail/mesh_parsers.h"
+#include "engine/io/detail/parse_input.h"
 #include "engine/io/detail/text_scanner.h"
 
 namespace countershade::detail {

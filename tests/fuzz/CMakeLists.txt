@@ -7,7 +7,8 @@
 
 set(ENGINE ${PROJECT_SOURCE_DIR}/engine)
 add_library(fuzz_engine_io STATIC
-  ${ENGINE}/io/mesh_reader.cpp ${ENGINE}/io/ply_reader.cpp ${ENGINE}/io/obj_reader.cpp
+  ${ENGINE}/io/mesh_reader.cpp ${ENGINE}/io/ply_header.cpp ${ENGINE}/io/ply_reader.cpp
+  ${ENGINE}/io/obj_reader.cpp
   ${ENGINE}/io/off_reader.cpp ${ENGINE}/io/stl_reader.cpp ${ENGINE}/io/draco_reader.cpp
   ${ENGINE}/base/errors.cpp ${ENGINE}/base/run_control.cpp ${ENGINE}/pipeline/params.cpp
   ${ENGINE}/shading/counter_shading.cpp)

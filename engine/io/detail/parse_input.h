@@ -1,7 +1,8 @@
 #pragma once
-// Internal to the mesh readers: the entry point of each format's parser, what they receive,
-// and the small pieces they share (progress counted in bytes, polygon fans, bounded
-// reservations). mesh_reader.cpp recognises the format and dispatches here.
+// Internal to the mesh readers: what each format's parser receives, and the small pieces they
+// share (progress counted in bytes, polygon fans, bounded reservations). Each reader's entry
+// points are in its own detail header (ply_reader.h, obj_reader.h, ...); mesh_reader.cpp
+// recognises the format and dispatches to them.
 
 #include <algorithm>
 #include <cstddef>
@@ -28,22 +29,6 @@ struct ParseInput {
     return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
   }
 };
-
-ReadResult read_ply(const ParseInput& input);
-/// read_ply that also collects the other scalar vertex properties.
-ReadResult read_ply_fields(const ParseInput& input, std::vector<VertexFieldValues>* fields);
-ReadResult read_obj(const ParseInput& input);
-ReadResult read_off(const ParseInput& input);
-ReadResult read_stl(const ParseInput& input);
-ReadResult read_drc(const ParseInput& input);
-
-/// Whether a word is an OFF keyword (OFF, COFF, NOFF, STCNOFF, ...).
-bool is_off_keyword(std::string_view word);
-
-MeshHeader probe_ply(const ParseInput& input);
-MeshHeader probe_off(const ParseInput& input);
-MeshHeader probe_stl(const ParseInput& input);
-MeshHeader probe_drc(const ParseInput& input);
 
 /// Stage::read progress measured in bytes parsed; at() is cheap enough to call per element.
 /// Cancellation is checked every 256 KiB of input (well under a millisecond of parsing) and
