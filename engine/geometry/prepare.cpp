@@ -158,13 +158,7 @@ std::string removal_summary(const PrepareReport& r, std::size_t repeated, std::s
          std::to_string(r.duplicate_faces_removed) + " duplicates)";
 }
 
-PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
-                              NormalWeighting weighting) {
-  StageProgress progress(control, Stage::prepare, 4);
-  PreparedMesh out;
-  PrepareReport& report = out.report;
-  report.input_vertices = mesh.vertex_count();
-  report.input_triangles = mesh.triangle_count();
+void check_indices(const TriangleMesh& mesh) {
   if (mesh.has_colors() && mesh.colors.size() != mesh.vertex_count())
     throw Error("prepare: " + std::to_string(mesh.colors.size()) + " colours for " +
                 std::to_string(mesh.vertex_count()) + " vertices");
@@ -173,28 +167,41 @@ PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
       if (v >= mesh.vertex_count())
         throw Error("prepare: face " + std::to_string(f) + " uses vertex " + std::to_string(v) +
                     " but there are " + std::to_string(mesh.vertex_count()));
+}
 
-  std::vector<FaceFault> faults(mesh.triangle_count());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faults.size(), 8192), [&](const auto& r) {
-    for (std::size_t f = r.begin(); f != r.end(); ++f)
-      faults[f] = classify(mesh, mesh.triangles[f]);
-  });
-  mark_duplicates(mesh, faults);
+// What is wrong with each face, counted by kind for the report and its messages.
+struct FaceFaults {
+  std::vector<FaceFault> of_face;
   std::size_t repeated = 0, non_finite = 0, zero_area = 0;
-  for (const FaceFault fault : faults) {
-    repeated += fault == FaceFault::repeated_index;
-    non_finite += fault == FaceFault::non_finite;
-    zero_area += fault == FaceFault::zero_area;
+};
+
+FaceFaults find_face_faults(const TriangleMesh& mesh, PrepareReport& report) {
+  FaceFaults faults;
+  faults.of_face.resize(mesh.triangle_count());
+  std::vector<FaceFault>& of_face = faults.of_face;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, of_face.size(), 8192), [&](const auto& r) {
+    for (std::size_t f = r.begin(); f != r.end(); ++f)
+      of_face[f] = classify(mesh, mesh.triangles[f]);
+  });
+  mark_duplicates(mesh, of_face);
+  for (const FaceFault fault : of_face) {
+    faults.repeated += fault == FaceFault::repeated_index;
+    faults.non_finite += fault == FaceFault::non_finite;
+    faults.zero_area += fault == FaceFault::zero_area;
     report.duplicate_faces_removed += fault == FaceFault::duplicate;
   }
-  report.degenerate_faces_removed = repeated + non_finite + zero_area;
-  progress.advance(1);
+  report.degenerate_faces_removed = faults.repeated + faults.non_finite + faults.zero_area;
+  return faults;
+}
 
-  // Kept vertices stay in input order, so every per-vertex result maps back onto the scan.
+// The faces without fault and the vertices they use, into out.mesh and out.source_vertex.
+// Kept vertices stay in input order, so every per-vertex result maps back onto the scan.
+void keep_valid_faces(const TriangleMesh& mesh, const FaceFaults& faults, PreparedMesh& out) {
+  PrepareReport& report = out.report;
   constexpr std::uint32_t unused = ~std::uint32_t{0};
   std::vector<std::uint32_t> new_index(mesh.vertex_count(), unused);
   for (std::size_t f = 0; f < mesh.triangle_count(); ++f)
-    if (faults[f] == FaceFault::none)
+    if (faults.of_face[f] == FaceFault::none)
       for (const std::uint32_t v : mesh.triangles[f]) new_index[v] = 0;
   TriangleMesh& clean = out.mesh;
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -204,7 +211,8 @@ PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
   }
   report.unreferenced_vertices_removed = mesh.vertex_count() - out.source_vertex.size();
   if (out.source_vertex.empty())
-    throw Error("prepare: " + removal_summary(report, repeated, non_finite, zero_area));
+    throw Error("prepare: " +
+                removal_summary(report, faults.repeated, faults.non_finite, faults.zero_area));
 
   clean.positions.reserve(out.source_vertex.size());
   for (const std::uint32_t v : out.source_vertex) clean.positions.push_back(mesh.positions[v]);
@@ -215,25 +223,18 @@ PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
   clean.triangles.reserve(mesh.triangle_count() - report.degenerate_faces_removed -
                           report.duplicate_faces_removed);
   for (std::size_t f = 0; f < mesh.triangle_count(); ++f) {
-    if (faults[f] != FaceFault::none) continue;
+    if (faults.of_face[f] != FaceFault::none) continue;
     const Triangle& t = mesh.triangles[f];
     clean.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
   }
-  mesh = TriangleMesh{};  // the input copy is no longer needed; give its memory back early
-  progress.advance(1);
+}
 
-  const VertexFaces around = build_vertex_faces(clean.vertex_count(), clean.triangles);
-  out.normals = vertex_normals(clean, around, weighting);
-  MeshTopology topology = analyse_topology(clean.vertex_count(), clean.triangles);
-  out.adjacency = std::move(topology.adjacency);
-  report.boundary_edges = topology.edges.boundary_edges;
-  report.non_manifold_edges = topology.edges.non_manifold_edges;
-  progress.advance(1);
-
-  // The halfedge check, on the components that are not plainly an oriented manifold.
-  const Components components = label_components(out.adjacency);
-  report.connected_components = components.count;
-  std::vector<std::uint8_t>& suspicious = topology.on_complex_edge;
+// The halfedge check, on the components that are not plainly an oriented manifold: those with
+// a complex edge or a vertex whose faces form more than one fan.
+std::size_t count_non_manifold_faces(const TriangleMesh& clean, const VertexFaces& around,
+                                     const Components& components,
+                                     std::vector<std::uint8_t>& suspicious,
+                                     const RunControl& control) {
   mark_split_fans(clean, around, suspicious);
   std::vector<std::uint8_t> checked_component(components.count, 0);
   for (std::size_t v = 0; v < clean.vertex_count(); ++v)
@@ -242,7 +243,37 @@ PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
   for (std::size_t f = 0; f < clean.triangle_count(); ++f)
     if (checked_component[components.label[clean.triangles[f][0]]])
       checked_faces.push_back(static_cast<std::uint32_t>(f));
-  report.non_manifold_faces = count_halfedge_refusals(clean, checked_faces, control);
+  return count_halfedge_refusals(clean, checked_faces, control);
+}
+
+PreparedMesh prepare_in_arena(TriangleMesh mesh, const RunControl& control,
+                              NormalWeighting weighting) {
+  StageProgress progress(control, Stage::prepare, 4);
+  PreparedMesh out;
+  PrepareReport& report = out.report;
+  report.input_vertices = mesh.vertex_count();
+  report.input_triangles = mesh.triangle_count();
+  check_indices(mesh);
+  const FaceFaults faults = find_face_faults(mesh, report);
+  progress.advance(1);
+
+  keep_valid_faces(mesh, faults, out);
+  mesh = TriangleMesh{};  // the input copy is no longer needed; give its memory back early
+  progress.advance(1);
+
+  const TriangleMesh& clean = out.mesh;
+  const VertexFaces around = build_vertex_faces(clean.vertex_count(), clean.triangles);
+  out.normals = vertex_normals(clean, around, weighting);
+  MeshTopology topology = analyse_topology(clean.vertex_count(), clean.triangles);
+  out.adjacency = std::move(topology.adjacency);
+  report.boundary_edges = topology.edges.boundary_edges;
+  report.non_manifold_edges = topology.edges.non_manifold_edges;
+  progress.advance(1);
+
+  const Components components = label_components(out.adjacency);
+  report.connected_components = components.count;
+  report.non_manifold_faces =
+      count_non_manifold_faces(clean, around, components, topology.on_complex_edge, control);
   progress.advance(1);
   progress.finish();
   return out;

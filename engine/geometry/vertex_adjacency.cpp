@@ -34,40 +34,56 @@ void sort_small(T* first, T* last) {
   }
 }
 
-}  // namespace
+// Every face edge filed under its smaller vertex as (larger << 1 | runs from larger to
+// smaller): bucket v is entries[start[v], start[v + 1]).
+struct EdgeBuckets {
+  std::vector<std::uint32_t> start;
+  std::vector<std::uint64_t> entries;
+};
 
-MeshTopology analyse_topology(std::size_t vertex_count, std::span<const Triangle> triangles) {
-  check_indices(vertex_count, triangles);
-  // Every face edge under its smaller vertex as (larger << 1 | runs from larger to smaller).
-  std::vector<std::uint32_t> start(vertex_count + 1, 0);
+EdgeBuckets file_edges(std::size_t vertex_count, std::span<const Triangle> triangles) {
+  EdgeBuckets buckets;
+  std::vector<std::uint32_t>& start = buckets.start;
+  start.assign(vertex_count + 1, 0);
   for (const Triangle& t : triangles)
     for (int i = 0; i < 3; ++i) {
       const std::uint32_t a = t[i], b = t[(i + 1) % 3];
       if (a != b) ++start[std::min(a, b) + 1];
     }
   for (std::size_t v = 0; v < vertex_count; ++v) start[v + 1] += start[v];
-  std::vector<std::uint64_t> entries(start.back());
-  {
-    std::vector<std::uint32_t> cursor(start.begin(), start.end() - 1);
-    for (const Triangle& t : triangles)
-      for (int i = 0; i < 3; ++i) {
-        const std::uint32_t a = t[i], b = t[(i + 1) % 3];
-        if (a == b) continue;
-        const std::uint64_t entry = (std::uint64_t{std::max(a, b)} << 1) | (a > b ? 1u : 0u);
-        entries[cursor[std::min(a, b)]++] = entry;
-      }
-  }
+  buckets.entries.resize(start.back());
+  std::vector<std::uint32_t> cursor(start.begin(), start.end() - 1);
+  for (const Triangle& t : triangles)
+    for (int i = 0; i < 3; ++i) {
+      const std::uint32_t a = t[i], b = t[(i + 1) % 3];
+      if (a == b) continue;
+      const std::uint64_t entry = (std::uint64_t{std::max(a, b)} << 1) | (a > b ? 1u : 0u);
+      buckets.entries[cursor[std::min(a, b)]++] = entry;
+    }
+  return buckets;
+}
 
-  // Per bucket: sort, count faces and directions per neighbour, keep each neighbour once.
-  MeshTopology topology;
-  topology.on_complex_edge.assign(vertex_count, 0);
-  std::vector<std::uint32_t> unique_count(vertex_count, 0);
+// The distinct neighbours of each bucket after dedupe_buckets: bucket v's first count[v]
+// entries, each a larger neighbour w; complex_larger flags, per entry, an edge a halfedge
+// structure cannot hold, for w's side.
+struct UniqueEdges {
+  std::vector<std::uint32_t> count;
+  std::vector<std::uint8_t> complex_larger;
+};
+
+// Per bucket: sort, count faces and directions per neighbour, keep each neighbour once. Edge
+// statistics and the smaller vertex's complex-edge flag go into topology.
+UniqueEdges dedupe_buckets(EdgeBuckets& buckets, MeshTopology& topology) {
+  const std::size_t vertex_count = buckets.start.size() - 1;
+  const std::vector<std::uint32_t>& start = buckets.start;
+  std::vector<std::uint64_t>& entries = buckets.entries;
+  UniqueEdges unique{std::vector<std::uint32_t>(vertex_count, 0),
+                     std::vector<std::uint8_t>(start.back(), 0)};
   struct Counts {
     std::size_t edges = 0, boundary = 0, non_manifold = 0, conflicts = 0;
   };
   constexpr std::size_t chunk = 16384;
   std::vector<Counts> per_chunk((vertex_count + chunk - 1) / chunk);
-  std::vector<std::uint8_t> complex_larger(start.back(), 0);  // flags for the larger vertex
   tbb::parallel_for(std::size_t{0}, per_chunk.size(), [&](std::size_t c) {
     Counts counts;
     const std::size_t end = std::min(vertex_count, (c + 1) * chunk);
@@ -87,11 +103,11 @@ MeshTopology analyse_topology(std::size_t vertex_count, std::span<const Triangle
         if (conflict) ++counts.conflicts;
         if (faces > 2 || conflict) {
           topology.on_complex_edge[v] = 1;
-          complex_larger[static_cast<std::size_t>(out - entries.data())] = 1;
+          unique.complex_larger[static_cast<std::size_t>(out - entries.data())] = 1;
         }
         *out++ = w;
       }
-      unique_count[v] = static_cast<std::uint32_t>(out - (entries.data() + start[v]));
+      unique.count[v] = static_cast<std::uint32_t>(out - (entries.data() + start[v]));
     }
     per_chunk[c] = counts;
   });
@@ -101,13 +117,19 @@ MeshTopology analyse_topology(std::size_t vertex_count, std::span<const Triangle
     topology.edges.non_manifold_edges += c.non_manifold;
     topology.edges.orientation_conflicts += c.conflicts;
   }
+  return unique;
+}
 
-  // Symmetric CSR from the unique edges (v < w), visited in increasing v and w: row w gets
-  // its smaller neighbours in increasing order before its larger ones, so rows come sorted.
+// Symmetric CSR from the unique edges (v < w), visited in increasing v and w: row w gets
+// its smaller neighbours in increasing order before its larger ones, so rows come sorted.
+void fill_adjacency(const EdgeBuckets& buckets, const UniqueEdges& unique, MeshTopology& topology) {
+  const std::size_t vertex_count = buckets.start.size() - 1;
+  const std::vector<std::uint32_t>& start = buckets.start;
+  const std::vector<std::uint64_t>& entries = buckets.entries;
   VertexAdjacency& adjacency = topology.adjacency;
   adjacency.offsets.assign(vertex_count + 1, 0);
   for (std::size_t v = 0; v < vertex_count; ++v)
-    for (std::uint32_t e = 0; e < unique_count[v]; ++e) {
+    for (std::uint32_t e = 0; e < unique.count[v]; ++e) {
       ++adjacency.offsets[v + 1];
       ++adjacency.offsets[entries[start[v] + e] + 1];
     }
@@ -115,12 +137,23 @@ MeshTopology analyse_topology(std::size_t vertex_count, std::span<const Triangle
   adjacency.neighbors.resize(adjacency.offsets.back());
   std::vector<std::uint32_t> cursor(adjacency.offsets.begin(), adjacency.offsets.end() - 1);
   for (std::size_t v = 0; v < vertex_count; ++v)
-    for (std::uint32_t e = 0; e < unique_count[v]; ++e) {
+    for (std::uint32_t e = 0; e < unique.count[v]; ++e) {
       const auto w = static_cast<std::uint32_t>(entries[start[v] + e]);
       adjacency.neighbors[cursor[v]++] = w;
       adjacency.neighbors[cursor[w]++] = static_cast<std::uint32_t>(v);
-      if (complex_larger[start[v] + e]) topology.on_complex_edge[w] = 1;
+      if (unique.complex_larger[start[v] + e]) topology.on_complex_edge[w] = 1;
     }
+}
+
+}  // namespace
+
+MeshTopology analyse_topology(std::size_t vertex_count, std::span<const Triangle> triangles) {
+  check_indices(vertex_count, triangles);
+  EdgeBuckets buckets = file_edges(vertex_count, triangles);
+  MeshTopology topology;
+  topology.on_complex_edge.assign(vertex_count, 0);
+  const UniqueEdges unique = dedupe_buckets(buckets, topology);
+  fill_adjacency(buckets, unique, topology);
   return topology;
 }
 
