@@ -90,73 +90,109 @@ std::span<const double> HeatDiffusion::vertex_areas() const {
   return impl_->laplacian.areas;
 }
 
+namespace {
+
+// One backward Euler substep (M + tau L) u = M u_prev, as the conjugate-gradient solver sees it.
+class HeatStep {
+ public:
+  HeatStep(const CotanLaplacian& laplacian, std::span<const double> mass, double tau)
+      : L_(laplacian),
+        mass_(mass),
+        tau_(tau),
+        diagonal_(mass.size()),
+        inverse_diagonal_(mass.size()),
+        rhs_(mass.size()) {
+    for (std::size_t i = 0; i < mass.size(); ++i) {
+      diagonal_[i] = mass[i] + tau * L_.diagonal[i];
+      inverse_diagonal_[i] = 1.0 / diagonal_[i];
+      total_mass_ += mass[i];
+    }
+  }
+
+  double total_mass() const { return total_mass_; }
+
+  SpdSystem system() const {
+    return {.multiply =
+                [this](std::size_t begin, std::size_t end, std::span<const double> p,
+                       std::span<double> q) {
+                  for (std::size_t i = begin; i < end; ++i)
+                    q[i] = diagonal_[i] * p[i] - tau_ * coupled(p, i);
+                },
+            .inverse_diagonal = inverse_diagonal_,
+            .rhs = rhs_};
+  }
+
+  /// Sets the right-hand side M u_prev for the start x = u_prev and returns its residual in r.
+  /// That residual is exactly -tau L u_prev: no cancellation, and a constant field needs no
+  /// iteration.
+  void start_from(std::span<const double> x, std::span<double> r) {
+    blocked_for(x.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        rhs_[i] = mass_[i] * x[i];
+        r[i] = -tau_ * (L_.diagonal[i] * x[i] - coupled(x, i));
+      }
+    });
+  }
+
+ private:
+  // Row i of L x without its diagonal part: sum_j w_ij x_j.
+  double coupled(std::span<const double> x, std::size_t i) const {
+    const std::uint32_t* col = L_.pattern.neighbors.data() + L_.pattern.offsets[i];
+    const float* w = L_.weights.data() + L_.pattern.offsets[i];
+    const std::uint32_t count = L_.pattern.offsets[i + 1] - L_.pattern.offsets[i];
+    double sum = 0.0;
+    for (std::uint32_t e = 0; e < count; ++e) sum += w[e] * x[col[e]];
+    return sum;
+  }
+
+  const CotanLaplacian& L_;
+  std::span<const double> mass_;
+  double tau_;
+  std::vector<double> diagonal_, inverse_diagonal_, rhs_;
+  double total_mass_ = 0.0;
+};
+
+// sum(M x) = sum((M + tau L) x) = sum(b - r), since L's columns sum to zero: shifting by the
+// mean residual per unit area restores the area-weighted mean to rounding, whatever the
+// stopping tolerance left.
+void restore_area_mean(std::span<double> x, std::span<const double> r, double total_mass) {
+  const std::size_t n = x.size();
+  const double shift = blocked_sum(n,
+                                   [&](std::size_t begin, std::size_t end) {
+                                     double s = 0.0;
+                                     for (std::size_t i = begin; i < end; ++i) s += r[i];
+                                     return s;
+                                   }) /
+                       total_mass;
+  blocked_for(n, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) x[i] += shift;
+  });
+}
+
+}  // namespace
+
 std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radius_mm,
                                        const RunControl& control) const {
-  const CotanLaplacian& L = impl_->laplacian;
-  const std::vector<double>& mass = impl_->mass;
-  const std::size_t n = L.size();
+  const std::size_t n = impl_->laplacian.size();
   check_field(field.size(), n, "HeatDiffusion::blur");
   if (!std::isfinite(radius_mm) || radius_mm < 0)
     throw ParamError("scattering.radius_mm", "must be a non-negative number of millimetres");
   if (radius_mm == 0.0 || n == 0) return {field.begin(), field.end()};
 
-  const double tau = radius_mm * radius_mm / 2.0 / substeps;
-  std::vector<double> diagonal(n), inverse_diagonal(n);
-  double total_mass = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    diagonal[i] = mass[i] + tau * L.diagonal[i];
-    inverse_diagonal[i] = 1.0 / diagonal[i];
-    total_mass += mass[i];
-  }
-  // Row i of L x without its diagonal part: sum_j w_ij x_j.
-  auto coupled = [&](std::span<const double> x, std::size_t i) {
-    const std::uint32_t* col = L.pattern.neighbors.data() + L.pattern.offsets[i];
-    const float* w = L.weights.data() + L.pattern.offsets[i];
-    const std::uint32_t count = L.pattern.offsets[i + 1] - L.pattern.offsets[i];
-    double sum = 0.0;
-    for (std::uint32_t e = 0; e < count; ++e) sum += w[e] * x[col[e]];
-    return sum;
-  };
-  std::vector<double> x(field.begin(), field.end()), r(n), rhs(n);
-  const SpdSystem system{
-      .multiply =
-          [&](std::size_t begin, std::size_t end, std::span<const double> p, std::span<double> q) {
-            for (std::size_t i = begin; i < end; ++i)
-              q[i] = diagonal[i] * p[i] - tau * coupled(p, i);
-          },
-      .inverse_diagonal = inverse_diagonal,
-      .rhs = rhs};
-
+  HeatStep step(impl_->laplacian, impl_->mass, radius_mm * radius_mm / 2.0 / substeps);
+  const SpdSystem system = step.system();
+  std::vector<double> x(field.begin(), field.end()), r(n);
   StageProgress progress(control, Stage::scattering, substeps);
   with_thread_budget(control.threads, [&] {
-    for (int step = 0; step < substeps; ++step) {
-      // The right-hand side is M u_prev and u_prev the starting guess, so the first residual
-      // is exactly -tau L u_prev: no cancellation, and a constant field needs no iteration.
-      blocked_for(n, [&](std::size_t begin, std::size_t end) {
-        for (std::size_t i = begin; i < end; ++i) {
-          rhs[i] = mass[i] * x[i];
-          r[i] = -tau * (L.diagonal[i] * x[i] - coupled(x, i));
-        }
-      });
+    for (int k = 0; k < substeps; ++k) {
+      step.start_from(x, r);
       const ConjugateGradientResult solved = conjugate_gradient(system, x, r, cg_options, control);
       if (!solved.converged)
         throw SolverError("heat diffusion: conjugate gradients did not converge in " +
                           std::to_string(cg_options.max_iterations) +
                           " iterations (relative residual " +
                           std::to_string(solved.relative_residual) + ")");
-      // sum(M x) = sum((M + tau L) x) = sum(b - r), since L's columns sum to zero: shifting by
-      // the mean residual per unit area restores the area-weighted mean to rounding, whatever
-      // the stopping tolerance left.
-      const double shift = blocked_sum(n,
-                                       [&](std::size_t begin, std::size_t end) {
-                                         double s = 0.0;
-                                         for (std::size_t i = begin; i < end; ++i) s += r[i];
-                                         return s;
-                                       }) /
-                           total_mass;
-      blocked_for(n, [&](std::size_t begin, std::size_t end) {
-        for (std::size_t i = begin; i < end; ++i) x[i] += shift;
-      });
+      restore_area_mean(x, r, step.total_mass());
       progress.advance(1);
     }
     return 0;
