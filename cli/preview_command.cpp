@@ -50,10 +50,9 @@ int run_preview(Args args) {
   if (inputs.size() != 1) throw UsageError("preview takes exactly one INPUT mesh");
   if (!out) throw UsageError("preview needs -o FILE.png");
   if (!has_png_extension(*out)) throw UsageError("-o " + *out + ": the output must end in .png");
-  if (options.size_px < PreviewOptions::min_size_px ||
-      options.size_px > PreviewOptions::max_size_px)
-    throw UsageError("--size must be " + std::to_string(PreviewOptions::min_size_px) + " .. " +
-                     std::to_string(PreviewOptions::max_size_px) + " pixels");
+  if (options.size_px < PreviewOptions::kMinSizePx || options.size_px > PreviewOptions::kMaxSizePx)
+    throw UsageError("--size must be " + std::to_string(PreviewOptions::kMinSizePx) + " .. " +
+                     std::to_string(PreviewOptions::kMaxSizePx) + " pixels");
 
   CliRun run(quiet, threads);
   const RunControl& control = run.control();

@@ -154,8 +154,9 @@ bool with_bundle(const Setup& setup, std::size_t v, const Vec3f& p, const Vec3f&
   const std::uint64_t hash = vertex_hash(setup.seed, v);
   const Frame axis = M == Lighting::Model::directional ? setup.light_frame : frame_around(n);
   if (setup.random) {
-    const float normaliser =
-        M == Lighting::Model::top ? 2.0f / 3.0f * setup.rays : static_cast<float>(setup.rays);
+    const float normaliser = M == Lighting::Model::top
+                                 ? 2.0f / 3.0f * static_cast<float>(setup.rays)
+                                 : static_cast<float>(setup.rays);
     visit(Bundle<M, RandomSource>{origin, offset, n, axis, RandomSource{hash, setup.max_sin},
                                   setup.rays, normaliser});
     return true;

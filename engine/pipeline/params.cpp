@@ -68,7 +68,7 @@ std::string choice(const json& value, const std::string& key,
   std::string all;
   for (const char* o : options) all += std::string(all.empty() ? "" : ", ") + o;
   if (!value.is_string()) throw ParamError(key, "must be one of " + all);
-  const auto text = value.get<std::string>();
+  auto text = value.get<std::string>();
   for (const char* o : options)
     if (text == o) return text;
   throw ParamError(key, "must be one of " + all + ", got \"" + text + "\"");

@@ -80,12 +80,12 @@ void draw_scale_bar(Image& image, const PreviewFraming& f) {
   const int t = f.scale_bar_thickness_px;
   const int x0 = f.scale_bar_x, x1 = f.scale_bar_x + f.scale_bar_px;
   const int y0 = f.scale_bar_y, y1 = f.scale_bar_y + t;
-  fill_rect(image, x0, y0, x1, y1, preview_ink);
-  fill_rect(image, x0, y0 - 2 * t, std::min(x0 + t, x1), y1, preview_ink);
-  fill_rect(image, std::max(x1 - t, x0), y0 - 2 * t, x1, y1, preview_ink);
+  fill_rect(image, x0, y0, x1, y1, kPreviewInk);
+  fill_rect(image, x0, y0 - 2 * t, std::min(x0 + t, x1), y1, kPreviewInk);
+  fill_rect(image, std::max(x1 - t, x0), y0 - 2 * t, x1, y1, kPreviewInk);
   const int scale = std::max(1, static_cast<int>(std::lround(image.width() / 256.0)));
   const int text_y = y1 - 5 * scale;
-  draw_text(image, bar_label(f.scale_bar_mm), x1 + 3 * t, text_y, scale, preview_ink);
+  draw_text(image, bar_label(f.scale_bar_mm), x1 + 3 * t, text_y, scale, kPreviewInk);
 }
 
 Color3f operator*(const Color3f& c, float s) {
@@ -163,10 +163,10 @@ PreviewView preview_view_from_string(std::string_view text) {
 }
 
 PreviewFraming preview_framing(const BoundingBox& box_mm, const PreviewView& view, int size_px) {
-  if (size_px < PreviewOptions::min_size_px || size_px > PreviewOptions::max_size_px)
+  if (size_px < PreviewOptions::kMinSizePx || size_px > PreviewOptions::kMaxSizePx)
     throw ParamError("size", std::to_string(size_px) + " px is outside " +
-                                 std::to_string(PreviewOptions::min_size_px) + " .. " +
-                                 std::to_string(PreviewOptions::max_size_px));
+                                 std::to_string(PreviewOptions::kMinSizePx) + " .. " +
+                                 std::to_string(PreviewOptions::kMaxSizePx));
   PreviewFraming f;
   f.forward = unit_direction(view.direction);
   // +Z projected is up, unless the camera looks (almost) straight up or down.
@@ -267,13 +267,13 @@ Image PreviewRenderer::render(std::span<const Color3f> vertex_colors, const Prev
   const int samples = size_px * s;  // per axis
   constexpr int tile = 4;           // 4 x 4 samples: one 16-ray packet
   const int tiles = (samples + tile - 1) / tile;
-  const Color3f background{preview_background.r / 255.0f, preview_background.g / 255.0f,
-                           preview_background.b / 255.0f};
+  const Color3f background{kPreviewBackground.r / 255.0f, kPreviewBackground.g / 255.0f,
+                           kPreviewBackground.b / 255.0f};
   // Rays start outside the bounding box, so every ray segment [0, inf) sees the whole part.
   const Vec3d back_off = f.forward * (norm(box_.size()) + 1.0);
   const float inv_samples = 1.0f / static_cast<float>(s * s);
 
-  Image image(size_px, size_px, preview_background);
+  Image image(size_px, size_px, kPreviewBackground);
   const int rows_per_tile_row = tile / s;  // pixel rows a row of tiles covers exactly
   with_thread_budget(control.threads, [&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, tiles), [&](const tbb::blocked_range<int>& r) {

@@ -57,12 +57,12 @@ PreviewView preview_view_from_string(std::string_view text);
 struct PreviewOptions {
   PreviewKind kind = PreviewKind::enhanced;
   PreviewView view;
-  int size_px = 512;  // square image side, min_size_px .. max_size_px
+  int size_px = 512;  // square image side, kMinSizePx .. kMaxSizePx
   /// Rays per pixel along each axis (1, 2 or 4): 2 gives 4 rays per pixel, smooth edges.
   int supersampling = 2;
 
-  static constexpr int min_size_px = 64;
-  static constexpr int max_size_px = 2048;
+  static constexpr int kMinSizePx = 64;
+  static constexpr int kMaxSizePx = 2048;
 };
 
 /// How a view maps the part onto the image; the renderer and its tests share it.
@@ -83,8 +83,8 @@ struct PreviewFraming {
 PreviewFraming preview_framing(const BoundingBox& box_mm, const PreviewView& view, int size_px);
 
 /// The colour of the background and of the scale bar, for tests and pages.
-inline constexpr Rgb8 preview_background{178, 178, 178};
-inline constexpr Rgb8 preview_ink{24, 24, 24};
+inline constexpr Rgb8 kPreviewBackground{178, 178, 178};
+inline constexpr Rgb8 kPreviewInk{24, 24, 24};
 
 /// The per-vertex appearance that a preview of this kind shows (see the top of this file).
 /// base_colors: one per vertex, or empty to use base_color everywhere.

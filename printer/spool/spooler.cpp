@@ -487,8 +487,8 @@ std::optional<SpoolEntry> Spooler::get(std::int64_t id) const {
   return row->entry;
 }
 
-std::vector<SpoolEntry> Spooler::list(std::optional<std::string> printer,
-                                      std::optional<std::string> job_id, std::size_t limit,
+std::vector<SpoolEntry> Spooler::list(const std::optional<std::string>& printer,
+                                      const std::optional<std::string>& job_id, std::size_t limit,
                                       std::optional<SpoolState> state) const {
   std::lock_guard lock(impl_->mutex);
   auto q = impl_->db.prepare(std::string("SELECT ") + kColumns +

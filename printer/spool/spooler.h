@@ -142,8 +142,8 @@ class Spooler {
   SpoolEntry cancel(std::int64_t id);
   std::optional<SpoolEntry> get(std::int64_t id) const;
   /// Newest first; optionally of one printer / one job / in one state.
-  std::vector<SpoolEntry> list(std::optional<std::string> printer = std::nullopt,
-                               std::optional<std::string> job_id = std::nullopt,
+  std::vector<SpoolEntry> list(const std::optional<std::string>& printer = std::nullopt,
+                               const std::optional<std::string>& job_id = std::nullopt,
                                std::size_t limit = 1000,
                                std::optional<SpoolState> state = std::nullopt) const;
   /// Waits until the entry is final or the deadline passes; returns its latest state.

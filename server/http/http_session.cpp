@@ -146,7 +146,7 @@ void HttpSession::on_small_body(beast::error_code ec, std::size_t) {
   }
   if (auto* deferred = std::get_if<DeferredResponse>(&result)) return answer_later(*deferred);
   std::visit(
-      [this](auto&& response) {
+      [this](auto& response) {
         using Alternative = std::decay_t<decltype(response)>;
         if constexpr (!std::is_same_v<Alternative, EventStreamStart> &&
                       !std::is_same_v<Alternative, DeferredResponse>) {

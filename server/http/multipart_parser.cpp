@@ -66,7 +66,7 @@ std::optional<std::string> multipart_boundary(std::string_view content_type) {
   return boundary;
 }
 
-MultipartParser::MultipartParser(std::string boundary, MultipartCallbacks callbacks,
+MultipartParser::MultipartParser(const std::string& boundary, MultipartCallbacks callbacks,
                                  std::size_t header_limit_bytes, std::size_t max_parts)
     : delimiter_("\r\n--" + boundary),
       callbacks_(std::move(callbacks)),

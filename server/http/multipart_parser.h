@@ -38,7 +38,7 @@ std::optional<std::string> multipart_boundary(std::string_view content_type);
 
 class MultipartParser {
  public:
-  MultipartParser(std::string boundary, MultipartCallbacks callbacks,
+  MultipartParser(const std::string& boundary, MultipartCallbacks callbacks,
                   std::size_t header_limit_bytes = 16 * 1024, std::size_t max_parts = 16);
 
   /// Consumes a chunk; throws MultipartError on malformed input. Callbacks may throw too.

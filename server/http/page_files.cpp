@@ -85,7 +85,7 @@ bool is_page_route(std::string_view pattern) {
 std::filesystem::path default_www_dir() {
   const auto installed = binary_dir() / ".." / "share" / "countershade" / "www";
   if (has_index(installed)) return installed.lexically_normal();
-  const std::filesystem::path source = COUNTERSHADE_WWW_SOURCE_DIR;
+  std::filesystem::path source = COUNTERSHADE_WWW_SOURCE_DIR;
   if (has_index(source)) return source;
   return {};
 }

@@ -33,11 +33,11 @@ int size_from(const Target& target) {
   int size = 0;
   const auto [end, ec] = std::from_chars(value->data(), value->data() + value->size(), size);
   if (ec != std::errc() || end != value->data() + value->size() ||
-      size < PreviewOptions::min_size_px || size > PreviewOptions::max_size_px) {
+      size < PreviewOptions::kMinSizePx || size > PreviewOptions::kMaxSizePx) {
     throw ApiError(http::status::bad_request, "bad_size",
                    "size must be a whole number of pixels from " +
-                       std::to_string(PreviewOptions::min_size_px) + " to " +
-                       std::to_string(PreviewOptions::max_size_px) + ", got '" + *value + "'",
+                       std::to_string(PreviewOptions::kMinSizePx) + " to " +
+                       std::to_string(PreviewOptions::kMaxSizePx) + ", got '" + *value + "'",
                    "size");
   }
   return size;

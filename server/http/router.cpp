@@ -14,10 +14,10 @@ namespace {
 
 const std::string kJobs = "/api/v1/jobs";
 
-StringResponse text_response(http::status status, std::string content_type, std::string body,
+StringResponse text_response(http::status status, std::string_view content_type, std::string body,
                              unsigned version, bool keep_alive) {
   StringResponse response{status, version};
-  response.set(http::field::content_type, std::move(content_type));
+  response.set(http::field::content_type, content_type);
   response.set(http::field::cache_control, "no-store");
   response.keep_alive(keep_alive);
   response.body() = std::move(body);

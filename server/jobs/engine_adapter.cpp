@@ -54,7 +54,7 @@ class EngineAdapter final : public JobEngine {
     // result in memory, with one ray scene; before report.json, which marks the run complete.
     write_preview_inputs(out_dir / kPreviewInputs, result);
     const PreviewRenderer renderer(result.mesh_mm);
-    for (const PreviewRequest& request : default_previews) {
+    for (const PreviewRequest& request : kDefaultPreviews) {
       render_to(renderer, preview_appearance(result, preview_kind_from_string(request.kind)),
                 request, out_dir / kPreviewsDir / request.file_name(), control);
     }

@@ -30,7 +30,7 @@ struct PreviewRequest {
 };
 
 /// The previews every succeeded job has from its run on, so that a page shows them at once.
-inline const PreviewRequest default_previews[] = {{"plain", "front", 512},
+inline const PreviewRequest kDefaultPreviews[] = {{"plain", "front", 512},
                                                   {"enhanced", "front", 512}};
 
 /// A job has no stored preview inputs (it ran before the server kept them): HTTP 404.
@@ -56,7 +56,7 @@ class JobEngine {
   /// Parses the header only; throws MeshFormatError for an unreadable mesh.
   virtual MeshHeader probe(const std::filesystem::path& file) = 0;
   /// Runs the pipeline and writes result.wrl, result.ply and report.json into out_dir, each
-  /// atomically, and what previews need: preview inputs and previews/<default_previews>.
+  /// atomically, and what previews need: preview inputs and previews/<kDefaultPreviews>.
   /// Returns the report (report.json holds its to_json). Throws the engine's errors (Canceled
   /// on a stop).
   virtual EnhanceReport run(const std::filesystem::path& input, const nlohmann::json& params,

@@ -11,7 +11,7 @@ namespace {
 JobFailure describe(std::exception_ptr error) noexcept {
   using Code = FailureCode;
   try {
-    std::rethrow_exception(error);
+    std::rethrow_exception(std::move(error));
   } catch (const MeshFormatError& e) {
     return {Code::unreadable_mesh, e.what()};
   } catch (const ParamError& e) {
@@ -58,7 +58,7 @@ std::string_view failure_code_name(FailureCode code) {
 }
 
 JobFailure job_failure_from(std::exception_ptr error) noexcept {
-  auto failure = describe(error);
+  auto failure = describe(std::move(error));
   try {
     failure.message = valid_utf8(failure.message);
   } catch (...) {

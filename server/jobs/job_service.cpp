@@ -57,7 +57,7 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
                 [this](const std::string& job_id) { invalidate(job_id); }),
       queue_(
           config.queue_capacity, config.workers,
-          [this](const std::string& id, std::stop_token stop) { run_job(id, stop); },
+          [this](const std::string& id, std::stop_token stop) { run_job(id, std::move(stop)); },
           config.worker_nice) {}
 
 JobService::~JobService() {

@@ -46,25 +46,25 @@ PreviewService::Location PreviewService::locate(const std::string& job_id,
 }
 
 void PreviewService::render(const Location& where, const PreviewRequest& request, Done done) {
-  enum class Then { wait, answer_cached, answer_stopping } then = Then::wait;
+  bool stopping = false;
   {
     std::lock_guard lock(mutex_);
-    if (stopped_) {
-      then = Then::answer_stopping;
-    } else if (std::filesystem::exists(where.png)) {
-      then = Then::answer_cached;  // a render finished since locate()
-    } else {
+    stopping = stopped_;
+    if (!stopping && !std::filesystem::exists(where.png)) {
       auto& waiters = waiting_[where.png];
       waiters.push_back(std::move(done));
       if (waiters.size() == 1) pool_.post([this, where, request] { run(where, request); });
+      return;
     }
   }
-  if (then == Then::answer_cached) done(where.png);
-  if (then == Then::answer_stopping)
+  // Answered here, outside the lock: stopping, or a render finished since locate().
+  if (stopping)
     done(ServiceError(ServiceErrorCode::stopping, "the server is stopping; retry later"));
+  else
+    done(where.png);
 }
 
-void PreviewService::run(Location where, PreviewRequest request) {
+void PreviewService::run(const Location& where, const PreviewRequest& request) {
   if (stop_.stop_requested()) return;  // stop() has dropped the callers
   // Like job threads (job_queue.cpp): best effort, so status calls keep the CPU first.
   if (config_.worker_nice != 0)

@@ -52,7 +52,7 @@ class PreviewService {
   void stop();
 
  private:
-  void run(Location where, PreviewRequest request);
+  void run(const Location& where, const PreviewRequest& request);
 
   const ServerConfig& config_;
   JobService& service_;

@@ -29,7 +29,7 @@ PrintService::PrintService(std::vector<printer::PrinterConfig> printers,
                            const std::filesystem::path& database,
                            std::function<void(const std::string& job_id)> on_job_change)
     : printers_(printers),
-      spooler_(std::move(printers), spooler_options(database, on_job_change)) {}
+      spooler_(std::move(printers), spooler_options(database, std::move(on_job_change))) {}
 
 void PrintService::start() {
   spooler_.start();

@@ -9,7 +9,7 @@ namespace countershade::server {
 void throw_as_service_error(std::exception_ptr error) {
   using Code = ServiceErrorCode;
   try {
-    std::rethrow_exception(error);
+    std::rethrow_exception(std::move(error));
   } catch (const ParamError& e) {
     throw ServiceError(Code::bad_params, e.what(), e.key());
   } catch (const UnsupportedFormat& e) {

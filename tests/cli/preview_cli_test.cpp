@@ -67,8 +67,8 @@ TEST_F(PreviewCli, WritesAPngOfTheRequestedSizeAndView) {
   ASSERT_TRUE(image.has_value());
   EXPECT_EQ(image->width(), 128);
   EXPECT_EQ(image->height(), 128);
-  EXPECT_FALSE(image->at(64, 55) == preview_background);
-  EXPECT_TRUE(image->at(1, 1) == preview_background);
+  EXPECT_FALSE(image->at(64, 55) == kPreviewBackground);
+  EXPECT_TRUE(image->at(1, 1) == kPreviewBackground);
   EXPECT_TRUE(out_.empty()) << out_;
 }
 
@@ -112,7 +112,7 @@ TEST_F(PreviewCli, BunnyEndToEnd) {
   ASSERT_TRUE(image.has_value());
   EXPECT_EQ(image->width(), 512);
   std::size_t foreground = 0;
-  for (const Rgb8& p : image->pixels()) foreground += !(p == preview_background);
+  for (const Rgb8& p : image->pixels()) foreground += !(p == kPreviewBackground);
   EXPECT_GT(foreground, 512u * 512u / 10);
 }
 

@@ -15,7 +15,7 @@ using testing::make_icosphere;
 using testing::uniform_result;
 
 bool is_background(const Rgb8& p) {
-  return p == preview_background;
+  return p == kPreviewBackground;
 }
 
 std::size_t count_foreground(const Image& image, const PreviewFraming& f) {
@@ -160,8 +160,8 @@ TEST(Preview, ScaleBarIsTenMillimetresAtTheViewScale) {
     // The bar's run of ink along its middle row, from its left end.
     const int y = f.scale_bar_y + f.scale_bar_thickness_px / 2;
     int x = f.scale_bar_x;
-    EXPECT_FALSE(image.at(x - 1, y) == preview_ink);
-    while (x < size && image.at(x, y) == preview_ink) ++x;
+    EXPECT_FALSE(image.at(x - 1, y) == kPreviewInk);
+    while (x < size && image.at(x, y) == kPreviewInk) ++x;
     const int bar = x - f.scale_bar_x;
     EXPECT_EQ(bar, f.scale_bar_px) << size;
 
@@ -176,9 +176,9 @@ TEST(Preview, ScaleBarIsTenMillimetresAtTheViewScale) {
 
     // Tick ends rise above the bar at both ends, not in the middle.
     const int above = f.scale_bar_y - f.scale_bar_thickness_px;
-    EXPECT_EQ(image.at(f.scale_bar_x, above), preview_ink);
-    EXPECT_EQ(image.at(f.scale_bar_x + bar - 1, above), preview_ink);
-    EXPECT_FALSE(image.at(f.scale_bar_x + bar / 2, above) == preview_ink);
+    EXPECT_EQ(image.at(f.scale_bar_x, above), kPreviewInk);
+    EXPECT_EQ(image.at(f.scale_bar_x + bar - 1, above), kPreviewInk);
+    EXPECT_FALSE(image.at(f.scale_bar_x + bar / 2, above) == kPreviewInk);
   }
 }
 
@@ -206,7 +206,7 @@ TEST(Preview, ColorKindOfAUniformGreyResultIsUniformGrey) {
     if (p == Rgb8{128, 128, 128})
       ++grey;
     else
-      EXPECT_TRUE(p == preview_background || p == preview_ink);
+      EXPECT_TRUE(p == kPreviewBackground || p == kPreviewInk);
   }
   EXPECT_GT(grey, 10000u);
   // Supersampled, the grey is still exact away from the outline.

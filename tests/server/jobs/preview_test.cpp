@@ -113,8 +113,8 @@ double part_fraction(const Image& image) {
   for (int y = 0; y < image.height(); ++y)
     for (int x = 0; x < image.width(); ++x) {
       const Rgb8 p = image.at(x, y);
-      part += !(p.r == preview_background.r && p.g == preview_background.g &&
-                p.b == preview_background.b);
+      part += !(p.r == kPreviewBackground.r && p.g == kPreviewBackground.g &&
+                p.b == kPreviewBackground.b);
     }
   return static_cast<double>(part) / (static_cast<double>(image.width()) * image.height());
 }
