@@ -140,7 +140,10 @@ PrinterConfig parse_printer_object(const nlohmann::json& object, const std::stri
   for (const auto& [key, value] : object.items()) {
     (void)value;
     if (key != "name" && key != "uri" && key != "model") {
-      throw ParamError(at + "." + key, "unknown printer setting");
+      std::string where = at;
+      where += ".";
+      where += key;
+      throw ParamError(where, "unknown printer setting");
     }
   }
   PrinterConfig config;

@@ -57,8 +57,9 @@ std::vector<Color3f> read_colours(const ParseInput& input, const draco::Mesh& me
   const float scale = colour_scale(colour);
   for (draco::PointIndex p(0); p < mesh.num_points(); ++p) {
     float rgba[4] = {0, 0, 0, 1};
-    if (!colour.ConvertValue<float>(colour.mapped_index(p),
-                                    std::min<int>(colour.num_components(), 4), rgba)) {
+    if (!colour.ConvertValue<float>(
+            colour.mapped_index(p),
+            static_cast<std::int8_t>(std::min<int>(colour.num_components(), 4)), rgba)) {
       fail(input, "colour attribute cannot be converted");
     }
     // A NaN would pass through std::clamp (found by tests/fuzz/fuzz_drc); PLY refuses them too.

@@ -15,7 +15,7 @@ namespace {
 /// every row touching the face computes bit-identical values.
 double corner_cot(const Vec3d (&p)[3], int c, double twice_area) {
   const double cot = dot(p[(c + 1) % 3] - p[c], p[(c + 2) % 3] - p[c]) / twice_area;
-  return std::clamp(cot, -cotan_bound, cotan_bound);
+  return std::clamp(cot, -kCotanBound, kCotanBound);
 }
 
 }  // namespace
@@ -27,11 +27,11 @@ CotanLaplacian build_cotan_laplacian(const TriangleMesh& mesh, const VertexAdjac
                 " vertices, the mesh " + std::to_string(n));
   const VertexFaces around = build_vertex_faces(n, mesh.triangles);
 
-  CotanLaplacian L;
-  L.pattern = adjacency;
-  L.weights.assign(adjacency.neighbors.size(), 0.0f);
-  L.diagonal.assign(n, 0.0);
-  L.areas.assign(n, 0.0);
+  CotanLaplacian laplacian;
+  laplacian.pattern = adjacency;
+  laplacian.weights.assign(adjacency.neighbors.size(), 0.0f);
+  laplacian.diagonal.assign(n, 0.0);
+  laplacian.areas.assign(n, 0.0);
 
   // Each row is gathered from the faces around its vertex, so rows fill in parallel without
   // sharing writes. Both rows of an edge evaluate the same expressions on the same faces in
@@ -57,18 +57,18 @@ CotanLaplacian build_cotan_laplacian(const TriangleMesh& mesh, const VertexAdjac
         // The edge to the next corner is opposite the one after it, and the other way round.
         add(t[(k + 1) % 3], 0.5 * corner_cot(p, (k + 2) % 3, twice_area));
         add(t[(k + 2) % 3], 0.5 * corner_cot(p, (k + 1) % 3, twice_area));
-        L.areas[i] += twice_area / 6.0;
+        laplacian.areas[i] += twice_area / 6.0;
       }
       double diagonal = 0.0;
       for (std::size_t e = 0; e < row.size(); ++e) {
         const auto w = static_cast<float>(std::max(row[e], 0.0));
-        L.weights[adjacency.offsets[i] + e] = w;
+        laplacian.weights[adjacency.offsets[i] + e] = w;
         diagonal += w;
       }
-      L.diagonal[i] = diagonal;
+      laplacian.diagonal[i] = diagonal;
     }
   });
-  return L;
+  return laplacian;
 }
 
 }  // namespace countershade

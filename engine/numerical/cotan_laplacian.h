@@ -29,7 +29,7 @@ struct CotanLaplacian {
 };
 
 /// The largest cotangent magnitude kept: cot(1 degree).
-inline constexpr double cotan_bound = 57.28996163075943;
+inline constexpr double kCotanBound = 57.28996163075943;
 
 /// adjacency must be build_vertex_adjacency(mesh.vertex_count(), mesh.triangles).
 CotanLaplacian build_cotan_laplacian(const TriangleMesh& mesh, const VertexAdjacency& adjacency);

@@ -24,7 +24,7 @@ void check_field(std::size_t field, std::size_t vertices, const char* what) {
 /// Relative residual, in the Jacobi preconditioner's norm, at which CG stops. The blurred AO
 /// is needed to about 1e-4 (an 8-bit grey step after normalisation); with the condition of
 /// M + tau L at most about 10 on print-sized meshes this leaves errors near 1e-5.
-constexpr ConjugateGradientOptions cg_options{.tolerance = 1e-6, .max_iterations = 2000};
+constexpr ConjugateGradientOptions kCgOptions{.tolerance = 1e-6, .max_iterations = 2000};
 
 }  // namespace
 
@@ -68,7 +68,7 @@ struct HeatDiffusion::Impl {
 
 double HeatDiffusion::damping_factor(double lambda, double radius_mm) {
   const double t = radius_mm * radius_mm / 2.0;
-  return std::pow(1.0 + t * lambda / substeps, -substeps);
+  return std::pow(1.0 + t * lambda / kSubsteps, -kSubsteps);
 }
 
 HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm)
@@ -179,17 +179,17 @@ std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radi
     throw ParamError("scattering.radius_mm", "must be a non-negative number of millimetres");
   if (radius_mm == 0.0 || n == 0) return {field.begin(), field.end()};
 
-  HeatStep step(impl_->laplacian, impl_->mass, radius_mm * radius_mm / 2.0 / substeps);
+  HeatStep step(impl_->laplacian, impl_->mass, radius_mm * radius_mm / 2.0 / kSubsteps);
   const SpdSystem system = step.system();
   std::vector<double> x(field.begin(), field.end()), r(n);
-  StageProgress progress(control, Stage::scattering, substeps);
+  StageProgress progress(control, Stage::scattering, kSubsteps);
   with_thread_budget(control.threads, [&] {
-    for (int k = 0; k < substeps; ++k) {
+    for (int k = 0; k < kSubsteps; ++k) {
       step.start_from(x, r);
-      const ConjugateGradientResult solved = conjugate_gradient(system, x, r, cg_options, control);
+      const ConjugateGradientResult solved = conjugate_gradient(system, x, r, kCgOptions, control);
       if (!solved.converged)
         throw SolverError("heat diffusion: conjugate gradients did not converge in " +
-                          std::to_string(cg_options.max_iterations) +
+                          std::to_string(kCgOptions.max_iterations) +
                           " iterations (relative residual " +
                           std::to_string(solved.relative_residual) + ")");
       restore_area_mean(x, r, step.total_mass());

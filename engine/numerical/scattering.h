@@ -37,7 +37,7 @@ std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency,
 /// Heat diffusion on a mesh in millimetres. Factors what can be reused once per mesh and then
 /// serves several fields or radii (the previews blur many fields on one mesh).
 ///
-/// The scheme: K = substeps backward Euler steps of tau = t / K, each (M + tau L) u = M u_prev
+/// The scheme: K = kSubsteps backward Euler steps of tau = t / K, each (M + tau L) u = M u_prev
 /// solved by conjugate gradients with a Jacobi preconditioner (relative residual 1e-6 in the
 /// preconditioner's norm), warm-started from u_prev. An eigenmode L phi = lambda M phi is
 /// damped by (1 + t lambda / K)^-K instead of the exact exp(-t lambda); the absolute error of
@@ -46,7 +46,7 @@ std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency,
 /// area-weighted mean sum(M u) is kept at every step (L is symmetric with zero row sums).
 class HeatDiffusion {
  public:
-  static constexpr int substeps = 8;
+  static constexpr int kSubsteps = 8;
   /// The factor by which the scheme damps an eigenmode of eigenvalue lambda (1/mm^2).
   static double damping_factor(double lambda, double radius_mm);
 

@@ -39,7 +39,7 @@ std::string DeviceId::value(const std::string& key) const {
 
 DeviceId parse_device_id(std::string_view text) {
   DeviceId id;
-  if (text.size() > max_device_id_bytes) text = text.substr(0, max_device_id_bytes);
+  if (text.size() > kMaxDeviceIdBytes) text = text.substr(0, kMaxDeviceIdBytes);
   // Pairs end at ';'; the key ends at the first ':' (values may contain further colons).
   while (!text.empty()) {
     const std::size_t end = std::min(text.find(';'), text.size());

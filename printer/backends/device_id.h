@@ -4,7 +4,7 @@
 // case-insensitively and the long spellings (MANUFACTURER, MODEL, COMMAND SET, SERIALNUMBER) map
 // to the short ones. The parser accepts any bytes (it is fuzzed): values are trimmed, a missing
 // final ';' is tolerated, pairs without ':' and empty keys are skipped, the first of duplicate
-// keys wins, and nothing beyond max_device_id_bytes is read.
+// keys wins, and nothing beyond kMaxDeviceIdBytes is read.
 
 #include <cstddef>
 #include <map>
@@ -16,7 +16,7 @@
 namespace countershade::printer {
 
 /// USB's length prefix is 16 bits; no real device ID comes near it.
-inline constexpr std::size_t max_device_id_bytes = 65535;
+inline constexpr std::size_t kMaxDeviceIdBytes = 65535;
 
 struct DeviceId {
   /// Every pair, keyed by the upper-case short key ("MFG", "MDL", "CMD", "SN", "CLS", "DES").

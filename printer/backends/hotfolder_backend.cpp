@@ -21,7 +21,7 @@ std::string os_message(const std::error_code& ec) {
 }
 
 // Sleeps for the poll interval, waking early when a stop is requested.
-void pause(std::chrono::milliseconds interval, std::stop_token stop) {
+void pause(std::chrono::milliseconds interval, const std::stop_token& stop) {
   std::mutex mutex;
   std::condition_variable_any cv;
   std::unique_lock lock(mutex);
@@ -130,7 +130,8 @@ SendOutcome HotFolderBackend::send(const SendRequest& request, std::stop_token s
 }
 
 SendOutcome HotFolderBackend::write_files(const SendRequest& request, const fs::path& print_path,
-                                          const fs::path& ticket_path, std::stop_token stop) {
+                                          const fs::path& ticket_path,
+                                          const std::stop_token& stop) {
   std::ifstream in(request.print_file, std::ios::binary);
   if (!in) return SendOutcome::failed("cannot read print file " + request.print_file.string());
   bool ticket_placed = false;
@@ -168,7 +169,7 @@ SendOutcome HotFolderBackend::write_files(const SendRequest& request, const fs::
 }
 
 SendOutcome HotFolderBackend::await_pickup(const fs::path& print_path, const fs::path& ticket_path,
-                                           std::stop_token stop) {
+                                           const std::stop_token& stop) {
   const fs::path failed_path = print_path.string() + ".failed";
   const fs::path processed_path = print_path.parent_path() / "processed" / print_path.filename();
   const auto deadline = std::chrono::steady_clock::now() + uri_.pickup_timeout;

@@ -44,9 +44,9 @@ class HotFolderBackend : public Backend {
 
  private:
   SendOutcome write_files(const SendRequest& request, const std::filesystem::path& print_path,
-                          const std::filesystem::path& ticket_path, std::stop_token stop);
+                          const std::filesystem::path& ticket_path, const std::stop_token& stop);
   SendOutcome await_pickup(const std::filesystem::path& print_path,
-                           const std::filesystem::path& ticket_path, std::stop_token stop);
+                           const std::filesystem::path& ticket_path, const std::stop_token& stop);
 
   HotFolderUri uri_;
   HotFolderOptions options_;

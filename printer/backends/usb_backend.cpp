@@ -209,7 +209,7 @@ std::string UsbPrinterInfo::uri() const {
 std::string UsbPrinterInfo::description() const {
   const std::string mfg =
       !device_id.manufacturer().empty() ? device_id.manufacturer() : manufacturer;
-  const std::string mdl = !device_id.model().empty() ? device_id.model() : product;
+  std::string mdl = !device_id.model().empty() ? device_id.model() : product;
   if (mfg.empty()) return mdl;
   return mdl.empty() ? mfg : mfg + " " + mdl;
 }

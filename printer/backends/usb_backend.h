@@ -55,7 +55,7 @@ std::vector<UsbPrinterInfo> list_usb_printers();
 bool matches(const UsbUri& uri, const UsbPrinterInfo& info);
 
 struct UsbOptions {
-  std::size_t chunk_bytes = 64 * 1024;
+  std::size_t chunk_bytes = std::size_t{64} * 1024;
   std::chrono::milliseconds transfer_timeout{5'000};  // one bulk transfer
   /// A mid-job printer that accepts nothing for this long is given up on (retry).
   std::chrono::milliseconds stall_limit{120'000};

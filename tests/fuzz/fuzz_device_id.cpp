@@ -30,7 +30,7 @@ std::string upper(std::string_view text) {
 void check_parsed(std::string_view text) {
   using countershade::fuzz::check;
   const countershade::printer::DeviceId id = countershade::printer::parse_device_id(text);
-  const std::string upper_text = upper(text.substr(0, countershade::printer::max_device_id_bytes));
+  const std::string upper_text = upper(text.substr(0, countershade::printer::kMaxDeviceIdBytes));
   for (const auto& [key, value] : id.fields) {
     check(!key.empty(), "empty key");
     check(key.find_first_of(":;") == std::string::npos, "key holds ':' or ';'", key);

@@ -96,10 +96,9 @@ TEST(ConjugateGradient, SolvesATridiagonalSystemToTheStatedTolerance) {
     EXPECT_LE(result.relative_residual, tolerance);
     // The residual handed back is the residual of the x handed back.
     const std::vector<double> direct = residual_of(problem.a, problem.b, x);
-    double b_norm = 0, error = 0, solution_norm = 0;
+    double error = 0, solution_norm = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
       EXPECT_NEAR(r[i], direct[i], 1e-9 * std::abs(problem.b[i]) + 1e-12);
-      b_norm += problem.b[i] * problem.b[i];
       error += (x[i] - problem.solution[i]) * (x[i] - problem.solution[i]);
       solution_norm += problem.solution[i] * problem.solution[i];
     }

@@ -94,7 +94,8 @@ TEST(HeatDiffusion, DampsTheFirstSphericalHarmonicByTheSchemesFactor) {
   }
   const double t = R * R / 2;
   EXPECT_NEAR(HeatDiffusion::damping_factor(lambda, R),
-              std::pow(1 + t * lambda / HeatDiffusion::substeps, -HeatDiffusion::substeps), 1e-15);
+              std::pow(1 + t * lambda / HeatDiffusion::kSubsteps, -HeatDiffusion::kSubsteps),
+              1e-15);
   EXPECT_GT(HeatDiffusion::damping_factor(lambda, R) - std::exp(-t * lambda), 0.015);
 }
 
