@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libboost-dev libboost-system-dev libsqlite3-dev libssl-dev wrk
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
-  clang-format
+  clang-format clang-tidy
   sqlite3 systemd  # deploy/backup.sh, restore.sh; systemd-analyze for tests/deploy
   python3
   clang libclang-rt-14-dev

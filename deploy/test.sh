@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Installs dependencies, checks formatting, builds (optimised, warnings as errors) and runs
-# every test; then builds the engine's unit suites and the CLI's with AddressSanitizer + UBSan
-# and runs them, and runs each libFuzzer target for a short smoke. This is the README's test command
-# and what CI runs.
+# Installs dependencies, checks formatting, builds (optimised, warnings as errors), runs
+# clang-tidy and every test; then builds the engine's and the CLI's suites with AddressSanitizer
+# + UBSan and runs them, and runs each libFuzzer target for a short smoke. This is the README's
+# test command and what CI runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh
@@ -14,6 +14,11 @@ git ls-files '*.cpp' '*.h' | xargs clang-format --dry-run --Werror
 echo "== build (RelWithDebInfo)"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_COMPILE_WARNING_AS_ERROR=ON >/dev/null
 cmake --build build -j "$jobs"
+
+echo "== clang-tidy (.clang-tidy) on the sources of every library and front end"
+run-clang-tidy -p build -j "$jobs" -quiet "^$(pwd)/(engine|printer|server|api|cli)/" >build/clang-tidy.log 2>&1 ||
+  { grep -E '(warning|error):' build/clang-tidy.log | sort -u; echo "clang-tidy failed (build/clang-tidy.log)"; exit 1; }
+
 echo "== tests"
 ctest --test-dir build --output-on-failure -j "$jobs"
 

@@ -35,9 +35,10 @@ PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterMod
   // A relative epsilon so that an exact multiple (10.2 mm at 0.102) is not rounded up by the
   // division's last bit, while 10 mm at 0.102 (98.04 layers) still needs 99.
   e.layers = static_cast<long>(std::ceil(height_mm / layer_mm * (1.0 - 1e-12)));
-  e.minutes_nominal = e.layers / model.layers_per_minute_nominal;
-  e.minutes_fastest = e.layers / model.layers_per_minute_max;
-  e.minutes_slowest = e.layers / model.layers_per_minute_min;
+  const auto layers = static_cast<double>(e.layers);
+  e.minutes_nominal = layers / model.layers_per_minute_nominal;
+  e.minutes_fastest = layers / model.layers_per_minute_max;
+  e.minutes_slowest = layers / model.layers_per_minute_min;
   e.drying_minutes = model.drying_minutes;
   return e;
 }

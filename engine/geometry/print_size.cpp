@@ -120,6 +120,7 @@ std::vector<Vec3d> thin_directions(std::span<const Vec3d> points) {
   }
 
   std::vector<std::pair<double, Vec3d>> scored;
+  scored.reserve(seeds.size());
   for (const Vec3d& d : seeds) scored.emplace_back(width(points, d), d);
   std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) {
     return a.first < b.first * (1 - kImprovement);
@@ -137,6 +138,7 @@ std::vector<Vec3d> thin_directions(std::span<const Vec3d> points) {
     return a.first < b.first * (1 - kImprovement);
   });
   std::vector<Vec3d> result;
+  result.reserve(refined.size());
   for (const auto& [w, d] : refined) result.push_back(d);
   return result;
 }

@@ -88,8 +88,8 @@ printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string&
 }
 
 std::optional<printer::SpoolEntry> PrintService::newest_entry(
-    const std::string& job_id, std::optional<std::string> printer) const {
-  auto entries = spooler_.list(std::move(printer), job_id, 1);
+    const std::string& job_id, const std::optional<std::string>& printer) const {
+  auto entries = spooler_.list(printer, job_id, 1);
   if (entries.empty()) return std::nullopt;
   return std::move(entries.front());
 }

@@ -55,7 +55,7 @@ class PrintService {
                              const std::filesystem::path& print_file);
   /// The newest entry of a job (on one printer), if any.
   std::optional<printer::SpoolEntry> newest_entry(
-      const std::string& job_id, std::optional<std::string> printer = std::nullopt) const;
+      const std::string& job_id, const std::optional<std::string>& printer = std::nullopt) const;
 
   printer::Spooler& spooler() { return spooler_; }
 
