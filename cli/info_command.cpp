@@ -67,18 +67,10 @@ Scan scan(const InfoOptions& o) {
 
 /// `info --json`'s "print": the part's size as an array and no placement beyond the scale.
 nlohmann::json print_json(const PrintSummary& s) {
-  const PrintEstimate& e = s.estimate;
-  return {{"size_mm", {s.size_mm.x, s.size_mm.y, s.size_mm.z}},
-          {"scale_mm_per_unit", s.scale_mm_per_unit},
-          {"shrunk_to_fit", s.shrunk_to_fit},
-          {"fits", true},
-          {"layer_mm", e.layer_mm},
-          {"layers", e.layers},
-          {"print_minutes",
-           {{"nominal", e.minutes_nominal},
-            {"fastest", e.minutes_fastest},
-            {"slowest", e.minutes_slowest}}},
-          {"drying_minutes", e.drying_minutes}};
+  nlohmann::json j = print_figures_json(s);
+  j["size_mm"] = {s.size_mm.x, s.size_mm.y, s.size_mm.z};
+  j["fits"] = true;
+  return j;
 }
 
 nlohmann::json info_json(const InfoOptions& o, const Scan& s) {

@@ -48,21 +48,13 @@ json mesh_json(const MeshSummary& mesh) {
 }
 
 json estimate_json(const PrintSummary& s, const PartMeasures& m) {
-  const PrintEstimate& e = s.estimate;
-  return {{"size_mm", {{"x", s.size_mm.x}, {"y", s.size_mm.y}, {"z", s.size_mm.z}}},
-          {"scale_mm_per_unit", s.scale_mm_per_unit},
-          {"shrunk_to_fit", s.shrunk_to_fit},
-          {"rotation", s.rotation},
-          {"layer_mm", e.layer_mm},
-          {"layers", e.layers},
-          {"print_minutes",
-           {{"nominal", e.minutes_nominal},
-            {"fastest", e.minutes_fastest},
-            {"slowest", e.minutes_slowest}}},
-          {"drying_minutes", e.drying_minutes},
-          {"volume_cm3", m.volume_cm3},
-          {"area_mm2", m.area_mm2},
-          {"closed", m.closed}};
+  json j = print_figures_json(s);
+  j["size_mm"] = {{"x", s.size_mm.x}, {"y", s.size_mm.y}, {"z", s.size_mm.z}};
+  j["rotation"] = s.rotation;
+  j["volume_cm3"] = m.volume_cm3;
+  j["area_mm2"] = m.area_mm2;
+  j["closed"] = m.closed;
+  return j;
 }
 
 json occlusion_json(const OcclusionSummary& ao) {
@@ -327,6 +319,19 @@ EnhanceReport make_report(const Result& result, InputSummary input, const Counte
   r.detail_score = score;
   r.seconds = seconds;
   return r;
+}
+
+json print_figures_json(const PrintSummary& s) {
+  const PrintEstimate& e = s.estimate;
+  return {{"scale_mm_per_unit", s.scale_mm_per_unit},
+          {"shrunk_to_fit", s.shrunk_to_fit},
+          {"layer_mm", e.layer_mm},
+          {"layers", e.layers},
+          {"print_minutes",
+           {{"nominal", e.minutes_nominal},
+            {"fastest", e.minutes_fastest},
+            {"slowest", e.minutes_slowest}}},
+          {"drying_minutes", e.drying_minutes}};
 }
 
 json prepare_report_json(const PrepareReport& r) {

@@ -114,6 +114,10 @@ nlohmann::json to_json(const EnhanceReport& report);
 /// params_from_json refuses are reported the same way, under "params.".
 EnhanceReport report_from_json(const nlohmann::json& json);
 
+/// The print figures that the report's "estimate" and `countershade info`'s "print" share:
+/// scale, shrunk_to_fit, layer_mm, layers, print_minutes and drying_minutes.
+nlohmann::json print_figures_json(const PrintSummary& summary);
+
 /// The cleaning counts as they appear in reports (`mesh` in the report, `cleaning` in
 /// `countershade info`).
 nlohmann::json prepare_report_json(const PrepareReport& report);
