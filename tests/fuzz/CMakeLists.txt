@@ -1,9 +1,9 @@
 # libFuzzer targets, one per parser of untrusted bytes. Configured only with
 # -DCOUNTERSHADE_BUILD_FUZZERS=ON under clang (see the root CMakeLists.txt); run them with
 # tests/fuzz/run.sh. The fuzzers compile only the sources they exercise: the mesh readers and
-# the parameter schema out of the engine (not its ray tracing, solvers and previews), and the
-# multipart and device-ID parsers, which depend on nothing, without the server and printer
-# libraries (Beast, SQLite, libusb). That keeps the instrumented build to a minute or two.
+# the parameter schema (with the printer model it checks layers against) out of the engine (not
+# its ray tracing, solvers and previews), and the multipart and device-ID parsers, which depend
+# on nothing, without the server and printer libraries (Beast, SQLite, libusb). That keeps the instrumented build to a minute or two.
 
 set(ENGINE ${PROJECT_SOURCE_DIR}/engine)
 add_library(fuzz_engine_io STATIC
@@ -11,12 +11,13 @@ add_library(fuzz_engine_io STATIC
   ${ENGINE}/io/obj_reader.cpp
   ${ENGINE}/io/off_reader.cpp ${ENGINE}/io/stl_reader.cpp ${ENGINE}/io/draco_reader.cpp
   ${ENGINE}/base/errors.cpp ${ENGINE}/base/run_control.cpp ${ENGINE}/pipeline/params.cpp
+  ${ENGINE}/geometry/print_estimate.cpp ${ENGINE}/geometry/vertex_adjacency.cpp
   ${ENGINE}/shading/counter_shading.cpp)
 target_include_directories(fuzz_engine_io PUBLIC ${PROJECT_SOURCE_DIR}
                                                  ${PROJECT_BINARY_DIR}/engine/generated)
 target_compile_options(fuzz_engine_io PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(fuzz_engine_io PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-                                      PRIVATE draco::draco)
+                                      PRIVATE draco::draco TBB::tbb)
 
 function(countershade_fuzzer name)
   cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
