@@ -3,7 +3,8 @@
 # tests/fuzz/run.sh. The fuzzers compile only the sources they exercise: the mesh readers and
 # the parameter schema (with the printer model it checks layers against) out of the engine (not
 # its ray tracing, solvers and previews), and the multipart and device-ID parsers, which depend
-# on nothing, without the server and printer libraries (Beast, SQLite, libusb). That keeps the instrumented build to a minute or two.
+# on nothing, without the server and printer libraries (Beast, SQLite, libusb). That keeps the
+# instrumented build to a minute or two.
 
 set(ENGINE ${PROJECT_SOURCE_DIR}/engine)
 add_library(fuzz_engine_io STATIC
