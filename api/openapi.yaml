@@ -602,12 +602,15 @@ components:
         strength: {type: number, minimum: 0, maximum: 10, default: 1}
         amplitude:
           description: |
-            What strength 1 means. percentile (the paper's mapping): d scaled by the 98th
-            percentile of |d|. balanced: d scaled by the blurred accessibility per vertex, so
-            that strength 1 makes the print show the opaque shading (see the README's method).
+            What strength 1 means. optimised (the default): per vertex the albedo that brings
+            the predicted print (albedo x blurred accessibility) closest to the opaque shading,
+            easing back to the base colour where the print is dark. balanced: the same
+            without easing (exact wherever no channel clamps). percentile (the paper's
+            mapping): d scaled by the 98th percentile of |d|; it over-corrects (see the
+            README's method and tests/fidelity).
           type: string
-          enum: [percentile, balanced]
-          default: percentile
+          enum: [optimised, balanced, percentile]
+          default: optimised
         base_color:
           oneOf:
             - {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 3, maxItems: 3}

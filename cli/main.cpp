@@ -19,7 +19,7 @@ constexpr const char* kUsage = R"(usage:
       sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
       occlusion: --rays K  --lighting uniform|top|directional  --light-dir x,y,z  --spread-deg D
       scatter:   --sss heat --radius-mm R | --sss laplacian --iterations N
-      colour:    --strength S  --amplitude percentile|balanced  --base-color r,g,b|scan
+      colour:    --strength S  --amplitude optimised|balanced|percentile  --base-color r,g,b|scan
       print:     --layer-mm 0.102|0.089
       outputs:   --report FILE.json  --fields FILE.ply
       other:     --params FILE.json  --seed N  --threads N  --quiet

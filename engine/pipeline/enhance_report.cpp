@@ -242,12 +242,15 @@ OcclusionSummary occlusion_from(const Members& m) {
 ShadingSummary shading_from(const Members& m) {
   ShadingSummary s;
   const std::string amplitude = m.text("amplitude");
-  if (amplitude == shading_amplitude_name(ShadingAmplitude::percentile)) {
+  if (amplitude == shading_amplitude_name(ShadingAmplitude::optimised)) {
+    s.amplitude = ShadingAmplitude::optimised;
+  } else if (amplitude == shading_amplitude_name(ShadingAmplitude::percentile)) {
     s.amplitude = ShadingAmplitude::percentile;
   } else if (amplitude == shading_amplitude_name(ShadingAmplitude::balanced)) {
     s.amplitude = ShadingAmplitude::balanced;
   } else {
-    throw ReportError(m.path_of("amplitude"), "expected \"percentile\" or \"balanced\"");
+    throw ReportError(m.path_of("amplitude"),
+                      "expected \"optimised\", \"balanced\" or \"percentile\"");
   }
   s.normaliser = m.number("normaliser");
   s.clamped_vertices = m.count("clamped_vertices");

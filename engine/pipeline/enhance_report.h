@@ -71,7 +71,7 @@ struct OcclusionSummary {
 };
 
 struct ShadingSummary {
-  ShadingAmplitude amplitude = ShadingAmplitude::percentile;
+  ShadingAmplitude amplitude = ShadingAmplitude::optimised;
   double normaliser = 0;
   std::size_t clamped_vertices = 0;
   double clipped_fraction = 0;

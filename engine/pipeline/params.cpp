@@ -209,7 +209,7 @@ Params params_from_json(const json& j) {
   if (j.contains("strength")) p.strength = number_in(j["strength"], "strength", 0, kMaxStrength);
   if (j.contains("amplitude"))
     p.amplitude = shading_amplitude_from_string(
-        choice(j["amplitude"], "amplitude", {"percentile", "balanced"}));
+        choice(j["amplitude"], "amplitude", {"optimised", "balanced", "percentile"}));
   if (j.contains("base_color")) {
     const auto& c = j["base_color"];
     if (c.is_string() && c.get<std::string>() == "scan") {

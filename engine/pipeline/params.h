@@ -14,7 +14,8 @@
 //                "direction": [x, y, z], "spread_deg": 30},
 //   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10},
 //   "strength": 1.0,           0 .. 10
-//   "amplitude": "percentile", or "balanced": what strength 1 means (counter_shading.h)
+//   "amplitude": "optimised", "balanced" or "percentile": what strength 1 means
+//                              (counter_shading.h)
 //   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours)
 //   "layer_mm": 0.102,         or 0.089: one of z450().layer_choices_mm, the first by default
 //   "seed": 1
@@ -43,7 +44,7 @@ struct Params {
   Lighting lighting;
   ScatteringOptions scattering;
   double strength = 1.0;
-  ShadingAmplitude amplitude = ShadingAmplitude::percentile;
+  ShadingAmplitude amplitude = ShadingAmplitude::optimised;
   Color3f base_color{0.5f, 0.5f, 0.5f};
   bool base_color_from_scan = false;
   double layer_mm = z450().layer_choices_mm.front();

@@ -27,14 +27,23 @@ float percentile_of_magnitude(std::span<const float> d, double p) {
 }  // namespace
 
 ShadingAmplitude shading_amplitude_from_string(std::string_view name) {
-  if (name == "percentile") return ShadingAmplitude::percentile;
+  if (name == "optimised") return ShadingAmplitude::optimised;
   if (name == "balanced") return ShadingAmplitude::balanced;
+  if (name == "percentile") return ShadingAmplitude::percentile;
   throw ParamError("amplitude",
-                   "must be percentile or balanced, got \"" + std::string(name) + "\"");
+                   "must be optimised, balanced or percentile, got \"" + std::string(name) + "\"");
 }
 
 std::string_view shading_amplitude_name(ShadingAmplitude amplitude) {
-  return amplitude == ShadingAmplitude::balanced ? "balanced" : "percentile";
+  switch (amplitude) {
+    case ShadingAmplitude::optimised:
+      return "optimised";
+    case ShadingAmplitude::balanced:
+      return "balanced";
+    case ShadingAmplitude::percentile:
+      return "percentile";
+  }
+  return "optimised";
 }
 
 CounterShade counter_shade(std::span<const float> ao, std::span<const float> blurred,
@@ -49,6 +58,8 @@ CounterShade counter_shade(std::span<const float> ao, std::span<const float> blu
     throw ParamError("strength", "must be a non-negative number");
   if (!(options.percentile > 0 && options.percentile <= 1))
     throw ParamError("percentile", "must be in (0, 1]");
+  if (!(options.dark_fraction >= 0 && std::isfinite(options.dark_fraction)))
+    throw ParamError("dark_fraction", "must be a non-negative number");
 
   CounterShade out;
   const std::size_t n = ao.size();
@@ -57,22 +68,41 @@ CounterShade counter_shade(std::span<const float> ao, std::span<const float> blu
   out.colors.resize(n);
   if (n == 0) return out;
 
-  // The gain per vertex: strength / N, N the percentile of |d| or the vertex's blurred value.
-  const bool balanced = options.amplitude == ShadingAmplitude::balanced;
-  double uniform_gain = 0.0;
-  if (!balanced) {
+  // The factor on the base colour per vertex.
+  double uniform_gain = 0.0;  // percentile: strength / N
+  double mu = 0.0;            // optimised: the penalty weight
+  if (options.amplitude == ShadingAmplitude::percentile) {
     const auto [lo, hi] = std::minmax_element(out.difference.begin(), out.difference.end());
     if (*hi - *lo > kConstantSpread)
       out.normaliser = percentile_of_magnitude(out.difference, options.percentile);
     uniform_gain = out.normaliser > 0 ? options.strength / out.normaliser : 0.0;
+  } else if (options.amplitude == ShadingAmplitude::optimised) {
+    double sum = 0.0;
+    for (const float b : blurred) sum += std::max(0.0f, b);
+    const double floor = options.dark_fraction * sum / static_cast<double>(n);
+    mu = floor * floor;
+    out.normaliser = static_cast<float>(floor);
   }
+  auto factor_of = [&](std::size_t i) {
+    const double b = blurred[i];
+    const double d = out.difference[i];
+    switch (options.amplitude) {
+      case ShadingAmplitude::percentile:
+        return 1.0 + uniform_gain * d;
+      case ShadingAmplitude::balanced:
+        return b > 0 ? 1.0 + options.strength * d / b : 1.0;
+      case ShadingAmplitude::optimised: {
+        const double target = b + options.strength * d;
+        const double denominator = b * b + mu;
+        return denominator > 0 ? (b * target + mu) / denominator : 1.0;
+      }
+    }
+    return 1.0;
+  };
 
   for (std::size_t i = 0; i < n; ++i) {
     const Color3f& c = options.base_colors.empty() ? options.base_color : options.base_colors[i];
-    const double gain = !balanced        ? uniform_gain
-                        : blurred[i] > 0 ? options.strength / blurred[i]
-                                         : 0.0;
-    const double factor = 1.0 + gain * out.difference[i];
+    const double factor = factor_of(i);
     bool clamped = false;
     auto channel = [&](float base) {
       const double v = base * factor;

@@ -158,7 +158,8 @@ TEST(EnhanceReport, BrokenReportsNameTheMember) {
 
   r = real_report();
   r["shading"]["amplitude"] = "loud";
-  EXPECT_EQ(refusal(r), "report: shading.amplitude: expected \"percentile\" or \"balanced\"");
+  EXPECT_EQ(refusal(r),
+            "report: shading.amplitude: expected \"optimised\", \"balanced\" or \"percentile\"");
 
   r = real_report();
   r["params"]["rays"] = 1;

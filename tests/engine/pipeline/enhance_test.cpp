@@ -63,9 +63,11 @@ TEST(Enhance, DefaultSizeIs100MmTallWithEstimates) {
 
 TEST(Enhance, BumpsGetContrastThatGrowsWithStrength) {
   const TriangleMesh bumpy = testing::make_bumpy_sphere(1.0, 4, 0.04, 14.0);
+  // The paper's mapping, whose colour contrast does not depend on the print size.
   Params subtle = quick_params();
+  subtle.amplitude = ShadingAmplitude::percentile;
   subtle.strength = 0.25;
-  Params strong = quick_params();
+  Params strong = subtle;
   strong.strength = 1.0;
   const Result a = enhance(bumpy, subtle);
   const Result b = enhance(bumpy, strong);
@@ -193,6 +195,7 @@ TEST(Enhance, ReportsADetailScoreThatBalancedCounterShadingRaises) {
   p.rays = 64;
   p.height_mm = 20;
   p.scattering.radius_mm = 0.3;
+  p.amplitude = ShadingAmplitude::percentile;
   const Result first = enhance(bumpy, p);
   const double normaliser = to_json(first.report)["shading"]["normaliser"].get<double>();
   const double mean_blurred = to_json(first.report)["ambient_occlusion"]["mean"].get<double>();

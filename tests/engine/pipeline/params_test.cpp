@@ -29,7 +29,7 @@ TEST(Params, EmptyObjectGivesDocumentedDefaults) {
   EXPECT_EQ(p.lighting.model, Lighting::Model::uniform);
   EXPECT_EQ(p.scattering.model, ScatteringOptions::Model::heat);
   EXPECT_DOUBLE_EQ(p.strength, 1.0);
-  EXPECT_EQ(p.amplitude, ShadingAmplitude::percentile);
+  EXPECT_EQ(p.amplitude, ShadingAmplitude::optimised);
   EXPECT_EQ(p.base_color, (Color3f{0.5f, 0.5f, 0.5f}));
   EXPECT_DOUBLE_EQ(p.layer_mm, 0.102);
   EXPECT_EQ(p.seed, 1u);

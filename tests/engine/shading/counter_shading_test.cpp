@@ -12,9 +12,16 @@ namespace {
 
 constexpr Color3f grey{0.5f, 0.5f, 0.5f};
 
+ShadingOptions percentile(double strength = 1.0) {
+  ShadingOptions options;
+  options.amplitude = ShadingAmplitude::percentile;
+  options.strength = strength;
+  return options;
+}
+
 TEST(CounterShade, ConstantAoGivesUniformFiftyPercentGrey) {
   const std::vector<float> ao(100, 0.8f);
-  const CounterShade cs = counter_shade(ao, ao, {});
+  const CounterShade cs = counter_shade(ao, ao, percentile());
   EXPECT_EQ(cs.normaliser, 0.0f);
   for (const Color3f& c : cs.colors) EXPECT_EQ(c, grey);
   for (const float d : cs.difference) EXPECT_EQ(d, 0.0f);
@@ -25,14 +32,14 @@ TEST(CounterShade, ConstantDifferenceCarriesNoDetail) {
   std::vector<float> ao(50), blurred(50);
   for (std::size_t i = 0; i < ao.size(); ++i)
     ao[i] = 0.5f + 0.25f * (i % 2), blurred[i] = ao[i] - 0.125f;
-  const CounterShade cs = counter_shade(ao, blurred, {});
+  const CounterShade cs = counter_shade(ao, blurred, percentile());
   for (const Color3f& c : cs.colors) EXPECT_EQ(c, grey);
 }
 
 TEST(CounterShade, PaperMappingCentredOnGrey) {
   // d = (-0.2, -0.1, 0, 0.1, 0.2); the 98th percentile of |d| of five values is the largest.
   const std::vector<float> ao{0.3f, 0.4f, 0.5f, 0.6f, 0.7f}, blurred(5, 0.5f);
-  const CounterShade cs = counter_shade(ao, blurred, {});
+  const CounterShade cs = counter_shade(ao, blurred, percentile());
   EXPECT_NEAR(cs.normaliser, 0.2f, 1e-6f);
   const float expected[] = {0.0f, 0.25f, 0.5f, 0.75f, 1.0f};  // 0.5 (1 + d / 0.2)
   for (std::size_t i = 0; i < 5; ++i) {
@@ -46,9 +53,7 @@ TEST(CounterShade, PaperMappingCentredOnGrey) {
 TEST(CounterShade, StrengthScalesContrast) {
   std::vector<float> ao(200), blurred(200, 0.5f);
   for (std::size_t i = 0; i < ao.size(); ++i) ao[i] = 0.5f + 0.1f * std::sin(0.37f * i);
-  ShadingOptions subtle, natural;
-  subtle.strength = 0.25;
-  natural.strength = 0.5;
+  ShadingOptions subtle = percentile(0.25), natural = percentile(0.5);
   const CounterShade a = counter_shade(ao, blurred, subtle);
   const CounterShade b = counter_shade(ao, blurred, natural);
   EXPECT_EQ(a.normaliser, b.normaliser);
@@ -56,15 +61,13 @@ TEST(CounterShade, StrengthScalesContrast) {
     EXPECT_NEAR(b.colors[i].r - 0.5f, 2 * (a.colors[i].r - 0.5f), 1e-6f);
   EXPECT_EQ(a.clipped_fraction, 0.0);
 
-  ShadingOptions off;
-  off.strength = 0;
+  ShadingOptions off = percentile(0);
   for (const Color3f& c : counter_shade(ao, blurred, off).colors) EXPECT_EQ(c, grey);
 }
 
 TEST(CounterShade, BaseColourMappingAsDefined) {
   const std::vector<float> ao{0.3f, 0.5f, 0.7f}, blurred(3, 0.5f);
-  ShadingOptions options;
-  options.strength = 1.5;
+  ShadingOptions options = percentile(1.5);
   options.base_color = {0.2f, 0.4f, 0.8f};
   const CounterShade cs = counter_shade(ao, blurred, options);
   for (std::size_t i = 0; i < 3; ++i) {
@@ -84,9 +87,8 @@ TEST(CounterShade, BaseColourMappingAsDefined) {
 TEST(CounterShade, PerVertexBaseColoursReplaceTheBaseColour) {
   const std::vector<float> ao{0.4f, 0.6f}, blurred(2, 0.5f);
   const std::vector<Color3f> scan{{0.8f, 0.2f, 0.1f}, {0.1f, 0.3f, 0.5f}};
-  ShadingOptions options;
+  ShadingOptions options = percentile(0.5);
   options.base_colors = scan;
-  options.strength = 0.5;
   const CounterShade cs = counter_shade(ao, blurred, options);
   EXPECT_NEAR(cs.colors[0].r, 0.8f * 0.5f, 1e-6f);  // dn = -1: factor 1 - 0.5
   EXPECT_NEAR(cs.colors[0].g, 0.2f * 0.5f, 1e-6f);
@@ -98,7 +100,7 @@ TEST(CounterShade, OneOutlierDoesNotFlattenEverything) {
   std::vector<float> ao(1000), blurred(1000, 0.5f);
   for (std::size_t i = 0; i < ao.size(); ++i) ao[i] = 0.5f + ((i % 2) ? 0.05f : -0.05f);
   ao[7] = 0.5f - 0.5f;  // one deep outlier, ten times the rest
-  const CounterShade cs = counter_shade(ao, blurred, {});
+  const CounterShade cs = counter_shade(ao, blurred, percentile());
   EXPECT_NEAR(cs.normaliser, 0.05f, 1e-6f);
   EXPECT_NEAR(cs.colors[1].r, 1.0f, 1e-6f);  // the ordinary detail keeps its full contrast
   EXPECT_EQ(cs.colors[7].r, 0.0f);           // the outlier saturates instead
@@ -167,8 +169,78 @@ TEST(CounterShade, BalancedClampsToTheUnitRangeAndCountsIt) {
   EXPECT_EQ(strong.clamped_vertices, 2u);
 }
 
+ShadingOptions optimised(double strength, double dark_fraction = 0.25) {
+  ShadingOptions options;
+  options.amplitude = ShadingAmplitude::optimised;
+  options.strength = strength;
+  options.dark_fraction = dark_fraction;
+  return options;
+}
+
+TEST(CounterShade, OptimisedIsTheDefault) {
+  EXPECT_EQ(ShadingOptions{}.amplitude, ShadingAmplitude::optimised);
+}
+
+TEST(CounterShade, OptimisedSolvesThePenalisedFitPerVertex) {
+  // blurred = (0.8, 0.8, 0.8, 0.2): mean 0.65, mu = (0.25 x 0.65)^2 = 0.02640625.
+  // a = c (b t + mu) / (b^2 + mu) with t = ao at strength 1:
+  //   vertex 0, ao 0.9: 0.5 (0.72 + mu) / (0.64 + mu) = 0.5 x 1.120056...
+  //   vertex 3 (dark), ao 0.3: 0.5 (0.06 + mu) / (0.04 + mu) = 0.5 x 1.301...
+  const std::vector<float> ao{0.9f, 0.8f, 0.7f, 0.3f}, blurred{0.8f, 0.8f, 0.8f, 0.2f};
+  const CounterShade cs = counter_shade(ao, blurred, optimised(1.0));
+  const double mu = 0.25 * 0.65 * 0.25 * 0.65;
+  auto expected = [&](double b, double t) { return 0.5 * (b * t + mu) / (b * b + mu); };
+  EXPECT_NEAR(cs.normaliser, 0.25 * 0.65, 1e-6);
+  EXPECT_NEAR(cs.colors[0].r, expected(0.8, 0.9), 1e-6);
+  EXPECT_EQ(cs.colors[1], grey);  // no difference, no change
+  EXPECT_NEAR(cs.colors[2].g, expected(0.8, 0.7), 1e-6);
+  EXPECT_NEAR(cs.colors[3].b, expected(0.2, 0.3), 1e-6);
+  // The bright vertices get almost the exact ratio c ao / blurred; the dark one much less
+  // than its ratio (0.75) -- the ease back towards the base colour.
+  EXPECT_NEAR(cs.colors[0].r, 0.5 * 0.9 / 0.8, 0.004);
+  EXPECT_LT(cs.colors[3].r, 0.5 + 0.7 * (0.75 - 0.5));
+  EXPECT_GT(cs.colors[3].r, 0.5);
+}
+
+TEST(CounterShade, OptimisedWithoutPenaltyIsBalanced) {
+  const std::vector<float> ao{0.3f, 0.45f, 0.5f, 0.62f}, blurred{0.4f, 0.5f, 0.5f, 0.55f};
+  const CounterShade a = counter_shade(ao, blurred, optimised(1.3, 0.0));
+  const CounterShade b = counter_shade(ao, blurred, balanced(1.3));
+  for (std::size_t i = 0; i < ao.size(); ++i) EXPECT_NEAR(a.colors[i].r, b.colors[i].r, 1e-6);
+}
+
+TEST(CounterShade, OptimisedPrintLandsOnTheTargetWhereBright) {
+  // The predicted print a x blurred against the target blurred + strength d, for strengths
+  // 0.5, 1 and 2: within the penalty's pull (mu / b^2 of the change) of it.
+  std::vector<float> ao(300), blurred(300);
+  for (std::size_t i = 0; i < ao.size(); ++i) {
+    blurred[i] = 0.7f + 0.1f * std::sin(0.1f * i);
+    ao[i] = blurred[i] + 0.05f * std::sin(0.77f * i);
+  }
+  for (const double strength : {0.5, 1.0, 2.0}) {
+    const CounterShade cs = counter_shade(ao, blurred, optimised(strength));
+    const double mu = cs.normaliser * cs.normaliser;
+    for (std::size_t i = 0; i < ao.size(); ++i) {
+      const double b = blurred[i], target = b + strength * (ao[i] - b);
+      const double print = cs.colors[i].r * b / 0.5;  // relative to the base grey
+      EXPECT_NEAR(print, target, std::abs(target - b) * mu / (b * b) + 1e-6) << i;
+    }
+  }
+  EXPECT_EQ(counter_shade(ao, blurred, optimised(1.0)).clamped_vertices, 0u);
+}
+
+TEST(CounterShade, OptimisedClampsAndRejectsABadPenalty) {
+  const std::vector<float> ao{1.0f, 0.0f}, blurred{0.3f, 0.6f};
+  const CounterShade cs = counter_shade(ao, blurred, optimised(4.0));
+  EXPECT_EQ(cs.colors[0], (Color3f{1, 1, 1}));
+  EXPECT_EQ(cs.colors[1], (Color3f{0, 0, 0}));
+  EXPECT_EQ(cs.clamped_vertices, 2u);
+  EXPECT_THROW(counter_shade(ao, blurred, optimised(1.0, -0.1)), ParamError);
+}
+
 TEST(CounterShade, AmplitudeNamesRoundTrip) {
-  for (const auto a : {ShadingAmplitude::percentile, ShadingAmplitude::balanced})
+  for (const auto a :
+       {ShadingAmplitude::optimised, ShadingAmplitude::percentile, ShadingAmplitude::balanced})
     EXPECT_EQ(shading_amplitude_from_string(shading_amplitude_name(a)), a);
   EXPECT_THROW(shading_amplitude_from_string("both"), ParamError);
 }
