@@ -19,6 +19,9 @@ packages=(
 # node that already brings its own npm (e.g. NodeSource's) must not get Debian's npm beside it.
 packages+=(chromium nodejs)
 if ! command -v npm >/dev/null; then packages+=(npm); fi
+# --fidelity: the print simulator of tests/fidelity (a benchmark, not run by CI): Blender's
+# Cycles path tracer, and numpy and SciPy for Debian's own python3.
+if [ "${1:-}" = "--fidelity" ]; then packages+=(blender python3-numpy python3-scipy); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -38,6 +38,7 @@ add_library(engine STATIC
   ao/ambient_occlusion.cpp
   ao/hemisphere_sampling.cpp
   ao/ray_scene.cpp
+  shading/convexity_glow.cpp
   shading/counter_shading.cpp
   shading/detail_score.cpp
   preview/preview.cpp

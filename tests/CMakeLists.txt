@@ -54,6 +54,7 @@ countershade_test(ao_tests engine/ao SOURCES
   engine/ao/hemisphere_sampling_test.cpp
   engine/ao/ray_scene_test.cpp)
 countershade_test(shading_tests engine/shading SOURCES
+  engine/shading/convexity_glow_test.cpp
   engine/shading/counter_shading_test.cpp
   engine/shading/detail_score_test.cpp)
 countershade_test(preview_tests engine/preview LIBS PNG::PNG SOURCES

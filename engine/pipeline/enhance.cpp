@@ -13,6 +13,7 @@
 #include "engine/base/errors.h"
 #include "engine/io/mesh_writer.h"
 #include "engine/numerical/scattering.h"
+#include "engine/shading/convexity_glow.h"
 #include "engine/shading/counter_shading.h"
 #include "engine/shading/detail_score.h"
 
@@ -53,6 +54,15 @@ Placement place(PreparedMesh& prepared, const Params& params) {
   return placement;
 }
 
+/// The glow's and the score's own blurs must not report as a second scattering stage: they
+/// keep only the stop and the thread count.
+RunControl without_progress(const RunControl& control) {
+  RunControl quiet;
+  quiet.stop = control.stop;
+  quiet.threads = control.threads;
+  return quiet;
+}
+
 /// The scattering simulation of ao. The heat solver it builds is kept in `heat`, so that the
 /// detail score reuses it.
 std::vector<float> scatter(const PreparedMesh& prepared, const std::vector<float>& ao,
@@ -64,25 +74,38 @@ std::vector<float> scatter(const PreparedMesh& prepared, const std::vector<float
   return heat->blur(ao, params.scattering.radius_mm, control);
 }
 
+/// What the print shows beside the blur: the material's convexity glow. It needs the heat
+/// model's radius in millimetres, so the laplacian model has none. The detail score predicts
+/// every print with it; the optimised amplitude also corrects it, the paper's mappings do not.
+std::vector<float> glow_of(const PreparedMesh& prepared, const Params& params,
+                           const RunControl& control, const std::optional<HeatDiffusion>& heat) {
+  if (!heat) return {};
+  return convexity_glow(prepared.mesh, prepared.normals, *heat, params.scattering.radius_mm, {},
+                        without_progress(control));
+}
+
 CounterShade shade(const PreparedMesh& prepared, const Result& result, const Params& params) {
   ShadingOptions options;
   options.strength = params.strength;
   options.amplitude = params.amplitude;
   options.base_color = params.base_color;
   if (params.base_color_from_scan) options.base_colors = prepared.mesh.colors;
-  return counter_shade(result.ao, result.blurred, options);
+  if (params.amplitude != ShadingAmplitude::optimised)
+    return counter_shade(result.ao, result.blurred, options);
+  return counter_shade(result.ao, print_shading(result.blurred, result.glow), options);
 }
 
-DetailScore score(const PreparedMesh& prepared, const Result& result, const Params& params,
-                  const RunControl& control, const std::optional<HeatDiffusion>& heat) {
-  // The score's own blurs must not report as a second scattering stage: keep only the stop.
-  RunControl quiet_control;
-  quiet_control.stop = control.stop;
-  quiet_control.threads = control.threads;
-  return detail_score(prepared.mesh, result.ao, result.blurred, result.colors, params.scattering,
-                      quiet_control, heat ? &*heat : nullptr,
-                      params.base_color_from_scan ? std::span<const Color3f>(prepared.mesh.colors)
-                                                  : std::span<const Color3f>());
+/// The predicted detail score of a result's colours on `mesh` (the result's placed mesh).
+DetailScore score_of(const TriangleMesh& mesh, const Result& result, const RunControl& control,
+                     const HeatDiffusion* heat) {
+  const std::vector<float> shading = print_shading(result.blurred, result.glow);
+  DetailScoreInputs inputs;
+  inputs.ao = result.ao;
+  inputs.shading = shading;
+  inputs.colors = result.colors;
+  if (result.params.base_color_from_scan) inputs.base_colors = mesh.colors;
+  inputs.base_albedo = luminance(result.params.base_color);
+  return detail_score(mesh, inputs, control, heat);
 }
 
 /// Moves the placed mesh into the result, with its estimate and measures.
@@ -116,12 +139,15 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   std::optional<HeatDiffusion> heat;
   result.blurred = timed(seconds.scattering,
                          [&] { return scatter(prepared, result.ao, params, control, heat); });
-  const CounterShade shading =
-      timed(seconds.shading, [&] { return shade(prepared, result, params); });
+  const CounterShade shading = timed(seconds.shading, [&] {
+    result.glow = glow_of(prepared, params, control, heat);
+    return shade(prepared, result, params);
+  });
   result.difference = shading.difference;
   result.colors = shading.colors;
-  const DetailScore detail =
-      timed(seconds.detail_score, [&] { return score(prepared, result, params, control, heat); });
+  const DetailScore detail = timed(seconds.detail_score, [&] {
+    return score_of(prepared.mesh, result, without_progress(control), heat ? &*heat : nullptr);
+  });
   keep_mesh(result, std::move(prepared));
   result.report = make_report(result, std::move(source), shading, detail, seconds);
   return result;
@@ -196,18 +222,15 @@ void write_result(const std::filesystem::path& output, const Result& result) {
 }
 
 void write_fields(const std::filesystem::path& output, const Result& result) {
-  const NamedField fields[] = {
+  std::vector<NamedField> fields{
       {"ao", result.ao}, {"blurred", result.blurred}, {"difference", result.difference}};
+  if (!result.glow.empty()) fields.push_back({"glow", result.glow});
   write_ply(output, result.mesh_mm, result.colors, fields);
 }
 
 DetailScore detail_score(const Result& result, const RunControl& control,
                          const HeatDiffusion* heat) {
-  const std::span<const Color3f> base_colors = result.params.base_color_from_scan
-                                                   ? std::span<const Color3f>(result.mesh_mm.colors)
-                                                   : std::span<const Color3f>();
-  return detail_score(result.mesh_mm, result.ao, result.blurred, result.colors,
-                      result.params.scattering, control, heat, base_colors);
+  return score_of(result.mesh_mm, result, control, heat);
 }
 
 }  // namespace countershade

@@ -23,9 +23,10 @@ struct Result {
   std::vector<std::uint32_t> source_vertex;  // input index of each vertex
   std::vector<float> ao;                     // accessibility, 1 = fully lit
   std::vector<float> blurred;                // ao after the scattering simulation
-  std::vector<float> difference;             // ao - blurred
-  std::vector<Color3f> colors;               // the colours to print
-  Params params;                             // as applied
+  std::vector<float> glow;        // convexity glow (optimised amplitude, heat model), else empty
+  std::vector<float> difference;  // ao - what the print shows: blurred x (1 + glow)
+  std::vector<Color3f> colors;    // the colours to print
+  Params params;                  // as applied
   Placement placement;
   PrepareReport prepare_report;
   PrintEstimate estimate;
@@ -43,7 +44,8 @@ Result enhance_file(const std::filesystem::path& input, const Params& params,
 /// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others.
 void write_result(const std::filesystem::path& output, const Result& result);
 
-/// Binary PLY with the float fields ao, blurred and difference, for inspection.
+/// Binary PLY with the float fields ao, blurred, difference and (when computed) glow, for
+/// inspection.
 void write_fields(const std::filesystem::path& output, const Result& result);
 
 /// The detail score of a finished run (its scattering options and base colours). heat: a

@@ -350,16 +350,20 @@ json prepare_report_json(const PrepareReport& r) {
 }
 
 json to_json(const EnhanceReport& r) {
-  json j = {
-      {"engine", {{"name", r.engine_name}, {"version", r.engine_version}}},
-      {"input", input_json(r.input)},
-      {"mesh", mesh_json(r.mesh)},
-      {"params", params_to_json(r.params)},
-      {"estimate", estimate_json(r.estimate, r.part)},
-      {"ambient_occlusion", occlusion_json(r.ambient_occlusion)},
-      {"shading", shading_json(r.shading)},
-      {"detail_score", {{"plain", r.detail_score.plain}, {"enhanced", r.detail_score.enhanced}}},
-      {"seconds", seconds_json(r.seconds)}};
+  json j = {{"engine", {{"name", r.engine_name}, {"version", r.engine_version}}},
+            {"input", input_json(r.input)},
+            {"mesh", mesh_json(r.mesh)},
+            {"params", params_to_json(r.params)},
+            {"estimate", estimate_json(r.estimate, r.part)},
+            {"ambient_occlusion", occlusion_json(r.ambient_occlusion)},
+            {"shading", shading_json(r.shading)},
+            {"detail_score",
+             {{"plain", r.detail_score.plain},
+              {"enhanced", r.detail_score.enhanced},
+              {"plain_error", r.detail_score.plain_error},
+              {"enhanced_error", r.detail_score.enhanced_error},
+              {"band_mm", r.detail_score.band_mm}}},
+            {"seconds", seconds_json(r.seconds)}};
   if (r.output) j["output"] = *r.output;
   return j;
 }
@@ -379,6 +383,9 @@ EnhanceReport report_from_json(const json& j) {
   const Members score = m.object("detail_score");
   r.detail_score.plain = score.number("plain");
   r.detail_score.enhanced = score.number("enhanced");
+  r.detail_score.plain_error = score.number("plain_error");
+  r.detail_score.enhanced_error = score.number("enhanced_error");
+  r.detail_score.band_mm = score.number("band_mm");
   r.seconds = seconds_from(m.object("seconds"));
   if (m.has("output")) r.output = m.text("output");
   return r;

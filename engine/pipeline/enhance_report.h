@@ -7,7 +7,8 @@
 // The JSON keeps one object per member below, e.g.
 //   {"engine": {"name", "version"}, "input": {...}, "mesh": {...}, "params": {...},
 //    "estimate": {"size_mm": {"x", "y", "z"}, "layers", ...}, "ambient_occlusion": {...},
-//    "shading": {...}, "detail_score": {"plain", "enhanced"}, "seconds": {...}, "output"?}
+//    "shading": {...}, "detail_score": {"plain", "enhanced", "plain_error", "enhanced_error",
+//    "band_mm"}, "seconds": {...}, "output"?}
 
 #include <array>
 #include <cstddef>

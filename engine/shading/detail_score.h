@@ -1,17 +1,19 @@
 #pragma once
-// The measured detail score: how much of the fine shading detail of the ideal, opaque part
-// survives in the print. Over the surface, area-weighted, it is the correlation between the
-// high-pass part of the opaque shading and the high-pass part of a simulated print:
-//   opaque shading  O = albedo_base x ao
-//   plain print     P = albedo_base x blurred              (uniform base colour, or the scan's)
-//   enhanced print  E = albedo(colours) x blurred          (the counter-shaded colours)
-//   high-pass       h(f) = f - blur(f), the job's scattering blur (heat: at radius_mm;
-//                   laplacian: the same iterations of eq. 1)
-//   score           corr_area(h(O), h(P)) and corr_area(h(O), h(E)), each in [-1, 1]
-// Albedo is a colour's luminance (Rec. 709 weights). A print's appearance is its albedo times
-// the blurred irradiance: pigment sits at the surface, light is spread underneath it.
-// At strength 0 the colours are the base colour, E equals P and the scores are equal exactly.
-// A field without high-pass content (a constant) has no correlation: its score is 0.
+// The predicted detail score: how close a print's fine shading comes to the opaque object's,
+// by the fast print model that tests/fidelity checks against a path tracer. Over the surface,
+// area-weighted:
+//   opaque shading  O  = base x ao
+//   plain print     P0 = base x shading                (uniform base colour, or the scan's)
+//   enhanced print  P1 = albedo(colours) x shading
+//   shading         what the print shows per unit of albedo: blurred x (1 + convexity glow)
+//                   (engine/shading/convexity_glow.h), or blurred where no glow is modelled
+//   high-pass       h(f) = f - G(f), G the heat blur of band_mm (1 mm: the benchmark's middle band)
+//   error           ||h(P) - h(O)|| / ||h(O)||, 0 = the opaque detail exactly; above 1 the print
+//                   is further from it than a print with no detail at all would be
+//   score           max(0, 1 - error), for plain and enhanced
+// Albedo is a colour's luminance (Rec. 709 weights). At strength 0 the colours are the base
+// colour, P1 equals P0 and the two scores are equal exactly. Opaque shading without fine detail
+// (h(O) = 0) has nothing to show: errors and scores 0.
 
 #include <span>
 
@@ -23,20 +25,27 @@
 namespace countershade {
 
 struct DetailScore {
-  double plain = 0;  // "fine detail visible: 0.41 plain -> 0.87 enhanced"
+  double plain = 0;  // "fine detail as in the original: 0.41 plain -> 0.87 enhanced"
   double enhanced = 0;
+  double plain_error = 0;  // the E of the fidelity benchmark, predicted
+  double enhanced_error = 0;
+  double band_mm = 1.0;
 };
 
-/// mesh_mm as placed for printing; ao and blurred (ao after `scattering`), colors the colours
-/// to print, one per vertex. heat: a solver already built for mesh_mm, reused for the heat
-/// model (else one is built). base_colors: the scan's colours when the job printed on them;
-/// empty for a uniform base colour (whose value then does not matter: a correlation ignores
-/// scale). Checks cancellation; reports no progress of its own.
-DetailScore detail_score(const TriangleMesh& mesh_mm, std::span<const float> ao,
-                         std::span<const float> blurred, std::span<const Color3f> colors,
-                         const ScatteringOptions& scattering, const RunControl& control = {},
-                         const HeatDiffusion* heat = nullptr,
-                         std::span<const Color3f> base_colors = {});
+struct DetailScoreInputs {
+  std::span<const float> ao;        // the opaque shading's irradiance, per vertex
+  std::span<const float> shading;   // what the print shows per unit albedo, per vertex
+  std::span<const Color3f> colors;  // the colours to print
+  /// The scan's colours when the job printed on them; empty for the uniform base_albedo.
+  std::span<const Color3f> base_colors;
+  float base_albedo = 0.5f;
+  double band_mm = 1.0;
+};
+
+/// mesh_mm as placed for printing. heat: a solver already built for mesh_mm, or null (one is
+/// built). Checks cancellation; reports no progress of its own.
+DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& inputs,
+                         const RunControl& control = {}, const HeatDiffusion* heat = nullptr);
 
 /// Rec. 709 luminance of a linear RGB colour.
 inline float luminance(const Color3f& c) {

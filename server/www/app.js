@@ -13,6 +13,9 @@ const $ = (id) => document.getElementById(id);
 // The Z450's build volume (engine/geometry/print_size.h, BuildVolume).
 const BUILD_VOLUME_MM = { x: 203, y: 254, z: 204 };
 
+// The looks are strengths of the server's default amplitude, `optimised`, whose strength 1 is
+// calibrated against a path tracer to make the print show the opaque object's detail
+// (tests/fidelity/README.md): natural = that, subtle = half the correction, exaggerated = twice.
 const STRENGTH_OF_LOOK = { subtle: 0.5, natural: 1.0, exaggerated: 2.0 };
 const LIGHTING_OF_LIGHT = {
   sky: { model: "uniform" },

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The detail score (plain -> enhanced) of a mesh at several print heights, for both counter-
-# shading amplitudes, through the CLI's report. Prints one table row per height and mode.
+# The detail score (plain -> enhanced) of a mesh at several print heights, for each counter-
+# shading amplitude, through the CLI's report (the predicted score, validated by tests/fidelity).
+# Prints one table row per height and mode.
 #   tests/benchmarks/detail_score_table.sh BUILD_DIR [MESH] [RAYS] [HEIGHTS...]
 # Default: the bunny from ../shared/meshes, 256 rays, 30 50 100 mm.
 set -euo pipefail
@@ -19,7 +20,7 @@ trap 'rm -rf "$work"' EXIT
 
 printf '%-9s %-11s %6s %9s %9s %9s %9s\n' height_mm amplitude rays plain enhanced clamped normaliser
 for h in "${heights[@]}"; do
-  for amplitude in percentile balanced; do
+  for amplitude in optimised balanced percentile; do
     "$cli" enhance "$mesh" -o "$work/out.wrl" --height-mm "$h" --rays "$rays" \
       --amplitude "$amplitude" --report "$work/report.json" --quiet
     python3 - "$work/report.json" "$h" "$amplitude" "$rays" <<'PY'

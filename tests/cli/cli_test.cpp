@@ -270,14 +270,19 @@ TEST_F(CliTest, StanfordBunnyEndToEnd) {
   EXPECT_EQ(back.mesh.vertex_count(), report["mesh"]["vertices"].get<std::size_t>());
   EXPECT_EQ(back.mesh.triangle_count(), report["mesh"]["triangles"].get<std::size_t>());
   ASSERT_TRUE(back.mesh.has_colors());
-  // The bunny's ears and folds are occluded: the colours must vary around mid grey.
+  // The bunny's folds and bumps must get colours around mid grey, darker and lighter by a
+  // tenth or more where the print would show its relief wrongly, and the predicted print must
+  // come closer to the opaque detail than the plain one.
   double lo = 1, hi = 0, mean = 0;
   for (const auto& c : back.mesh.colors)
     lo = std::min<double>(lo, c.r), hi = std::max<double>(hi, c.r), mean += c.r;
   mean /= static_cast<double>(back.mesh.colors.size());
-  EXPECT_LT(lo, 0.3);
-  EXPECT_GT(hi, 0.7);
+  EXPECT_LT(lo, 0.4);
+  EXPECT_GT(hi, 0.6);
   EXPECT_NEAR(mean, 0.5, 0.05);
+  const auto& score = report["detail_score"];
+  EXPECT_LT(score["enhanced_error"].get<double>(), 0.7 * score["plain_error"].get<double>())
+      << score;
   EXPECT_NEAR(report["estimate"]["size_mm"]["z"].get<double>(), 100.0, 0.01);
   const std::string vrml = slurp(dir_ / "bunny.wrl");
   EXPECT_NE(vrml.find("colorPerVertex TRUE"), std::string::npos);

@@ -83,7 +83,8 @@ TEST(EnhanceReport, JsonHasReportJsonsKeys) {
                                    "clipped_fraction", "difference"}));
   EXPECT_EQ(keys(r["shading"]["difference"]),
             (std::set<std::string>{"mean", "min", "p05", "median", "p95", "max"}));
-  EXPECT_EQ(keys(r["detail_score"]), (std::set<std::string>{"plain", "enhanced"}));
+  EXPECT_EQ(keys(r["detail_score"]), (std::set<std::string>{"plain", "enhanced", "plain_error",
+                                                            "enhanced_error", "band_mm"}));
   EXPECT_EQ(keys(r["seconds"]),
             (std::set<std::string>{"prepare", "size", "ray_scene", "ambient_occlusion",
                                    "scattering", "shading", "detail_score", "total"}));

@@ -186,29 +186,26 @@ TEST(Enhance, ResultKeepsInputVertexOrder) {
 namespace countershade {
 namespace {
 
-TEST(Enhance, ReportsADetailScoreThatBalancedCounterShadingRaises) {
-  // Colours scale d by 1 / percentile(|d|); printed over the blurred shading m, the colour
-  // cancels the scattering exactly when strength * m / percentile = 1. At that strength the
-  // simulated print must show more of the opaque part's fine detail than the plain print.
+TEST(Enhance, ReportsThePredictedDetailErrors) {
+  // The report carries the detail score of the fast print model: the default's colours must
+  // bring the predicted print closer to the opaque detail than the plain print, the scores
+  // are 1 - error (at least 0), and at strength 0 both are the same number.
   const TriangleMesh bumpy = testing::make_bumpy_sphere(1.0, 5, 0.03, 30.0);
   Params p;
   p.rays = 64;
   p.height_mm = 20;
   p.scattering.radius_mm = 0.3;
-  p.amplitude = ShadingAmplitude::percentile;
-  const Result first = enhance(bumpy, p);
-  const double normaliser = to_json(first.report)["shading"]["normaliser"].get<double>();
-  const double mean_blurred = to_json(first.report)["ambient_occlusion"]["mean"].get<double>();
-  ASSERT_GT(normaliser, 0.0);
-  p.strength = normaliser / mean_blurred;
-  const Result balanced = enhance(bumpy, p);
-  const nlohmann::json score = to_json(balanced.report).at("detail_score");
-  EXPECT_GT(score.at("enhanced").get<double>(), score.at("plain").get<double>() + 0.02) << score;
-  EXPECT_LE(score.at("enhanced").get<double>(), 1.0);
+  const nlohmann::json score = to_json(enhance(bumpy, p).report).at("detail_score");
+  const double plain = score.at("plain_error").get<double>();
+  const double enhanced = score.at("enhanced_error").get<double>();
+  EXPECT_LT(enhanced, 0.7 * plain) << score;
+  EXPECT_DOUBLE_EQ(score.at("enhanced").get<double>(), std::max(0.0, 1.0 - enhanced));
+  EXPECT_DOUBLE_EQ(score.at("plain").get<double>(), std::max(0.0, 1.0 - plain));
+  EXPECT_EQ(score.at("band_mm").get<double>(), 1.0);
   p.strength = 0;
   const Result flat = enhance(bumpy, p);
-  EXPECT_DOUBLE_EQ(to_json(flat.report)["detail_score"]["plain"].get<double>(),
-                   to_json(flat.report)["detail_score"]["enhanced"].get<double>());
+  EXPECT_DOUBLE_EQ(to_json(flat.report)["detail_score"]["plain_error"].get<double>(),
+                   to_json(flat.report)["detail_score"]["enhanced_error"].get<double>());
 }
 
 }  // namespace

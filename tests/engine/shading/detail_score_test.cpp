@@ -32,12 +32,16 @@ const TriangleMesh& bumpy_sphere() {
 }
 
 TEST(DetailScore, EnhancedBeatsPlainOnABumpySurface) {
+  // Bumps about one walk radius across: the plain print's glow and blur put it further from
+  // the opaque detail than the detail itself (error above 1, score 0); the default's colours
+  // bring it most of the way back.
   const Result r = enhance(bumpy_sphere(), bumpy_params(1.0));
   const DetailScore s = detail_score(r);
-  EXPECT_GT(s.plain, 0.0);
-  EXPECT_LT(s.plain, 1.0);
-  EXPECT_GT(s.enhanced, s.plain + 0.1) << s.plain << " -> " << s.enhanced;
+  EXPECT_GT(s.plain_error, 0.5);
+  EXPECT_LT(s.enhanced_error, 0.5 * s.plain_error) << s.plain_error << " -> " << s.enhanced_error;
+  EXPECT_GT(s.enhanced, s.plain);
   EXPECT_LE(s.enhanced, 1.0);
+  EXPECT_EQ(s.band_mm, 1.0);
 }
 
 TEST(DetailScore, StrengthZeroGivesExactlyThePlainScore) {
@@ -59,8 +63,8 @@ TEST(DetailScore, StrengthZeroOnScanColoursGivesThePlainScore) {
   EXPECT_EQ(s.enhanced, s.plain);
   params.strength = 1.0;
   const DetailScore s1 = detail_score(enhance(mesh, params));
-  EXPECT_EQ(s1.plain, s.plain);
-  EXPECT_GT(s1.enhanced, s1.plain + 0.1);
+  EXPECT_EQ(s1.plain_error, s.plain_error);
+  EXPECT_LT(s1.enhanced_error, 0.5 * s1.plain_error);
 }
 
 TEST(DetailScore, LaplacianModeAlsoRecoversDetail) {
@@ -71,43 +75,79 @@ TEST(DetailScore, LaplacianModeAlsoRecoversDetail) {
   EXPECT_GT(s.enhanced, s.plain + 0.1) << s.plain << " -> " << s.enhanced;
 }
 
-TEST(DetailScore, ColoursThatUndoTheBlurExactlyScoreOne) {
-  // With albedo = ao / blurred, the enhanced print E = albedo x blurred is the opaque
-  // shading itself, so its detail correlates perfectly.
+DetailScoreInputs inputs_of(const std::vector<float>& ao, const std::vector<float>& shading,
+                            const std::vector<Color3f>& colors, float base_albedo) {
+  DetailScoreInputs in;
+  in.ao = ao;
+  in.shading = shading;
+  in.colors = colors;
+  in.base_albedo = base_albedo;
+  return in;
+}
+
+TEST(DetailScore, ColoursThatUndoThePrintExactlyScoreOne) {
+  // With albedo = 0.5 ao / shading, the enhanced print albedo x shading is the opaque
+  // shading 0.5 ao itself: error 0, score 1. The plain print's error is the high-pass of
+  // 0.5 (shading - ao) against that of 0.5 ao.
   const Result r = enhance(bumpy_sphere(), bumpy_params(1.0));
+  std::vector<float> shading = r.blurred;
+  for (std::size_t v = 0; v < shading.size(); ++v) shading[v] *= 1.0f + r.glow[v];
   std::vector<Color3f> colors(r.ao.size());
   for (std::size_t v = 0; v < colors.size(); ++v) {
-    const float g = r.ao[v] / r.blurred[v];
+    const float g = 0.5f * r.ao[v] / shading[v];
     colors[v] = {g, g, g};
   }
   const HeatDiffusion heat(r.mesh_mm);
-  const DetailScore s =
-      detail_score(r.mesh_mm, r.ao, r.blurred, colors, r.params.scattering, {}, &heat);
+  const DetailScore s = detail_score(r.mesh_mm, inputs_of(r.ao, shading, colors, 0.5f), {}, &heat);
+  EXPECT_NEAR(s.enhanced_error, 0.0, 1e-3);
   EXPECT_NEAR(s.enhanced, 1.0, 1e-3);
-  EXPECT_EQ(s.plain, detail_score(r).plain);
-  EXPECT_LT(s.plain, 0.9);
+  EXPECT_NEAR(s.plain, detail_score(r).plain, 1e-9);
+  EXPECT_GT(s.plain_error, 0.1);
+  EXPECT_NEAR(s.plain, std::max(0.0, 1.0 - s.plain_error), 1e-12);
   // A prebuilt solver and a fresh one give the same scores.
-  const DetailScore fresh = detail_score(r.mesh_mm, r.ao, r.blurred, colors, r.params.scattering);
-  EXPECT_NEAR(fresh.plain, s.plain, 1e-9);
-  EXPECT_NEAR(fresh.enhanced, s.enhanced, 1e-9);
+  const DetailScore fresh = detail_score(r.mesh_mm, inputs_of(r.ao, shading, colors, 0.5f));
+  EXPECT_NEAR(fresh.plain_error, s.plain_error, 1e-9);
+  EXPECT_NEAR(fresh.enhanced_error, s.enhanced_error, 1e-9);
 }
 
-TEST(DetailScore, BalancedAmplitudeAtStrengthOneRecoversTheOpaqueDetail) {
-  // Balanced colours c (1 + d / blurred) print as c x ao wherever they do not clamp: the
-  // enhanced print is the opaque shading, its score 1 up to the clamped vertices.
+TEST(DetailScore, ErrorIsTheHighPassDistanceOnAHandCheckedField) {
+  // ao = 1 + a phi, shading = 1 + b phi for one eigenmode phi of the sphere's Laplacian (a
+  // coordinate, eigenvalue 2 / rho^2): the high-pass is linear and scales phi alike in both,
+  // so error = |b - a| / |a| whatever the band, and a plain print whose detail has faded to
+  // a quarter (b = a / 4) has error 0.75.
+  TriangleMesh mesh = make_icosphere(10.0, 4);
+  testing::place_at_origin(mesh);
+  const std::size_t n = mesh.vertex_count();
+  std::vector<float> ao(n), shading(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const float phi = mesh.positions[v].z / 10.0f;
+    ao[v] = 0.8f + 0.1f * phi;
+    shading[v] = 0.8f + 0.025f * phi;
+  }
+  const std::vector<Color3f> grey(n, Color3f{0.5f, 0.5f, 0.5f});
+  const DetailScore s = detail_score(mesh, inputs_of(ao, shading, grey, 0.5f));
+  EXPECT_NEAR(s.plain_error, 0.75, 0.01);
+  EXPECT_EQ(s.enhanced_error, s.plain_error);
+  EXPECT_NEAR(s.plain, 0.25, 0.01);
+}
+
+TEST(DetailScore, OptimisedComesClosestToTheOpaqueDetail) {
+  // The default amplitude fits the predicted print to the opaque shading: it must beat the
+  // paper's mappings on the score's own model, and the percentile mapping over-corrects.
+  const DetailScore optimised = detail_score(enhance(bumpy_sphere(), bumpy_params(1.0)));
   Params params = bumpy_params(1.0);
   params.amplitude = ShadingAmplitude::balanced;
-  const Result r = enhance(bumpy_sphere(), params);
-  const DetailScore s = detail_score(r);
-  EXPECT_EQ(to_json(r.report)["shading"]["amplitude"], "balanced");
-  const auto clamped = to_json(r.report)["shading"]["clamped_vertices"].get<std::size_t>();
-  EXPECT_LT(clamped, r.ao.size() / 100) << "clamping should be rare on gentle bumps";
-  EXPECT_GT(s.enhanced, 0.99) << s.plain << " -> " << s.enhanced << ", " << clamped << " clamped";
-  EXPECT_EQ(s.plain, detail_score(enhance(bumpy_sphere(), bumpy_params(1.0))).plain);
+  const DetailScore balanced = detail_score(enhance(bumpy_sphere(), params));
+  params.amplitude = ShadingAmplitude::percentile;
+  const DetailScore percentile = detail_score(enhance(bumpy_sphere(), params));
+  EXPECT_LT(optimised.enhanced_error, balanced.enhanced_error);
+  EXPECT_LT(optimised.enhanced_error, percentile.enhanced_error);
+  EXPECT_LT(optimised.enhanced_error, 0.5 * optimised.plain_error);
+  EXPECT_EQ(optimised.plain, balanced.plain);  // the plain print does not depend on the mode
   params.strength = 0.0;
   const DetailScore s0 = detail_score(enhance(bumpy_sphere(), params));
   EXPECT_EQ(s0.enhanced, s0.plain);
-  EXPECT_EQ(s0.plain, s.plain);
+  EXPECT_EQ(s0.plain, optimised.plain);
 }
 
 TEST(DetailScore, NoDetailScoresZero) {
@@ -116,25 +156,26 @@ TEST(DetailScore, NoDetailScoresZero) {
   const std::size_t n = mesh.vertex_count();
   const std::vector<float> ones(n, 1.0f);
   const std::vector<Color3f> grey(n, Color3f{0.5f, 0.5f, 0.5f});
-  const DetailScore s = detail_score(mesh, ones, ones, grey, ScatteringOptions{});
+  const DetailScore s = detail_score(mesh, inputs_of(ones, ones, grey, 0.5f));
   EXPECT_EQ(s.plain, 0.0);
   EXPECT_EQ(s.enhanced, 0.0);
+  EXPECT_EQ(s.plain_error, 0.0);
 }
 
 TEST(DetailScore, MismatchedFieldsAndCancellationThrow) {
   TriangleMesh mesh = make_icosphere(10.0, 2);
   const std::size_t n = mesh.vertex_count();
-  const std::vector<float> ones(n, 1.0f);
-  const std::vector<Color3f> grey(n, Color3f{0.5f, 0.5f, 0.5f});
-  EXPECT_THROW(detail_score(mesh, std::vector<float>(n - 1), ones, grey, {}), Error);
-  EXPECT_THROW(detail_score(mesh, ones, ones, std::vector<Color3f>(2), {}), Error);
+  const std::vector<float> ones(n, 1.0f), short_field(n - 1, 1.0f);
+  const std::vector<Color3f> grey(n, Color3f{0.5f, 0.5f, 0.5f}), two(2);
+  EXPECT_THROW(detail_score(mesh, inputs_of(short_field, ones, grey, 0.5f)), Error);
+  EXPECT_THROW(detail_score(mesh, inputs_of(ones, ones, two, 0.5f)), Error);
   std::stop_source stop;
   stop.request_stop();
   RunControl control;
   control.stop = stop.get_token();
   std::vector<float> ao = ones;
   ao[0] = 0.5f;
-  EXPECT_THROW(detail_score(mesh, ao, ones, grey, {}, control), Canceled);
+  EXPECT_THROW(detail_score(mesh, inputs_of(ao, ones, grey, 0.5f), control), Canceled);
 }
 
 }  // namespace

@@ -1,0 +1,52 @@
+#include "engine/shading/convexity_glow.h"
+
+#include <algorithm>
+#include <string>
+
+#include "engine/base/errors.h"
+
+namespace countershade {
+
+std::vector<float> convexity_glow(const TriangleMesh& mesh_mm, std::span<const Vec3f> normals,
+                                  const HeatDiffusion& heat, double radius_mm,
+                                  const GlowModel& model, const RunControl& control) {
+  const std::size_t n = mesh_mm.vertex_count();
+  if (normals.size() != n)
+    throw Error("convexity_glow: " + std::to_string(normals.size()) + " normals for " +
+                std::to_string(n) + " vertices");
+  std::vector<float> glow(n, 0.0f);
+  if (n == 0 || !(radius_mm > 0)) return glow;
+  const double walk_radius = radius_mm / model.gaussian_per_walk_radius;
+
+  // S[p] per coordinate: the two blurs of each coordinate field, weighted.
+  std::vector<Vec3d> smoothed(n, Vec3d{0, 0, 0});
+  std::vector<float> coordinate(n);
+  const std::pair<double, double> parts[] = {{model.fine_sigma, model.fine_weight},
+                                             {model.coarse_sigma, 1.0 - model.fine_weight}};
+  for (int axis = 0; axis < 3; ++axis) {
+    for (std::size_t v = 0; v < n; ++v) coordinate[v] = mesh_mm.positions[v][axis];
+    for (const auto& [sigma, weight] : parts) {
+      const std::vector<float> blurred = heat.blur(coordinate, sigma * walk_radius, control);
+      for (std::size_t v = 0; v < n; ++v) smoothed[v][axis] += weight * blurred[v];
+    }
+  }
+  const double gain = model.gain / walk_radius;
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3d offset = Vec3d(mesh_mm.positions[v]) - smoothed[v];
+    const double height = dot(offset, Vec3d(normals[v]));
+    glow[v] = static_cast<float>(std::clamp(gain * height, -0.5, 1.0));
+  }
+  return glow;
+}
+
+std::vector<float> print_shading(std::span<const float> blurred, std::span<const float> glow) {
+  std::vector<float> shading(blurred.begin(), blurred.end());
+  if (glow.empty()) return shading;
+  if (glow.size() != blurred.size())
+    throw Error("print_shading: " + std::to_string(glow.size()) + " glow values for " +
+                std::to_string(blurred.size()) + " vertices");
+  for (std::size_t v = 0; v < shading.size(); ++v) shading[v] *= 1.0f + glow[v];
+  return shading;
+}
+
+}  // namespace countershade
