@@ -17,7 +17,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 def readable(command, work):
     """The command as a reader would type it from the repository root."""
-    return command.replace(ROOT + "/", "").replace(work, "$WORK")
+    shared = os.path.join(os.path.dirname(ROOT), "shared")
+    return command.replace(ROOT + "/", "").replace(work, "$WORK").replace(shared, "../shared")
 
 
 def main():
