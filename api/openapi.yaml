@@ -127,7 +127,9 @@ paths:
         The body streams to disk; the format is recognised (PLY, OBJ, OFF, STL, DRC) and the
         header parsed before the answer. 201 means the upload is fsynced and the job
         committed: it is never lost. Over-limit uploads are answered 413 from the headers,
-        before any body byte is read (send `Expect: 100-continue` to save the bandwidth).
+        before any body byte is read (send `Expect: 100-continue` to save the bandwidth), and
+        so are uploads whose Content-Length would leave less free disk than the server's
+        reserve (507, error code insufficient_storage).
       parameters:
         - name: filename
           in: query
@@ -210,11 +212,15 @@ paths:
               schema: {$ref: "#/components/schemas/Job"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
     delete:
-      summary: Cancel a job
+      summary: Cancel a job, or remove a finished one
       description: |
         A queued job is canceled at once (200). A running job is asked to stop (202, with
-        cancel_requested true); it stops within a second and ends canceled.
+        cancel_requested true); it stops within a second and ends canceled. A finished job
+        (succeeded, failed, canceled) is removed, its files and its row (204); from then on
+        every route of the job answers 410. A succeeded job still waiting to print is 409:
+        cancel its spool entry first.
       responses:
         "200":
           description: Canceled.
@@ -226,8 +232,10 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Job"}
+        "204": {description: Removed.}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/jobs/{id}/events:
     parameters:
@@ -251,6 +259,7 @@ paths:
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
   /api/v1/jobs/{id}/result.wrl:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -264,6 +273,7 @@ paths:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/jobs/{id}/result.ply:
     parameters:
@@ -278,6 +288,7 @@ paths:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/jobs/{id}/preview.png:
     parameters:
@@ -331,6 +342,7 @@ paths:
               schema: {type: object}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/jobs/{id}/print:
     parameters:
@@ -363,6 +375,7 @@ paths:
               schema: {$ref: "#/components/schemas/Error"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409":
           description: |
             The job has not succeeded (wrong_state), or it is already spooled to this printer
@@ -485,6 +498,13 @@ components:
       content:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
+    Gone:
+      description: |
+        The job was removed: by DELETE, or by the server's retention (retention_days,
+        retention_budget_bytes); the message says which.
+      content:
+        application/json:
+          schema: {$ref: "#/components/schemas/Error"}
     Conflict:
       description: The job is in the wrong state for this (e.g. canceling a finished job).
       content:
@@ -516,7 +536,7 @@ components:
                 method_not_allowed, wrong_state, length_required, upload_too_large,
                 body_too_large, header_too_large, unsupported_media_type, unsupported_format,
                 unreadable_mesh, checksum_mismatch, empty_upload, queue_full, io_error, internal,
-                unknown_printer, already_spooled, spool_unavailable
+                unknown_printer, already_spooled, spool_unavailable, gone, insufficient_storage
             message: {type: string}
             field: {type: string}
     JobState:

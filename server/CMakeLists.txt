@@ -9,6 +9,7 @@ add_library(server STATIC
   log.cpp
   server.cpp
   utf8.cpp
+  jobs/disk_usage.cpp
   jobs/engine_adapter.cpp
   jobs/event_hub.cpp
   jobs/job_failure.cpp
@@ -19,6 +20,7 @@ add_library(server STATIC
   jobs/metrics.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
+  jobs/retention.cpp
   jobs/service_error.cpp
   jobs/task_pool.cpp
   jobs/upload_file.cpp

@@ -121,6 +121,14 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.header_limit_bytes = get_number<std::size_t>(value, key, 1024, 1 << 20);
     } else if (key == "max_header_fields") {
       config.max_header_fields = get_number<std::size_t>(value, key, 8, 10'000);
+    } else if (key == "retention_days") {
+      config.retention_age = std::chrono::days(get_number<int>(value, key, 0, 36'500));
+    } else if (key == "retention_budget_bytes") {
+      config.retention_budget_bytes = get_number<std::uint64_t>(value, key, 0, 1ull << 50);
+    } else if (key == "retention_interval_seconds") {
+      config.retention_interval = get_seconds(value, key);
+    } else if (key == "free_space_reserve_bytes") {
+      config.free_space_reserve_bytes = get_number<std::uint64_t>(value, key, 0, 1ull << 50);
     } else if (key == "printers") {
       if (!value.is_array()) throw ConfigError("printers: expected an array");
       config.printers = parse_printers_setting(value);

@@ -45,6 +45,15 @@ struct ServerConfig {
   std::size_t max_connections = 256;
   std::size_t header_limit_bytes = 16 * 1024;
   std::size_t max_header_fields = 100;
+  // Running for years (README, "Operations"): every retention_interval, finished jobs older
+  // than retention_age are removed, then the oldest finished while all jobs' files exceed
+  // retention_budget_bytes; 0 turns either rule off. A job that is queued, running or waiting
+  // to print is never removed. An upload that would leave less than free_space_reserve_bytes
+  // free on the data dir's file system is answered 507 from its headers.
+  std::chrono::seconds retention_age{0};
+  std::uint64_t retention_budget_bytes = 0;
+  std::chrono::seconds retention_interval{600};
+  std::uint64_t free_space_reserve_bytes = 512ull << 20;
   // For the spooler: the config file's "printers", then each --printer NAME=URI (same name
   // replaces).
   std::vector<printer::PrinterConfig> printers;

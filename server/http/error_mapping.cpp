@@ -17,6 +17,8 @@ Answer answer_for(ServiceErrorCode code) {
   switch (code) {
     case Code::not_found:
       return {http::status::not_found, "not_found"};
+    case Code::gone:
+      return {http::status::gone, "gone"};
     case Code::wrong_state:
       return {http::status::conflict, "wrong_state"};
     case Code::bad_params:
@@ -37,6 +39,8 @@ Answer answer_for(ServiceErrorCode code) {
       return {http::status::not_found, "no_preview"};
     case Code::stopping:
       return {http::status::service_unavailable, "stopping"};
+    case Code::insufficient_space:
+      return {http::status::insufficient_storage, "insufficient_storage"};
     case Code::internal:
       return {http::status::internal_server_error, "internal"};
   }

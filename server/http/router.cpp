@@ -127,22 +127,29 @@ RouteResult list_jobs(const Call& call) {
 RouteResult get_job(const Call& call) {
   const auto& id = call.job_id();
   auto document = call.jobs.job_document(id);
-  if (!document) throw no_job(id);
+  if (!document) throw call.jobs.missing(id);
   return text_response(http::status::ok, "application/json", std::move(*document), call.version(),
                        call.keep_alive());
 }
 
-RouteResult cancel_job(const Call& call) {
-  const auto job = call.jobs.cancel(call.job_id());
+RouteResult delete_job(const Call& call) {
+  const auto job = call.jobs.cancel_or_remove(call.job_id());
+  if (!job) {
+    // Finished, and now removed: GET answers 410 from here on.
+    StringResponse response{http::status::no_content, call.version()};
+    response.keep_alive(call.keep_alive());
+    response.prepare_payload();
+    return response;
+  }
   // Queued: canceled at once. Running: the engine stops at its next checkpoint.
   const auto status =
-      job.state == api::JobState::canceled ? http::status::ok : http::status::accepted;
-  return call.json(status, job);
+      job->state == api::JobState::canceled ? http::status::ok : http::status::accepted;
+  return call.json(status, *job);
 }
 
 RouteResult job_events(const Call& call) {
   const auto& id = call.job_id();
-  if (!call.jobs.get(id)) throw no_job(id);
+  if (!call.jobs.get(id)) throw call.jobs.missing(id);
   std::uint64_t after = 0;
   if (const auto last = call.request["Last-Event-ID"]; !last.empty()) {
     const auto parsed = api::state_id_of(last);
@@ -219,7 +226,7 @@ const std::vector<Route>& table() {
       {{post, "/api/v1/jobs", RouteKind::upload, true}, nullptr},
       {{get, "/api/v1/jobs", plain, true}, list_jobs},
       {{get, "/api/v1/jobs/{id}", plain, true}, get_job},
-      {{delete_, "/api/v1/jobs/{id}", plain, true}, cancel_job},
+      {{delete_, "/api/v1/jobs/{id}", plain, true}, delete_job},
       {{get, "/api/v1/jobs/{id}/events", plain, true}, job_events},
       {{get, "/api/v1/jobs/{id}/result.wrl", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/result.ply", plain, true}, job_result},
@@ -360,6 +367,8 @@ UploadStart Router::begin_upload(const http::request<http::empty_body>& header) 
   const Target target = parse_target_or_400(header.target());
   auto plan = plan_upload(header, target, config_.upload_limit_bytes);
   try {
+    // A chunked upload has no length to check: its size counts once it is written.
+    service_.require_space(plan.content_length.value_or(0));
     if (plan.params) service_.check_params(*plan.params);
   } catch (const ServiceError& error) {
     throw to_api_error(error);

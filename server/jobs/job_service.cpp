@@ -5,6 +5,7 @@
 
 #include "engine/base/atomic_file.h"
 #include "engine/base/errors.h"
+#include "server/jobs/disk_usage.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
 #include "server/jobs/service_error.h"
@@ -18,20 +19,13 @@ using api::JobState;
 
 constexpr std::size_t kCacheEntries = 4096;
 
-ServiceError not_found(const std::string& id) {
-  return ServiceError(ServiceErrorCode::not_found, "no job " + id);
-}
-
-/// The job, if it exists (else not_found) and has succeeded (else wrong_state, saying why that
-/// matters).
-const api::Job& succeeded(const std::optional<api::Job>& job, const std::string& id,
-                          const std::string& why) {
-  if (!job) throw not_found(id);
-  if (job->state != JobState::succeeded) {
+/// The job, which has succeeded (else wrong_state, saying why that matters).
+const api::Job& succeeded(const api::Job& job, const std::string& id, const std::string& why) {
+  if (job.state != JobState::succeeded) {
     throw ServiceError(ServiceErrorCode::wrong_state,
-                       "job " + id + " is " + std::string(api::to_string(job->state)) + "; " + why);
+                       "job " + id + " is " + std::string(api::to_string(job.state)) + "; " + why);
   }
-  return *job;
+  return job;
 }
 
 /// A run that did not succeed keeps no outputs: a complete PLY beside a VRML that did not fit
@@ -64,6 +58,17 @@ JobService::~JobService() {
   stop();
 }
 
+ServiceError JobService::missing(const std::string& id) {
+  if (is_valid_job_id(id)) {
+    if (const auto tombstone = store_.tombstone(id)) {
+      return ServiceError(ServiceErrorCode::gone,
+                          "job " + id + " was removed (" + tombstone->reason + ") after it " +
+                              std::string(api::to_string(tombstone->state)));
+    }
+  }
+  return ServiceError(ServiceErrorCode::not_found, "no job " + id);
+}
+
 void JobService::start() {
   printing_.start();
   // Bodies of uploads a previous run was receiving were never answered 201: drop them.
@@ -88,11 +93,121 @@ void JobService::start() {
   // Killed between "succeeded" and the spool's commit (or ours of the entry's id).
   for (const auto& [id, printer] : store_.unspooled_prints()) auto_print(id, printer);
   for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+  // Removals a crash cut between the row and the files.
+  for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "jobs")) {
+    const auto id = dir.path().filename().string();
+    if (is_valid_job_id(id) && !store_.find(id) && store_.tombstone(id)) {
+      std::filesystem::remove_all(dir.path());
+    }
+  }
+  if (config_.retention_age.count() > 0 || config_.retention_budget_bytes > 0) {
+    retention_thread_ = std::jthread([this](std::stop_token stop) { retention_loop(stop); });
+  }
 }
 
 void JobService::stop() {
+  if (retention_thread_.joinable()) {
+    retention_thread_.request_stop();
+    retention_thread_.join();
+  }
   queue_.stop();
   printing_.stop();
+}
+
+void JobService::retention_loop(std::stop_token stop) {
+  std::unique_lock lock(retention_mutex_);
+  do {
+    lock.unlock();
+    try {
+      apply_retention(now_ms());
+    } catch (const std::exception& e) {
+      log_line("error", std::string("retention: ") + e.what());
+    }
+    lock.lock();
+  } while (!retention_wake_.wait_for(lock, stop, config_.retention_interval, [] {
+    return false;
+  }) && !stop.stop_requested());
+}
+
+std::size_t JobService::apply_retention(std::int64_t now_ms) {
+  const RetentionPolicy policy{config_.retention_age, config_.retention_budget_bytes};
+  if (policy.max_age.count() == 0 && policy.budget_bytes == 0) return 0;
+  std::lock_guard lock(removal_mutex_);
+  std::map<std::string, StoredJob> stored;
+  for (const auto& job : store_.finished_jobs()) {
+    stored[job.id] = {job.id, job.finished_at_ms, 0,
+                      !waiting_to_print(job.id, job.print_unspooled)};
+  }
+  // Every job's folder counts against the budget, also those that cannot go.
+  std::vector<StoredJob> jobs;
+  std::error_code ec;
+  for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "jobs", ec)) {
+    const auto id = dir.path().filename().string();
+    auto job = stored.contains(id) ? stored[id] : StoredJob{id};
+    job.bytes = folder_bytes(dir.path());
+    jobs.push_back(std::move(job));
+  }
+  std::size_t removed = 0;
+  for (const auto& removal : plan_retention(std::move(jobs), policy, now_ms)) {
+    removed += remove_finished(removal.id, removal.reason) ? 1 : 0;
+  }
+  return removed;
+}
+
+bool JobService::waiting_to_print(const std::string& id, bool print_requested) const {
+  const auto entry = printing_.newest_entry(id);
+  if (!entry) return print_requested;  // not spooled yet: the next start will
+  return !printer::is_final(entry->state);
+}
+
+bool JobService::remove_finished(const std::string& id, RemovalReason reason) {
+  const auto job = store_.find(id);
+  if (!job || !api::is_terminal(job->state)) return false;
+  const bool print_requested = job->state == JobState::succeeded && job->params.contains("print");
+  if (waiting_to_print(id, print_requested)) return false;
+  const auto dir = job_dir(id);
+  const auto bytes = folder_bytes(dir);
+  const auto tombstone = store_.remove(id, removal_reason_name(reason));
+  if (!tombstone) return false;
+  invalidate(id);
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  log_job_event(
+      "info", id, "removed",
+      {{"reason", std::string(removal_reason_name(reason))},
+       {"state", std::string(api::to_string(job->state))},
+       {"bytes", std::to_string(bytes)},
+       {"age_s",
+        log_seconds(static_cast<double>(now_ms() - job->finished_at_ms.value_or(0)) / 1000.0)}});
+  if (ec) log_job_event("warning", id, "remove_error", {{"error", ec.message()}});
+  return true;
+}
+
+std::optional<api::Job> JobService::cancel_or_remove(const std::string& id) {
+  const auto job = get(id);
+  if (!job) throw missing(id);
+  if (!api::is_terminal(job->state)) return cancel(id);
+  std::lock_guard lock(removal_mutex_);
+  if (!remove_finished(id, RemovalReason::deleted)) {
+    if (!store_.find(id)) throw missing(id);
+    throw ServiceError(ServiceErrorCode::wrong_state,
+                       "job " + id + " is waiting to print; cancel its spool entry first");
+  }
+  return std::nullopt;
+}
+
+void JobService::require_space(std::uint64_t upload_bytes) const {
+  const auto available = free_bytes(config_.data_dir);
+  if (available >= config_.free_space_reserve_bytes &&
+      available - config_.free_space_reserve_bytes >= upload_bytes) {
+    return;
+  }
+  throw ServiceError(ServiceErrorCode::insufficient_space,
+                     "the server keeps " + std::to_string(config_.free_space_reserve_bytes) +
+                         " bytes of disk free and has " + std::to_string(available) +
+                         ": no room for an upload of " + std::to_string(upload_bytes) +
+                         " bytes; retry later",
+                     "Content-Length");
 }
 
 std::filesystem::path JobService::job_dir(const std::string& id) const {
@@ -251,7 +366,7 @@ api::JobListPage JobService::list(std::optional<JobState> state, std::optional<s
 
 api::Job JobService::cancel(const std::string& id) {
   auto job = get(id);
-  if (!job) throw not_found(id);
+  if (!job) throw missing(id);
   if (api::is_terminal(job->state)) {
     throw ServiceError(ServiceErrorCode::wrong_state,
                        "job " + id + " is already " + std::string(api::to_string(job->state)));
@@ -281,7 +396,8 @@ void JobService::add_spool_entry(api::Job& job) const {
 
 JobService::PrintOutcome JobService::print(const std::string& id, const std::string& printer) {
   const auto found = get(id);
-  const auto& job = succeeded(found, id, "only a succeeded job can be printed");
+  if (!found) throw missing(id);
+  const auto& job = succeeded(*found, id, "only a succeeded job can be printed");
   printing_.require_printer(printer, "printer");
   if (auto active = printing_.newest_entry(id, printer);
       active && !printer::is_final(active->state)) {
@@ -313,12 +429,21 @@ void JobService::auto_print(const std::string& id, const std::string& printer) {
 }
 
 std::filesystem::path JobService::result_file(const std::string& id, const std::string& name) {
-  succeeded(get(id), id, "results exist once it has succeeded");
+  const auto job = get(id);
+  if (!job) throw missing(id);
+  succeeded(*job, id, "results exist once it has succeeded");
   return job_dir(id) / name;
 }
 
 Gauges JobService::gauges() {
-  return {store_.count_by_state(), queue_.depth(), queue_.running(), hub_.listener_count()};
+  // A walk of the data dir per scrape: a few files per job, cheap next to a scrape interval.
+  return {store_.count_by_state(),
+          queue_.depth(),
+          queue_.running(),
+          hub_.listener_count(),
+          folder_bytes(config_.data_dir),
+          free_bytes(config_.data_dir),
+          config_.free_space_reserve_bytes};
 }
 
 void JobService::publish(const std::optional<api::JobEvent>& event) {

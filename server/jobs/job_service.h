@@ -7,8 +7,10 @@
 //
 // Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
 // received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
-// report.json once the job succeeded.
+// report.json once the job succeeded. A removed job's folder goes after its row, so a folder
+// whose job has a tombstone is a removal a crash cut short, finished at the next start.
 
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -18,6 +20,7 @@
 #include <set>
 #include <stop_token>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "api/job.h"
@@ -30,6 +33,7 @@
 #include "server/jobs/job_store.h"
 #include "server/jobs/metrics.h"
 #include "server/jobs/print_service.h"
+#include "server/jobs/retention.h"
 #include "server/jobs/service_error.h"
 
 namespace countershade::server {
@@ -57,6 +61,9 @@ class JobService {
   /// spooler (sends in progress stay pending for the next start).
   void stop();
 
+  /// Throws ServiceError insufficient_space when an upload of this size would leave less than
+  /// free_space_reserve_bytes free on the data dir's file system.
+  void require_space(std::uint64_t upload_bytes) const;
   /// A queue slot for an upload about to be read; nullopt when full.
   std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }
   /// The params as applied, with the print request if any; throws ServiceError bad_params or
@@ -78,8 +85,17 @@ class JobService {
   api::JobListPage list(std::optional<api::JobState> state, std::optional<std::string> cursor,
                         int limit);
   /// Cancels a queued job at once, or asks a running one to stop. Throws ServiceError
-  /// not_found or wrong_state (already finished).
+  /// not_found, gone or wrong_state (already finished).
   api::Job cancel(const std::string& id);
+  /// DELETE: a queued or running job is canceled (its document returned), a finished one
+  /// removed (nullopt). Throws ServiceError not_found, gone, or wrong_state (a finished job
+  /// still waiting to print).
+  std::optional<api::Job> cancel_or_remove(const std::string& id);
+  /// Removes finished jobs as the retention settings say, as of `now_ms`; returns how many.
+  /// Runs every retention_interval on its own thread, and once at start.
+  std::size_t apply_retention(std::int64_t now_ms);
+  /// The error for an id that names no job: gone when it has a tombstone, else not_found.
+  ServiceError missing(const std::string& id);
   /// A result file of a succeeded job (result.wrl, result.ply, report.json); throws
   /// ServiceError not_found (unknown) or wrong_state (not succeeded).
   std::filesystem::path result_file(const std::string& id, const std::string& name);
@@ -115,6 +131,12 @@ class JobService {
   /// Recognises the upload's format, moves it into the job's folder as its input (durably)
   /// and reads its header into `job`.
   void store_input(const UploadedFile& upload, const std::filesystem::path& dir, api::Job& job);
+  /// Removes a finished job that waits for no print: row (leaving a tombstone), then files;
+  /// logs it. False when it is not (or no longer) removable. Callers hold removal_mutex_.
+  bool remove_finished(const std::string& id, RemovalReason reason);
+  /// A spool entry of the job is not final, or a print it requested is not spooled yet.
+  bool waiting_to_print(const std::string& id, bool print_requested) const;
+  void retention_loop(std::stop_token stop);
   /// A queued job's run, in steps: start_run marks it running, run_engine runs the pipeline
   /// and records how it ended, end_run drops its live state.
   void run_job(const std::string& id, std::stop_token stop);
@@ -152,7 +174,12 @@ class JobService {
   std::map<std::string, api::Job> job_cache_;
   std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
   PrintService printing_;
-  JobQueue queue_;  // last: its workers use everything above
+  // One removal at a time: a DELETE and a retention sweep never race on a job's folder.
+  std::mutex removal_mutex_;
+  JobQueue queue_;  // its workers use everything above
+  std::mutex retention_mutex_;
+  std::condition_variable_any retention_wake_;
+  std::jthread retention_thread_;  // last: it uses everything above
 };
 
 }  // namespace countershade::server

@@ -14,7 +14,7 @@ constexpr std::string_view kJobColumns =
     "report, error_code, error_message, cancel_requested, attempts, created_at_ms, "
     "started_at_ms, finished_at_ms, seq";
 
-constexpr std::array<std::string_view, 2> kMigrations = {
+constexpr std::array<std::string_view, 3> kMigrations = {
     "CREATE TABLE jobs ("
     " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
     " id TEXT NOT NULL UNIQUE,"
@@ -47,7 +47,26 @@ constexpr std::array<std::string_view, 2> kMigrations = {
     " PRIMARY KEY (job_id, seq)) WITHOUT ROWID;",
     // 2: auto-print. The printer a job's "print" param names, and the spool entry it became.
     "ALTER TABLE jobs ADD COLUMN print_printer TEXT;"
-    "ALTER TABLE jobs ADD COLUMN print_entry_id INTEGER;"};
+    "ALTER TABLE jobs ADD COLUMN print_entry_id INTEGER;",
+    // 3: removal. A removed job leaves a tombstone, and its state events stay (so job_events
+    // loses its cascading reference to jobs: SQLite rebuilds a table to drop one).
+    "CREATE TABLE job_tombstones ("
+    " id TEXT PRIMARY KEY,"
+    " state TEXT NOT NULL,"
+    " reason TEXT NOT NULL,"
+    " removed_at_ms INTEGER NOT NULL) WITHOUT ROWID;"
+    "CREATE TABLE job_events_kept ("
+    " job_id TEXT NOT NULL,"
+    " seq INTEGER NOT NULL,"
+    " state TEXT NOT NULL,"
+    " error_code TEXT,"
+    " error_message TEXT,"
+    " at_ms INTEGER NOT NULL,"
+    " PRIMARY KEY (job_id, seq)) WITHOUT ROWID;"
+    "INSERT INTO job_events_kept SELECT job_id, seq, state, error_code, error_message, at_ms"
+    " FROM job_events;"
+    "DROP TABLE job_events;"
+    "ALTER TABLE job_events_kept RENAME TO job_events;"};
 
 sqlite::Database open_database(const std::filesystem::path& file) {
   sqlite::Database db(file);
@@ -284,6 +303,54 @@ std::vector<api::JobEvent> JobStore::events_after(const std::string& id, std::ui
     events.push_back(std::move(event));
   }
   return events;
+}
+
+std::vector<FinishedJob> JobStore::finished_jobs() {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT id, finished_at_ms,"
+      " state = 'succeeded' AND print_printer IS NOT NULL AND print_entry_id IS NULL FROM jobs"
+      " WHERE state IN ('succeeded', 'failed', 'canceled') ORDER BY finished_at_ms, seq");
+  std::vector<FinishedJob> jobs;
+  while (query.step()) {
+    jobs.push_back({query.column_text(0), query.column_optional_int64(1).value_or(0),
+                    query.column_int(2) != 0});
+  }
+  return jobs;
+}
+
+std::optional<Tombstone> JobStore::remove(const std::string& id, std::string_view reason) {
+  std::lock_guard lock(write_mutex_);
+  sqlite::Transaction transaction(writer_);
+  auto query = writer_.prepare("SELECT state FROM jobs WHERE id = ?1");
+  query.bind(1, id);
+  if (!query.step()) return std::nullopt;
+  const auto state = api::job_state_from_string(query.column_text_view(0));
+  query.reset();
+  if (!state || !api::is_terminal(*state)) return std::nullopt;
+  const Tombstone tombstone{*state, std::string(reason), now_ms()};
+  writer_
+      .prepare(
+          "INSERT OR REPLACE INTO job_tombstones (id, state, reason, removed_at_ms)"
+          " VALUES (?1, ?2, ?3, ?4)")
+      .bind(1, id)
+      .bind(2, api::to_string(tombstone.state))
+      .bind(3, tombstone.reason)
+      .bind(4, tombstone.removed_at_ms)
+      .run();
+  writer_.prepare("DELETE FROM jobs WHERE id = ?1").bind(1, id).run();
+  transaction.commit();
+  return tombstone;
+}
+
+std::optional<Tombstone> JobStore::tombstone(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  auto query =
+      reader_.prepare("SELECT state, reason, removed_at_ms FROM job_tombstones WHERE id = ?1");
+  query.bind(1, id);
+  if (!query.step()) return std::nullopt;
+  return Tombstone{api::job_state_from_string(query.column_text_view(0)).value_or(JobState::failed),
+                   query.column_text(1), query.column_int64(2)};
 }
 
 std::vector<std::pair<JobState, std::int64_t>> JobStore::count_by_state() {

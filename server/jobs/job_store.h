@@ -28,6 +28,20 @@ struct Transition {
   bool finish = false;         // finished_at = now
 };
 
+/// A finished job as retention sees it.
+struct FinishedJob {
+  std::string id;
+  std::int64_t finished_at_ms = 0;
+  bool print_unspooled = false;  // succeeded, and its print request has no recorded entry yet
+};
+
+/// What is left of a removed job: GET answers 410 with it.
+struct Tombstone {
+  api::JobState state;  // when it was removed
+  std::string reason;   // "deleted", "retention_age", "retention_budget"
+  std::int64_t removed_at_ms = 0;
+};
+
 class JobStore {
  public:
   explicit JobStore(const std::filesystem::path& file);
@@ -59,6 +73,13 @@ class JobStore {
   /// State events with an id above `after`, oldest first.
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after);
   std::vector<std::pair<api::JobState, std::int64_t>> count_by_state();
+
+  /// Succeeded, failed and canceled jobs, oldest finished first.
+  std::vector<FinishedJob> finished_jobs();
+  /// Deletes a finished job's row and leaves its tombstone, in one transaction; its state
+  /// events stay. nullopt when the job is unknown or not finished.
+  std::optional<Tombstone> remove(const std::string& id, std::string_view reason);
+  std::optional<Tombstone> tombstone(const std::string& id);
 
  private:
   std::mutex write_mutex_;

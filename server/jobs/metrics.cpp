@@ -1,8 +1,20 @@
 #include "server/jobs/metrics.h"
 
 #include <sstream>
+#include <string_view>
 
 namespace countershade::server {
+namespace {
+
+/// A metric of one value, with its help and type lines.
+template <typename Value>
+void single(std::ostringstream& out, std::string_view name, std::string_view type,
+            std::string_view help, Value value) {
+  out << "# HELP " << name << " " << help << "\n# TYPE " << name << " " << type << "\n"
+      << name << " " << value << "\n";
+}
+
+}  // namespace
 
 void Metrics::count_response(unsigned status) {
   std::lock_guard lock(mutex_);
@@ -33,21 +45,21 @@ std::string Metrics::render(const Gauges& gauges) const {
     }
     out << "countershade_jobs{state=\"" << api::to_string(state) << "\"} " << count << "\n";
   }
-  out << "# HELP countershade_queue_depth Jobs waiting for a worker.\n"
-         "# TYPE countershade_queue_depth gauge\ncountershade_queue_depth "
-      << gauges.queue_depth << "\n";
-  out << "# HELP countershade_jobs_running Jobs on a worker now.\n"
-         "# TYPE countershade_jobs_running gauge\ncountershade_jobs_running "
-      << gauges.jobs_running << "\n";
-  out << "# HELP countershade_event_streams Open Server-Sent Event streams.\n"
-         "# TYPE countershade_event_streams gauge\ncountershade_event_streams "
-      << gauges.event_streams << "\n";
-  out << "# HELP countershade_upload_bytes_total Bytes of uploaded meshes received.\n"
-         "# TYPE countershade_upload_bytes_total counter\ncountershade_upload_bytes_total "
-      << upload_bytes_.load() << "\n";
-  out << "# HELP countershade_ao_rays_per_second Ambient occlusion rays per second of the last "
-         "job.\n# TYPE countershade_ao_rays_per_second gauge\ncountershade_ao_rays_per_second "
-      << rays_per_second_.load() << "\n";
+  single(out, "countershade_queue_depth", "gauge", "Jobs waiting for a worker.",
+         gauges.queue_depth);
+  single(out, "countershade_jobs_running", "gauge", "Jobs on a worker now.", gauges.jobs_running);
+  single(out, "countershade_event_streams", "gauge", "Open Server-Sent Event streams.",
+         gauges.event_streams);
+  single(out, "countershade_data_bytes", "gauge", "Bytes of the files under the data dir.",
+         gauges.data_bytes);
+  single(out, "countershade_data_free_bytes", "gauge",
+         "Bytes free for the service on the data dir's file system.", gauges.free_bytes);
+  single(out, "countershade_data_reserve_bytes", "gauge",
+         "Free bytes below which uploads are answered 507.", gauges.reserve_bytes);
+  single(out, "countershade_upload_bytes_total", "counter", "Bytes of uploaded meshes received.",
+         upload_bytes_.load());
+  single(out, "countershade_ao_rays_per_second", "gauge",
+         "Ambient occlusion rays per second of the last job.", rays_per_second_.load());
   std::lock_guard lock(mutex_);
   out << "# HELP countershade_queue_seconds Time jobs waited in the queue.\n"
          "# TYPE countershade_queue_seconds summary\n"

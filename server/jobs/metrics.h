@@ -19,6 +19,9 @@ struct Gauges {
   std::size_t queue_depth = 0;
   std::size_t jobs_running = 0;
   std::size_t event_streams = 0;
+  std::uint64_t data_bytes = 0;     // files under the data dir: database, jobs, uploads
+  std::uint64_t free_bytes = 0;     // left on the data dir's file system
+  std::uint64_t reserve_bytes = 0;  // below which uploads are refused
 };
 
 class Metrics {

@@ -12,6 +12,7 @@ namespace countershade::server {
 
 enum class ServiceErrorCode {
   not_found,           // no such job, spool entry or preview file
+  gone,                // the job existed and was removed (deleted, or by retention)
   wrong_state,         // the job or entry is not in a state that allows it
   bad_params,          // a parameter (the engine's or the print request's) is refused
   unknown_printer,     // no configured printer has the name asked for
@@ -22,6 +23,7 @@ enum class ServiceErrorCode {
   spool_unavailable,   // the spool refuses: full, stopping, or run by another process
   no_preview,          // the job keeps nothing to render previews from
   stopping,            // the server is stopping; retry later
+  insufficient_space,  // the upload would leave less free space than the reserve
   internal,            // anything else
 };
 

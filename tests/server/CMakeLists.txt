@@ -16,6 +16,7 @@ add_executable(server_tests
   jobs/preview_test.cpp
   jobs/printing_test.cpp
   jobs/recovery_test.cpp
+  jobs/retention_test.cpp
   jobs/spool_json_test.cpp
   jobs/store_queue_test.cpp
   jobs/task_pool_test.cpp

@@ -91,7 +91,12 @@ std::string describe(const ServerConfig& c) {
       << " upload_stall_timeout=" << c.upload_stall_timeout.count()
       << " retry_after=" << c.retry_after.count() << " sse_heartbeat=" << c.sse_heartbeat.count()
       << " max_connections=" << c.max_connections << " header_limit_bytes=" << c.header_limit_bytes
-      << " max_header_fields=" << c.max_header_fields << " printers=" << c.printers.size();
+      << " max_header_fields=" << c.max_header_fields
+      << " retention_age=" << c.retention_age.count()
+      << " retention_budget_bytes=" << c.retention_budget_bytes
+      << " retention_interval=" << c.retention_interval.count()
+      << " free_space_reserve_bytes=" << c.free_space_reserve_bytes
+      << " printers=" << c.printers.size();
   return out.str();
 }
 

@@ -25,6 +25,7 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
     const char* name;
   } table[] = {
       {Code::not_found, http::status::not_found, "not_found"},
+      {Code::gone, http::status::gone, "gone"},
       {Code::wrong_state, http::status::conflict, "wrong_state"},
       {Code::bad_params, http::status::bad_request, "bad_params"},
       {Code::unknown_printer, http::status::bad_request, "unknown_printer"},
@@ -35,6 +36,7 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
       {Code::spool_unavailable, http::status::service_unavailable, "spool_unavailable"},
       {Code::no_preview, http::status::not_found, "no_preview"},
       {Code::stopping, http::status::service_unavailable, "stopping"},
+      {Code::insufficient_space, http::status::insufficient_storage, "insufficient_storage"},
       {Code::internal, http::status::internal_server_error, "internal"},
   };
   for (const auto& row : table) {

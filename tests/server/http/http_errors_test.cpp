@@ -73,9 +73,23 @@ TEST_F(HttpErrors, NotFoundConflictAndMethod) {
   const auto early = http_get(port(), "/api/v1/jobs/" + id + "/result.wrl");
   EXPECT_TRUE(early.status == 409u || early.status == 200u);
   wait_for_state(port(), id, {"succeeded", "failed"});
-  const auto again = http_request(port(), {"DELETE", "/api/v1/jobs/" + id, {}, ""});
-  EXPECT_EQ(again.status, 409u);
-  EXPECT_EQ(error_code(again), "wrong_state");
+  // Finished: DELETE removes it, and from then on it is gone, not unknown.
+  EXPECT_EQ(http_request(port(), {"DELETE", "/api/v1/jobs/" + id, {}, ""}).status, 204u);
+  const auto gone = http_get(port(), "/api/v1/jobs/" + id);
+  EXPECT_EQ(gone.status, 410u);
+  EXPECT_EQ(error_code(gone), "gone");
+  // A failed job has no results: 409.
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n10 0 x\n0 10 0\n3 0 1 2\n";
+  const auto failing = upload_raw(port(), ply, "?filename=bad.ply&params=%7B%22rays%22%3A16%7D");
+  ASSERT_EQ(failing.status, 201u) << failing.body;
+  const auto failed_id = failing.json()["id"].get<std::string>();
+  ASSERT_EQ(wait_for_state(port(), failed_id, {"succeeded", "failed"})["state"], "failed");
+  const auto conflict = http_get(port(), "/api/v1/jobs/" + failed_id + "/result.wrl");
+  EXPECT_EQ(conflict.status, 409u);
+  EXPECT_EQ(error_code(conflict), "wrong_state");
 }
 
 TEST_F(HttpErrors, UnsupportedAndUnreadable) {

@@ -35,6 +35,8 @@ class TestServer {
   std::uint16_t port() const { return server_->port(); }
   void stop() { server_->stop(); }
   const server::ServerConfig& config() const { return config_; }
+  /// The job service behind the HTTP API, for what a test cannot wait for (retention's clock).
+  server::JobService& service() { return server_->service(); }
 
  private:
   server::ServerConfig config_;
