@@ -7,6 +7,7 @@
 #include <boost/beast/core/string.hpp>
 
 #include "server/http/event_stream.h"
+#include "server/jobs/client_paths.h"
 #include "server/log.h"
 
 namespace countershade::server {
@@ -226,8 +227,10 @@ void HttpSession::on_upload_chunk(beast::error_code ec, std::size_t) {
     return answer_error(error, false);
   } catch (const std::exception& e) {
     log_line("error", "upload " + upload_->job_id + ": " + e.what());
+    const auto message = hide_server_paths(
+        e.what(), {context_.config.data_dir, upload_->job_id, upload_->receiver->filename()});
     upload_.reset();
-    return answer_error(ApiError(http::status::insufficient_storage, "io_error", e.what()), false);
+    return answer_error(ApiError(http::status::insufficient_storage, "io_error", message), false);
   }
   if (!upload_parser_->is_done()) return read_upload_chunk();
   stream_.expires_after(context_.config.header_timeout);

@@ -6,6 +6,7 @@
 #include "server/http/page_files.h"
 #include "server/http/preview_route.h"
 #include "server/http/printer_routes.h"
+#include "server/jobs/client_paths.h"
 #include "server/jobs/job_id.h"
 #include "server/log.h"
 
@@ -336,7 +337,8 @@ RouteResult Router::handle(const http::request<http::string_body>& request) {
   } catch (const std::exception& e) {
     log_line("error", std::string(request.method_string()) + " " + std::string(request.target()) +
                           ": " + e.what());
-    return error_response(ApiError(http::status::internal_server_error, "internal", e.what()),
+    return error_response(ApiError(http::status::internal_server_error, "internal",
+                                   hide_server_paths(e.what(), {config_.data_dir, "", ""})),
                           request.version(), request.keep_alive());
   }
 }

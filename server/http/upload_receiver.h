@@ -57,6 +57,8 @@ class UploadReceiver {
   nlohmann::json params() const;
   const std::optional<std::string>& expected_sha256() const { return plan_.sha256; }
   std::uint64_t bytes_received() const { return received_; }
+  /// The sanitised name the client gave the file (so far: a multipart part may still name it).
+  const std::string& filename() const { return plan_.filename; }
 
  private:
   void on_part_begin(const PartHeaders& part);

@@ -5,6 +5,7 @@
 
 #include "engine/base/atomic_file.h"
 #include "engine/base/errors.h"
+#include "server/jobs/client_paths.h"
 #include "server/jobs/disk_usage.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
@@ -37,6 +38,19 @@ void remove_outputs(const std::filesystem::path& dir, const std::filesystem::pat
     if (entry.path() != input) outputs.push_back(entry.path());
   }
   for (const auto& path : outputs) std::filesystem::remove_all(path, ignored);
+}
+
+/// An error met on a client's request, as the ServiceError it means, its message naming the
+/// client's own file instead of the server's paths.
+[[noreturn]] void rethrow_for_client(std::exception_ptr error, const ClientNames& names) {
+  try {
+    throw_as_service_error(std::move(error));
+  } catch (const ServiceError& e) {
+    throw ServiceError(e.code(), hide_server_paths(e.what(), names), e.field());
+  } catch (const std::exception& e) {
+    log_job_event("error", names.job_id, "upload_error", {{"error", e.what()}});
+    throw ServiceError(ServiceErrorCode::internal, hide_server_paths(e.what(), names));
+  }
 }
 
 }  // namespace
@@ -284,7 +298,8 @@ void JobService::store_input(const UploadedFile& upload, const std::filesystem::
     job.vertex_count = header.vertex_count;
     job.face_count = header.face_count;
   } catch (...) {
-    throw_as_service_error(std::current_exception());
+    rethrow_for_client(std::current_exception(),
+                       {config_.data_dir, upload.job_id, upload.filename});
   }
 }
 
@@ -557,7 +572,10 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
     }
   } catch (...) {
     if (!succeeded) remove_outputs(job_dir(id), input);
-    event = record_unsucceeded(id, job_failure_from(std::current_exception()));
+    auto failure = job_failure_from(std::current_exception());
+    failure.message =
+        hide_server_paths(std::move(failure.message), {config_.data_dir, id, job.filename});
+    event = record_unsucceeded(id, failure);
   }
   return event;
 }

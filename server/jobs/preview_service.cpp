@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include "engine/base/errors.h"
+#include "server/jobs/client_paths.h"
 #include "server/log.h"
 
 namespace countershade::server {
@@ -13,17 +14,18 @@ namespace {
 // its cores for jobs and I/O.
 constexpr std::size_t kRenderThreads = 2;
 
-ServiceError error_of(const std::exception_ptr& failure, const std::string& what) {
+ServiceError error_of(const std::exception_ptr& failure, const std::string& what,
+                      const ClientNames& names) {
   using Code = ServiceErrorCode;
   try {
     std::rethrow_exception(failure);
   } catch (const PreviewUnavailable& e) {
-    return ServiceError(Code::no_preview, what + ": " + e.what());
+    return ServiceError(Code::no_preview, hide_server_paths(what + ": " + e.what(), names));
   } catch (const Canceled&) {
     return ServiceError(Code::stopping, what + ": the server is stopping; retry later");
   } catch (const std::exception& e) {
     log_line("error", what + ": " + e.what());
-    return ServiceError(Code::internal, what + ": " + e.what());
+    return ServiceError(Code::internal, hide_server_paths(what + ": " + e.what(), names));
   }
 }
 
@@ -76,7 +78,8 @@ void PreviewService::run(const Location& where, const PreviewRequest& request) {
   try {
     service_.engine().render_preview(where.job_dir, request, where.png, control);
   } catch (...) {
-    error = error_of(std::current_exception(), "preview " + where.png.filename().string());
+    error = error_of(std::current_exception(), "preview " + where.png.filename().string(),
+                     {config_.data_dir, where.job_dir.filename().string(), ""});
   }
   std::vector<Done> waiters;
   {

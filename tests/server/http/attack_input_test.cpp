@@ -17,6 +17,19 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
+/// The running test's data dir, as an answer could spell it: none may (its layout is the
+/// server's business, and means nothing to a client).
+std::vector<std::string>& server_paths() {
+  static std::vector<std::string> paths;
+  return paths;
+}
+
+void expect_no_server_path(const std::string& text) {
+  for (const auto& path : server_paths()) {
+    EXPECT_EQ(text.find(path), std::string::npos) << "a server path in an answer: " << text;
+  }
+}
+
 class InputAttacks : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -24,8 +37,21 @@ class InputAttacks : public ::testing::Test {
     auto config = test_config(root_ / "data");
     config.queue_capacity = 64;
     server_ = std::make_unique<TestServer>(config);
+    server_paths() = {root_.string(), std::filesystem::canonical(root_).string()};
   }
   void TearDown() override {
+    // Every job's document and events, failed ones included, as any client may read them.
+    const auto list = http_get(port(), "/api/v1/jobs?limit=200");
+    expect_no_server_path(list.body);
+    for (const auto& job : list.json()["jobs"]) {
+      const auto id = job["id"].get<std::string>();
+      if (job["state"] == "queued" || job["state"] == "running") continue;
+      expect_no_server_path(http_get(port(), "/api/v1/jobs/" + id).body);
+      for (const auto& event : read_events(port(), "/api/v1/jobs/" + id + "/events", {}, 10s)) {
+        expect_no_server_path(event.data.dump());
+      }
+    }
+    server_paths().clear();
     server_.reset();
     std::filesystem::remove_all(root_);
   }
@@ -53,9 +79,10 @@ std::string percent_encode(std::string_view text) {
   return out;
 }
 
-/// The body parses as JSON, which nlohmann only does for valid UTF-8.
+/// The body parses as JSON, which nlohmann only does for valid UTF-8, and names no server path.
 nlohmann::json valid_json(const HttpResponse& response) {
   EXPECT_TRUE(server::is_valid_utf8(response.body)) << response.body;
+  expect_no_server_path(response.body);
   try {
     return response.json();
   } catch (const std::exception& e) {
@@ -197,6 +224,30 @@ TEST_F(InputAttacks, ElementsWithoutPropertiesCannotKeepAWorkerBusy) {
   const auto id = response.json()["id"].get<std::string>();
   const auto job = wait_for_state(port(), id, {"succeeded", "failed"}, 30s);
   EXPECT_TRUE(job["state"] == "succeeded" || job["state"] == "failed") << job.dump();
+}
+
+TEST_F(InputAttacks, MeshErrorsNameTheUploadedFile) {
+  // Refused from the header, at the upload.
+  auto response = upload_raw(port(), "ply\nformat ascii 1.0\nelement vertex 3\nproperty\n",
+                             "?filename=laurana.ply");
+  ASSERT_EQ(response.status, 422u) << response.body;
+  EXPECT_EQ(error_code(response), "unreadable_mesh");
+  const auto upload_message = valid_json(response)["error"]["message"].get<std::string>();
+  EXPECT_EQ(upload_message.rfind("laurana.ply", 0), 0u) << upload_message;
+
+  // Failed while running: a word where the header promises a number.
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  response = upload_raw(port(), header + "0 0 0\n10 0 x\n0 10 0\n3 0 1 2\n",
+                        "?filename=laurana.ply&" + kFewRays);
+  ASSERT_EQ(response.status, 201u) << response.body;
+  auto job = wait_for_state(port(), valid_json(response)["id"].get<std::string>(),
+                            {"succeeded", "failed"});
+  ASSERT_EQ(job["state"], "failed") << job.dump();
+  EXPECT_EQ(job["error"]["code"], "unreadable_mesh");
+  const auto run_message = job["error"]["message"].get<std::string>();
+  EXPECT_EQ(run_message.rfind("laurana.ply", 0), 0u) << run_message;
 }
 
 std::string nested(std::size_t depth) {
