@@ -548,7 +548,10 @@ components:
       properties:
         code:
           type: string
-          description: unreadable_mesh, bad_params, does_not_fit, io_error, solver_failed, out_of_memory, internal
+          description: |
+            unreadable_mesh, invalid_mesh (read, but every face degenerate or no vertex left),
+            bad_params, does_not_fit, io_error, solver_failed, out_of_memory, canceled,
+            internal (a bug of ours, never bad input)
         message: {type: string}
     Job:
       type: object

@@ -74,6 +74,8 @@ int main(int argc, char** argv) {
     return failed(ExitCode::usage, e);
   } catch (const MeshFormatError& e) {
     return failed(ExitCode::bad_input, e);
+  } catch (const InvalidMeshError& e) {
+    return failed(ExitCode::bad_input, e);
   } catch (const ReportError& e) {
     // A --report file that is JSON but not a report: unreadable input, like a broken mesh.
     return failed(ExitCode::bad_input, e);

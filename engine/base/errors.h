@@ -31,6 +31,14 @@ class MeshFormatError : public Error {
   Location where_;
 };
 
+/// The mesh was read but holds nothing to work on: no face is left once the degenerate ones
+/// are dropped, it has no vertices, or coordinates that are not finite. Bad input, like a
+/// MeshFormatError, but with no position in a file to point at.
+class InvalidMeshError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// A file could not be opened, read or written (OS-level failure; message carries errno text).
 class IoError : public Error {
  public:

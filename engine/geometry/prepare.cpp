@@ -211,8 +211,8 @@ void keep_valid_faces(const TriangleMesh& mesh, const FaceFaults& faults, Prepar
   }
   report.unreferenced_vertices_removed = mesh.vertex_count() - out.source_vertex.size();
   if (out.source_vertex.empty())
-    throw Error("prepare: " +
-                removal_summary(report, faults.repeated, faults.non_finite, faults.zero_area));
+    throw InvalidMeshError("prepare: " + removal_summary(report, faults.repeated, faults.non_finite,
+                                                         faults.zero_area));
 
   clean.positions.reserve(out.source_vertex.size());
   for (const std::uint32_t v : out.source_vertex) clean.positions.push_back(mesh.positions[v]);

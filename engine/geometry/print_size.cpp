@@ -273,9 +273,9 @@ BoundingBox bounding_box(std::span<const Vec3f> positions) {
 Placement place_for_print(std::span<const Vec3f> positions, const SizeRequest& request,
                           const BuildVolume& volume) {
   check_request(request, volume);
-  if (positions.empty()) throw Error("place_for_print: the mesh has no vertices");
+  if (positions.empty()) throw InvalidMeshError("place_for_print: the mesh has no vertices");
   for (const Vec3f& p : positions)
-    if (!is_finite(p)) throw Error("place_for_print: non-finite vertex coordinates");
+    if (!is_finite(p)) throw InvalidMeshError("place_for_print: non-finite vertex coordinates");
   std::vector<Vec3d> all(positions.begin(), positions.end());
 
   // Candidate orientations, best first; with keep or y_up there is only the one.

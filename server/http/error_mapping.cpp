@@ -33,6 +33,8 @@ Answer answer_for(ServiceErrorCode code) {
       return {http::status::unsupported_media_type, "unsupported_format"};
     case Code::unreadable_mesh:
       return {http::status::unprocessable_entity, "unreadable_mesh"};
+    case Code::invalid_mesh:
+      return {http::status::unprocessable_entity, "invalid_mesh"};
     case Code::spool_unavailable:
       return {http::status::service_unavailable, "spool_unavailable"};
     case Code::no_preview:

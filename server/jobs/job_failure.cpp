@@ -14,6 +14,8 @@ JobFailure describe(std::exception_ptr error) noexcept {
     std::rethrow_exception(std::move(error));
   } catch (const MeshFormatError& e) {
     return {Code::unreadable_mesh, e.what()};
+  } catch (const InvalidMeshError& e) {
+    return {Code::invalid_mesh, e.what()};
   } catch (const ParamError& e) {
     return {Code::bad_params, e.what()};
   } catch (const DoesNotFitError& e) {
@@ -39,6 +41,8 @@ std::string_view failure_code_name(FailureCode code) {
   switch (code) {
     case FailureCode::unreadable_mesh:
       return "unreadable_mesh";
+    case FailureCode::invalid_mesh:
+      return "invalid_mesh";
     case FailureCode::bad_params:
       return "bad_params";
     case FailureCode::does_not_fit:

@@ -12,6 +12,7 @@ namespace countershade::server {
 
 enum class FailureCode {
   unreadable_mesh,
+  invalid_mesh,  // read, but nothing to work on (every face degenerate, no vertex)
   bad_params,
   does_not_fit,
   io_error,

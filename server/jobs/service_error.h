@@ -20,6 +20,7 @@ enum class ServiceErrorCode {
   checksum_mismatch,   // the upload is not what its expected SHA-256 says
   unsupported_format,  // the upload is no mesh format the engine reads
   unreadable_mesh,     // the upload's header cannot be parsed
+  invalid_mesh,        // the mesh parses but holds nothing to work on
   spool_unavailable,   // the spool refuses: full, stopping, or run by another process
   no_preview,          // the job keeps nothing to render previews from
   stopping,            // the server is stopping; retry later
@@ -43,9 +44,9 @@ class ServiceError : public std::runtime_error {
 };
 
 /// Rethrows an engine or spooler error met while serving a request as the ServiceError it means:
-/// ParamError bad_params naming its key, UnsupportedFormat and MeshFormatError naming "file",
-/// SpoolNotFound not_found, SpoolConflict wrong_state, SpoolRefused spool_unavailable. A
-/// ServiceError and anything else are rethrown unchanged.
+/// ParamError bad_params naming its key, UnsupportedFormat, MeshFormatError and InvalidMeshError
+/// naming "file", SpoolNotFound not_found, SpoolConflict wrong_state, SpoolRefused
+/// spool_unavailable. A ServiceError and anything else are rethrown unchanged.
 [[noreturn]] void throw_as_service_error(std::exception_ptr error);
 
 }  // namespace countershade::server

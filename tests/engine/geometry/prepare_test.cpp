@@ -146,11 +146,11 @@ TEST(Prepare, NothingLeftThrowsAndSaysWhy) {
   m.triangles = {{0, 1, 2}, {0, 0, 1}};
   try {
     prepare_mesh(m);
-    FAIL() << "expected Error";
-  } catch (const Error& e) {
+    FAIL() << "expected InvalidMeshError";
+  } catch (const InvalidMeshError& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("zero area"));
   }
-  EXPECT_THROW(prepare_mesh(TriangleMesh{}), Error);
+  EXPECT_THROW(prepare_mesh(TriangleMesh{}), InvalidMeshError);
 }
 
 TEST(Prepare, ReportsProgressAndHonoursCancellation) {

@@ -226,7 +226,7 @@ TEST_F(InputAttacks, ElementsWithoutPropertiesCannotKeepAWorkerBusy) {
   EXPECT_TRUE(job["state"] == "succeeded" || job["state"] == "failed") << job.dump();
 }
 
-TEST_F(InputAttacks, MeshErrorsNameTheUploadedFile) {
+TEST_F(InputAttacks, MeshErrorsNameTheUploadedFileAndDegenerateMeshesAreBadInput) {
   // Refused from the header, at the upload.
   auto response = upload_raw(port(), "ply\nformat ascii 1.0\nelement vertex 3\nproperty\n",
                              "?filename=laurana.ply");
@@ -248,6 +248,16 @@ TEST_F(InputAttacks, MeshErrorsNameTheUploadedFile) {
   EXPECT_EQ(job["error"]["code"], "unreadable_mesh");
   const auto run_message = job["error"]["message"].get<std::string>();
   EXPECT_EQ(run_message.rfind("laurana.ply", 0), 0u) << run_message;
+
+  // Every face of zero area: bad input with its own code, not our bug.
+  response = upload_raw(port(), header + "0 0 0\n10 0 0\n20 0 0\n3 0 1 2\n",
+                        "?filename=flat.ply&" + kFewRays);
+  ASSERT_EQ(response.status, 201u) << response.body;
+  job = wait_for_state(port(), valid_json(response)["id"].get<std::string>(),
+                       {"succeeded", "failed"});
+  ASSERT_EQ(job["state"], "failed") << job.dump();
+  EXPECT_EQ(job["error"]["code"], "invalid_mesh") << job.dump();
+  EXPECT_NE(job["error"]["message"].get<std::string>().find("zero area"), std::string::npos);
 }
 
 std::string nested(std::size_t depth) {

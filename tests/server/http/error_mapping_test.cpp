@@ -10,6 +10,7 @@
 #include "engine/base/errors.h"
 #include "printer/spool/spooler.h"
 #include "server/jobs/job_engine.h"
+#include "server/jobs/job_failure.h"
 
 namespace countershade::testing {
 namespace {
@@ -33,6 +34,7 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
       {Code::checksum_mismatch, http::status::unprocessable_entity, "checksum_mismatch"},
       {Code::unsupported_format, http::status::unsupported_media_type, "unsupported_format"},
       {Code::unreadable_mesh, http::status::unprocessable_entity, "unreadable_mesh"},
+      {Code::invalid_mesh, http::status::unprocessable_entity, "invalid_mesh"},
       {Code::spool_unavailable, http::status::service_unavailable, "spool_unavailable"},
       {Code::no_preview, http::status::not_found, "no_preview"},
       {Code::stopping, http::status::service_unavailable, "stopping"},
@@ -67,6 +69,9 @@ TEST(ErrorMapping, EngineAndSpoolerErrorsBecomeServiceErrors) {
   const auto format = rethrown(std::make_exception_ptr(server::UnsupportedFormat("no mesh")));
   EXPECT_EQ(format.code(), Code::unsupported_format);
   EXPECT_EQ(format.field(), "file");
+  const auto invalid = rethrown(std::make_exception_ptr(InvalidMeshError("no face left")));
+  EXPECT_EQ(invalid.code(), Code::invalid_mesh);
+  EXPECT_EQ(invalid.field(), "file");
   EXPECT_EQ(rethrown(std::make_exception_ptr(printer::SpoolNotFound("x"))).code(), Code::not_found);
   EXPECT_EQ(rethrown(std::make_exception_ptr(printer::SpoolConflict("x"))).code(),
             Code::wrong_state);
@@ -77,6 +82,42 @@ TEST(ErrorMapping, EngineAndSpoolerErrorsBecomeServiceErrors) {
   // Anything else passes unchanged (the router answers it 500 and logs it).
   EXPECT_THROW(server::throw_as_service_error(std::make_exception_ptr(std::logic_error("x"))),
                std::logic_error);
+}
+
+// A failed job's error code: bad input has a code of its own, "internal" is left for our bugs.
+TEST(ErrorMapping, EveryEngineErrorGivesAFailedJobItsCode) {
+  using server::FailureCode;
+  const struct {
+    std::exception_ptr error;
+    FailureCode code;
+    const char* name;
+  } table[] = {
+      {std::make_exception_ptr(MeshFormatError({"scan.ply", 3, {}}, "bad")),
+       FailureCode::unreadable_mesh, "unreadable_mesh"},
+      {std::make_exception_ptr(InvalidMeshError("prepare: no valid face left")),
+       FailureCode::invalid_mesh, "invalid_mesh"},
+      {std::make_exception_ptr(ParamError("rays", "too many")), FailureCode::bad_params,
+       "bad_params"},
+      {std::make_exception_ptr(DoesNotFitError('z', 300, 200)), FailureCode::does_not_fit,
+       "does_not_fit"},
+      {std::make_exception_ptr(IoError("disk full")), FailureCode::io_error, "io_error"},
+      {std::make_exception_ptr(SolverError("no convergence")), FailureCode::solver_failed,
+       "solver_failed"},
+      {std::make_exception_ptr(Canceled()), FailureCode::canceled, "canceled"},
+      {std::make_exception_ptr(std::bad_alloc()), FailureCode::out_of_memory, "out_of_memory"},
+      // Our own report read back, a broken precondition: bugs.
+      {std::make_exception_ptr(ReportError("estimate", "missing")), FailureCode::internal,
+       "internal"},
+      {std::make_exception_ptr(Error("counter_shade: 3 AO values but 4 vertices")),
+       FailureCode::internal, "internal"},
+      {std::make_exception_ptr(std::logic_error("x")), FailureCode::internal, "internal"},
+  };
+  for (const auto& row : table) {
+    SCOPED_TRACE(row.name);
+    const auto failure = server::job_failure_from(row.error);
+    EXPECT_EQ(failure.code, row.code);
+    EXPECT_EQ(server::failure_code_name(failure.code), row.name);
+  }
 }
 
 }  // namespace
