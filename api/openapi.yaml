@@ -19,6 +19,7 @@ security:
 paths:
   /:
     get:
+      operationId: getPage
       summary: The lab's web page (HTML)
       description: |
         The page and its assets (/app.js, /api.js, /results.js, /style.css) are static files
@@ -35,6 +36,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
   /app.js:
     get:
+      operationId: getAppScript
       summary: An asset of the web page
       security: []
       responses:
@@ -47,6 +49,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
   /api.js:
     get:
+      operationId: getApiScript
       summary: An asset of the web page
       security: []
       responses:
@@ -59,6 +62,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
   /results.js:
     get:
+      operationId: getResultsScript
       summary: An asset of the web page
       security: []
       responses:
@@ -71,6 +75,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
   /style.css:
     get:
+      operationId: getStyleSheet
       summary: An asset of the web page
       security: []
       responses:
@@ -83,6 +88,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
   /healthz:
     get:
+      operationId: getHealth
       summary: Liveness
       security: []
       responses:
@@ -96,6 +102,7 @@ paths:
                   status: {type: string, const: ok}
   /metrics:
     get:
+      operationId: getMetrics
       summary: Prometheus metrics
       description: |
         Text format 0.0.4: countershade_jobs{state}, countershade_queue_depth,
@@ -112,6 +119,7 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
   /api/v1/openapi.yaml:
     get:
+      operationId: getOpenApiDocument
       summary: This document
       security: []
       responses:
@@ -122,6 +130,7 @@ paths:
               schema: {type: string}
   /api/v1/jobs:
     post:
+      operationId: createJob
       summary: Upload a mesh and queue a job
       description: |
         The body streams to disk; the format is recognised (PLY, OBJ, OFF, STL, DRC) and the
@@ -179,6 +188,7 @@ paths:
         "503": {$ref: "#/components/responses/QueueFull"}
         "507": {$ref: "#/components/responses/Error"}
     get:
+      operationId: listJobs
       summary: List jobs, newest first
       parameters:
         - name: state
@@ -203,6 +213,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      operationId: getJob
       summary: A job's state, progress, queue position, params as applied, report and error
       responses:
         "200":
@@ -214,6 +225,7 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "410": {$ref: "#/components/responses/Gone"}
     delete:
+      operationId: deleteJob
       summary: Cancel a job, or remove a finished one
       description: |
         A queued job is canceled at once (200). A running job is asked to stop (202, with
@@ -241,6 +253,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      operationId: getJobEvents
       summary: Server-Sent Events of a job
       description: |
         `event: state` (id "N", stored, replayed after Last-Event-ID) and `event: progress`
@@ -264,6 +277,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      operationId: getJobResultWrl
       summary: The counter-shaded part as VRML 2.0, in mm, with per-vertex colours
       responses:
         "200":
@@ -279,6 +293,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      operationId: getJobResultPly
       summary: The counter-shaded part as PLY, in mm, with per-vertex colours
       responses:
         "200":
@@ -294,6 +309,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      operationId: getJobPreview
       summary: A picture of the print before it is printed (PNG, with a 1 cm scale bar)
       description: |
         Rendered by the engine from the finished job (Embree primary rays, orthographic, the
@@ -333,6 +349,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      operationId: getJobReport
       summary: The engine's report (params, counts, estimates, AO statistics, seconds per stage)
       responses:
         "200":
@@ -348,6 +365,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     post:
+      operationId: printJob
       summary: Send a succeeded job's VRML to a printer (queue a spool entry)
       description: |
         The entry is committed before the answer and sent by the spooler: one print at a time
@@ -394,6 +412,7 @@ paths:
               schema: {$ref: "#/components/schemas/Error"}
   /api/v1/printers:
     get:
+      operationId: listPrinters
       summary: The configured printers with their state and queue length
       responses:
         "200":
@@ -404,6 +423,7 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
   /api/v1/spool:
     get:
+      operationId: listSpoolEntries
       summary: Spool entries, newest first
       parameters:
         - name: printer
@@ -432,6 +452,7 @@ paths:
     parameters:
       - $ref: "#/components/parameters/SpoolId"
     get:
+      operationId: getSpoolEntry
       summary: One spool entry
       responses:
         "200":
@@ -442,6 +463,7 @@ paths:
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
     delete:
+      operationId: cancelSpoolEntry
       summary: Cancel a spool entry
       description: |
         A pending entry is canceled at once (200). A sending one is asked to stop at the
@@ -721,12 +743,12 @@ components:
         printer: {type: string}
         state: {$ref: "#/components/schemas/SpoolState"}
         attempts: {type: integer, minimum: 0, description: sends started (a restart mid-send counts again)}
-        last_error: {type: string, description: the last attempt's message; "" if none}
+        last_error: {type: string, description: "the last attempt's message; empty if none"}
         created_at: {type: string, format: date-time}
         updated_at: {type: string, format: date-time}
         started_at: {type: [string, "null"], format: date-time, description: first send began}
         finished_at: {type: [string, "null"], format: date-time}
-        next_attempt_at: {type: [string, "null"], format: date-time, description: pending after a retry, not sent before this}
+        next_attempt_at: {type: [string, "null"], format: date-time, description: "pending after a retry: not sent before this"}
         cancel_requested: {type: boolean}
         queue_ms: {type: [integer, "null"], description: milliseconds from created to the first send}
         run_ms: {type: [integer, "null"], description: milliseconds from the first send to finished}

@@ -15,8 +15,9 @@ packages=(
   python3
   clang libclang-rt-14-dev
 )
-# The browser tests (tests/web): Debian's chromium, and node with npm for playwright-core. A
-# node that already brings its own npm (e.g. NodeSource's) must not get Debian's npm beside it.
+# The browser tests (tests/web): Debian's chromium, and node with npm for playwright-core; npm
+# also installs @redocly/cli, the OpenAPI linter of tests/api. A node that already brings its
+# own npm (e.g. NodeSource's) must not get Debian's npm beside it.
 packages+=(chromium nodejs)
 if ! command -v npm >/dev/null; then packages+=(npm); fi
 # --fidelity: the print simulator of tests/fidelity (a benchmark, not run by CI): Blender's
