@@ -8,12 +8,14 @@
 #include "cli/arguments.h"
 #include "cli/commands.h"
 #include "cli/exit_code.h"
+#include "cli/params_flags.h"
 #include "engine/base/errors.h"
 #include "engine/geometry/prepare.h"
 #include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/pipeline/enhance_report.h"
+#include "engine/pipeline/params.h"
 
 namespace countershade::cli {
 namespace {
@@ -28,9 +30,12 @@ struct InfoOptions {
 InfoOptions info_options(Args args) {
   Arguments a(args);
   InfoOptions o;
-  if (auto h = a.value("--height-mm"))
-    o.request.height_mm = Arguments::to_number(*h, "--height-mm");
-  if (auto l = a.value("--layer-mm")) o.layer_mm = Arguments::to_number(*l, "--layer-mm");
+  // Sized by enhance's own flags and schema, so info tells what enhance will print.
+  nlohmann::json sizing = nlohmann::json::object();
+  sizing_json_from(a, sizing);
+  const Params params = params_from_json(sizing);
+  o.request = params.size_request();
+  o.layer_mm = params.layer_mm;
   o.as_json = a.flag("--json");
   const auto inputs = a.positionals();
   if (inputs.size() != 1) throw UsageError("info takes exactly one INPUT mesh");

@@ -23,7 +23,8 @@ constexpr const char* kUsage = R"(usage:
       print:     --layer-mm 0.102|0.089
       outputs:   --report FILE.json  --fields FILE.ply
       other:     --params FILE.json  --seed N  --threads N  --quiet
-  countershade info INPUT [--height-mm H] [--layer-mm L] [--json]
+  countershade info INPUT [--height-mm H | --scale S | --fit] [--orient keep|y-up|min-height]
+                    [--layer-mm 0.102|0.089] [--json]
   countershade preview INPUT -o FILE.png --kind plain|enhanced|opaque|color [--view front|back|left|right|top|x,y,z] [--size 512] [--score] [enhance options]
   countershade printers [--config FILE] [--printer NAME=URI]
   countershade print RESULT.wrl --printer NAME [--config FILE]

@@ -27,13 +27,8 @@ json read_params_file(const std::string& path) {
 
 }  // namespace
 
-/// Command-line flags override the --params file, key by key. A sizing flag replaces any
-/// sizing the file chose, since the three are exclusive.
-json params_json_from(Arguments& a) {
-  json j = json::object();
-  if (auto file = a.value("--params")) j = read_params_file(*file);
-  if (!j.is_object()) throw ParamError("params", "the parameters file must hold a JSON object");
-
+/// A sizing flag replaces any sizing j had, since the three are exclusive.
+void sizing_json_from(Arguments& a, json& j) {
   const auto height = a.value("--height-mm");
   const auto scale = a.value("--scale");
   const bool fit = a.flag("--fit");
@@ -48,6 +43,15 @@ json params_json_from(Arguments& a) {
   if (scale) j["scale"] = Arguments::to_number(*scale, "--scale");
   if (fit) j["fit"] = true;
   if (auto v = a.value("--orient")) j["orient"] = *v;
+  if (auto v = a.value("--layer-mm")) j["layer_mm"] = Arguments::to_number(*v, "--layer-mm");
+}
+
+/// Command-line flags override the --params file, key by key.
+json params_json_from(Arguments& a) {
+  json j = json::object();
+  if (auto file = a.value("--params")) j = read_params_file(*file);
+  if (!j.is_object()) throw ParamError("params", "the parameters file must hold a JSON object");
+  sizing_json_from(a, j);
   if (auto v = a.value("--rays")) j["rays"] = Arguments::to_integer(*v, "--rays");
   if (auto v = a.value("--lighting")) j["lighting"]["model"] = *v;
   if (auto v = a.value("--light-dir")) {
@@ -71,7 +75,6 @@ json params_json_from(Arguments& a) {
       j["base_color"] = {c.r, c.g, c.b};
     }
   }
-  if (auto v = a.value("--layer-mm")) j["layer_mm"] = Arguments::to_number(*v, "--layer-mm");
   if (auto v = a.value("--seed")) j["seed"] = Arguments::to_integer(*v, "--seed");
   return j;
 }

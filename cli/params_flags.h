@@ -14,5 +14,9 @@ namespace countershade::cli {
 /// Takes the flags above out of a; throws UsageError, IoError (unreadable file) or
 /// ParamError (not JSON, not an object).
 nlohmann::json params_json_from(Arguments& a);
+/// Only the sizing flags (--height-mm | --scale | --fit, --orient) and --layer-mm, over the
+/// keys of j: `info` sizes a scan with them exactly as `enhance` would print it. Throws
+/// UsageError.
+void sizing_json_from(Arguments& a, nlohmann::json& j);
 
 }  // namespace countershade::cli

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/io/mesh_reader.h"
+#include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
 
 extern char** environ;
@@ -251,6 +252,42 @@ TEST_F(CliTest, InfoPrintsCountsAndEstimates) {
   EXPECT_EQ(info["triangles"], 320);
   EXPECT_EQ(info["print"]["layers"], 99);
   EXPECT_NEAR(info["print"]["print_minutes"]["nominal"].get<double>(), 30.0, 0.5);
+}
+
+TEST_F(CliTest, InfoSizesWithEnhancesFlagsAndSaysWhatEnhancePrints) {
+  // A post 100 units tall in the file's Y: lying (keep) it prints 10 mm high, upright 100 mm.
+  const auto mesh = write_obj("post.obj", testing::make_box(10, 100, 10));
+  const auto print_of = [&](std::vector<std::string> flags) {
+    flags.insert(flags.begin(), {"info", mesh.string(), "--json"});
+    const Outcome o = run(flags);
+    EXPECT_EQ(o.exit_code, 0) << o.err;
+    return o.exit_code == 0 ? nlohmann::json::parse(o.out)["print"] : nlohmann::json();
+  };
+  auto print = print_of({"--scale", "1"});
+  EXPECT_NEAR(print["size_mm"][2].get<double>(), 10.0, 1e-3);
+  print = print_of({"--scale", "1", "--orient", "y-up"});
+  EXPECT_NEAR(print["size_mm"][2].get<double>(), 100.0, 1e-3);
+  EXPECT_EQ(print["layers"], 981);  // 100 mm / 0.102 mm, rounded up
+  EXPECT_EQ(print_of({"--scale", "1", "--orient", "y-up", "--layer-mm", "0.089"})["layers"], 1124);
+  // --fit: the largest upright post that fits the Z450's 204 mm of height.
+  print = print_of({"--fit", "--orient", "y-up"});
+  EXPECT_GT(print["size_mm"][2].get<double>(), 190.0);
+  EXPECT_LE(print["size_mm"][2].get<double>(), 204.0);
+
+  // The same figures as enhance's report for the same flags.
+  const auto report = dir_ / "report.json";
+  const Outcome enhanced =
+      run({"enhance", mesh, "-o", (dir_ / "post.wrl").string(), "--report", report.string(),
+           "--fit", "--orient", "y-up", "--rays", "16", "--quiet"});
+  ASSERT_EQ(enhanced.exit_code, 0) << enhanced.err;
+  const auto estimate = nlohmann::json::parse(slurp(report))["estimate"];
+  EXPECT_NEAR(estimate["size_mm"]["z"].get<double>(), print["size_mm"][2].get<double>(), 1e-6);
+  EXPECT_EQ(estimate["layers"], print["layers"]);
+
+  // Enhance's rules: the sizing flags are exclusive, and the layer one of the printer's.
+  EXPECT_EQ(run({"info", mesh, "--fit", "--height-mm", "50"}).exit_code, 2);
+  EXPECT_EQ(run({"info", mesh, "--orient", "sideways"}).exit_code, 2);
+  EXPECT_EQ(run({"info", mesh, "--layer-mm", "0.2"}).exit_code, 2);
 }
 
 TEST_F(CliTest, StanfordBunnyEndToEnd) {
