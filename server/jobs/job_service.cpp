@@ -478,9 +478,6 @@ void JobService::finish_stage(Live& live) {
   if (!live.stage) return;
   const double seconds = static_cast<double>(now_ms() - live.stage_started_ms) / 1000.0;
   metrics_.observe_stage_seconds(std::string(stage_name(*live.stage)), seconds);
-  if (*live.stage == Stage::ambient_occlusion && seconds > 0 && live.ao_rays > 0) {
-    metrics_.observe_rays_per_second(live.ao_rays / seconds);
-  }
 }
 
 void JobService::on_progress(const std::string& id, Stage stage, double fraction) {
@@ -528,10 +525,7 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
 std::int64_t JobService::start_run(const api::Job& job) {
   {
     std::lock_guard lock(live_mutex_);
-    auto& live = live_[job.id];
-    live = Live{};
-    const auto rays = job.params.value("rays", 0);
-    live.ao_rays = static_cast<double>(rays) * static_cast<double>(job.vertex_count.value_or(0));
+    live_[job.id] = Live{};
   }
   publish(store_.transition(job.id, {JobState::queued},
                             {.to = JobState::running, .start_attempt = true}));
@@ -564,6 +558,11 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
         store_.transition(id, {JobState::running},
                           {.to = JobState::succeeded, .report = to_json(report), .finish = true});
     succeeded = true;
+    // The engine counts the rays it cast on the mesh as cleaned; a header's vertex count is
+    // no measure of that (an OBJ declares none, and cleaning drops vertices).
+    if (report.ambient_occlusion.rays_per_second > 0) {
+      metrics_.observe_rays_per_second(report.ambient_occlusion.rays_per_second);
+    }
     log_job_event("info", id, "succeeded",
                   {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
                    {"vertices", std::to_string(report.mesh.vertices)}});  // as printed

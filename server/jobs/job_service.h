@@ -125,7 +125,6 @@ class JobService {
     std::uint32_t progress_index = 0;
     double last_published = -1;
     std::int64_t stage_started_ms = 0;
-    double ao_rays = 0;  // rays x vertices, for the rays-per-second gauge
   };
 
   /// Recognises the upload's format, moves it into the job's folder as its input (durably)

@@ -7,6 +7,8 @@
 
 #include "engine/io/mesh_reader.h"
 #include "server/http/sha256.h"
+#include "support/io_test_support.h"
+#include "support/test_meshes.h"
 #include "support/test_server.h"
 
 namespace countershade::testing {
@@ -119,6 +121,24 @@ TEST_F(Lifecycle, MultipartUploadAsCurlSendsIt) {
       << metrics.body;
   EXPECT_NE(metrics.body.find("countershade_stage_seconds_sum{stage=\"ambient_occlusion\"}"),
             std::string::npos);
+}
+
+TEST_F(Lifecycle, RaysPerSecondGaugeIsTheEnginesMeasureAlsoForObj) {
+  // An OBJ declares no vertex count in a header: the gauge must not depend on one.
+  const auto created = upload_raw(port(), to_obj(make_icosphere(10.0, 3)),
+                                  "?filename=ball.obj&params=%7B%22rays%22%3A32%7D");
+  ASSERT_EQ(created.status, 201u) << created.body;
+  EXPECT_EQ(created.json()["format"], "obj");
+  const auto done =
+      wait_for_state(port(), created.json()["id"].get<std::string>(), {"succeeded", "failed"});
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  const double reported = done["report"]["ambient_occlusion"]["rays_per_second"].get<double>();
+  ASSERT_GT(reported, 0.0);
+  const auto metrics = http_get(port(), "/metrics").body;
+  const std::string name = "\ncountershade_ao_rays_per_second ";
+  const auto at = metrics.find(name);
+  ASSERT_NE(at, std::string::npos) << metrics;
+  EXPECT_NEAR(std::stod(metrics.substr(at + name.size())), reported, reported * 1e-5) << metrics;
 }
 
 TEST_F(Lifecycle, CancelStopsARunningEngineJobWithinASecond) {
