@@ -30,6 +30,7 @@ add_library(server STATIC
   http/error_mapping.cpp
   http/event_stream.cpp
   http/http_session.cpp
+  http/idle_connections.cpp
   http/listener.cpp
   http/multipart_parser.cpp
   http/page_files.cpp

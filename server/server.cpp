@@ -12,8 +12,8 @@ Server::Server(ServerConfig config, std::unique_ptr<JobEngine> engine)
       engine_(std::move(engine)),
       service_(std::make_unique<JobService>(config_, *engine_, metrics_)),
       router_(std::make_unique<Router>(config_, *service_, metrics_)),
-      context_(
-          std::make_unique<SessionContext>(SessionContext{config_, *router_, *service_, metrics_})),
+      context_(std::make_unique<SessionContext>(
+          SessionContext{config_, *router_, *service_, metrics_, idle_})),
       ioc_(config_.io_threads),
       work_(net::make_work_guard(ioc_)) {}
 

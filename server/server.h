@@ -44,6 +44,7 @@ class Server {
   ServerConfig config_;
   std::unique_ptr<JobEngine> engine_;
   Metrics metrics_;
+  IdleConnections idle_;
   std::unique_ptr<JobService> service_;
   std::unique_ptr<Router> router_;
   std::unique_ptr<SessionContext> context_;

@@ -29,6 +29,11 @@ HttpSession::HttpSession(net::ip::tcp::socket&& socket, const SessionContext& co
       context_(context),
       connection_lease_(std::move(connection_lease)) {}
 
+HttpSession::~HttpSession() {
+  // An io_context stopped while the connection was idle never completes its read.
+  if (idle_ticket_ != 0) context_.idle.remove(idle_ticket_);
+}
+
 void HttpSession::run() {
   // On the connection's strand from the first operation on.
   net::dispatch(stream_.get_executor(), [self = shared_from_this()] {
@@ -57,15 +62,27 @@ void HttpSession::read_header() {
     first_request_ = false;
     return start_header_read();
   }
-  // Keep-alive: wait up to the idle timeout for the next request's first byte.
+  // Keep-alive: wait up to the idle timeout for the next request's first byte; meanwhile the
+  // connection may be closed for a new client when the server is at its connection limit.
   stream_.expires_after(context_.config.idle_timeout);
+  idle_ticket_ = context_.idle.add([weak = weak_from_this()] {
+    if (auto self = weak.lock()) {
+      net::post(self->stream_.get_executor(), [self] {
+        // Only if still idle: a request whose first bytes came meanwhile is served, not cut.
+        if (self->idle_ticket_ != 0) self->stream_.close();
+      });
+    }
+  });
   stream_.async_read_some(
       buffer_.prepare(4096),
       beast::bind_front_handler(&HttpSession::on_first_bytes, shared_from_this()));
 }
 
 void HttpSession::on_first_bytes(beast::error_code ec, std::size_t bytes) {
-  // An idle connection that times out or that the client closes just ends.
+  context_.idle.remove(idle_ticket_);
+  idle_ticket_ = 0;
+  // An idle connection that times out, that the client closes or that makes room for a new
+  // client just ends.
   if (ec) return;
   buffer_.commit(bytes);
   start_header_read();

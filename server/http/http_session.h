@@ -10,11 +10,13 @@
 // extend it); the header is bounded in bytes and in fields (431); a Transfer-Encoding other
 // than chunked, or one with Content-Length, is 400. Bytes after a body are the next request,
 // parsed and authenticated as any other. The connection holds a lease on the listener's
-// connection count; without one (over max_connections) it is answered 503. Closing after an
-// error drains what the client still sends, for a bounded time, so the answer is not lost to
-// a reset.
+// connection count; without one (over max_connections) it is answered 503. Waiting for a
+// keep-alive request it is listed as idle, to be closed first when the server is at its limit.
+// Closing after an error drains what the client still sends, for a bounded time, so the answer is
+// not lost to a reset.
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 
@@ -31,6 +33,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   /// connection_lease: held while the connection is open; nullptr refuses it with 503.
   HttpSession(boost::asio::ip::tcp::socket&& socket, const SessionContext& context,
               std::shared_ptr<void> connection_lease);
+  ~HttpSession();
+  HttpSession(const HttpSession&) = delete;
+  HttpSession& operator=(const HttpSession&) = delete;
   void run();
 
  private:
@@ -67,6 +72,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::shared_ptr<void> response_;  // the response being written
   std::shared_ptr<void> connection_lease_;
   std::size_t drained_bytes_ = 0;
+  std::uint64_t idle_ticket_ = 0;  // while waiting for a keep-alive request (idle_connections.h)
 };
 
 }  // namespace countershade::server

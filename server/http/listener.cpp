@@ -56,14 +56,18 @@ void Listener::on_accept(boost::beast::error_code ec, net::ip::tcp::socket socke
   } else {
     boost::beast::error_code ignored;
     socket.set_option(net::ip::tcp::no_delay(true), ignored);
-    std::make_shared<HttpSession>(std::move(socket), context_, lease_connection())->run();
+    auto lease = lease_connection(false);
+    // At the limit, the connection idle longest makes room: its client reconnects when it next
+    // needs to, this one is served now. Until it has closed, one more than the limit are open.
+    if (!lease && context_.idle.close_oldest()) lease = lease_connection(true);
+    std::make_shared<HttpSession>(std::move(socket), context_, std::move(lease))->run();
   }
   accept();
 }
 
-std::shared_ptr<void> Listener::lease_connection() {
+std::shared_ptr<void> Listener::lease_connection(bool over_limit) {
   // Only this strand takes leases; sessions on other threads give them back.
-  if (open_->fetch_add(1) >= context_.config.max_connections) {
+  if (open_->fetch_add(1) >= context_.config.max_connections && !over_limit) {
     open_->fetch_sub(1);
     return nullptr;
   }

@@ -1,8 +1,10 @@
 #pragma once
 // Accepts connections and starts a session on its own strand for each. The accept loop never
 // stops on an error: it logs and accepts again, backing off when out of file descriptors.
-// Open connections are counted through leases their sessions hold; past max_connections a
-// connection is still accepted (so the backlog does not fill) but only to be answered 503.
+// Open connections are counted through leases their sessions hold; at max_connections the
+// keep-alive connection idle longest is closed to make room (server/http/idle_connections.h),
+// and only when none is idle is a connection accepted (so the backlog does not fill) only to
+// be answered 503.
 
 #include <atomic>
 #include <cstddef>
@@ -32,8 +34,8 @@ class Listener : public std::enable_shared_from_this<Listener> {
   void accept();
   void on_accept(boost::beast::error_code ec, boost::asio::ip::tcp::socket socket);
   /// A lease on one connection slot, released when the last holder drops it; nullptr when
-  /// max_connections are open.
-  std::shared_ptr<void> lease_connection();
+  /// max_connections are open, unless over_limit (an idle connection is closing for it).
+  std::shared_ptr<void> lease_connection(bool over_limit);
 
   boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;

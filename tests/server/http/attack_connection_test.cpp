@@ -1,7 +1,8 @@
 // Hostile clients at the HTTP layer, each over a raw loopback socket against the real server,
 // with the answer expected: oversized and too many headers (431, closed), slowloris (closed
-// after the header timeout), idle keep-alive connections (closed after the idle timeout), a
-// flood of idle connections (normal requests still served; past max_connections 503), and
+// after the header timeout), idle keep-alive connections (closed after the idle timeout, or
+// oldest first for a new client at max_connections), a flood of idle connections (normal
+// requests still served; past max_connections 503 when none is an idle keep-alive one), and
 // request smuggling (bytes after a body are a new request that must authenticate itself;
 // ambiguous lengths are 400).
 #include <gtest/gtest.h>
@@ -203,6 +204,54 @@ TEST_F(ConnectionAttacks, PastMaxConnectionsIs503UntilIdleOnesTimeOut) {
   for (auto& connection : idle) EXPECT_TRUE(connection->read_until_closed(5s).closed);
   std::this_thread::sleep_for(100ms);
   expect_healthy();
+}
+
+TEST_F(ConnectionAttacks, AtTheLimitTheOldestIdleKeepAliveConnectionMakesRoom) {
+  auto limited = config();
+  limited.max_connections = 4;
+  limited.idle_timeout = 30s;  // none would close on its own during the test
+  limited.header_timeout = 30s;
+  start(limited);
+  // Four keep-alive connections, each idle after one answered request, the first the oldest.
+  std::vector<std::unique_ptr<RawConnection>> kept;
+  for (int i = 0; i < 4; ++i) {
+    kept.push_back(std::make_unique<RawConnection>(port()));
+    ASSERT_TRUE(kept.back()->send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
+    ASSERT_EQ(kept.back()->read_responses(1, 5s).size(), 1u);
+    std::this_thread::sleep_for(20ms);
+  }
+  // A new client is served, not refused; the connection idle longest was closed for it.
+  const auto t0 = Clock::now();
+  expect_healthy();
+  EXPECT_TRUE(kept[0]->read_until_closed(5s).closed);
+  EXPECT_LT(Clock::now() - t0, 2s);
+  for (std::size_t i = 1; i < kept.size(); ++i) EXPECT_FALSE(kept[i]->peer_closed()) << i;
+  // A kept connection still works, and is idle anew. With the limit reached again, the next
+  // new client takes the place of the one idle longest now: the third.
+  ASSERT_TRUE(kept[1]->send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
+  ASSERT_EQ(kept[1]->read_responses(1, 5s).size(), 1u);
+  kept.push_back(std::make_unique<RawConnection>(port()));
+  ASSERT_TRUE(kept.back()->send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
+  ASSERT_EQ(kept.back()->read_responses(1, 5s).size(), 1u);
+  expect_healthy();
+  EXPECT_TRUE(kept[2]->read_until_closed(5s).closed);
+  EXPECT_FALSE(kept[1]->peer_closed());
+  EXPECT_FALSE(kept[3]->peer_closed());
+
+  // Connections in the middle of a request are never closed for another: with every slot busy
+  // a new client is refused.
+  kept.clear();
+  std::this_thread::sleep_for(200ms);  // their slots are free again
+  std::vector<std::unique_ptr<RawConnection>> busy;
+  for (int i = 0; i < 4; ++i) {
+    busy.push_back(std::make_unique<RawConnection>(port()));
+    busy.back()->send("GET /healthz HTTP/1.1\r\nX: ");  // a header begun, never finished
+  }
+  std::this_thread::sleep_for(200ms);
+  const auto refused = exchange(port(), "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n");
+  ASSERT_EQ(refused.first.size(), 1u);
+  EXPECT_EQ(refused.first[0].status, 503u);
+  for (const auto& connection : busy) EXPECT_FALSE(connection->peer_closed());
 }
 
 TEST_F(ConnectionAttacks, BytesAfterTheBodyAreANewRequestThatMustAuthenticate) {

@@ -1,0 +1,33 @@
+#pragma once
+// Keep-alive connections waiting for their next request, oldest first. A server at
+// max_connections closes the oldest of them for a new client rather than refusing the client:
+// an idle keep-alive connection costs its client only a reconnect (clients must expect one to
+// close between requests), a refused client gets nothing. Connections that are receiving a
+// request, answering, streaming events or still waiting for their first request are not here.
+// Thread-safe.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
+
+namespace countershade::server {
+
+class IdleConnections {
+ public:
+  /// close() must close the connection on its own strand, and may run on any thread.
+  using Close = std::function<void()>;
+  /// The connection is idle from now on; returns the ticket that removes it.
+  std::uint64_t add(Close close);
+  /// The connection is idle no more (a request began, or it closed).
+  void remove(std::uint64_t ticket);
+  /// Closes the connection idle longest; false when none is.
+  bool close_oldest();
+
+ private:
+  std::mutex mutex_;
+  std::uint64_t next_ticket_ = 1;
+  std::map<std::uint64_t, Close> idle_;  // tickets rise: the first is the oldest
+};
+
+}  // namespace countershade::server
