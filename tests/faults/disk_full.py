@@ -224,13 +224,19 @@ class DiskFull:
 
     def start_server(self, with_printer):
         logs = os.path.join(self.work, "logs")
+        # The free-space reserve (default 512 MiB, more than this tmpfs) would answer every
+        # upload 507 from its headers; here the disk itself runs full, so the reserve is off.
+        config = os.path.join(self.work, "no-reserve.json")
+        with open(config, "w") as f:
+            f.write('{"free_space_reserve_bytes": 0}')
+        base = ["--config", config]
         if with_printer:
             try:
                 return cs.ServerProcess(self.args.server, self.data_dir, logs,
-                                        ["--printer", "%s=hotfolder:%s" % (PRINTER, self.hot)]).start()
+                                        base + ["--printer", "%s=hotfolder:%s" % (PRINTER, self.hot)]).start()
             except RuntimeError:
                 pass
-        return cs.ServerProcess(self.args.server, self.data_dir, logs).start()
+        return cs.ServerProcess(self.args.server, self.data_dir, logs, base).start()
 
     def hot_folder(self, server, mesh):
         # The medium mesh's VRML is several MB; the hot folder holds 1 MB.
