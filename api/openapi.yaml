@@ -257,7 +257,9 @@ paths:
       summary: Server-Sent Events of a job
       description: |
         `event: state` (id "N", stored, replayed after Last-Event-ID) and `event: progress`
-        (id "N.k", live only); data is a JobEvent. The stream ends after the terminal state.
+        (id "N.k", live only); data is a JobEvent. The stream ends after the terminal state, or
+        when the server stops after an `event: stopping` (no id; `retry: 5000`, so EventSource
+        reconnects with Last-Event-ID and resumes once the server is back).
         Lines starting with ':' are keep-alive comments.
       parameters:
         - name: Last-Event-ID

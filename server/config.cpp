@@ -115,6 +115,8 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.retry_after = get_seconds(value, key);
     } else if (key == "sse_heartbeat_seconds") {
       config.sse_heartbeat = get_seconds(value, key);
+    } else if (key == "drain_seconds") {
+      config.drain_timeout = std::chrono::seconds(get_number<int>(value, key, 0, 3600));
     } else if (key == "max_connections") {
       config.max_connections = get_number<std::size_t>(value, key, 1, 100'000);
     } else if (key == "header_limit_bytes") {

@@ -39,6 +39,7 @@ struct ServerConfig {
   std::chrono::seconds upload_stall_timeout{60};     // an upload without any byte arriving
   std::chrono::seconds retry_after{30};              // told to clients on 503
   std::chrono::seconds sse_heartbeat{15};            // comment lines on an idle event stream
+  std::chrono::seconds drain_timeout{10};            // on stop: for downloads and streams to finish
   // Hostile clients (README, "Security"): a connection past max_connections is answered 503
   // and closed; a header over header_limit_bytes (request line included) or with more than
   // max_header_fields fields is answered 431.

@@ -1,5 +1,8 @@
 #include "server/server.h"
 
+#include <chrono>
+#include <thread>
+
 #include "server/http/listener.h"
 #include "server/log.h"
 
@@ -39,6 +42,7 @@ void Server::stop() {
   if (stopped_) return;
   stopped_ = true;
   if (listener_) listener_->stop();
+  drain();
   // Running jobs stop at their next checkpoint and go back to queued.
   service_->stop();
   // Preview renders post their answers to the I/O threads: they end first.
@@ -48,6 +52,23 @@ void Server::stop() {
   for (auto& thread : threads_) thread.join();
   threads_.clear();
   log_line("info", "stopped");
+}
+
+void Server::drain() {
+  // What is under way finishes, for up to drain_timeout: responses being sent complete (a
+  // download is not cut), event streams end with a last event, idle keep-alive connections
+  // close now and busy ones after their answer. Jobs keep running meanwhile.
+  idle_.drain();
+  service_->events().stop();
+  const auto deadline = std::chrono::steady_clock::now() + config_.drain_timeout;
+  while (listener_ && listener_->open_connections() > 0 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (listener_ && listener_->open_connections() > 0) {
+    log_line("info", std::to_string(listener_->open_connections()) +
+                         " connection(s) still open after the drain time: closing them");
+  }
 }
 
 std::string Server::url() const {

@@ -1,8 +1,9 @@
 #pragma once
 // The whole service in one object, for the executable and for in-process tests: the job
 // service (store, queue, workers), the router, and the listener on an I/O thread pool.
-// stop() stops accepting, stops running jobs (they are queued again for the next start) and
-// joins every thread.
+// stop() stops accepting, drains the open connections for up to drain_timeout (downloads
+// finish, event streams end with a last event, idle keep-alive connections close), stops
+// running jobs (they are queued again for the next start) and joins every thread.
 
 #include <cstdint>
 #include <memory>
@@ -41,6 +42,8 @@ class Server {
   JobService& service() { return *service_; }
 
  private:
+  void drain();
+
   ServerConfig config_;
   std::unique_ptr<JobEngine> engine_;
   Metrics metrics_;

@@ -45,11 +45,18 @@ void EventStream::start() {
   std::weak_ptr<EventStream> weak = shared_from_this();
   auto executor = stream_.get_executor();
   // Live first, then the stored history: an event in between arrives twice and is dropped.
-  subscription_ = service_.events().subscribe(job_id_, [weak, executor](const api::JobEvent& e) {
-    net::post(executor, [weak, e] {
-      if (auto self = weak.lock()) self->on_event(e);
-    });
-  });
+  subscription_ = service_.events().subscribe(
+      job_id_,
+      [weak, executor](const api::JobEvent& e) {
+        net::post(executor, [weak, e] {
+          if (auto self = weak.lock()) self->on_event(e);
+        });
+      },
+      [weak, executor] {
+        net::post(executor, [weak] {
+          if (auto self = weak.lock()) self->on_server_stopping();
+        });
+      });
   for (const auto& event : service_.events_after(job_id_, last_state_event_)) on_event(event);
   if (!finishing_) {
     const auto job = service_.get(job_id_);
@@ -82,6 +89,16 @@ void EventStream::on_event(const api::JobEvent& event) {
     pending_.push_back(kEnd);
     write_next();
   }
+}
+
+void EventStream::on_server_stopping() {
+  if (closed_ || finishing_) return;
+  // A last event that says why the stream ends, and when to come back: EventSource
+  // reconnects after `retry` with Last-Event-ID, and the restarted server resumes from it.
+  send("event: stopping\nretry: 5000\ndata: {\"reason\": \"the server is stopping\"}\n\n");
+  finishing_ = true;
+  pending_.push_back(kEnd);
+  write_next();
 }
 
 void EventStream::send(std::string text) {

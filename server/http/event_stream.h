@@ -2,7 +2,8 @@
 // GET /api/v1/jobs/{id}/events: a Server-Sent Event stream that owns its connection. It
 // subscribes to live events first, then replays the stored state events after the client's
 // Last-Event-ID, skipping live duplicates, so nothing falls in the gap between the two. The
-// body is chunked; comments keep an idle stream alive; it ends after the terminal state.
+// body is chunked; comments keep an idle stream alive; it ends after the terminal state, or
+// after an `event: stopping` when the server stops.
 
 #include <chrono>
 #include <cstdint>
@@ -31,6 +32,7 @@ class EventStream : public std::enable_shared_from_this<EventStream> {
  private:
   void start();
   void on_event(const api::JobEvent& event);
+  void on_server_stopping();
   void send(std::string text);
   void write_next();
   void arm_heartbeat();

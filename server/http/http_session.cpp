@@ -73,6 +73,7 @@ void HttpSession::read_header() {
       });
     }
   });
+  if (idle_ticket_ == 0) return close();  // the server is draining: no next request
   stream_.async_read_some(
       buffer_.prepare(4096),
       beast::bind_front_handler(&HttpSession::on_first_bytes, shared_from_this()));

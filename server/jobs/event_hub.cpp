@@ -13,11 +13,33 @@ EventHub::Subscription::~Subscription() {
 }
 
 std::unique_ptr<EventHub::Subscription> EventHub::subscribe(const std::string& job_id,
-                                                            Listener listener) {
-  std::lock_guard lock(mutex_);
-  const auto key = next_key_++;
-  listeners_[job_id][key] = std::move(listener);
-  return std::make_unique<Subscription>(this, job_id, key);
+                                                            Listener listener,
+                                                            StopListener on_stop) {
+  bool stopped = false;
+  std::unique_ptr<Subscription> subscription;
+  {
+    std::lock_guard lock(mutex_);
+    const auto key = next_key_++;
+    stopped = stopped_;
+    listeners_[job_id][key] = {std::move(listener), on_stop};
+    subscription = std::make_unique<Subscription>(this, job_id, key);
+  }
+  if (stopped && on_stop) on_stop();
+  return subscription;
+}
+
+void EventHub::stop() {
+  std::vector<StopListener> targets;
+  {
+    std::lock_guard lock(mutex_);
+    stopped_ = true;
+    for (const auto& [id, subscribers] : listeners_) {
+      for (const auto& [key, subscriber] : subscribers) {
+        if (subscriber.on_stop) targets.push_back(subscriber.on_stop);
+      }
+    }
+  }
+  for (const auto& on_stop : targets) on_stop();
 }
 
 void EventHub::publish(const api::JobEvent& event) {
@@ -27,7 +49,7 @@ void EventHub::publish(const api::JobEvent& event) {
     std::lock_guard lock(mutex_);
     const auto it = listeners_.find(event.job_id);
     if (it == listeners_.end()) return;
-    for (const auto& [key, listener] : it->second) targets.push_back(listener);
+    for (const auto& [key, subscriber] : it->second) targets.push_back(subscriber.listener);
   }
   for (const auto& listener : targets) listener(event);
 }

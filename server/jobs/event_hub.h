@@ -1,7 +1,8 @@
 #pragma once
 // Live fan-out of job events to Server-Sent Event streams. Listeners are called on the
 // publishing thread (a worker), so they only hand the event over (net::post) and return.
-// History is not kept here: state events are in the store, progress is live only.
+// History is not kept here: state events are in the store, progress is live only. When the
+// server stops, stop() tells every stream to end (and a stream that subscribes later at once).
 
 #include <cstdint>
 #include <functional>
@@ -17,6 +18,8 @@ namespace countershade::server {
 class EventHub {
  public:
   using Listener = std::function<void(const api::JobEvent&)>;
+  /// Called once when the server stops; like a Listener it only hands over and returns.
+  using StopListener = std::function<void()>;
 
   /// Unsubscribes when destroyed.
   class Subscription {
@@ -33,14 +36,22 @@ class EventHub {
     std::uint64_t key_;
   };
 
-  std::unique_ptr<Subscription> subscribe(const std::string& job_id, Listener listener);
+  std::unique_ptr<Subscription> subscribe(const std::string& job_id, Listener listener,
+                                          StopListener on_stop = {});
   void publish(const api::JobEvent& event);
+  /// Calls every subscription's on_stop, and from now on a new subscription's at once.
+  void stop();
   std::size_t listener_count() const;
 
  private:
   mutable std::mutex mutex_;
   std::uint64_t next_key_ = 1;
-  std::map<std::string, std::map<std::uint64_t, Listener>> listeners_;
+  struct Subscriber {
+    Listener listener;
+    StopListener on_stop;
+  };
+  std::map<std::string, std::map<std::uint64_t, Subscriber>> listeners_;
+  bool stopped_ = false;
 };
 
 }  // namespace countershade::server

@@ -90,7 +90,8 @@ std::string describe(const ServerConfig& c) {
       << " idle_timeout=" << c.idle_timeout.count()
       << " upload_stall_timeout=" << c.upload_stall_timeout.count()
       << " retry_after=" << c.retry_after.count() << " sse_heartbeat=" << c.sse_heartbeat.count()
-      << " max_connections=" << c.max_connections << " header_limit_bytes=" << c.header_limit_bytes
+      << " drain_timeout=" << c.drain_timeout.count() << " max_connections=" << c.max_connections
+      << " header_limit_bytes=" << c.header_limit_bytes
       << " max_header_fields=" << c.max_header_fields
       << " retention_age=" << c.retention_age.count()
       << " retention_budget_bytes=" << c.retention_budget_bytes

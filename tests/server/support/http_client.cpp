@@ -129,7 +129,7 @@ std::vector<SseEvent> read_events(std::uint16_t port, const std::string& target,
       if (line_end == std::string::npos || line_end > end) line_end = end;
       const std::string line = text.substr(line_start, line_end - line_start);
       if (line.rfind("id: ", 0) == 0) event.id = line.substr(4), any = true;
-      if (line.rfind("event: ", 0) == 0) event.event = line.substr(7);
+      if (line.rfind("event: ", 0) == 0) event.event = line.substr(7), any = true;
       if (line.rfind("data: ", 0) == 0) event.data = nlohmann::json::parse(line.substr(6));
       line_start = line_end + 1;
     }

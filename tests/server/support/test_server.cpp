@@ -43,6 +43,7 @@ server::ServerConfig test_config(const std::filesystem::path& data_dir) {
   config.upload_stall_timeout = std::chrono::seconds(10);
   config.retry_after = std::chrono::seconds(7);
   config.sse_heartbeat = std::chrono::seconds(2);
+  config.drain_timeout = std::chrono::seconds(1);  // a test's leftover connection holds no stop
   return config;
 }
 
