@@ -252,10 +252,10 @@ void HttpSession::on_upload_chunk(beast::error_code ec, std::size_t) {
   }
   if (!upload_parser_->is_done()) return read_upload_chunk();
   stream_.expires_after(context_.config.header_timeout);
-  auto response = context_.router.finish_upload(std::move(*upload_), upload_parser_->get());
+  auto deferred = context_.router.finish_upload(std::move(*upload_), upload_parser_->get());
   upload_.reset();
   chunk_.reset();
-  write(std::move(response));
+  answer_later(deferred);
 }
 
 void HttpSession::answer_error(const ApiError& error, bool keep_alive) {

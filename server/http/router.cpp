@@ -386,22 +386,38 @@ UploadStart Router::begin_upload(const http::request<http::empty_body>& header) 
   return UploadStart{std::move(id), std::move(*reservation), std::move(receiver)};
 }
 
-StringResponse Router::finish_upload(UploadStart start,
-                                     const http::request<http::buffer_body>& header) {
+DeferredResponse Router::finish_upload(UploadStart start,
+                                       const http::request<http::buffer_body>& header) {
+  auto upload = std::make_shared<UploadStart>(std::move(start));
+  const unsigned version = header.version();
+  const bool keep_alive = header.keep_alive();
+  return DeferredResponse{[this, upload, version, keep_alive](DeferredResponse::Reply reply) {
+    commits_.post([this, upload, version, keep_alive, reply = std::move(reply)] {
+      reply(commit_upload(*upload, version, keep_alive));
+    });
+  }};
+}
+
+StringResponse Router::commit_upload(UploadStart& start, unsigned version, bool keep_alive) {
   try {
     auto uploaded = start.receiver->finish(start.job_id);
     metrics_.count_upload_bytes(uploaded.size_bytes);
     const auto job =
         service_.create(uploaded, start.receiver->params(), start.receiver->expected_sha256(),
                         std::move(start.reservation));
-    auto response =
-        json_response(http::status::created, job, header.version(), header.keep_alive());
+    auto response = json_response(http::status::created, job, version, keep_alive);
     response.set(http::field::location, kJobs + "/" + job.id);
     return response;
   } catch (const ApiError& error) {
-    return error_response(error, header.version(), header.keep_alive());
+    return error_response(error, version, keep_alive);
   } catch (const ServiceError& error) {
-    return error_response(to_api_error(error), header.version(), header.keep_alive());
+    return error_response(to_api_error(error), version, keep_alive);
+  } catch (const std::exception& e) {
+    // Off the I/O thread nothing else would answer: the client would wait for its timeout.
+    log_line("error", "upload " + start.job_id + ": " + e.what());
+    return error_response(ApiError(http::status::internal_server_error, "internal",
+                                   hide_server_paths(e.what(), {config_.data_dir, "", ""})),
+                          version, keep_alive);
   }
 }
 

@@ -23,6 +23,7 @@
 #include "server/jobs/job_queue.h"
 #include "server/jobs/job_service.h"
 #include "server/jobs/preview_service.h"
+#include "server/jobs/task_pool.h"
 
 namespace countershade::server {
 
@@ -74,24 +75,32 @@ class Router {
 
   /// Auth, headers and a queue slot, before any body byte. Throws ApiError.
   UploadStart begin_upload(const http::request<http::empty_body>& header);
-  /// The body has been fed to start.receiver; stores and queues the job: 201 or an error.
-  StringResponse finish_upload(UploadStart start, const http::request<http::buffer_body>& header);
+  /// The body has been fed to start.receiver; stores and queues the job (201 or an error) on
+  /// a commit thread: the fsyncs and the store's commit never hold up an I/O thread, so one
+  /// slow disk does not stall every client.
+  DeferredResponse finish_upload(UploadStart start, const http::request<http::buffer_body>& header);
 
   /// The response for an error, in the API's format.
   StringResponse error_response(const ApiError& error, unsigned version, bool keep_alive) const;
 
-  /// Stops work that answers later (preview renders); before the I/O threads stop.
-  void stop() { previews_.stop(); }
+  /// Stops work that answers later (preview renders, upload commits, which finish first);
+  /// before the I/O threads stop.
+  void stop() {
+    previews_.stop();
+    commits_.join();
+  }
 
  private:
   RouteResult dispatch(const http::request<http::string_body>& request, const Target& target);
   void require_auth(const http::request_header<>& header) const;
+  StringResponse commit_upload(UploadStart& start, unsigned version, bool keep_alive);
 
   const ServerConfig& config_;
   JobService& service_;
   Metrics& metrics_;
   Authenticator auth_;
   PreviewService previews_{config_, service_};
+  TaskPool commits_{2};  // two at once: a slow commit does not hold up the next upload
 };
 
 }  // namespace countershade::server
