@@ -50,7 +50,7 @@ struct ServerConfig {
   // than retention_age are removed, then the oldest finished while all jobs' files exceed
   // retention_budget_bytes; 0 turns either rule off. A job that is queued, running or waiting
   // to print is never removed. An upload that would leave less than free_space_reserve_bytes
-  // free on the data dir's file system is answered 507 from its headers.
+  // free on the data dir's file system is answered 507 from its headers (0: no such check).
   std::chrono::seconds retention_age{0};
   std::uint64_t retention_budget_bytes = 0;
   std::chrono::seconds retention_interval{600};

@@ -211,6 +211,7 @@ std::optional<api::Job> JobService::cancel_or_remove(const std::string& id) {
 }
 
 void JobService::require_space(std::uint64_t upload_bytes) const {
+  if (config_.free_space_reserve_bytes == 0) return;  // off: the disk itself says when it is full
   const auto available = free_bytes(config_.data_dir);
   if (available >= config_.free_space_reserve_bytes &&
       available - config_.free_space_reserve_bytes >= upload_bytes) {

@@ -62,7 +62,7 @@ class JobService {
   void stop();
 
   /// Throws ServiceError insufficient_space when an upload of this size would leave less than
-  /// free_space_reserve_bytes free on the data dir's file system.
+  /// free_space_reserve_bytes free on the data dir's file system (never when that is 0).
   void require_space(std::uint64_t upload_bytes) const;
   /// A queue slot for an upload about to be read; nullopt when full.
   std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }

@@ -225,7 +225,7 @@ class DiskFull:
     def start_server(self, with_printer):
         logs = os.path.join(self.work, "logs")
         # The free-space reserve (default 512 MiB, more than this tmpfs) would answer every
-        # upload 507 from its headers; here the disk itself runs full, so the reserve is off.
+        # upload 507 from its headers; here the disk itself runs full, so the check is off.
         config = os.path.join(self.work, "no-reserve.json")
         with open(config, "w") as f:
             f.write('{"free_space_reserve_bytes": 0}')
