@@ -41,6 +41,10 @@ SqliteError::SqliteError(int code, std::string message, std::string sql)
       message_(std::move(message)),
       sql_(std::move(sql)) {}
 
+bool SqliteError::is_disk_full() const {
+  return primary_code() == SQLITE_FULL;
+}
+
 // ---- Statement ----------------------------------------------------------------------------
 
 Statement::Statement(sqlite3* db, std::string_view sql) : db_(db), sql_(sql) {

@@ -43,6 +43,8 @@ class SqliteError : public Error {
   int code() const { return code_; }
   /// The primary result code (code() & 0xff), e.g. SQLITE_CONSTRAINT for any constraint.
   int primary_code() const { return code_ & 0xff; }
+  /// No room left on the database's disk (SQLITE_FULL); the statement's transaction is undone.
+  bool is_disk_full() const;
   const std::string& message() const { return message_; }
   const std::string& sql() const { return sql_; }
 

@@ -267,8 +267,7 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     const auto print = printing_.take_print_request(engine_request);
     store_input(upload, dir, job);
     job.created_at_ms = now_ms();
-    const auto event =
-        store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
+    const auto event = insert_job(job, engine_request, print);
     queue_.submit(std::move(reservation), job.id);
     log_job_event("info", job.id, "accepted",
                   {{"file", job.filename},
@@ -282,6 +281,19 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     std::filesystem::remove(upload.path, ignored);
     std::filesystem::remove_all(dir, ignored);
     throw;
+  }
+}
+
+api::JobEvent JobService::insert_job(const api::Job& job, const nlohmann::json& engine_request,
+                                     const std::optional<PrintRequest>& print) {
+  try {
+    return store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
+  } catch (const sqlite::SqliteError& e) {
+    // The store's disk is full: the transaction rolled back, nothing of the job is kept, and
+    // the client may send it again once there is room (507, like an upload that does not fit).
+    if (!e.is_disk_full()) throw;
+    throw ServiceError(ServiceErrorCode::insufficient_space,
+                       "the job store has no disk space left; retry later");
   }
 }
 

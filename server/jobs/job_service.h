@@ -130,6 +130,9 @@ class JobService {
   /// Recognises the upload's format, moves it into the job's folder as its input (durably)
   /// and reads its header into `job`.
   void store_input(const UploadedFile& upload, const std::filesystem::path& dir, api::Job& job);
+  /// Commits the new job; throws ServiceError insufficient_space when the store's disk is full.
+  api::JobEvent insert_job(const api::Job& job, const nlohmann::json& engine_request,
+                           const std::optional<PrintRequest>& print);
   /// Removes a finished job that waits for no print: row (leaving a tombstone), then files;
   /// logs it. False when it is not (or no longer) removable. Callers hold removal_mutex_.
   bool remove_finished(const std::string& id, RemovalReason reason);

@@ -13,6 +13,11 @@ upload, no result served for a failed job):
             the job fails with io_error and the message, and keeps no result file
   full      not one free page: the upload is refused, and the job store (SQLite, same disk)
             keeps answering reads
+  store     room for the upload but little or none for the store's commit, in steps of a
+            page: each upload is 201 or refused with 503/507 and a reason, the server stays
+            up, and after a restart with space back every job answered 201 is there (whether
+            SQLite itself ran out, SQLITE_FULL answered 507, is printed: its WAL may reuse
+            pages it has)
   back      space is freed: the next upload succeeds with whole results
   hotfolder the hot folder is full: the print fails with the OS error, nothing hidden is left
             in the folder, and a resend after space is back delivers it once
@@ -160,6 +165,16 @@ class DiskFull:
             self.healthy(server, "full")
             self.no_leftovers("full")
 
+            # store: the upload fits, the store's transaction may not.
+            filler.release()
+            accepted = self.store_full(server, small)
+            filler.release()
+            server.stop()
+            server = self.start_server(hot_mounted)
+            for job_id in accepted:
+                status = cs.request(server, "GET", "/api/v1/jobs/" + job_id).status
+                self.expect(status == 200, "store: job %s answered 201 is kept (HTTP %d)" % (job_id, status))
+
             # back: space is freed, work resumes.
             filler.release()
             response = cs.upload(server, medium, "medium.ply", {"rays": 16})
@@ -192,6 +207,29 @@ class DiskFull:
             return 1
         shutil.rmtree(self.work, ignore_errors=True)
         return 0
+
+    def store_full(self, server, mesh):
+        """Uploads with room for the body and 0 .. 15 pages more; returns the ids answered 201."""
+        accepted, store_refusals = [], 0
+        filler = Filler(self.data_dir)
+        for pages in range(16):
+            filler.leave(os.path.getsize(mesh) + pages * 4096)
+            response = cs.upload(server, mesh, "small.ply", {"rays": 16})
+            body = response.body.decode(errors="replace")
+            if response.status == 201:
+                accepted.append(response.json()["id"])
+            else:
+                self.expect(response.status in (503, 507) and "space" in body.lower(),
+                            "store: %d pages: refused with the reason (HTTP %d %s)"
+                            % (pages, response.status, body[:160]))
+                store_refusals += "job store" in body
+            filler.release()
+            self.healthy(server, "store: %d pages" % pages)
+        cs.wait_terminal(server, accepted, 120)
+        print("info  store: %d accepted, %d refused by the store itself (SQLITE_FULL)"
+              % (len(accepted), store_refusals))
+        self.no_leftovers("store")
+        return accepted
 
     def result_sizes(self, server, mesh):
         response = cs.upload(server, mesh, "medium.ply", {"rays": 16})

@@ -82,6 +82,32 @@ TEST_F(SqliteDatabaseTest, ErrorsCarryMessageCodeAndSql) {
   EXPECT_THROW(db.prepare("SELECT 1; SELECT 2"), cs::SqliteError);
 }
 
+TEST_F(SqliteDatabaseTest, AFullDatabaseSaysSoAndKeepsWhatWasCommitted) {
+  cs::Database db(dir_ / "a.db");
+  db.execute("CREATE TABLE t (b BLOB)");
+  db.prepare("INSERT INTO t VALUES (zeroblob(100))").run();
+  // No page beyond the ones the file has: what disk full looks like to SQLite.
+  auto pages = db.prepare("PRAGMA page_count");
+  ASSERT_TRUE(pages.step());
+  db.execute("PRAGMA max_page_count = " + std::to_string(pages.column_int64(0)));
+  try {
+    cs::Transaction transaction(db);
+    db.prepare("INSERT INTO t VALUES (zeroblob(1000000))").run();
+    transaction.commit();
+    FAIL() << "expected SQLITE_FULL";
+  } catch (const cs::SqliteError& e) {
+    EXPECT_TRUE(e.is_disk_full()) << e.what();
+  }
+  auto count = db.prepare("SELECT COUNT(*) FROM t");
+  ASSERT_TRUE(count.step());
+  EXPECT_EQ(count.column_int(0), 1);
+  try {
+    db.prepare("SELEC 1");
+  } catch (const cs::SqliteError& e) {
+    EXPECT_FALSE(e.is_disk_full());
+  }
+}
+
 TEST_F(SqliteDatabaseTest, TransactionRollsBackUnlessCommitted) {
   cs::Database db(dir_ / "a.db");
   db.execute("CREATE TABLE t (v INTEGER)");
