@@ -383,9 +383,10 @@ EnhanceReport report_from_json(const json& j) {
   const Members score = m.object("detail_score");
   r.detail_score.plain = score.number("plain");
   r.detail_score.enhanced = score.number("enhanced");
-  r.detail_score.plain_error = score.number("plain_error");
-  r.detail_score.enhanced_error = score.number("enhanced_error");
-  r.detail_score.band_mm = score.number("band_mm");
+  // Reports of jobs finished before the predicted errors existed have only the two scores.
+  if (score.has("plain_error")) r.detail_score.plain_error = score.number("plain_error");
+  if (score.has("enhanced_error")) r.detail_score.enhanced_error = score.number("enhanced_error");
+  if (score.has("band_mm")) r.detail_score.band_mm = score.number("band_mm");
   r.seconds = seconds_from(m.object("seconds"));
   if (m.has("output")) r.output = m.text("output");
   return r;

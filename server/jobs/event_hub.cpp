@@ -14,7 +14,7 @@ EventHub::Subscription::~Subscription() {
 
 std::unique_ptr<EventHub::Subscription> EventHub::subscribe(const std::string& job_id,
                                                             Listener listener,
-                                                            StopListener on_stop) {
+                                                            const StopListener& on_stop) {
   bool stopped = false;
   std::unique_ptr<Subscription> subscription;
   {

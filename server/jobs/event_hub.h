@@ -37,7 +37,7 @@ class EventHub {
   };
 
   std::unique_ptr<Subscription> subscribe(const std::string& job_id, Listener listener,
-                                          StopListener on_stop = {});
+                                          const StopListener& on_stop = {});
   void publish(const api::JobEvent& event);
   /// Calls every subscription's on_stop, and from now on a new subscription's at once.
   void stop();

@@ -115,7 +115,7 @@ void JobService::start() {
     }
   }
   if (config_.retention_age.count() > 0 || config_.retention_budget_bytes > 0) {
-    retention_thread_ = std::jthread([this](std::stop_token stop) { retention_loop(stop); });
+    retention_thread_ = std::jthread([this](const std::stop_token& stop) { retention_loop(stop); });
   }
 }
 
@@ -128,7 +128,7 @@ void JobService::stop() {
   printing_.stop();
 }
 
-void JobService::retention_loop(std::stop_token stop) {
+void JobService::retention_loop(const std::stop_token& stop) {
   std::unique_lock lock(retention_mutex_);
   do {
     lock.unlock();

@@ -138,7 +138,7 @@ class JobService {
   bool remove_finished(const std::string& id, RemovalReason reason);
   /// A spool entry of the job is not final, or a print it requested is not spooled yet.
   bool waiting_to_print(const std::string& id, bool print_requested) const;
-  void retention_loop(std::stop_token stop);
+  void retention_loop(const std::stop_token& stop);
   /// A queued job's run, in steps: start_run marks it running, run_engine runs the pipeline
   /// and records how it ended, end_run drops its live state.
   void run_job(const std::string& id, std::stop_token stop);

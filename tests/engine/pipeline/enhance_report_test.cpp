@@ -119,6 +119,18 @@ TEST(EnhanceReport, RoundTripsThroughJsonText) {
   EXPECT_EQ(to_json(report_from_json(with_output)), with_output);
 }
 
+TEST(EnhanceReport, ReportsOfEarlierJobsWithoutPredictedErrorsStillParse) {
+  // Jobs finished before the detail score became the predicted error stored only its two
+  // scores (and "percentile" as the default amplitude); printing them must still work.
+  json old = real_report();
+  old["detail_score"] = {{"plain", 0.777}, {"enhanced", 0.89}};
+  old["shading"]["amplitude"] = "percentile";
+  const EnhanceReport back = report_from_json(old);
+  EXPECT_EQ(back.detail_score.plain, 0.777);
+  EXPECT_EQ(back.detail_score.enhanced_error, 0.0);
+  EXPECT_EQ(back.shading.amplitude, ShadingAmplitude::percentile);
+}
+
 TEST(EnhanceReport, FieldsWithoutValuesRoundTripAsEmptyObjects) {
   EnhanceReport report = report_from_json(real_report());
   report.ambient_occlusion.accessibility.reset();
