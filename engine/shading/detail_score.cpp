@@ -53,7 +53,7 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& i
     enhanced_minus_opaque[v] = albedo * in.shading[v] - opaque[v];
     enhanced_is_plain = enhanced_is_plain && albedo == base;
   }
-  const std::vector<double> area(solver.vertex_areas().begin(), solver.vertex_areas().end());
+  const std::span<const double> area = solver.vertex_areas();
   DetailScore score;
   score.band_mm = in.band_mm;
   const double reference = weighted_square(area, high_pass(std::move(opaque)));
