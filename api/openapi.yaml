@@ -637,9 +637,10 @@ components:
         lighting:
           type: object
           properties:
-            model: {type: string, enum: [uniform, top, directional]}
+            model: {type: string, enum: [uniform, top, mixed, directional]}
             direction: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
             spread_deg: {type: number}
+            top_share: {type: number, minimum: 0, maximum: 1, default: 0.5, description: "mixed: the share of the light from above"}
         scattering:
           type: object
           properties:

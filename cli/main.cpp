@@ -17,7 +17,7 @@ namespace {
 constexpr const char* kUsage = R"(usage:
   countershade enhance INPUT -o OUTPUT.wrl|.ply [options]
       sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
-      occlusion: --rays K  --lighting uniform|top|directional  --light-dir x,y,z  --spread-deg D
+      occlusion: --rays K  --lighting mixed|uniform|top|directional  --top-share S  --light-dir x,y,z  --spread-deg D
       scatter:   --sss heat --radius-mm R | --sss laplacian --iterations N
       colour:    --strength S  --amplitude optimised|balanced|percentile  --base-color r,g,b|scan
       print:     --layer-mm 0.102|0.089

@@ -60,6 +60,8 @@ json params_json_from(Arguments& a) {
   }
   if (auto v = a.value("--spread-deg"))
     j["lighting"]["spread_deg"] = Arguments::to_number(*v, "--spread-deg");
+  if (auto v = a.value("--top-share"))
+    j["lighting"]["top_share"] = Arguments::to_number(*v, "--top-share");
   if (auto v = a.value("--sss")) j["scattering"]["model"] = *v;
   if (auto v = a.value("--radius-mm"))
     j["scattering"]["radius_mm"] = Arguments::to_number(*v, "--radius-mm");

@@ -36,6 +36,7 @@ struct Setup {
   LatticeDirections lattice;
   Frame light_frame;  // directional: the cone's frame; other models use the vertex normal's
   float max_sin;
+  float top_share;  // mixed: the share of the sky from above
   std::uint64_t seed;
   float offset;
   int rays;
@@ -79,6 +80,10 @@ struct Bundle {
   Source source;
   int rays;
   float normaliser;  // the weight an unoccluded surface facing the light collects
+  // mixed: a ray weighs uniform_weight + top_scale max(0, d.z), with normaliser = rays, so
+  // that the sum is (1 - s) A_uniform + s A_top times rays.
+  float uniform_weight = 1.0f;
+  float top_scale = 0.0f;
 
   // Ray j's world direction, and its weight (0 for a ray not worth casting).
   float direction(int j, Vec3f& d) const {
@@ -88,6 +93,8 @@ struct Bundle {
     float w = 1.0f;
     if constexpr (M == Lighting::Model::top) {
       w = std::max(d.z, 0.0f);
+    } else if constexpr (M == Lighting::Model::mixed) {
+      w = uniform_weight + top_scale * std::max(d.z, 0.0f);
     } else if constexpr (M == Lighting::Model::directional) {
       w = std::max(dot(n, d), 0.0f) / z;
     }
@@ -153,22 +160,32 @@ bool with_bundle(const Setup& setup, std::size_t v, const Vec3f& p, const Vec3f&
   const Vec3f origin = p + n * offset;
   const std::uint64_t hash = vertex_hash(setup.seed, v);
   const Frame axis = M == Lighting::Model::directional ? setup.light_frame : frame_around(n);
+  const auto rays = static_cast<float>(setup.rays);
+  // What an open surface facing up collects from the sky above: the samples' cosines.
+  const auto mixed = [&](auto bundle, float cosine_sum) {
+    if constexpr (M == Lighting::Model::mixed) {
+      bundle.uniform_weight = 1.0f - setup.top_share;
+      bundle.top_scale = setup.top_share * rays / cosine_sum;
+    }
+    return bundle;
+  };
   if (setup.random) {
-    const float normaliser = M == Lighting::Model::top
-                                 ? 2.0f / 3.0f * static_cast<float>(setup.rays)
-                                 : static_cast<float>(setup.rays);
-    visit(Bundle<M, RandomSource>{origin, offset, n, axis, RandomSource{hash, setup.max_sin},
-                                  setup.rays, normaliser});
+    const float expected_cosines = 2.0f / 3.0f * rays;
+    const float normaliser = M == Lighting::Model::top ? expected_cosines : rays;
+    visit(mixed(Bundle<M, RandomSource>{origin, offset, n, axis, RandomSource{hash, setup.max_sin},
+                                        setup.rays, normaliser},
+                expected_cosines));
     return true;
   }
   const LatticeShift s = setup.lattice.shift(hash);
   const LatticeSource source{
       setup.lattice.radius(s.sub_stratum), setup.lattice.height(s.sub_stratum),
       setup.lattice.azimuth_cos() + s.azimuth_base, setup.lattice.azimuth_sin() + s.azimuth_base};
-  const float normaliser = M == Lighting::Model::top ? setup.lattice.height_sum(s.sub_stratum)
-                                                     : static_cast<float>(setup.rays);
-  visit(Bundle<M, LatticeSource>{origin, offset, n, rotated(axis, s.cos_turn, s.sin_turn), source,
-                                 setup.rays, normaliser});
+  const float cosines = setup.lattice.height_sum(s.sub_stratum);
+  const float normaliser = M == Lighting::Model::top ? cosines : rays;
+  visit(mixed(Bundle<M, LatticeSource>{origin, offset, n, rotated(axis, s.cos_turn, s.sin_turn),
+                                       source, setup.rays, normaliser},
+              cosines));
   return true;
 }
 
@@ -247,6 +264,9 @@ Setup make_setup(const RayScene& scene, const AoOptions& options) {
   if (directional && (!is_finite(light_dir) || dot(light_dir, light_dir) < 0.25f)) {
     throw Error("ambient_occlusion: the light direction must be a non-zero vector");
   }
+  if (!(light.top_share >= 0.0 && light.top_share <= 1.0)) {
+    throw Error("ambient_occlusion: top_share must be in [0, 1]");
+  }
   // A cone wider than a hemisphere has no disk mapping; 90 degrees is the whole half sky.
   const double spread_rad = std::clamp(light.spread_deg, 0.0, 90.0) * std::numbers::pi / 180.0;
   const float max_sin = directional ? static_cast<float>(std::sin(spread_rad)) : 1.0f;
@@ -256,6 +276,7 @@ Setup make_setup(const RayScene& scene, const AoOptions& options) {
                LatticeDirections(options.rays, max_sin),
                frame_around(light_dir),
                max_sin,
+               static_cast<float>(light.top_share),
                options.seed,
                static_cast<float>(options.offset_fraction * scene.extent()),
                options.rays};
@@ -283,6 +304,10 @@ std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3
       case Lighting::Model::top:
         run<Lighting::Model::top>(scene.handle(), setup, positions, normals, out, progress,
                                   control.threads);
+        break;
+      case Lighting::Model::mixed:
+        run<Lighting::Model::mixed>(scene.handle(), setup, positions, normals, out, progress,
+                                    control.threads);
         break;
       case Lighting::Model::directional:
         run<Lighting::Model::directional>(scene.handle(), setup, positions, normals, out, progress,
@@ -313,6 +338,9 @@ std::vector<AoRay> ambient_occlusion_rays(const RayScene& scene, const Vec3f& po
       break;
     case Lighting::Model::top:
       with_bundle<Lighting::Model::top>(setup, index, position, normal, collect);
+      break;
+    case Lighting::Model::mixed:
+      with_bundle<Lighting::Model::mixed>(setup, index, position, normal, collect);
       break;
     case Lighting::Model::directional:
       with_bundle<Lighting::Model::directional>(setup, index, position, normal, collect);

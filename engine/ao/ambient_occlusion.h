@@ -18,6 +18,13 @@
 //    escaping ray weighted by max(0, w_i.z), divided by the same samples' weight for a surface
 //    facing +Z (sum of their cosines), so an open plane facing up gets exactly 1, a vertical
 //    one 1/pi, one facing down 0. Rays pointing below the horizon weigh nothing and are not cast.
+//  - mixed: a sky of both kinds, A = (1 - s) A_uniform + s A_top for the top share s, from the
+//    uniform estimator's rays (all of them cast): each escaping ray weighs (1 - s) / k +
+//    s max(0, w_i.z) / (sum of the samples' cosines), exactly the two estimators above on the
+//    same directions. An open plane facing up gets 1, a vertical one 1 - s + s / pi. A print's
+//    colour is fixed but its light is not: the fidelity benchmark judges prints under a
+//    uniform sky and under light from above, and colours made for both serve both
+//    (tests/fidelity/README.md).
 //  - directional: radiance 1 inside the cone of half-angle spread_deg (clamped to [0, 90])
 //    around the light direction d. A = integral over the cone of max(0, n.w) V dw /
 //    (pi sin^2 spread), the latter being what an open surface facing d collects. Directions
@@ -40,11 +47,13 @@
 namespace countershade {
 
 struct Lighting {
-  enum class Model { uniform, top, directional };
+  enum class Model { uniform, top, mixed, directional };
   /// uniform: cloudy sky (the paper's default). top: most light from above (+Z after
   /// placement), radiance proportional to the cosine to the zenith. directional: a cone
-  /// of light of half-angle spread_deg around direction (grazing light, fig. 7).
+  /// of light of half-angle spread_deg around direction (grazing light, fig. 7). mixed: both
+  /// skies, top_share of it from above.
   Model model = Model::uniform;
+  double top_share = 0.5;             // mixed only, in [0, 1]
   Vec3f direction{0.0f, 0.0f, 1.0f};  // towards the light; normalised on use
   double spread_deg = 30.0;
 };

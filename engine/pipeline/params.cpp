@@ -98,13 +98,16 @@ Color3f color_from(const json& value, const std::string& key) {
 
 void parse_lighting(const json& j, Lighting& lighting) {
   object(j, "lighting");
-  reject_unknown_keys(j, "lighting", {"model", "direction", "spread_deg"});
+  reject_unknown_keys(j, "lighting", {"model", "direction", "spread_deg", "top_share"});
   if (j.contains("model")) {
-    const auto m = choice(j["model"], "lighting.model", {"uniform", "top", "directional"});
+    const auto m = choice(j["model"], "lighting.model", {"uniform", "top", "mixed", "directional"});
     lighting.model = m == "uniform" ? Lighting::Model::uniform
                      : m == "top"   ? Lighting::Model::top
+                     : m == "mixed" ? Lighting::Model::mixed
                                     : Lighting::Model::directional;
   }
+  if (j.contains("top_share"))
+    lighting.top_share = number_in(j["top_share"], "lighting.top_share", 0, 1);
   if (j.contains("direction"))
     lighting.direction = direction_from(j["direction"], "lighting.direction");
   if (j.contains("spread_deg"))
@@ -236,11 +239,13 @@ json params_to_json(const Params& p) {
   j["rays"] = p.rays;
   const char* model = p.lighting.model == Lighting::Model::uniform ? "uniform"
                       : p.lighting.model == Lighting::Model::top   ? "top"
+                      : p.lighting.model == Lighting::Model::mixed ? "mixed"
                                                                    : "directional";
   j["lighting"] = {
       {"model", model},
       {"direction", {p.lighting.direction.x, p.lighting.direction.y, p.lighting.direction.z}},
-      {"spread_deg", p.lighting.spread_deg}};
+      {"spread_deg", p.lighting.spread_deg},
+      {"top_share", p.lighting.top_share}};
   j["scattering"] = {
       {"model", p.scattering.model == ScatteringOptions::Model::heat ? "heat" : "laplacian"},
       {"radius_mm", p.scattering.radius_mm},

@@ -10,8 +10,8 @@
 //   "orient": "keep",          Z up; "y-up": the file's Y is up; "min-height": turn so the
 //                              Z height is smallest
 //   "rays": 256,               AO directions per vertex, 16 .. 65536
-//   "lighting": {"model": "uniform" | "top" | "directional",
-//                "direction": [x, y, z], "spread_deg": 30},
+//   "lighting": {"model": "uniform" | "top" | "mixed" | "directional",
+//                "direction": [x, y, z], "spread_deg": 30, "top_share": 0.5},
 //   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10},
 //   "strength": 1.0,           0 .. 10
 //   "amplitude": "optimised", "balanced" or "percentile": what strength 1 means

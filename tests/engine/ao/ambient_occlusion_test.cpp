@@ -215,6 +215,42 @@ TEST(AmbientOcclusion, TopLightingOnPlanes) {
               1.0 / std::numbers::pi, 2e-3);
 }
 
+TEST(AmbientOcclusion, MixedSkyIsTheSharesOfUniformAndTopOnTheSameRays) {
+  // The mixed estimator reuses the uniform rays and weighs each by both skies, so it is the
+  // two estimators' weighted sum vertex by vertex (to float rounding), not merely on average.
+  const AoFixtureMesh bumpy(testing::make_bumpy_sphere(1.0, 4, 0.2, 10.0));
+  AoOptions uniform = ao_options(128, 9);
+  AoOptions top = uniform;
+  top.lighting.model = Lighting::Model::top;
+  const auto a_uniform = bumpy.ao(uniform);
+  const auto a_top = bumpy.ao(top);
+  for (const double share : {0.0, 0.3, 0.5, 1.0}) {
+    AoOptions mixed = uniform;
+    mixed.lighting.model = Lighting::Model::mixed;
+    mixed.lighting.top_share = share;
+    const auto a = bumpy.ao(mixed);
+    for (std::size_t v = 0; v < a.size(); ++v) {
+      ASSERT_NEAR(a[v], (1 - share) * a_uniform[v] + share * a_top[v], 2e-6) << v << " " << share;
+    }
+  }
+}
+
+TEST(AmbientOcclusion, MixedSkyOnPlanes) {
+  AoOptions o = ao_options(1024);
+  o.lighting.model = Lighting::Model::mixed;
+  o.lighting.top_share = 0.4;
+  const AoFixtureMesh plane(testing::make_plane(10.0, 8));
+  for (const float a : plane.ao(o)) ASSERT_NEAR(a, 1.0f, 1e-6f);
+  // Facing sideways, away from the plane: all of the uniform part, 1/pi of the part from
+  // above.
+  const std::vector<Vec3f> beside{Vec3f{100.0f, 0.0f, 0.0f}};
+  const std::vector<Vec3f> away{Vec3f{1.0f, 0.0f, 0.0f}};
+  EXPECT_NEAR(ambient_occlusion(plane.scene, beside, away, o)[0], 0.6 + 0.4 / std::numbers::pi,
+              2e-3);
+  o.lighting.top_share = 1.5;
+  EXPECT_THROW(plane.ao(o), Error);
+}
+
 TEST(AmbientOcclusion, DirectionalLightGivesTheCosine) {
   const AoFixtureMesh plane(testing::make_plane(10.0, 8));
   for (const double angle_deg : {0.0, 20.0, 40.0, 60.0}) {
@@ -245,8 +281,11 @@ TEST(AmbientOcclusion, ListedRaysReproduceTheEstimate) {
   top.lighting.model = Lighting::Model::top;
   AoOptions cone = ao_options(48, 5);
   cone.lighting = directional_light(Vec3f{0.3f, -0.2f, 1.0f}, 40.0);
+  AoOptions mixed = ao_options(80, 6);
+  mixed.lighting.model = Lighting::Model::mixed;
+  mixed.lighting.top_share = 0.7;
   for (const AoOptions& o :
-       {ao_options(64, 3), ao_options(64, 3, SampleSequence::random), top, cone}) {
+       {ao_options(64, 3), ao_options(64, 3, SampleSequence::random), top, cone, mixed}) {
     const auto ao = bumpy.ao(o);
     for (std::size_t v = 0; v < bumpy.mesh.vertex_count(); v += 7) {
       const auto rays =

@@ -64,6 +64,18 @@ TEST(Params, RoundTripsThroughJson) {
   EXPECT_TRUE(out["scale"].is_null());
 }
 
+TEST(Params, MixedLightingAndItsShareRoundTrip) {
+  const Params p = params_from_json({{"lighting", {{"model", "mixed"}, {"top_share", 0.25}}}});
+  EXPECT_EQ(p.lighting.model, Lighting::Model::mixed);
+  EXPECT_DOUBLE_EQ(p.lighting.top_share, 0.25);
+  const json out = params_to_json(p);
+  EXPECT_EQ(out["lighting"]["model"], "mixed");
+  EXPECT_DOUBLE_EQ(out["lighting"]["top_share"].get<double>(), 0.25);
+  EXPECT_EQ(params_to_json(params_from_json(out)), out);
+  EXPECT_EQ(rejected_key({{"lighting", {{"top_share", 1.2}}}}), "lighting.top_share");
+  EXPECT_EQ(rejected_key({{"lighting", {{"top_share", "half"}}}}), "lighting.top_share");
+}
+
 TEST(Params, EveryOrientationRoundTrips) {
   const std::pair<const char*, Orientation> names[] = {{"keep", Orientation::keep},
                                                        {"y-up", Orientation::y_up},
