@@ -12,7 +12,8 @@ irradiance, and the printer's own colour profile is what must make that true on 
 
 Materials: "opaque" is a Lambertian diffuse; "sss" is Cycles' random-walk subsurface
 scattering with the given radius (the mean free path scale, Cycles' "Scale" with radius 1, in
-mm), the colour as its albedo. Lights: "uniform" is a white sky of radiance 1 from every
+mm), the colour as its albedo; "albedo" renders the colour alone, as an emission lit by
+nothing (the image-space print model, image_model.py, multiplies it into a plain render). Lights: "uniform" is a white sky of radiance 1 from every
 direction; "top" a sky whose radiance is max(0, w.z) (the engine's --lighting top);
 "grazing" a sun of angular diameter 2 x --spread-deg from --light-dir, no sky. The camera is
 orthographic, framing the mesh's bounding box, looking from the --view side; adaptive sampling
@@ -43,7 +44,7 @@ def parse_args():
     p = argparse.ArgumentParser(prog="render_print.py")
     p.add_argument("--mesh", required=True)
     p.add_argument("--out", required=True)
-    p.add_argument("--material", choices=("opaque", "sss"), required=True)
+    p.add_argument("--material", choices=("opaque", "sss", "albedo"), required=True)
     p.add_argument("--radius-mm", type=float, default=1.0)
     p.add_argument("--light", choices=("uniform", "top", "grazing"), default="top")
     p.add_argument("--light-dir", default="-1,-1,0.5")
@@ -100,7 +101,13 @@ def build_material(obj, kind, radius_mm):
     out = nodes.new("ShaderNodeOutputMaterial")
     color = nodes.new("ShaderNodeAttribute")
     color.attribute_name = "albedo"
-    if kind == "opaque":
+    if kind == "albedo":
+        # The colour itself, lit by nothing: what the print's albedo looks like from the view.
+        shader = nodes.new("ShaderNodeEmission")
+        shader.inputs["Strength"].default_value = 1.0
+        links.new(color.outputs["Color"], shader.inputs["Color"])
+        links.new(shader.outputs["Emission"], out.inputs["Surface"])
+    elif kind == "opaque":
         shader = nodes.new("ShaderNodeBsdfDiffuse")
         shader.inputs["Roughness"].default_value = 0.0
         links.new(color.outputs["Color"], shader.inputs["Color"])
