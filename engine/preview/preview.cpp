@@ -14,6 +14,7 @@
 
 #include "engine/base/errors.h"
 #include "engine/base/thread_budget.h"
+#include "engine/shading/convexity_glow.h"
 
 namespace countershade {
 namespace {
@@ -208,7 +209,7 @@ PreviewFraming preview_framing(const BoundingBox& box_mm, const PreviewView& vie
 }
 
 std::vector<Color3f> preview_appearance(PreviewKind kind, std::span<const float> ao,
-                                        std::span<const float> blurred,
+                                        std::span<const float> print_shading,
                                         std::span<const Color3f> colors, Color3f base_color,
                                         std::span<const Color3f> base_colors) {
   const std::size_t n = colors.size();
@@ -217,16 +218,16 @@ std::vector<Color3f> preview_appearance(PreviewKind kind, std::span<const float>
   };
   if (!base_colors.empty()) check_size(base_colors.size(), n, "base_colors");
   if (kind != PreviewKind::color)
-    check_size(kind == PreviewKind::opaque ? ao.size() : blurred.size(), n,
-               kind == PreviewKind::opaque ? "ao" : "blurred");
+    check_size(kind == PreviewKind::opaque ? ao.size() : print_shading.size(), n,
+               kind == PreviewKind::opaque ? "ao" : "print_shading");
   std::vector<Color3f> out(n);
   for (std::size_t v = 0; v < n; ++v) {
     switch (kind) {
       case PreviewKind::plain:
-        out[v] = base(v) * blurred[v];
+        out[v] = base(v) * print_shading[v];
         break;
       case PreviewKind::enhanced:
-        out[v] = colors[v] * blurred[v];
+        out[v] = colors[v] * print_shading[v];
         break;
       case PreviewKind::opaque:
         out[v] = base(v) * ao[v];
@@ -244,8 +245,8 @@ std::vector<Color3f> preview_appearance(const Result& result, PreviewKind kind) 
   const std::span<const Color3f> base_colors = result.params.base_color_from_scan
                                                    ? std::span<const Color3f>(result.mesh_mm.colors)
                                                    : std::span<const Color3f>();
-  return preview_appearance(kind, result.ao, result.blurred, result.colors,
-                            result.params.base_color, base_colors);
+  return preview_appearance(kind, result.ao, print_shading(result.blurred, result.glow),
+                            result.colors, result.params.base_color, base_colors);
 }
 
 PreviewRenderer::PreviewRenderer(const TriangleMesh& mesh_mm)

@@ -4,13 +4,16 @@
 // on a neutral background with a scale bar. The appearance is baked on the vertices (no light
 // at render time, as the paper renders fig. 3), so a preview shows exactly what the model
 // predicts:
-//   plain:    base albedo x blurred irradiance  - the uniform-colour print, scattering included
-//   enhanced: counter-shaded colour x blurred irradiance - the enhanced print
+//   plain:    base albedo x print shading       - the uniform-colour print, scattering included
+//   enhanced: counter-shaded colour x print shading - the enhanced print
 //   opaque:   base albedo x irradiance          - the ideal, no scattering: the target
 //   color:    the counter-shaded colour alone, unlit (the paper's fig. 3 right)
-// Irradiance is the accessibility field (1 = fully lit) of the job's lighting environment;
-// "blurred" is it after the scattering simulation at the printed size. The base albedo is the
-// job's base colour, or the scan's colours when the job used them.
+// Irradiance is the accessibility field (1 = fully lit) of the job's lighting environment.
+// The print shading is the model the fidelity benchmark validated against a path tracer
+// (tests/fidelity/README.md): the irradiance blurred by the scattering simulation at the
+// printed size, times 1 + the material's convexity glow (engine/shading/convexity_glow.h;
+// blurred alone for a job without a glow field). The base albedo is the job's base colour, or
+// the scan's colours when the job used them.
 //
 // Views (Z up, the part placed with its bounding box's minimum corner at the origin):
 //   front: looks along +Y (camera on the -Y side), +X to the right, +Z up
@@ -88,8 +91,9 @@ inline constexpr Rgb8 kPreviewInk{24, 24, 24};
 
 /// The per-vertex appearance that a preview of this kind shows (see the top of this file).
 /// base_colors: one per vertex, or empty to use base_color everywhere.
+/// print_shading: blurred irradiance x (1 + glow), what the print shows per unit of albedo.
 std::vector<Color3f> preview_appearance(PreviewKind kind, std::span<const float> ao,
-                                        std::span<const float> blurred,
+                                        std::span<const float> print_shading,
                                         std::span<const Color3f> colors, Color3f base_color,
                                         std::span<const Color3f> base_colors = {});
 /// The same from a job's result (its base colour or the scan's colours, by its params).

@@ -7,11 +7,13 @@
 #include "engine/base/errors.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/io/mesh_writer.h"
+#include "engine/shading/convexity_glow.h"
 
 namespace countershade {
 namespace {
 
 constexpr std::array<const char*, 5> kFieldNames = {"ao", "blurred", "base_r", "base_g", "base_b"};
+constexpr const char* kGlowName = "glow";
 
 std::vector<float> take_field(std::vector<VertexFieldValues>& fields, const char* name,
                               std::size_t vertices, const std::filesystem::path& path) {
@@ -22,6 +24,14 @@ std::vector<float> take_field(std::vector<VertexFieldValues>& fields, const char
         {path.string(), {}, {}},
         std::string("not a preview inputs file: no vertex property '") + name + "'");
   return std::move(it->values);
+}
+
+std::vector<float> take_optional_field(std::vector<VertexFieldValues>& fields, const char* name,
+                                       std::size_t vertices, const std::filesystem::path& path) {
+  const auto it = std::find_if(fields.begin(), fields.end(),
+                               [&](const VertexFieldValues& f) { return f.name == name; });
+  if (it == fields.end()) return {};
+  return take_field(fields, name, vertices, path);
 }
 
 }  // namespace
@@ -37,11 +47,12 @@ void write_preview_inputs(const std::filesystem::path& path, const Result& resul
     base[1][v] = c.g;
     base[2][v] = c.b;
   }
-  const NamedField fields[] = {{kFieldNames[0], result.ao},
-                               {kFieldNames[1], result.blurred},
-                               {kFieldNames[2], base[0]},
-                               {kFieldNames[3], base[1]},
-                               {kFieldNames[4], base[2]}};
+  std::vector<NamedField> fields = {{kFieldNames[0], result.ao},
+                                    {kFieldNames[1], result.blurred},
+                                    {kFieldNames[2], base[0]},
+                                    {kFieldNames[3], base[1]},
+                                    {kFieldNames[4], base[2]}};
+  if (!result.glow.empty()) fields.push_back({kGlowName, result.glow});
   write_ply(path, result.mesh_mm, result.colors, fields);
 }
 
@@ -59,6 +70,7 @@ PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunCo
   const auto b = take_field(fields, kFieldNames[4], n, path);
   inputs.base_colors.resize(n);
   for (std::size_t v = 0; v < n; ++v) inputs.base_colors[v] = {r[v], g[v], b[v]};
+  inputs.glow = take_optional_field(fields, kGlowName, n, path);
   inputs.colors = std::move(read.mesh.colors);
   read.mesh.colors.clear();
   inputs.mesh_mm = std::move(read.mesh);
@@ -66,8 +78,8 @@ PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunCo
 }
 
 std::vector<Color3f> preview_appearance(const PreviewInputs& inputs, PreviewKind kind) {
-  return preview_appearance(kind, inputs.ao, inputs.blurred, inputs.colors, Color3f{},
-                            inputs.base_colors);
+  return preview_appearance(kind, inputs.ao, print_shading(inputs.blurred, inputs.glow),
+                            inputs.colors, Color3f{}, inputs.base_colors);
 }
 
 }  // namespace countershade

@@ -1,9 +1,10 @@
 #pragma once
 // What a preview of a finished job needs, kept beside its results so that previews can be
 // rendered later, by another process, without running the pipeline again: the placed mesh
-// (mm), its accessibility and blurred accessibility, the colours to print and the base albedo
-// per vertex. Stored as binary PLY (positions, faces, uchar colours = the printed colours,
-// float properties ao, blurred, base_r, base_g, base_b), written atomically.
+// (mm), its accessibility, blurred accessibility and convexity glow, the colours to print and
+// the base albedo per vertex. Stored as binary PLY (positions, faces, uchar colours = the
+// printed colours, float properties ao, blurred, base_r, base_g, base_b, glow), written
+// atomically. Files written before the glow existed have no glow property and still read.
 //
 // The colours go through 8 bits as in the printed files, so a preview rendered from these
 // inputs shows what is printed; one rendered from the in-memory Result may differ from it by
@@ -25,6 +26,7 @@ struct PreviewInputs {
   TriangleMesh mesh_mm;
   std::vector<float> ao;             // accessibility, 1 = fully lit
   std::vector<float> blurred;        // ao after the scattering simulation
+  std::vector<float> glow;           // the convexity glow, or empty (none modelled)
   std::vector<Color3f> colors;       // the colours to print
   std::vector<Color3f> base_colors;  // the base albedo (the job's base colour, or the scan's)
 };

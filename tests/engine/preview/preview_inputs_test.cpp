@@ -51,6 +51,8 @@ TEST_F(PreviewInputsTest, RoundTripKeepsEveryFieldAColourQuantisedToEightBits) {
   EXPECT_EQ(in.mesh_mm.triangles, r.mesh_mm.triangles);
   EXPECT_EQ(in.ao, r.ao);
   EXPECT_EQ(in.blurred, r.blurred);
+  ASSERT_FALSE(r.glow.empty());  // the heat model's job has a glow, and its previews show it
+  EXPECT_EQ(in.glow, r.glow);
   for (std::size_t v = 0; v < r.colors.size(); ++v) {
     EXPECT_NEAR(in.colors[v].r, r.colors[v].r, 0.5 / 255 + 1e-6) << v;
     EXPECT_NEAR(in.colors[v].b, r.colors[v].b, 0.5 / 255 + 1e-6) << v;
@@ -74,6 +76,18 @@ TEST_F(PreviewInputsTest, ScanColoursAreTheBaseOfPlainAndOpaque) {
   EXPECT_EQ(in.base_colors, r.mesh_mm.colors);
   EXPECT_EQ(preview_appearance(in, PreviewKind::opaque),
             preview_appearance(r, PreviewKind::opaque));
+}
+
+TEST_F(PreviewInputsTest, InputsWrittenBeforeTheGlowStillReadAndRenderWithout) {
+  Result r = bumpy_result(false);
+  r.glow.clear();  // as a job finished before the glow existed wrote them
+  const auto path = dir_ / "old.ply";
+  write_preview_inputs(path, r);
+  const PreviewInputs in = read_preview_inputs(path);
+  EXPECT_TRUE(in.glow.empty());
+  const auto plain = preview_appearance(in, PreviewKind::plain);
+  for (std::size_t v = 0; v < plain.size(); v += 17)
+    EXPECT_FLOAT_EQ(plain[v].r, r.params.base_color.r * r.blurred[v]) << v;
 }
 
 TEST_F(PreviewInputsTest, APlainResultFileIsRefusedNamingTheMissingProperty) {

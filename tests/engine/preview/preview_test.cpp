@@ -243,6 +243,22 @@ TEST(Preview, AppearanceOfEachKind) {
                Error);
 }
 
+TEST(Preview, AJobsPreviewsShowItsGlowAsTheFidelityModelPredicts) {
+  // plain = base x blurred x (1 + glow); the opaque target has no glow.
+  Result r = uniform_result(make_icosphere(10.0, 2), 0.8f);
+  r.glow.assign(r.blurred.size(), 0.0f);
+  r.glow[0] = 0.25f;
+  r.glow[1] = -0.5f;
+  const auto plain = preview_appearance(r, PreviewKind::plain);
+  const float base = r.params.base_color.r;
+  EXPECT_FLOAT_EQ(plain[0].r, base * r.blurred[0] * 1.25f);
+  EXPECT_FLOAT_EQ(plain[1].r, base * r.blurred[1] * 0.5f);
+  EXPECT_FLOAT_EQ(plain[2].r, base * r.blurred[2]);
+  const auto enhanced = preview_appearance(r, PreviewKind::enhanced);
+  EXPECT_FLOAT_EQ(enhanced[0].g, r.colors[0].g * r.blurred[0] * 1.25f);
+  EXPECT_FLOAT_EQ(preview_appearance(r, PreviewKind::opaque)[0].r, base * r.ao[0]);
+}
+
 TEST(Preview, PlainAndEnhancedAreTheSameImageWhenTheColoursAreTheBase) {
   Result r = uniform_result(make_icosphere(10.0, 3), 0.9f);
   for (std::size_t v = 0; v < r.blurred.size(); ++v)
