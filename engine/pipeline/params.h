@@ -10,7 +10,7 @@
 //   "orient": "keep",          Z up; "y-up": the file's Y is up; "min-height": turn so the
 //                              Z height is smallest
 //   "rays": 256,               AO directions per vertex, 16 .. 65536
-//   "lighting": {"model": "uniform" | "top" | "mixed" | "directional",
+//   "lighting": {"model": "mixed" | "uniform" | "top" | "directional",
 //                "direction": [x, y, z], "spread_deg": 30, "top_share": 0.5},
 //   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10},
 //   "strength": 1.0,           0 .. 10
@@ -41,7 +41,9 @@ struct Params {
   bool fit = false;
   Orientation orient = Orientation::keep;
   int rays = 256;
-  Lighting lighting;
+  // Mixed: a print's colour cannot know the light it will be seen in, and colours made for
+  // both a uniform sky and light from above serve both (tests/fidelity/README.md).
+  Lighting lighting{.model = Lighting::Model::mixed};
   ScatteringOptions scattering;
   double strength = 1.0;
   ShadingAmplitude amplitude = ShadingAmplitude::optimised;

@@ -18,6 +18,8 @@ const BUILD_VOLUME_MM = { x: 203, y: 254, z: 204 };
 // (tests/fidelity/README.md): natural = that, subtle = half the correction, exaggerated = twice.
 const STRENGTH_OF_LOOK = { subtle: 0.5, natural: 1.0, exaggerated: 2.0 };
 const LIGHTING_OF_LIGHT = {
+  // Colours for a print that may be seen under a cloudy sky or under lamps from above.
+  anywhere: { model: "mixed", top_share: 0.5 },
   sky: { model: "uniform" },
   above: { model: "top" },
   // Light from one side, 20 degrees above the horizon (the paper's fig. 7).

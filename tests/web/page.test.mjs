@@ -253,6 +253,9 @@ test("the bunny: upload, job progress, previews, score, estimates, VRML download
     const report = await (await fetch(`${baseUrl}/api/v1/jobs/${jobId}/report.json`)).json();
     const job = await (await fetch(`${baseUrl}/api/v1/jobs/${jobId}`)).json();
     assert.equal(job.params.orient, "y-up", "the page sends the orientation chosen");
+    // Unless told the light, the colours serve a sky and lamps from above alike.
+    assert.equal(report.params.lighting.model, "mixed", "the page's default light is 'anywhere'");
+    assert.equal(report.params.lighting.top_share, 0.5);
     const { plain, enhanced } = report.detail_score;
     assert.equal(await page.textContent("#score"),
       `Fine detail visible: ${plain.toFixed(2)} plain → ${enhanced.toFixed(2)} enhanced`);

@@ -26,7 +26,8 @@ TEST(Params, EmptyObjectGivesDocumentedDefaults) {
   EXPECT_FALSE(p.scale);
   EXPECT_FALSE(p.fit);
   EXPECT_EQ(p.rays, 256);
-  EXPECT_EQ(p.lighting.model, Lighting::Model::uniform);
+  EXPECT_EQ(p.lighting.model, Lighting::Model::mixed);
+  EXPECT_DOUBLE_EQ(p.lighting.top_share, 0.5);
   EXPECT_EQ(p.scattering.model, ScatteringOptions::Model::heat);
   EXPECT_DOUBLE_EQ(p.strength, 1.0);
   EXPECT_EQ(p.amplitude, ShadingAmplitude::optimised);
