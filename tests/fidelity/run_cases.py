@@ -3,12 +3,13 @@
 
   tests/fidelity/run_cases.py --mesh ../shared/meshes/stanford-bunny.obj --name bunny \
       --orient y-up --sizes 30,50,100 --radii 0.5,1,2 --lights top,uniform \
-      [--variants "default;percentile=--amplitude percentile;mine=@colours-{size}-{radius}.ply"] [--k 0.25] [--views front,oblique]
+      [--variants "default;matched=--lighting {light};mine=@colours-{size}-{radius}.ply"] [--k 0.25] [--views front,oblique]
       [--pixels 320 --samples 256] [--work DIR] [--json results.json]
 
 For each print height and renderer radius R it runs the engine (build/cli/countershade) with
 its scattering radius set to k x R (the knife-edge correspondence, tests/fidelity/knife_edge.py),
-once per variant, and renders with Blender (render_print.py): the opaque reference (albedo 0.5,
+once per variant (and per light for a variant whose flags name {light}: colours made for the
+light the print is seen in), and renders with Blender (render_print.py): the opaque reference (albedo 0.5,
 Lambertian), the plain print (albedo 0.5, random-walk scattering of radius R) with two seeds,
 and each variant's print, each of them twice with different seeds. It prints, per light and band,
 E and the amplitude ratio for the plain print and each variant, estimated without the render
@@ -50,10 +51,13 @@ class Simulator:
         if result.returncode != 0:
             raise SystemExit(f"failed ({result.returncode}): {shlex.join(command)}\n{result.stdout}")
 
-    def engine(self, size_mm, engine_radius_mm, variant, flags):
+    def engine(self, size_mm, engine_radius_mm, variant, flags, light):
         if flags and flags[0].startswith("@"):  # a coloured PLY made elsewhere, same geometry
             path = flags[0][1:].format(size=f"{size_mm:g}", radius=f"{engine_radius_mm:.4g}")
             return path, ["(file)", path]
+        if any("{light}" in f for f in flags):  # colours made for the light of the render
+            flags = [f.replace("{light}", light) for f in flags]
+            variant = f"{variant}-{light}"
         out = os.path.join(self.work, f"{self.args.name}-{size_mm:g}mm-r{engine_radius_mm:.4g}-{variant}.ply")
         command = [self.args.engine, "enhance", self.args.mesh, "-o", out, "--height-mm",
                    f"{size_mm:g}", "--orient", self.args.orient, "--radius-mm",
@@ -108,12 +112,13 @@ def main():
     for size in [float(s) for s in args.sizes.split(",")]:
         for radius in [float(r) for r in args.radii.split(",")]:
             engine_radius = args.k * radius
-            meshes = {}
-            for variant, flags in variants:
-                meshes[variant], commands[(size, radius, variant)] = sim.engine(size, engine_radius, variant, flags)
-            geometry = next(iter(meshes.values()))
             tag = f"{args.name}-{size:g}mm"
             for light in args.lights.split(","):
+                meshes = {}
+                for variant, flags in variants:
+                    meshes[variant], commands[(size, radius, variant)] = sim.engine(
+                        size, engine_radius, variant, flags, light)
+                geometry = next(iter(meshes.values()))
                 plain = Comparison()
                 enhanced = {v: Comparison() for v, _ in variants}
                 for view in views:

@@ -2,9 +2,9 @@
 """Validates the engine's fast print model (the report's detail score) against the renderer:
 for every case in run_cases.py's JSON lines, runs the engine with the render's light
 (--lighting uniform or top) and its radius, and compares the report's predicted errors with
-the rendered E at the same band (1 mm): the plain print's, and the default's where the job's
-lighting is the render's (uniform; under light from above the default's colours were made for
-a cloudy sky, which the report does not predict). Prints each pair and their correlation.
+the rendered E at the same band (1 mm): the plain print's, and that of the colours made for the
+render's light (the "matched" variant, whose job is exactly this run; the default's colours are
+made for a mixed light, which no single render shows). Prints each pair and their correlation.
 
   tests/fidelity/validate_model.py /tmp/countershade-fidelity/results.jsonl [--rays 128]
 """
@@ -32,7 +32,7 @@ def main():
     rows = {}
     for line in open(args.results):
         r = json.loads(line)
-        if r["band_mm"] == args.band and "default" in r["variants"]:
+        if r["band_mm"] == args.band and "matched" in r["variants"]:
             rows[(r["mesh"], r["size_mm"], r["radius_mm"], r["light"])] = r
     pairs = []  # (kind, rendered, predicted, case)
     with tempfile.TemporaryDirectory() as tmp:
@@ -46,17 +46,16 @@ def main():
                             "--rays", str(args.rays), "--report", report, "--quiet"], check=True)
             score = json.load(open(report))["detail_score"]
             case = f"{mesh} {size:g} mm R {radius:g} {light}"
+            matched = r["variants"]["matched"]["e"]
             pairs.append(("plain", r["plain_e"], score["plain_error"], case))
-            if light == "uniform":
-                pairs.append(("default", r["variants"]["default"]["e"], score["enhanced_error"], case))
-            print(f"{case}: plain rendered {r['plain_e']:.3f} predicted {score['plain_error']:.3f}"
-                  + (f"; default rendered {r['variants']['default']['e']:.3f} predicted "
-                     f"{score['enhanced_error']:.3f}" if light == "uniform" else ""), flush=True)
+            pairs.append(("matched", matched, score["enhanced_error"], case))
+            print(f"{case}: plain rendered {r['plain_e']:.3f} predicted {score['plain_error']:.3f}; "
+                  f"matched rendered {matched:.3f} predicted {score['enhanced_error']:.3f}", flush=True)
     rendered = np.array([x[1] for x in pairs])
     predicted = np.array([x[2] for x in pairs])
     print(f"\n{len(pairs)} pairs at the {args.band:g} mm band: correlation "
           f"{np.corrcoef(rendered, predicted)[0, 1]:.3f}")
-    for kind in ("plain", "default"):
+    for kind in ("plain", "matched"):
         sel = [i for i, x in enumerate(pairs) if x[0] == kind]
         if len(sel) > 2:
             print(f"  {kind} alone ({len(sel)}): {np.corrcoef(rendered[sel], predicted[sel])[0, 1]:.3f}")
