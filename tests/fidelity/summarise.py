@@ -62,7 +62,7 @@ def main():
     print("| mesh | size mm | R mm | light | band mm | noise E | E plain | " +
           " | ".join(f"E {v} (/ plain)" for v in variants) + " | amplitude plain | " +
           " | ".join(f"amplitude {v}" for v in variants) + " | verdict |")
-    print("|" + "---|" * (8 + 2 * len(variants)))
+    print("|" + "---|" * (9 + 2 * len(variants)))
     for key in sorted(rows):
         r = rows[key]
         verdicts = []
