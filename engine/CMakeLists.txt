@@ -8,6 +8,7 @@ configure_file(base/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/engine/ba
 
 add_library(base STATIC
   base/atomic_file.cpp
+  base/backoff.cpp
   base/errors.cpp
   base/run_control.cpp
   base/sqlite_database.cpp)

@@ -28,6 +28,7 @@ endfunction()
 
 countershade_test(base_tests engine/base LIBS PkgConfig::SQLITE3 SOURCES
   engine/base/atomic_file_test.cpp
+  engine/base/backoff_test.cpp
   engine/base/sqlite_database_test.cpp)
 countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
   engine/io/corrupt_input_test.cpp

@@ -5,11 +5,11 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
 
+#include "engine/base/backoff.h"
 #include "engine/base/sqlite_database.h"
 
 namespace countershade::printer {
@@ -173,10 +173,8 @@ struct Spooler::Impl {
   }
 
   std::chrono::milliseconds backoff(int attempts) const {
-    const double factor = std::pow(options.backoff_factor, std::max(0, attempts - 1));
-    const double ms = static_cast<double>(options.initial_backoff.count()) * factor;
-    return std::chrono::milliseconds(
-        static_cast<std::int64_t>(std::min(ms, static_cast<double>(options.max_backoff.count()))));
+    return backoff_delay({options.initial_backoff, options.max_backoff, options.backoff_factor},
+                         attempts);
   }
 
   void record(Worker& w, std::int64_t id, const SendOutcome& outcome) {
