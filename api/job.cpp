@@ -100,6 +100,21 @@ void to_json(nlohmann::json& json, const Job& job) {
                                              {"printer", job.spool_entry->printer},
                                              {"state", to_string(job.spool_entry->state)}}
                             : nlohmann::json(nullptr);
+  put_optional(json, "auto_print_retry", job.auto_print_retry);
+}
+
+void to_json(nlohmann::json& json, const AutoPrintRetry& retry) {
+  json = nlohmann::json{{"printer", retry.printer},
+                        {"attempts", retry.attempts},
+                        {"last_error", retry.last_error},
+                        {"next_attempt_at", format_timestamp(retry.next_attempt_ms)}};
+}
+
+void from_json(const nlohmann::json& json, AutoPrintRetry& retry) {
+  retry.printer = json.at("printer").get<std::string>();
+  retry.attempts = json.at("attempts").get<int>();
+  retry.last_error = json.at("last_error").get<std::string>();
+  retry.next_attempt_ms = parse_timestamp(json.at("next_attempt_at").get<std::string>());
 }
 
 void from_json(const nlohmann::json& json, Job& job) {
@@ -136,6 +151,7 @@ void from_json(const nlohmann::json& json, Job& job) {
     job.spool_entry = JobSpoolEntry{entry.at("id").get<std::int64_t>(),
                                     entry.at("printer").get<std::string>(), *spool_state};
   }
+  job.auto_print_retry = get_optional<AutoPrintRetry>(json, "auto_print_retry");
 }
 
 }  // namespace countershade::api

@@ -34,6 +34,16 @@ struct JobSpoolEntry {
   SpoolState state = SpoolState::pending;
 };
 
+/// A print the job's params asked for ("print": {"printer": NAME}) that the spool could not
+/// take yet (full, printer not configured, spooler refusing): tried again with backoff until
+/// it is spooled; while it waits the job is "waiting to print" and retention keeps it.
+struct AutoPrintRetry {
+  std::string printer;
+  int attempts = 0;                  // failed attempts so far (1 after the first)
+  std::string last_error;            // the last attempt's reason, without any server path
+  std::int64_t next_attempt_ms = 0;  // not tried again before this
+};
+
 struct Job {
   std::string id;  // 32 lower-case hex digits
   JobState state = JobState::queued;
@@ -54,13 +64,17 @@ struct Job {
   std::int64_t created_at_ms = 0;
   std::optional<std::int64_t> started_at_ms;
   std::optional<std::int64_t> finished_at_ms;
-  std::optional<JobSpoolEntry> spool_entry;  // once the job was sent to a printer
+  std::optional<JobSpoolEntry> spool_entry;        // once the job was sent to a printer
+  std::optional<AutoPrintRetry> auto_print_retry;  // while its auto-print waits to be retried
 };
 
 /// Milliseconds since the epoch as "2026-12-13T10:00:00.123Z", and back (throws on bad text).
 std::string format_timestamp(std::int64_t ms);
 std::int64_t parse_timestamp(std::string_view text);
 
+/// {"printer", "attempts", "last_error", "next_attempt_at"}.
+void to_json(nlohmann::json& json, const AutoPrintRetry& retry);
+void from_json(const nlohmann::json& json, AutoPrintRetry& retry);
 void to_json(nlohmann::json& json, const Job& job);
 void from_json(const nlohmann::json& json, Job& job);
 

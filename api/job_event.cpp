@@ -5,7 +5,15 @@
 namespace countershade::api {
 
 std::string_view to_string(JobEventType type) {
-  return type == JobEventType::state ? "state" : "progress";
+  switch (type) {
+    case JobEventType::state:
+      return "state";
+    case JobEventType::progress:
+      return "progress";
+    case JobEventType::auto_print:
+      return "auto_print";
+  }
+  return "state";
 }
 
 void to_json(nlohmann::json& json, const JobEvent& event) {
@@ -19,6 +27,10 @@ void to_json(nlohmann::json& json, const JobEvent& event) {
   json["error"] =
       event.error ? nlohmann::json{{"code", event.error->code}, {"message", event.error->message}}
                   : nlohmann::json(nullptr);
+  if (event.type == JobEventType::auto_print) {
+    json["auto_print_retry"] =
+        event.auto_print_retry ? nlohmann::json(*event.auto_print_retry) : nlohmann::json(nullptr);
+  }
 }
 
 void from_json(const nlohmann::json& json, JobEvent& event) {
@@ -29,8 +41,10 @@ void from_json(const nlohmann::json& json, JobEvent& event) {
   const auto dot = id.find('.');
   event.progress_index =
       dot == std::string::npos ? 0 : static_cast<std::uint32_t>(std::stoul(id.substr(dot + 1)));
-  event.type =
-      json.at("type").get<std::string>() == "state" ? JobEventType::state : JobEventType::progress;
+  const auto type = json.at("type").get<std::string>();
+  event.type = type == "state"        ? JobEventType::state
+               : type == "auto_print" ? JobEventType::auto_print
+                                      : JobEventType::progress;
   event.job_id = json.at("job_id").get<std::string>();
   const auto state = job_state_from_string(json.at("state").get<std::string>());
   if (!state) throw std::invalid_argument("unknown job state");
@@ -42,6 +56,10 @@ void from_json(const nlohmann::json& json, JobEvent& event) {
   if (json.contains("error") && !json.at("error").is_null()) {
     event.error = JobError{json.at("error").at("code").get<std::string>(),
                            json.at("error").at("message").get<std::string>()};
+  }
+  event.auto_print_retry.reset();
+  if (json.contains("auto_print_retry") && !json.at("auto_print_retry").is_null()) {
+    event.auto_print_retry = json.at("auto_print_retry").get<AutoPrintRetry>();
   }
 }
 

@@ -3,6 +3,9 @@
 // the job's state changes, is stored with them and survives restarts. A progress event's id is
 // "N.k", the k-th progress report after state event N; progress is sent live only. A client
 // reconnecting with Last-Event-ID "N" or "N.k" gets every state event after N, then live ones.
+// An auto_print event ("N.k" too, live only, after the succeeded state event N) says that the
+// job's auto-print could not be spooled and when it is tried again, or (auto_print_retry null)
+// that it is spooled now; a stream stays open past "succeeded" while such a retry waits.
 
 #include <cstdint>
 #include <optional>
@@ -15,7 +18,7 @@
 
 namespace countershade::api {
 
-enum class JobEventType { state, progress };
+enum class JobEventType { state, progress, auto_print };
 
 std::string_view to_string(JobEventType type);
 
@@ -27,7 +30,8 @@ struct JobEvent {
   JobState state = JobState::queued;
   std::string stage;
   double progress = 0;
-  std::optional<JobError> error;  // with state failed
+  std::optional<JobError> error;                   // with state failed
+  std::optional<AutoPrintRetry> auto_print_retry;  // auto_print events: null once spooled
   std::int64_t at_ms = 0;
 };
 

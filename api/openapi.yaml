@@ -231,8 +231,9 @@ paths:
         A queued job is canceled at once (200). A running job is asked to stop (202, with
         cancel_requested true); it stops within a second and ends canceled. A finished job
         (succeeded, failed, canceled) is removed, its files and its row (204); from then on
-        every route of the job answers 410. A succeeded job still waiting to print is 409:
-        cancel its spool entry first.
+        every route of the job answers 410. A succeeded job still waiting to print (a spool
+        entry not final, or an auto-print waiting to be retried) is 409: cancel its spool entry
+        first.
       responses:
         "200":
           description: Canceled.
@@ -260,6 +261,12 @@ paths:
         (id "N.k", live only); data is a JobEvent. The stream ends after the terminal state, or
         when the server stops after an `event: stopping` (no id; `retry: 5000`, so EventSource
         reconnects with Last-Event-ID and resumes once the server is back).
+        A job that succeeded with a print request ("print" in its params) that is not spooled
+        yet keeps its stream open past "succeeded": `event: auto_print` (id "N.k", live only)
+        carries auto_print_retry each time the spool could not take the print (attempts, last
+        error, next attempt), and a last one with auto_print_retry null once it is spooled;
+        the stream ends after that one. A client connecting while the print waits gets the
+        current wait at once.
         Lines starting with ':' are keep-alive comments.
       parameters:
         - name: Last-Event-ID
@@ -404,7 +411,7 @@ paths:
             application/json:
               schema: {$ref: "#/components/schemas/SpoolConflict"}
         "503":
-          description: The spool is full (1000 unfinished entries) or the server is stopping.
+          description: The spool is full (spool_capacity unfinished entries, 1000 by default) or the server is stopping.
           headers:
             Retry-After:
               description: Seconds.
@@ -604,6 +611,23 @@ components:
         started_at: {type: [string, "null"], format: date-time}
         finished_at: {type: [string, "null"], format: date-time}
         spool_entry: {$ref: "#/components/schemas/JobSpoolEntry"}
+        auto_print_retry: {$ref: "#/components/schemas/AutoPrintRetry"}
+    AutoPrintRetry:
+      type: [object, "null"]
+      description: |
+        The job's auto-print ("print" in its params) could not be spooled when the job
+        succeeded (the spool is full, the printer is no longer configured, the spooler
+        refuses) and waits to be tried again, after a backoff that starts at
+        auto_print_retry_initial_seconds (5) and doubles up to auto_print_retry_max_seconds
+        (600). Null when nothing waits; it clears once the print is spooled (spool_entry then
+        shows the entry). While it waits the job is waiting to print: retention keeps it and
+        DELETE answers 409.
+      required: [printer, attempts, last_error, next_attempt_at]
+      properties:
+        printer: {type: string}
+        attempts: {type: integer, minimum: 1, description: failed attempts so far}
+        last_error: {type: string, description: "why the last attempt failed; no server path"}
+        next_attempt_at: {type: string, format: date-time, description: "not tried again before this (UTC)"}
     JobList:
       type: object
       required: [jobs, next_cursor]
@@ -616,13 +640,16 @@ components:
       type: object
       required: [id, type, job_id, state, stage, progress, at]
       properties:
-        id: {type: string, description: '"N" (state) or "N.k" (progress)'}
-        type: {type: string, enum: [state, progress]}
+        id: {type: string, description: '"N" (state) or "N.k" (progress, auto_print)'}
+        type: {type: string, enum: [state, progress, auto_print]}
         job_id: {type: string}
         state: {$ref: "#/components/schemas/JobState"}
         stage: {type: string}
         progress: {type: number, minimum: 0, maximum: 1}
         error: {$ref: "#/components/schemas/JobError"}
+        auto_print_retry:
+          description: auto_print events only; null once the print is spooled
+          $ref: "#/components/schemas/AutoPrintRetry"
         at: {type: string, format: date-time}
     Params:
       type: object

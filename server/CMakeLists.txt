@@ -9,6 +9,7 @@ add_library(server STATIC
   log.cpp
   server.cpp
   utf8.cpp
+  jobs/auto_print_retries.cpp
   jobs/client_paths.cpp
   jobs/disk_usage.cpp
   jobs/engine_adapter.cpp

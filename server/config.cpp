@@ -131,6 +131,12 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.retention_interval = get_seconds(value, key);
     } else if (key == "free_space_reserve_bytes") {
       config.free_space_reserve_bytes = get_number<std::uint64_t>(value, key, 0, 1ull << 50);
+    } else if (key == "auto_print_retry_initial_seconds") {
+      config.auto_print_retry_initial = get_seconds(value, key);
+    } else if (key == "auto_print_retry_max_seconds") {
+      config.auto_print_retry_max = get_seconds(value, key);
+    } else if (key == "spool_capacity") {
+      config.spool_capacity = get_number<std::size_t>(value, key, 1, 1'000'000);
     } else if (key == "printers") {
       if (!value.is_array()) throw ConfigError("printers: expected an array");
       config.printers = parse_printers_setting(value);
@@ -213,6 +219,9 @@ void validate(const ServerConfig& config) {
   }
   for (const auto& token : config.tokens) {
     if (token.size() < 16) throw ConfigError("tokens: each token needs 16 characters or more");
+  }
+  if (config.auto_print_retry_max < config.auto_print_retry_initial) {
+    throw ConfigError("auto_print_retry_max_seconds: at least auto_print_retry_initial_seconds");
   }
 }
 

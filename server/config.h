@@ -55,6 +55,13 @@ struct ServerConfig {
   std::uint64_t retention_budget_bytes = 0;
   std::chrono::seconds retention_interval{600};
   std::uint64_t free_space_reserve_bytes = 512ull << 20;
+  // Printing (README, "Printing"): an auto-print the spool cannot take (full, its printer not
+  // configured, refusing) is tried again auto_print_retry_initial later, the wait doubling up
+  // to auto_print_retry_max, until it is spooled. spool_capacity entries pending or sending
+  // over all printers fill the spool.
+  std::chrono::seconds auto_print_retry_initial{5};
+  std::chrono::seconds auto_print_retry_max{600};
+  std::size_t spool_capacity = 1000;
   // For the spooler: the config file's "printers", then each --printer NAME=URI (same name
   // replaces).
   std::vector<printer::PrinterConfig> printers;

@@ -58,11 +58,13 @@ void EventStream::start() {
         });
       });
   for (const auto& event : service_.events_after(job_id_, last_state_event_)) on_event(event);
-  if (!finishing_) {
+  if (!finishing_ && !waiting_for_print_) {
+    // Resumed after the terminal event: nothing of the history is left to send.
     const auto job = service_.get(job_id_);
-    if (!job || api::is_terminal(job->state)) {
-      finishing_ = true;
-      pending_.push_back(kEnd);
+    if (!job) {
+      finish();
+    } else if (api::is_terminal(job->state)) {
+      on_finished();
     }
   }
   http::async_write_header(stream_, serializer_,
@@ -85,10 +87,28 @@ void EventStream::on_event(const api::JobEvent& event) {
   }
   send(api::to_sse(event));
   if (event.type == api::JobEventType::state && api::is_terminal(event.state)) {
-    finishing_ = true;
-    pending_.push_back(kEnd);
-    write_next();
+    on_finished();
+  } else if (event.type == api::JobEventType::auto_print && !event.auto_print_retry &&
+             waiting_for_print_) {
+    finish();  // spooled
   }
+}
+
+void EventStream::on_finished() {
+  if (service_.auto_print_pending(job_id_)) {
+    waiting_for_print_ = true;
+    // A client that connects while the print waits learns of it at once, not at the next try.
+    if (const auto wait = service_.auto_print_wait_event(job_id_)) send(api::to_sse(*wait));
+    return;
+  }
+  finish();
+}
+
+void EventStream::finish() {
+  if (finishing_) return;
+  finishing_ = true;
+  pending_.push_back(kEnd);
+  write_next();
 }
 
 void EventStream::on_server_stopping() {
@@ -96,9 +116,7 @@ void EventStream::on_server_stopping() {
   // A last event that says why the stream ends, and when to come back: EventSource
   // reconnects after `retry` with Last-Event-ID, and the restarted server resumes from it.
   send("event: stopping\nretry: 5000\ndata: {\"reason\": \"the server is stopping\"}\n\n");
-  finishing_ = true;
-  pending_.push_back(kEnd);
-  write_next();
+  finish();
 }
 
 void EventStream::send(std::string text) {

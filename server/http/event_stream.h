@@ -3,7 +3,9 @@
 // subscribes to live events first, then replays the stored state events after the client's
 // Last-Event-ID, skipping live duplicates, so nothing falls in the gap between the two. The
 // body is chunked; comments keep an idle stream alive; it ends after the terminal state, or
-// after an `event: stopping` when the server stops.
+// after an `event: stopping` when the server stops. A job that succeeded with a print request
+// not yet spooled keeps its stream open past "succeeded": auto_print events show the print
+// waiting to be retried, and the stream ends after the one that says it is spooled.
 
 #include <chrono>
 #include <cstdint>
@@ -32,6 +34,10 @@ class EventStream : public std::enable_shared_from_this<EventStream> {
  private:
   void start();
   void on_event(const api::JobEvent& event);
+  /// The job is finished: end the stream, unless its auto-print is still to be spooled (then
+  /// say how it waits, if it does, and end after the auto_print event that says it is spooled).
+  void on_finished();
+  void finish();
   void on_server_stopping();
   void send(std::string text);
   void write_next();
@@ -51,7 +57,8 @@ class EventStream : public std::enable_shared_from_this<EventStream> {
   std::deque<std::string> pending_;
   bool writing_ = false;
   bool header_written_ = false;
-  bool finishing_ = false;  // the terminal event is queued: end after it
+  bool finishing_ = false;          // the terminal event is queued: end after it
+  bool waiting_for_print_ = false;  // finished, but its auto-print is not spooled yet
   bool closed_ = false;
   char sink_[256];
   std::shared_ptr<void> connection_lease_;  // counts this connection against max_connections

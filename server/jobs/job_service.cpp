@@ -61,8 +61,17 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
       metrics_(metrics),
       store_((std::filesystem::create_directories(config.data_dir),
               config.data_dir / "countershade.db")),
-      printing_(config.printers, config.data_dir / "countershade.db",
+      printing_(config.printers, config.data_dir / "countershade.db", config.spool_capacity,
                 [this](const std::string& job_id) { invalidate(job_id); }),
+      auto_print_retries_(
+          Backoff{config.auto_print_retry_initial, config.auto_print_retry_max, 2.0},
+          [this](const std::string& id, const std::string& printer) {
+            return auto_print(id, printer);
+          },
+          [this](const std::string& id, const std::optional<api::AutoPrintRetry>& retry) {
+            on_auto_print_change(id, retry);
+          },
+          [] { return now_ms(); }),
       queue_(
           config.queue_capacity, config.workers,
           [this](const std::string& id, std::stop_token stop) { run_job(id, std::move(stop)); },
@@ -105,7 +114,8 @@ void JobService::start() {
     }
   }
   // Killed between "succeeded" and the spool's commit (or ours of the entry's id).
-  for (const auto& [id, printer] : store_.unspooled_prints()) auto_print(id, printer);
+  for (const auto& [id, printer] : store_.unspooled_prints()) start_auto_print(id, printer);
+  auto_print_retries_.start();
   for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
   // Removals a crash cut between the row and the files.
   for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "jobs")) {
@@ -124,6 +134,8 @@ void JobService::stop() {
     retention_thread_.request_stop();
     retention_thread_.join();
   }
+  // Before the spooler: a retry meeting a stopping spool would only count a failure.
+  auto_print_retries_.stop();
   queue_.stop();
   printing_.stop();
 }
@@ -168,17 +180,18 @@ std::size_t JobService::apply_retention(std::int64_t now_ms) {
   return removed;
 }
 
-bool JobService::waiting_to_print(const std::string& id, bool print_requested) const {
+bool JobService::waiting_to_print(const std::string& id, bool print_unspooled) const {
+  // Not spooled yet: being spooled, waiting to be tried again, or left for the next start. An
+  // earlier print of the job (another printer, by hand) having ended says nothing about it.
+  if (print_unspooled) return true;
   const auto entry = printing_.newest_entry(id);
-  if (!entry) return print_requested;  // not spooled yet: the next start will
-  return !printer::is_final(entry->state);
+  return entry && !printer::is_final(entry->state);
 }
 
 bool JobService::remove_finished(const std::string& id, RemovalReason reason) {
   const auto job = store_.find(id);
   if (!job || !api::is_terminal(job->state)) return false;
-  const bool print_requested = job->state == JobState::succeeded && job->params.contains("print");
-  if (waiting_to_print(id, print_requested)) return false;
+  if (waiting_to_print(id, store_.print_unspooled(id))) return false;
   const auto dir = job_dir(id);
   const auto bytes = folder_bytes(dir);
   const auto tombstone = store_.remove(id, removal_reason_name(reason));
@@ -420,6 +433,7 @@ void JobService::add_spool_entry(api::Job& job) const {
   if (const auto entry = printing_.newest_entry(job.id)) {
     job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer, to_api(entry->state)};
   }
+  job.auto_print_retry = auto_print_retries_.find(job.id);
 }
 
 JobService::PrintOutcome JobService::print(const std::string& id, const std::string& printer) {
@@ -437,23 +451,67 @@ JobService::PrintOutcome JobService::print(const std::string& id, const std::str
   return {std::move(entry), false};
 }
 
-void JobService::auto_print(const std::string& id, const std::string& printer) {
+void JobService::start_auto_print(const std::string& id, const std::string& printer) {
+  if (auto error = auto_print(id, printer)) {
+    auto_print_retries_.failed(id, printer, *error);
+  } else {
+    on_auto_print_change(id, std::nullopt);  // ends the streams that waited for the print
+  }
+}
+
+std::optional<std::string> JobService::auto_print(const std::string& id,
+                                                  const std::string& printer) {
+  const auto job = store_.find(id);
+  if (!job) return std::nullopt;  // removed: nothing is left to print
   try {
     // An entry may exist already: a crash came between the spool's commit and ours.
     auto entry = printing_.newest_entry(id, printer);
     if (!entry) {
-      const auto job = store_.find(id);
-      if (!job) return;
       entry = printing_.submit(*job, printer, job_dir(id) / "result.wrl");
       log_job_event("info", id, "spooled",
                     {{"printer", printer}, {"entry", std::to_string(entry->id)}, {"auto", "yes"}});
     }
     store_.set_print_entry(id, entry->id);
-    invalidate(id);
   } catch (const std::exception& e) {
-    // Tried again at the next start.
-    log_job_event("warning", id, "spool_error", {{"printer", printer}, {"error", e.what()}});
+    return hide_server_paths(e.what(), {config_.data_dir, id, job->filename});
   }
+  return std::nullopt;
+}
+
+void JobService::on_auto_print_change(const std::string& id,
+                                      const std::optional<api::AutoPrintRetry>& retry) {
+  invalidate(id);
+  if (retry) {
+    const auto wait_s = static_cast<double>(retry->next_attempt_ms - now_ms()) / 1000.0;
+    log_job_event("warning", id, "auto_print_retry",
+                  {{"printer", retry->printer},
+                   {"attempts", std::to_string(retry->attempts)},
+                   {"error", retry->last_error},
+                   {"next_in_s", log_seconds(std::max(0.0, wait_s))}});
+  }
+  hub_.publish(auto_print_event(id, retry));
+}
+
+std::optional<api::JobEvent> JobService::auto_print_wait_event(const std::string& id) {
+  const auto retry = auto_print_retries_.find(id);
+  if (!retry) return std::nullopt;
+  return auto_print_event(id, retry);
+}
+
+api::JobEvent JobService::auto_print_event(const std::string& id,
+                                           const std::optional<api::AutoPrintRetry>& retry) {
+  // After the job's last state event N (its "succeeded"), as "N.k" like progress: live only.
+  const auto history = store_.events_after(id, 0);
+  api::JobEvent event;
+  event.id = history.empty() ? 0 : history.back().id;
+  event.progress_index = ++auto_print_events_;
+  event.type = api::JobEventType::auto_print;
+  event.job_id = id;
+  event.state = JobState::succeeded;
+  event.progress = 1;
+  event.auto_print_retry = retry;
+  event.at_ms = now_ms();
+  return event;
 }
 
 std::filesystem::path JobService::result_file(const std::string& id, const std::string& name) {
@@ -533,6 +591,10 @@ void JobService::run_job(const std::string& id, std::stop_token stop) {
   const auto event = run_engine(*job, std::move(stop), started_ms);
   end_run(id);
   publish(event);
+  // After "succeeded" is out, so that every auto_print event follows it in the job's stream.
+  if (event && event->state == JobState::succeeded && job->params.contains("print")) {
+    start_auto_print(id, job->params["print"].value("printer", std::string()));
+  }
 }
 
 std::int64_t JobService::start_run(const api::Job& job) {
@@ -579,9 +641,6 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
     log_job_event("info", id, "succeeded",
                   {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
                    {"vertices", std::to_string(report.mesh.vertices)}});  // as printed
-    if (job.params.contains("print")) {
-      auto_print(id, job.params["print"].value("printer", std::string()));
-    }
   } catch (...) {
     if (!succeeded) remove_outputs(job_dir(id), input);
     auto failure = job_failure_from(std::current_exception());

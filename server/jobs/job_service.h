@@ -3,13 +3,15 @@
 // ServiceError; server/http/error_mapping.h gives each its answer). Owns the store, the
 // queue, the event hub and the print service; runs jobs on the queue's workers through the
 // JobEngine, and hands a job whose params ask for it ("print": {"printer": NAME}) to the
-// spooler once it has succeeded.
+// spooler once it has succeeded; a print the spool cannot take then waits and is tried again
+// with backoff (auto_print_retries.h).
 //
 // Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
 // received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
 // report.json once the job succeeded. A removed job's folder goes after its row, so a folder
 // whose job has a tombstone is a removal a crash cut short, finished at the next start.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
@@ -26,6 +28,7 @@
 #include "api/job.h"
 #include "api/job_list.h"
 #include "server/config.h"
+#include "server/jobs/auto_print_retries.h"
 #include "server/jobs/event_hub.h"
 #include "server/jobs/job_engine.h"
 #include "server/jobs/job_failure.h"
@@ -110,6 +113,12 @@ class JobService {
   };
   PrintOutcome print(const std::string& id, const std::string& printer);
   PrintService& printing() { return printing_; }
+  /// The job succeeded and asked for a print that is not spooled yet (being spooled, or
+  /// waiting to be tried again): an auto_print event will say when it is.
+  bool auto_print_pending(const std::string& id) { return store_.print_unspooled(id); }
+  /// The wait of the job's auto-print as an auto_print event, when the spool could not take
+  /// the print and it waits to be tried again.
+  std::optional<api::JobEvent> auto_print_wait_event(const std::string& id);
 
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) {
     return store_.events_after(id, after);
@@ -136,8 +145,8 @@ class JobService {
   /// Removes a finished job that waits for no print: row (leaving a tombstone), then files;
   /// logs it. False when it is not (or no longer) removable. Callers hold removal_mutex_.
   bool remove_finished(const std::string& id, RemovalReason reason);
-  /// A spool entry of the job is not final, or a print it requested is not spooled yet.
-  bool waiting_to_print(const std::string& id, bool print_requested) const;
+  /// A print the job requested is not spooled yet, or a spool entry of the job is not final.
+  bool waiting_to_print(const std::string& id, bool print_unspooled) const;
   void retention_loop(const std::stop_token& stop);
   /// A queued job's run, in steps: start_run marks it running, run_engine runs the pipeline
   /// and records how it ended, end_run drops its live state.
@@ -149,9 +158,17 @@ class JobService {
   /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.
   std::optional<api::JobEvent> record_unsucceeded(const std::string& id, const JobFailure& failure);
   void end_run(const std::string& id);
-  /// Spools a succeeded job's print request and records the entry; logs when it cannot (the
-  /// next start tries again).
-  void auto_print(const std::string& id, const std::string& printer);
+  /// Spools a succeeded job's print request; when the spool cannot take it, the print waits
+  /// in auto_print_retries_ to be tried again.
+  void start_auto_print(const std::string& id, const std::string& printer);
+  /// One attempt: spools the print and records the entry. Returns the reason it could not
+  /// (for clients: no server paths), nullopt when spooled or when the job is gone.
+  std::optional<std::string> auto_print(const std::string& id, const std::string& printer);
+  /// After an auto-print's wait changed: the job's documents are stale, its event streams get
+  /// an auto_print event (the wait, or null once spooled), and the log a line.
+  void on_auto_print_change(const std::string& id, const std::optional<api::AutoPrintRetry>& retry);
+  api::JobEvent auto_print_event(const std::string& id,
+                                 const std::optional<api::AutoPrintRetry>& retry);
   /// The newest spool entry of a succeeded job, into its document.
   void add_spool_entry(api::Job& job) const;
   void on_progress(const std::string& id, Stage stage, double fraction);
@@ -176,6 +193,8 @@ class JobService {
   std::map<std::string, api::Job> job_cache_;
   std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
   PrintService printing_;
+  AutoPrintRetries auto_print_retries_;
+  std::atomic<std::uint32_t> auto_print_events_ = 0;  // k of the auto_print events' "N.k"
   // One removal at a time: a DELETE and a retention sweep never race on a job's folder.
   std::mutex removal_mutex_;
   JobQueue queue_;  // its workers use everything above

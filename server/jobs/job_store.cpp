@@ -229,6 +229,15 @@ std::vector<std::pair<std::string, std::string>> JobStore::unspooled_prints() {
   return prints;
 }
 
+bool JobStore::print_unspooled(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT 1 FROM jobs WHERE id = ?1 AND state = 'succeeded'"
+      " AND print_printer IS NOT NULL AND print_entry_id IS NULL");
+  query.bind(1, id);
+  return query.step();
+}
+
 std::optional<api::Job> JobStore::find(const std::string& id) {
   std::lock_guard lock(read_mutex_);
   find_.reset();

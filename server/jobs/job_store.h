@@ -62,6 +62,9 @@ class JobStore {
   /// Succeeded jobs with a print request and no recorded spool entry, oldest first:
   /// (job id, printer).
   std::vector<std::pair<std::string, std::string>> unspooled_prints();
+  /// The job succeeded and its print request has no recorded spool entry yet: it is spooled
+  /// now, or waits to be tried again.
+  bool print_unspooled(const std::string& id);
 
   std::optional<api::Job> find(const std::string& id);
   /// Newest first, optionally of one state; `after` is a cursor from a previous page.

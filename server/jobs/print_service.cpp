@@ -13,9 +13,11 @@ ServiceError bad_print(const std::string& field, const std::string& message) {
 }
 
 printer::SpoolerOptions spooler_options(const std::filesystem::path& database,
+                                        std::size_t spool_capacity,
                                         std::function<void(const std::string&)> on_job_change) {
   printer::SpoolerOptions options;
   options.database = database;
+  options.max_active = spool_capacity;
   options.on_change = [notify = std::move(on_job_change)](const printer::SpoolEntry& entry) {
     log_spool_change(entry);  // one line per print event of the job
     if (notify) notify(entry.job_id);
@@ -26,10 +28,11 @@ printer::SpoolerOptions spooler_options(const std::filesystem::path& database,
 }  // namespace
 
 PrintService::PrintService(std::vector<printer::PrinterConfig> printers,
-                           const std::filesystem::path& database,
+                           const std::filesystem::path& database, std::size_t spool_capacity,
                            std::function<void(const std::string& job_id)> on_job_change)
     : printers_(printers),
-      spooler_(std::move(printers), spooler_options(database, std::move(on_job_change))) {}
+      spooler_(std::move(printers),
+               spooler_options(database, spool_capacity, std::move(on_job_change))) {}
 
 void PrintService::start() {
   spooler_.start();

@@ -33,7 +33,9 @@ class PrintService {
  public:
   /// on_job_change(job_id) runs after every state change of one of a job's spool entries, on
   /// the spooler's threads; it must be short and must not call back into the spooler.
+  /// spool_capacity: entries pending or sending, over all printers, before submit() refuses.
   PrintService(std::vector<printer::PrinterConfig> printers, const std::filesystem::path& database,
+               std::size_t spool_capacity,
                std::function<void(const std::string& job_id)> on_job_change);
 
   /// Puts entries a crash left sending back to pending and starts one worker per printer.

@@ -5,7 +5,7 @@ import {
   ApiError, apiFetch, followJobEvents, getJson, setTokenPrompt, uploadMesh,
 } from "./api.js";
 import {
-  hideResult, initResults, printerLabel, showPrinters, showResult,
+  hideResult, initResults, printerLabel, showAutoPrint, showPrinters, showResult,
 } from "./results.js";
 
 const $ = (id) => document.getElementById(id);
@@ -198,12 +198,30 @@ async function followJob(jobId) {
   $("cancel-button").hidden = false;
   $("job-error").textContent = "";
   $("job-progress").value = 0;
+  // The result shows at "succeeded"; a job whose automatic print waits for room keeps its
+  // stream open, and its auto_print events say how the print waits until it is sent.
+  let resultShown = null;
+  const showSucceeded = () => {
+    resultShown = resultShown || getJson(`/api/v1/jobs/${jobId}`).then(showResult);
+    return resultShown;
+  };
+  const onEvent = (event) => {
+    if (event.type === "auto_print") {
+      showSucceeded().then(() => showAutoPrint(event.auto_print_retry));
+      return;
+    }
+    showJobEvent(event);
+    if (event.type === "state" && event.state === "succeeded") {
+      $("cancel-button").hidden = true;
+      showSucceeded().catch(() => {});
+    }
+  };
   try {
-    const last = await followJobEvents(jobId, showJobEvent, followAbort.signal);
+    const last = await followJobEvents(jobId, onEvent, followAbort.signal);
     $("cancel-button").hidden = true;
     refreshJobs();
     if (!last) return;
-    if (last.state === "succeeded") showResult(await getJson(`/api/v1/jobs/${jobId}`));
+    if (last.state === "succeeded") await showSucceeded();
     else if (last.state === "failed") showJobFailure(last.error);
     else if (last.state === "canceled") showError("job-error", "The job was canceled.");
   } catch (error) {

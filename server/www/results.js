@@ -137,6 +137,36 @@ export function showPrinters(printers) {
   $("print-box").hidden = printers.length === 0;
 }
 
+// Why an auto-print waits, in the words of the lab rather than of the spooler.
+function autoPrintReason(lastError) {
+  if (/spool is full/.test(lastError)) return "the print queue is full";
+  if (/no printer named/.test(lastError)) return "that printer is no longer set up on the server";
+  if (/stopping/.test(lastError)) return "the server was stopping";
+  return lastError || "no reason was given";
+}
+
+/// The job's automatic print: waiting to be tried again (`retry`, the job's auto_print_retry),
+/// or sent to the print queue (retry null, for a job that asked for a print).
+export function showAutoPrint(retry) {
+  const line = $("auto-print-status");
+  const printer = shownJob && shownJob.params && shownJob.params.print
+    ? shownJob.params.print.printer : "";
+  if (retry) {
+    const when = new Date(retry.next_attempt_at).toLocaleTimeString();
+    const tries = retry.attempts === 1 ? "1 try" : `${retry.attempts} tries`;
+    line.textContent = `Not sent to ${retry.printer} yet: ${autoPrintReason(retry.last_error)}. `
+      + `The server tries again by itself at ${when} (${tries} so far); nothing to do here.`;
+    line.dataset.state = "waiting";
+  } else if (printer) {
+    line.textContent = `Sent to the print queue of ${printer}.`;
+    line.dataset.state = "spooled";
+  } else {
+    line.textContent = "";
+    delete line.dataset.state;
+  }
+  line.hidden = line.textContent === "";
+}
+
 /// Shows a succeeded job (its document from GET /api/v1/jobs/{id}, with the report).
 export function showResult(job) {
   shownJob = job;
@@ -147,6 +177,8 @@ export function showResult(job) {
   $("print-status").textContent = "";
   $("print-error").textContent = "";
   $("download-error").textContent = "";
+  showAutoPrint(job.auto_print_retry || null);
+  if (!job.auto_print_retry && !job.spool_entry) $("auto-print-status").hidden = true;
   loadPreviews();
 }
 

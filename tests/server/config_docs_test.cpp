@@ -97,7 +97,9 @@ std::string describe(const ServerConfig& c) {
       << " retention_budget_bytes=" << c.retention_budget_bytes
       << " retention_interval=" << c.retention_interval.count()
       << " free_space_reserve_bytes=" << c.free_space_reserve_bytes
-      << " printers=" << c.printers.size();
+      << " auto_print_retry_initial=" << c.auto_print_retry_initial.count()
+      << " auto_print_retry_max=" << c.auto_print_retry_max.count()
+      << " spool_capacity=" << c.spool_capacity << " printers=" << c.printers.size();
   return out.str();
 }
 

@@ -399,3 +399,56 @@ test("a full queue and an upload over the limit are said in words", async () => 
     await page.close();
   }
 });
+
+test("an automatic print the print queue cannot take yet is said in words, then sent",
+  async () => {
+    const missingFolder = join(temp, "annex-not-mounted");  // offline: spool entries stay pending
+    const config = join(temp, "spool.json");
+    writeFileSync(config, JSON.stringify(
+      { spool_capacity: 1, auto_print_retry_initial_seconds: 1, auto_print_retry_max_seconds: 2 }));
+    const url = await startServer("spool",
+      ["--config", config, "--printer", `annex=hotfolder:${missingFolder}`]);
+    const page = await context.newPage();
+    await page.goto(url);
+    await page.click("summary");
+
+    // A print by hand fills the one-entry spool.
+    const upload = await fetch(`${url}/api/v1/jobs?filename=cube.obj`, {
+      method: "POST",
+      headers: { "Content-Type": "application/octet-stream",
+        "X-Countershade-Params": JSON.stringify({ rays: 16, height_mm: 30 }) },
+      body: readFileSync(cubePath),
+    });
+    assert.equal(upload.status, 201);
+    const first = (await upload.json()).id;
+    for (let state = ""; state !== "succeeded";) {
+      state = (await (await fetch(`${url}/api/v1/jobs/${first}`)).json()).state;
+      assert.ok(state !== "failed" && state !== "canceled", state);
+      await new Promise((resolve) => setTimeout(resolve, 100));
+    }
+    const spooled = await fetch(`${url}/api/v1/jobs/${first}/print`, {
+      method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ printer: "annex" }),
+    });
+    assert.equal(spooled.status, 201);
+    const blocking = (await spooled.json()).id;
+
+    // A job from the page that prints by itself when done: the result shows, and the print's
+    // wait is said in words; once there is room it is sent.
+    await page.fill("#rays-input", "16");
+    await page.fill("#height-input", "30");
+    await page.selectOption("#auto-printer-input", "annex");
+    await page.setInputFiles("#file-input", cubePath);
+    await page.click("#submit-button");
+    await page.locator("#result-panel").waitFor({ state: "visible" });
+    await page.locator("#auto-print-status",
+      { hasText: "Not sent to annex yet: the print queue is full." }).waitFor();
+    assert.match(await page.textContent("#auto-print-status"),
+      /The server tries again by itself at .+ \(\d+ tr(y|ies) so far\); nothing to do here\./);
+    await screenshot(page, "auto-print-waiting");
+    const freed = await fetch(`${url}/api/v1/spool/${blocking}`, { method: "DELETE" });
+    assert.equal(freed.status, 200);
+    await page.locator("#auto-print-status",
+      { hasText: "Sent to the print queue of annex." }).waitFor({ timeout: 10_000 });
+    await page.close();
+  });

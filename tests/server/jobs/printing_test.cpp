@@ -2,18 +2,23 @@
 // the printers list, an explicit print taken by a consumer thread (file and ticket checked),
 // auto-print from the job's "print" param (exactly one file, also across restarts and the two
 // states a kill -9 can leave between "succeeded" and the recorded spool entry), the errors,
-// cancel of a pending entry, and the spool surviving a restart. The part is a small icosphere.
+// cancel of a pending entry, the spool surviving a restart, and an auto-print the spool cannot
+// take waiting on the job (document and event stream) and retried with backoff while the server
+// runs. The part is a small icosphere.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
 
 #include <atomic>
 #include <fstream>
+#include <future>
 #include <set>
 #include <thread>
 
+#include "api/job.h"
 #include "engine/base/sqlite_database.h"
 #include "printer/printer_config.h"
+#include "server/jobs/job_store.h"
 #include "support/test_server.h"
 
 namespace countershade::testing {
@@ -126,6 +131,10 @@ class Printing : public ::testing::Test {
              std::unique_ptr<server::JobEngine> engine = nullptr) {
     auto config = test_config(dir_ / "data");
     config.printers = std::move(printers);
+    start(config, std::move(engine));
+  }
+  void start(const server::ServerConfig& config,
+             std::unique_ptr<server::JobEngine> engine = nullptr) {
     server_ = std::make_unique<TestServer>(config, std::move(engine));
   }
   std::uint16_t port() const { return server_->port(); }
@@ -486,6 +495,152 @@ TEST_F(Printing, ASendCutByAStopIsResentAfterTheRestart) {
   const auto done = wait_for_entry_state(port(), entry_id, "completed");
   EXPECT_EQ(done["attempts"], 2);
   EXPECT_EQ(visible_files(taken), (std::set<std::string>{base + ".json", base + ".wrl"}));
+}
+
+/// Polls the job until its auto-print has waited `attempts` times at least; returns the job.
+json wait_for_auto_print_attempts(std::uint16_t port, const std::string& id, int attempts) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  json job;
+  while (std::chrono::steady_clock::now() < deadline) {
+    job = http_get(port, "/api/v1/jobs/" + id).json();
+    const auto& retry = job["auto_print_retry"];
+    if (retry.is_object() && retry["attempts"].get<int>() >= attempts) return job;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ADD_FAILURE() << "the auto-print did not wait " << attempts << " times; last: " << job.dump();
+  return job;
+}
+
+std::int64_t ms_of(const json& timestamp) {
+  return api::parse_timestamp(timestamp.get<std::string>());
+}
+
+TEST_F(Printing, AnAutoPrintTheSpoolCannotTakeWaitsOnTheJobAndIsSpooledOnceThereIsRoom) {
+  auto config = test_config(dir_ / "data");
+  config.printers = {hot_folder_printer("annex", missing_)};  // offline: entries stay pending
+  config.spool_capacity = 1;
+  config.auto_print_retry_initial = std::chrono::seconds(1);
+  config.auto_print_retry_max = std::chrono::seconds(2);
+  config.retention_age = std::chrono::days(1);
+  config.retention_interval = std::chrono::hours(1);  // the test applies retention itself
+  start(config);
+  const auto data_dir = fs::weakly_canonical(dir_ / "data").string();
+
+  // An explicit print fills the one-entry spool, so the auto-print finds it full.
+  const auto [first, blocking] = printed_job("annex");
+  ASSERT_GT(blocking, 0);
+  auto params = kParams;
+  params["print"] = {{"printer", "annex"}};
+  const auto job = succeeded_job(params);
+  ASSERT_EQ(job["state"], "succeeded") << job.dump();
+  const std::string id = job["id"];
+  const auto finished_ms = ms_of(job["finished_at"]);
+
+  // The job shows the wait: first retry 1 s after the failed attempt made at "succeeded".
+  const auto once = wait_for_auto_print_attempts(port(), id, 1);
+  const auto& retry = once["auto_print_retry"];
+  ASSERT_TRUE(retry.is_object()) << once.dump();
+  ASSERT_EQ(retry["attempts"], 1) << once.dump();
+  EXPECT_EQ(retry["printer"], "annex");
+  EXPECT_NE(retry["last_error"].get<std::string>().find("spool is full"), std::string::npos)
+      << retry.dump();
+  EXPECT_EQ(once.dump().find(data_dir), std::string::npos) << once.dump();
+  const auto next1 = ms_of(retry["next_attempt_at"]);
+  EXPECT_GE(next1 - finished_ms, 1000) << retry.dump();
+  EXPECT_LT(next1 - finished_ms, 1500) << retry.dump();
+  EXPECT_TRUE(once["spool_entry"].is_null());
+  EXPECT_TRUE(http_get(port(), "/api/v1/spool?job_id=" + id).json()["entries"].empty());
+
+  // A client following the job now gets its history, then the wait, and the stream stays
+  // open until the print is spooled.
+  auto stream = std::async(std::launch::async, [port = port(), id] {
+    return read_events(port, "/api/v1/jobs/" + id + "/events", {}, std::chrono::seconds(60));
+  });
+
+  // The second attempt fails too and waits twice as long: 2 s (the cap).
+  const auto twice = wait_for_auto_print_attempts(port(), id, 2);
+  ASSERT_EQ(twice["auto_print_retry"]["attempts"], 2) << twice.dump();
+  const auto next2 = ms_of(twice["auto_print_retry"]["next_attempt_at"]);
+  EXPECT_GE(next2 - next1, 2000) << twice.dump();
+  EXPECT_LT(next2 - next1, 2600) << twice.dump();
+
+  // Waiting to print: retention keeps it, and so does DELETE.
+  EXPECT_EQ(server_->service().apply_retention(server::now_ms() + 10LL * 24 * 3600 * 1000), 0u);
+  EXPECT_EQ(http_get(port(), "/api/v1/jobs/" + id).status, 200u);
+  EXPECT_EQ(http_request(port(), {"DELETE", "/api/v1/jobs/" + id, {}, ""}).status, 409u);
+
+  // Room in the spool: within the wait (at most the 2 s cap) the print is spooled, once.
+  const auto freed = std::chrono::steady_clock::now();
+  ASSERT_EQ(
+      http_request(port(), {"DELETE", "/api/v1/spool/" + std::to_string(blocking), {}, ""}).status,
+      200u);
+  json entries;
+  while (std::chrono::steady_clock::now() - freed < std::chrono::seconds(5)) {
+    entries = http_get(port(), "/api/v1/spool?job_id=" + id).json()["entries"];
+    if (!entries.empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(entries.size(), 1u) << entries.dump();
+  EXPECT_LT(std::chrono::steady_clock::now() - freed, std::chrono::milliseconds(2600));
+  const auto entry_id = entries[0]["id"].get<std::int64_t>();
+  // The job's wait clears with the entry (the retry thread records it just after the spool).
+  json spooled;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  do {
+    spooled = http_get(port(), "/api/v1/jobs/" + id).json();
+  } while (!spooled["auto_print_retry"].is_null() && std::chrono::steady_clock::now() < deadline);
+  EXPECT_TRUE(spooled["auto_print_retry"].is_null()) << spooled.dump();
+  EXPECT_EQ(spooled["spool_entry"]["id"], entry_id);
+  EXPECT_EQ(spooled["spool_entry"]["printer"], "annex");
+
+  // The stream: succeeded, the waits, and last the auto_print that says it is spooled.
+  ASSERT_EQ(stream.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  const auto events = stream.get();
+  ASSERT_GE(events.size(), 3u);
+  std::size_t succeeded_at = events.size(), waits = 0;
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    if (events[i].event == "state" && events[i].data["state"] == "succeeded") succeeded_at = i;
+    if (events[i].event == "auto_print" && events[i].data["auto_print_retry"].is_object()) {
+      EXPECT_GT(i, succeeded_at);
+      EXPECT_GE(events[i].data["auto_print_retry"]["attempts"].get<int>(), 1);
+      EXPECT_EQ(events[i].data.dump().find(data_dir), std::string::npos);
+      ++waits;
+    }
+  }
+  EXPECT_LT(succeeded_at, events.size());
+  EXPECT_GE(waits, 1u);
+  EXPECT_EQ(events.back().event, "auto_print");
+  EXPECT_TRUE(events.back().data["auto_print_retry"].is_null()) << events.back().data.dump();
+
+  // Longer than the cap later, still the one entry.
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  EXPECT_EQ(http_get(port(), "/api/v1/spool?job_id=" + id).json()["entries"].size(), 1u);
+  EXPECT_TRUE(http_get(port(), "/api/v1/jobs/" + id).json()["auto_print_retry"].is_null());
+}
+
+TEST_F(Printing, AnAutoPrintToAPrinterNoLongerConfiguredWaitsAndSaysWhy) {
+  start({hot_folder_printer("lab", missing_)});
+  auto params = kParams;
+  params["print"] = {{"printer", "lab"}};
+  const std::string id = succeeded_job(params).value("id", "");
+  ASSERT_FALSE(id.empty());
+  server_.reset();
+  // Killed before the spool's commit, then started with "lab" taken out of the config.
+  edit_database(dir_ / "data", "DELETE FROM spool_entries; UPDATE jobs SET print_entry_id = NULL");
+  start({hot_folder_printer("annex", missing_)});
+  const auto job = wait_for_auto_print_attempts(port(), id, 1);
+  const auto& retry = job["auto_print_retry"];
+  ASSERT_TRUE(retry.is_object()) << job.dump();
+  EXPECT_EQ(retry["printer"], "lab");
+  EXPECT_NE(retry["last_error"].get<std::string>().find("no printer named 'lab'"),
+            std::string::npos)
+      << retry.dump();
+  EXPECT_GT(ms_of(retry["next_attempt_at"]), server::now_ms());
+  EXPECT_TRUE(http_get(port(), "/api/v1/spool?job_id=" + id).json()["entries"].empty());
+  // The same in the job list.
+  const auto listed = http_get(port(), "/api/v1/jobs").json()["jobs"];
+  ASSERT_EQ(listed.size(), 1u);
+  EXPECT_EQ(listed[0]["auto_print_retry"]["printer"], "lab");
 }
 
 TEST(PrintingConfig, PrinterFlagsAddToAndReplaceTheConfigFilesPrinters) {
