@@ -233,7 +233,7 @@ paths:
         (succeeded, failed, canceled) is removed, its files and its row (204); from then on
         every route of the job answers 410. A succeeded job still waiting to print (a spool
         entry not final, or an auto-print waiting to be retried) is 409: cancel its spool entry
-        first.
+        first. To cancel without ever removing a result, use POST /api/v1/jobs/{id}/cancel.
       responses:
         "200":
           description: Canceled.
@@ -250,6 +250,37 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/cancel:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    post:
+      operationId: cancelJob
+      summary: Cancel a queued or running job; never removes anything
+      description: |
+        A queued job is canceled at once (200). A running job is asked to stop (202, with
+        cancel_requested true); it stops within a second and ends canceled. A job that has
+        already finished (succeeded, failed, canceled) is 409 already_finished and stays as it
+        is, so a cancel that races the job's end cannot remove its result (DELETE would).
+        No request body.
+      responses:
+        "200":
+          description: Canceled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "202":
+          description: Stopping.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Job"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
+        "409":
+          description: The job has already finished (already_finished); nothing was changed.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
   /api/v1/jobs/{id}/events:
     parameters:
       - $ref: "#/components/parameters/JobId"
@@ -567,7 +598,8 @@ components:
                 method_not_allowed, wrong_state, length_required, upload_too_large,
                 body_too_large, header_too_large, unsupported_media_type, unsupported_format,
                 unreadable_mesh, checksum_mismatch, empty_upload, queue_full, io_error, internal,
-                unknown_printer, already_spooled, spool_unavailable, gone, insufficient_storage
+                unknown_printer, already_spooled, spool_unavailable, gone, insufficient_storage,
+                already_finished
             message: {type: string}
             field: {type: string}
     JobState:

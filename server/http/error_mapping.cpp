@@ -21,6 +21,8 @@ Answer answer_for(ServiceErrorCode code) {
       return {http::status::gone, "gone"};
     case Code::wrong_state:
       return {http::status::conflict, "wrong_state"};
+    case Code::already_finished:
+      return {http::status::conflict, "already_finished"};
     case Code::bad_params:
       return {http::status::bad_request, "bad_params"};
     case Code::unknown_printer:

@@ -133,6 +133,13 @@ RouteResult get_job(const Call& call) {
                        call.keep_alive());
 }
 
+/// A canceled job's answer. Queued: canceled at once (200). Running: the engine stops at its
+/// next checkpoint (202).
+RouteResult canceled(const Call& call, const api::Job& job) {
+  return call.json(job.state == api::JobState::canceled ? http::status::ok : http::status::accepted,
+                   job);
+}
+
 RouteResult delete_job(const Call& call) {
   const auto job = call.jobs.cancel_or_remove(call.job_id());
   if (!job) {
@@ -142,10 +149,13 @@ RouteResult delete_job(const Call& call) {
     response.prepare_payload();
     return response;
   }
-  // Queued: canceled at once. Running: the engine stops at its next checkpoint.
-  const auto status =
-      job->state == api::JobState::canceled ? http::status::ok : http::status::accepted;
-  return call.json(status, *job);
+  return canceled(call, *job);
+}
+
+/// Cancel only: a job that finished meanwhile is 409 already_finished, never removed, so a
+/// click that races the job's end cannot delete the result (the page's Cancel uses this).
+RouteResult cancel_job(const Call& call) {
+  return canceled(call, call.jobs.cancel(call.job_id()));
 }
 
 RouteResult job_events(const Call& call) {
@@ -228,6 +238,7 @@ const std::vector<Route>& table() {
       {{get, "/api/v1/jobs", plain, true}, list_jobs},
       {{get, "/api/v1/jobs/{id}", plain, true}, get_job},
       {{delete_, "/api/v1/jobs/{id}", plain, true}, delete_job},
+      {{post, "/api/v1/jobs/{id}/cancel", plain, true}, cancel_job},
       {{get, "/api/v1/jobs/{id}/events", plain, true}, job_events},
       {{get, "/api/v1/jobs/{id}/result.wrl", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/result.ply", plain, true}, job_result},

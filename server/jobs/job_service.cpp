@@ -409,8 +409,9 @@ api::Job JobService::cancel(const std::string& id) {
   auto job = get(id);
   if (!job) throw missing(id);
   if (api::is_terminal(job->state)) {
-    throw ServiceError(ServiceErrorCode::wrong_state,
-                       "job " + id + " is already " + std::string(api::to_string(job->state)));
+    throw ServiceError(ServiceErrorCode::already_finished,
+                       "job " + id + " is already " + std::string(api::to_string(job->state)) +
+                           "; nothing to cancel");
   }
   if (queue_.remove_queued(id)) {
     publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));

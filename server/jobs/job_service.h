@@ -87,8 +87,8 @@ class JobService {
   std::optional<std::string> job_document(const std::string& id);
   api::JobListPage list(std::optional<api::JobState> state, std::optional<std::string> cursor,
                         int limit);
-  /// Cancels a queued job at once, or asks a running one to stop. Throws ServiceError
-  /// not_found, gone or wrong_state (already finished).
+  /// Cancels a queued job at once, or asks a running one to stop; never removes anything.
+  /// Throws ServiceError not_found, gone or already_finished.
   api::Job cancel(const std::string& id);
   /// DELETE: a queued or running job is canceled (its document returned), a finished one
   /// removed (nullopt). Throws ServiceError not_found, gone, or wrong_state (a finished job

@@ -14,6 +14,7 @@ enum class ServiceErrorCode {
   not_found,           // no such job, spool entry or preview file
   gone,                // the job existed and was removed (deleted, or by retention)
   wrong_state,         // the job or entry is not in a state that allows it
+  already_finished,    // a cancel of a job that has finished (succeeded, failed, canceled)
   bad_params,          // a parameter (the engine's or the print request's) is refused
   unknown_printer,     // no configured printer has the name asked for
   bad_cursor,          // a list cursor this server did not give

@@ -260,12 +260,18 @@ async function submitJob(event) {
   }
 }
 
+// Cancel only (POST .../cancel), never DELETE: a click that races the job's end must not
+// remove the result; the server answers 409 already_finished instead.
 async function cancelJob() {
   if (!currentJobId) return;
   try {
-    await apiFetch(`/api/v1/jobs/${currentJobId}`, { method: "DELETE" });
+    await apiFetch(`/api/v1/jobs/${currentJobId}/cancel`, { method: "POST" });
   } catch (error) {
-    showError("job-error", `The job could not be canceled: ${error.message}`);
+    if (error.code === "already_finished") {
+      showError("job-error", "The job had already finished, so nothing was canceled.");
+    } else {
+      showError("job-error", `The job could not be canceled: ${error.message}`);
+    }
   }
 }
 

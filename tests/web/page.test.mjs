@@ -400,6 +400,38 @@ test("a full queue and an upload over the limit are said in words", async () => 
   }
 });
 
+test("Cancel asks for a cancel (POST .../cancel), never a DELETE, and the job stays", async () => {
+  const url = await startServer("cancel");
+  const grid = join(temp, "cancel-grid.obj");
+  writeGridObj(grid, 100);
+  const page = await context.newPage();
+  const jobRequests = [];
+  page.on("request", (request) => {
+    if (new URL(request.url()).pathname.startsWith("/api/v1/jobs/")) jobRequests.push(request);
+  });
+  await page.goto(url);
+  await page.click("summary");
+  try {
+    await page.fill("#rays-input", "65536");
+    await page.fill("#height-input", "50");
+    await page.setInputFiles("#file-input", grid);
+    await page.click("#submit-button");
+    await page.locator("#job-text", { hasText: "%" }).waitFor();
+    await page.click("#cancel-button");
+    await page.locator("#job-error", { hasText: "The job was canceled." }).waitFor();
+    const cancels = jobRequests.filter((r) => r.method() === "POST"
+      && /^\/api\/v1\/jobs\/[0-9a-f]{32}\/cancel$/.test(new URL(r.url()).pathname));
+    assert.equal(cancels.length, 1, "one POST to the cancel route");
+    assert.ok(jobRequests.every((r) => r.method() !== "DELETE"), "the page never sends DELETE");
+    const canceledId = new URL(cancels[0].url()).pathname.split("/")[4];
+    const canceled = await fetch(`${url}/api/v1/jobs/${canceledId}`);
+    assert.equal(canceled.status, 200);
+    assert.equal((await canceled.json()).state, "canceled");
+  } finally {
+    await page.close();
+  }
+});
+
 test("an automatic print the print queue cannot take yet is said in words, then sent",
   async () => {
     const missingFolder = join(temp, "annex-not-mounted");  // offline: spool entries stay pending

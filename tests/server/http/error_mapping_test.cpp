@@ -28,6 +28,7 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
       {Code::not_found, http::status::not_found, "not_found"},
       {Code::gone, http::status::gone, "gone"},
       {Code::wrong_state, http::status::conflict, "wrong_state"},
+      {Code::already_finished, http::status::conflict, "already_finished"},
       {Code::bad_params, http::status::bad_request, "bad_params"},
       {Code::unknown_printer, http::status::bad_request, "unknown_printer"},
       {Code::bad_cursor, http::status::bad_request, "bad_cursor"},

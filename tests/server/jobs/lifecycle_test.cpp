@@ -1,6 +1,7 @@
 // Whole job lifecycles with the real engine over real HTTP: raw and multipart uploads, polling,
 // SSE events in order (and resumed with Last-Event-ID), WRL/PLY/report downloads parsed,
-// listing, metrics, cancel of a running engine job, and the bunny when the samples are there.
+// listing, metrics, cancel of a running engine job (DELETE, and the cancel-only route, which
+// never removes a finished job), and the bunny when the samples are there.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -159,6 +160,51 @@ TEST_F(Lifecycle, CancelStopsARunningEngineJobWithinASecond) {
   EXPECT_EQ(job["state"], "canceled");
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
   EXPECT_EQ(http_get(port(), "/api/v1/jobs/" + id + "/result.ply").status, 409u);
+}
+
+TEST_F(Lifecycle, CancelRouteCancelsQueuedAndRunningJobsAndNeverRemovesAFinishedOne) {
+  const auto cancel = [&](const std::string& id) {
+    return http_request(port(), {"POST", "/api/v1/jobs/" + id + "/cancel", {}, ""});
+  };
+  // A small job that succeeds: its cancel is 409 already_finished and the result stays.
+  const auto small = upload_raw(port(), sphere_ply(1), "?params=%7B%22rays%22%3A16%7D");
+  ASSERT_EQ(small.status, 201u) << small.body;
+  const std::string done = small.json()["id"];
+  ASSERT_EQ(wait_for_state(port(), done, {"succeeded", "failed"})["state"], "succeeded");
+  const auto late = cancel(done);
+  EXPECT_EQ(late.status, 409u) << late.body;
+  EXPECT_EQ(late.json()["error"]["code"], "already_finished");
+  EXPECT_EQ(http_get(port(), "/api/v1/jobs/" + done).json()["state"], "succeeded");
+  EXPECT_EQ(http_get(port(), "/api/v1/jobs/" + done + "/result.wrl").status, 200u);
+
+  // One worker: a long job runs, a second one waits behind it.
+  const auto long_params = "?params=%7B%22rays%22%3A65536%7D";
+  const auto running =
+      upload_raw(port(), sphere_ply(5), long_params).json()["id"].get<std::string>();
+  const auto queued =
+      upload_raw(port(), sphere_ply(5), long_params).json()["id"].get<std::string>();
+  wait_for_state(port(), running, {"running"});
+  const auto canceled_queued = cancel(queued);
+  ASSERT_EQ(canceled_queued.status, 200u) << canceled_queued.body;
+  EXPECT_EQ(canceled_queued.json()["state"], "canceled");
+  const auto stopping = cancel(running);
+  ASSERT_EQ(stopping.status, 202u) << stopping.body;
+  EXPECT_TRUE(stopping.json()["cancel_requested"].get<bool>());
+  EXPECT_EQ(wait_for_state(port(), running, {"canceled", "failed", "succeeded"})["state"],
+            "canceled");
+  // Canceled jobs are finished too: a second cancel changes nothing and removes nothing.
+  for (const auto& id : {queued, running}) {
+    const auto again = cancel(id);
+    EXPECT_EQ(again.status, 409u) << again.body;
+    EXPECT_EQ(again.json()["error"]["code"], "already_finished");
+    EXPECT_EQ(http_get(port(), "/api/v1/jobs/" + id).status, 200u);
+  }
+  // Unknown, malformed and removed jobs, and the wrong method.
+  EXPECT_EQ(cancel(std::string(32, 'a')).status, 404u);
+  EXPECT_EQ(cancel("not-a-job").status, 404u);
+  ASSERT_EQ(http_request(port(), {"DELETE", "/api/v1/jobs/" + done, {}, ""}).status, 204u);
+  EXPECT_EQ(cancel(done).status, 410u);
+  EXPECT_EQ(http_get(port(), "/api/v1/jobs/" + queued + "/cancel").status, 405u);
 }
 
 TEST_F(Lifecycle, StanfordBunny) {
