@@ -59,7 +59,9 @@ void HttpSession::read_header() {
   if (first_request_ || buffer_.size() > 0) {
     // A new connection's first request, or a pipelined one already here: the header clock
     // runs from now.
+    const bool silent = first_request_ && buffer_.size() == 0;
     first_request_ = false;
+    if (silent && !watch_silence()) return close();
     return start_header_read();
   }
   // Keep-alive: wait up to the idle timeout for the next request's first byte; meanwhile the
@@ -77,6 +79,24 @@ void HttpSession::read_header() {
   stream_.async_read_some(
       buffer_.prepare(4096),
       beast::bind_front_handler(&HttpSession::on_first_bytes, shared_from_this()));
+}
+
+bool HttpSession::watch_silence() {
+  // Until its first byte arrives a new connection holds nothing up but a drain: the drain
+  // closes it (through IdleConnections) rather than wait out its header timeout.
+  idle_ticket_ = context_.idle.add(
+      [weak = weak_from_this()] {
+        if (auto self = weak.lock()) {
+          net::post(self->stream_.get_executor(), [self] {
+            // A request whose first bytes came meanwhile is served, not cut.
+            if (self->idle_ticket_ != 0 && !self->header_parser_->got_some()) {
+              self->stream_.close();
+            }
+          });
+        }
+      },
+      IdleConnections::Kind::silent);
+  return idle_ticket_ != 0;  // 0: the server is draining already
 }
 
 void HttpSession::on_first_bytes(beast::error_code ec, std::size_t bytes) {
@@ -97,6 +117,10 @@ void HttpSession::start_header_read() {
 }
 
 void HttpSession::on_header(beast::error_code ec, std::size_t) {
+  if (idle_ticket_ != 0) {  // a first request's header, watched while silent
+    context_.idle.remove(idle_ticket_);
+    idle_ticket_ = 0;
+  }
   if (ec == http::error::end_of_stream) return close();
   if (ec == http::error::header_limit) {
     return answer_error(ApiError(http::status::request_header_fields_too_large, "header_too_large",

@@ -41,6 +41,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
  private:
   void refuse();
   void read_header();
+  /// A new connection waits for its first byte: a drain may close it. False when draining.
+  bool watch_silence();
   void on_first_bytes(boost::beast::error_code ec, std::size_t bytes);
   void start_header_read();
   void on_header(boost::beast::error_code ec, std::size_t bytes);

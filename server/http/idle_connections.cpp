@@ -1,14 +1,15 @@
 #include "server/http/idle_connections.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace countershade::server {
 
-std::uint64_t IdleConnections::add(Close close) {
+std::uint64_t IdleConnections::add(Close close, Kind kind) {
   std::lock_guard lock(mutex_);
   if (draining_) return 0;
   const auto ticket = next_ticket_++;
-  idle_.emplace(ticket, std::move(close));
+  idle_.emplace(ticket, Entry{std::move(close), kind});
   return ticket;
 }
 
@@ -21,9 +22,12 @@ bool IdleConnections::close_oldest() {
   Close close;
   {
     std::lock_guard lock(mutex_);
-    if (idle_.empty()) return false;
-    close = std::move(idle_.begin()->second);
-    idle_.erase(idle_.begin());
+    const auto oldest = std::find_if(idle_.begin(), idle_.end(), [](const auto& entry) {
+      return entry.second.kind == Kind::between_requests;
+    });
+    if (oldest == idle_.end()) return false;
+    close = std::move(oldest->second.close);
+    idle_.erase(oldest);
   }
   // Outside the lock: the connection's strand may be removing itself meanwhile.
   close();
@@ -31,13 +35,13 @@ bool IdleConnections::close_oldest() {
 }
 
 void IdleConnections::drain() {
-  std::map<std::uint64_t, Close> closing;
+  std::map<std::uint64_t, Entry> closing;
   {
     std::lock_guard lock(mutex_);
     draining_ = true;
     closing.swap(idle_);
   }
-  for (auto& [ticket, close] : closing) close();
+  for (auto& [ticket, entry] : closing) entry.close();
 }
 
 }  // namespace countershade::server

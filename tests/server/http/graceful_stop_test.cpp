@@ -1,7 +1,8 @@
 // SIGTERM drains before the server exits (measured on the real executable): a download being
 // sent finishes whole, an event stream ends with a last "stopping" event at once, the process
 // exits as soon as they are done; a client that never takes its answer is cut at the drain
-// time.
+// time; connections with nothing to send (never a byte, or idle between requests) close at
+// once and hold nothing up.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -102,6 +103,28 @@ TEST_F(GracefulStop, AClientThatNeverTakesItsAnswerIsCutAtTheDrainTime) {
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_GE(took, 1900ms);
   EXPECT_LT(took, 5s);
+}
+
+TEST_F(GracefulStop, SilentAndIdleConnectionsCloseAtOnceAndHoldNothingUp) {
+  start(20);
+  // A connection that never sends a byte (a browser's preconnect), and a keep-alive one that
+  // got its answer and sends nothing more: neither may hold the 20 s drain open.
+  RawConnection silent(port());
+  RawConnection idle(port());
+  ASSERT_TRUE(idle.send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
+  ASSERT_EQ(idle.read_responses(1, 5s).size(), 1u);
+  std::this_thread::sleep_for(300ms);
+  EXPECT_FALSE(silent.peer_closed());
+  EXPECT_FALSE(idle.peer_closed());
+
+  const auto t0 = Clock::now();
+  const int status = server_->terminate();
+  const auto took = Clock::now() - t0;
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_LT(took, 3s) << "the drain waited for connections that had nothing to send";
+  EXPECT_TRUE(silent.peer_closed());
+  EXPECT_TRUE(idle.peer_closed());
 }
 
 }  // namespace
