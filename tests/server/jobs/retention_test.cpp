@@ -113,10 +113,12 @@ class Retention : public ::testing::Test {
   unsigned status_of(const std::string& id) const {
     return http_get(port(), "/api/v1/jobs/" + id).status;
   }
-  /// Until the start's sweep (on its own thread) has removed `id`.
+  /// Until the start's sweep (on its own thread) has removed `id`: its row first (GET is 410
+  /// from then on), then its folder, so both are waited for.
   void wait_until_gone(const std::string& id) const {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (status_of(id) != 410u && std::chrono::steady_clock::now() < deadline) {
+    while ((status_of(id) != 410u || fs::exists(job_dir(id))) &&
+           std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
