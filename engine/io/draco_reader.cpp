@@ -236,6 +236,14 @@ ReadResult decode(const ParseInput& input) {
   const draco::PointAttribute* position =
       mesh->GetNamedAttribute(draco::GeometryAttribute::POSITION);
   if (!position || position->num_components() < 3) fail(input, "Draco mesh has no 3D positions");
+  // As for colours: libdraco converts DT_BOOL by loading bytes as bool, undefined for any byte
+  // but 0 and 1 (found by tests/fuzz/fuzz_drc), and boolean coordinates are no mesh anyway.
+  if (position->data_type() == draco::DT_BOOL || position->data_type() == draco::DT_INVALID ||
+      position->data_type() >= draco::DT_TYPES_COUNT) {
+    fail(input, "position attribute has data type " +
+                    std::to_string(static_cast<int>(position->data_type())) +
+                    " (expected integers or floats)");
+  }
   if (position->size() > std::numeric_limits<std::uint32_t>::max())
     fail(input, "too many vertices");
 

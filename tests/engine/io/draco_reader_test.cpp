@@ -194,6 +194,29 @@ std::string coloured_icosphere_drc(draco::DataType type, const void* colour, con
   return std::string(buffer.data(), buffer.size());
 }
 
+TEST(DracoReader, RefusesBooleanPositionsBeforeConverting) {
+  // libdraco would load the byte 58 as a bool (undefined behaviour; found by fuzz_drc, now
+  // tests/fuzz/corpus/drc/regress_bool_position.drc).
+  const TriangleMesh mesh = make_icosphere(1.0, 0);
+  draco::TriangleSoupMeshBuilder builder;
+  builder.Start(static_cast<int>(mesh.triangle_count()));
+  const int position = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_BOOL);
+  const std::uint8_t corner[3] = {1, 0, 1}, odd[3] = {58, 0, 1};
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    builder.SetAttributeValuesForFace(position, draco::FaceIndex(static_cast<std::uint32_t>(t)),
+                                      t == 2 ? odd : corner, corner, corner);
+  }
+  const std::unique_ptr<draco::Mesh> draco_mesh = builder.Finalize();
+  ASSERT_TRUE(draco_mesh);
+  draco::Encoder encoder;
+  encoder.SetSpeedOptions(10, 10);
+  draco::EncoderBuffer buffer;
+  ASSERT_TRUE(encoder.EncodeMeshToBuffer(*draco_mesh, &buffer).ok());
+  expect_format_error(
+      [&] { read_text(std::string(buffer.data(), buffer.size()), MeshFormat::drc); },
+      "position attribute has data type");
+}
+
 TEST(DracoReader, RefusesNonFiniteColours) {
   const float grey[3] = {0.5f, 0.5f, 0.5f};
   const float nan[3] = {std::nanf(""), 0.5f, 0.5f};
