@@ -11,9 +11,6 @@ renders, and then uses it as a fast judge of colours without rendering their pri
 
   image_model.py check RESULTS.jsonl [--variant default]
       E and amplitude of each variant's real renders against the model's prediction.
-  image_model.py bound RESULTS.jsonl
-      per case, the best E any colour could reach under each light alone and under both
-      lights with one colour (the least-squares albedo image, in the model).
 
 Renders come from the run_cases.py cache in --work; albedo images are cached there too.
 """
@@ -28,7 +25,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from fidelity_measure import BANDS_MM, Comparison, gaussian_blur, high_pass, luminance, object_mask  # noqa: E402
+from fidelity_measure import BANDS_MM, Comparison  # noqa: E402
 
 BASE_ALBEDO = 0.5
 
@@ -112,105 +109,15 @@ def check(args):
               f"{np.median(np.abs(p[:, 3] / p[:, 2] - 1)):.3f}")
 
 
-def best_albedo(plains, opaques, masks, mm_per_px, band_mm):
-    """The one albedo image in [0, 1] (per pixel, over the shared mask) that minimises the sum
-    over lights of ||hp(A X_L / a0) - hp(O_L)||^2 / ||hp(O_L)||^2 (L-BFGS-B on the model).
-    Each X_L, O_L is a luminance image (the mean of two seeds)."""
-    from scipy.ndimage import gaussian_filter
-    from scipy.optimize import minimize
-
-    sigma = band_mm / mm_per_px
-    mask = np.logical_and.reduce(masks)
-    m = mask.astype(np.float64)
-
-    def blur(y):
-        return gaussian_filter(y, sigma, mode="constant", truncate=4.0)
-
-    norm = np.maximum(blur(m), 1e-9)
-
-    def hp(y):
-        return (y - blur(y * m) / norm) * m
-
-    def hp_adjoint(r):
-        return m * r - m * blur(m * r / norm)
-
-    targets = [hp(o) for o in opaques]
-    weights = [1.0 / max(np.sum(t ** 2), 1e-12) for t in targets]
-    scaled = [x / BASE_ALBEDO for x in plains]
-
-    def objective(flat):
-        a = flat.reshape(mask.shape)
-        f, g = 0.0, np.zeros_like(a)
-        for w, x, t in zip(weights, scaled, targets):
-            r = hp(a * x) - t
-            f += w * np.sum(r ** 2)
-            g += 2 * w * hp_adjoint(r) * x
-        return f, (g * m).ravel()
-
-    start = np.full(mask.size, BASE_ALBEDO)
-    result = minimize(objective, start, jac=True, method="L-BFGS-B",
-                      bounds=[(0.0, 1.0)] * mask.size, options={"maxiter": 400})
-    a = result.x.reshape(mask.shape)
-    a[~mask] = BASE_ALBEDO
-    return a
-
-
-def bound(args):
-    rows = [json.loads(line) for line in open(args.results)]
-    by_case = {}
-    for row in rows:
-        by_case.setdefault((row["mesh"], row["size_mm"], row["radius_mm"]), {}).setdefault(
-            row["band_mm"], {})[row["light"]] = row
-    print("| mesh | size | R | band | E plain top / uniform | best top alone | best uniform alone | "
-          "best both: top / uniform |")
-    print("|---|---|---|---|---|---|---|---|")
-    for (mesh, size, R), bands in sorted(by_case.items()):
-        for band, lights in sorted(bands.items()):
-            if band != args.band or set(lights) != {"top", "uniform"}:
-                continue
-            imgs = {}
-            for light, row in lights.items():
-                o, x, _ = case_renders(args.work, row, "front")
-                imgs[light] = (o, x, float(o[0]["mm_per_px"]))
-            lum = {L: (0.5 * (luminance(x[0]["rgba"]) + luminance(x[1]["rgba"])),
-                       0.5 * (luminance(o[0]["rgba"]) + luminance(o[1]["rgba"])),
-                       object_mask(o[0]["rgba"]) & object_mask(x[0]["rgba"]), mm)
-                   for L, (o, x, mm) in imgs.items()}
-            mm = lum["top"][3]
-
-            def judged(a):
-                out = []
-                for L in ("top", "uniform"):
-                    o, x, _ = imgs[L]
-                    c = Comparison()
-                    c.add([predicted_print(i["rgba"], a[..., None]) for i in x], [i["rgba"] for i in o], mm)
-                    out.append(c.error(band))
-                return out
-
-            solo = {}
-            for L in ("top", "uniform"):
-                xl, ol, ml, _ = lum[L]
-                solo[L] = judged(best_albedo([xl], [ol], [ml], mm, band))[0 if L == "top" else 1]
-            both = judged(best_albedo([lum[L][0] for L in lum], [lum[L][1] for L in lum],
-                                      [lum[L][2] for L in lum], mm, band))
-            print(f"| {mesh} | {size:g} | {R:g} | {band:g} | {lights['top']['plain_e']:.3f} / "
-                  f"{lights['uniform']['plain_e']:.3f} | {solo['top']:.3f} | {solo['uniform']:.3f} | "
-                  f"{both[0]:.3f} / {both[1]:.3f} |", flush=True)
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     c = sub.add_parser("check")
     c.add_argument("results")
     c.add_argument("--variant", default="default")
-    b = sub.add_parser("bound")
-    b.add_argument("results")
-    b.add_argument("--band", type=float, default=1.0)
-    for s in (c, b):
-        s.add_argument("--work", default="/tmp/countershade-fidelity")
+    c.add_argument("--work", default="/tmp/countershade-fidelity")
     args = p.parse_args()
-    {"check": check, "bound": bound}[args.command](args)
+    check(args)
 
 
 if __name__ == "__main__":
