@@ -180,6 +180,14 @@ SendOutcome HotFolderBackend::await_pickup(const fs::path& print_path, const fs:
     if (removed) fs::remove(ticket_path, ec);
     return removed;
   };
+  const auto folder_gone = [&] {
+    std::error_code ec;
+    return !fs::is_directory(print_path.parent_path(), ec);
+  };
+  const auto went_away = [&] {
+    return SendOutcome::retry(
+        "hot folder " + print_path.parent_path().string() + " went away before pickup", true);
+  };
   for (;;) {
     if (present(failed_path))
       return SendOutcome::failed("rejected by the consumer: " + failed_path.string());
@@ -187,11 +195,13 @@ SendOutcome HotFolderBackend::await_pickup(const fs::path& print_path, const fs:
     // A folder that vanished (an unmounted share, a removed directory) took the file with it:
     // that is not the consumer taking it. Sending again once the folder is back may print a
     // copy the consumer had already taken just before; losing the print would be worse.
-    if (std::error_code ec; !fs::is_directory(print_path.parent_path(), ec)) {
-      return SendOutcome::retry(
-          "hot folder " + print_path.parent_path().string() + " went away before pickup", true);
+    if (folder_gone()) return went_away();
+    if (!present(print_path)) {
+      pause(options_.pickup_settle, stop);
+      if (folder_gone()) return went_away();
+      if (present(processed_path)) return SendOutcome::ok("moved to processed/");
+      return SendOutcome::ok("taken by the consumer");
     }
-    if (!present(print_path)) return SendOutcome::ok("taken by the consumer");
     if (stop.stop_requested()) {
       if (withdraw()) return SendOutcome::canceled("withdrawn from the hot folder");
       continue;  // taken at the last moment: the loop reports what the consumer did with it

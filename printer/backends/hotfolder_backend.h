@@ -27,6 +27,10 @@ namespace countershade::printer {
 
 struct HotFolderOptions {
   std::chrono::milliseconds poll_interval{100};  // while waiting for pickup
+  /// A print file that is gone is only called taken once the folder is still there this long
+  /// after: a folder being removed (rm -r, an unmount) loses its files a moment before the
+  /// folder itself, and that moment must not read as a pickup.
+  std::chrono::milliseconds pickup_settle{1000};
   std::size_t copy_chunk_bytes = 1 << 20;
   /// Test seam: called once the print file is completely written to its temporary name and the
   /// hand-over is recorded, right before anything is renamed into place (crash tests kill the

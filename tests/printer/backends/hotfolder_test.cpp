@@ -41,6 +41,15 @@ std::vector<std::string> visible_files(const fs::path& folder) {
   return names;
 }
 
+// Waits up to 5 s until the folder shows `count` visible files (a print and its ticket).
+bool wait_for_visible_files(const fs::path& folder, std::size_t count) {
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (visible_files(folder).size() < count && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  return visible_files(folder).size() == count;
+}
+
 // What a printer's software does with a watched folder: take each print (with its ticket) and
 // move both to processed/, or reject it by renaming it to NAME.failed.
 class Consumer {
@@ -243,11 +252,7 @@ TEST_F(HotFolderTest, CancelWhileWaitingWithdrawsTheFile) {
   cp::Spooler spooler(printer("?pickup_timeout_s=30"), options());
   spooler.start();
   const auto entry = spooler.submit("job-6", "lab", write_file("p.wrl", "x"));
-  const auto deadline = std::chrono::steady_clock::now() + 5s;
-  while (visible_files(folder_).size() < 2 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(5ms);
-  }
-  ASSERT_EQ(visible_files(folder_).size(), 2u);
+  ASSERT_TRUE(wait_for_visible_files(folder_, 2)) << "the print and its ticket never arrived";
   spooler.cancel(entry.id);
   const auto done = finish(spooler, entry.id);
   EXPECT_EQ(done.state, cp::SpoolState::canceled);
@@ -445,13 +450,38 @@ TEST_F(HotFolderTest, FolderRemovedWhileWaitingForPickupIsRetriedAndDeliveredOnc
   spooler.start();
   const std::string body(200'000, 'q');
   const auto entry = spooler.submit("job-unmounted", "lab", write_file("p.wrl", body));
-  const auto deadline = std::chrono::steady_clock::now() + 5s;
-  while (visible_files(folder_).size() < 2 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(5ms);
-  }
-  ASSERT_EQ(visible_files(folder_).size(), 2u);
+  ASSERT_TRUE(wait_for_visible_files(folder_, 2)) << "the print and its ticket never arrived";
   fs::remove_all(folder_);
   expect_retried_while_gone_then_delivered_once(spooler, entry.id, folder_, body.size());
+}
+
+// A folder being removed loses its files a moment before the folder itself (rm -r, remove_all,
+// an unmount under way). Seen in that moment, a missing print file must not read as a pickup:
+// here the files go 300 ms before the folder, well inside the backend's settle time.
+TEST_F(HotFolderTest, AFileGoneJustBeforeItsFolderIsNotAPickup) {
+  cp::Spooler spooler(printer("?pickup_timeout_s=30"), options());
+  spooler.start();
+  const std::string body(100'000, 'r');
+  const auto entry = spooler.submit("job-rm-r", "lab", write_file("p.wrl", body));
+  ASSERT_TRUE(wait_for_visible_files(folder_, 2)) << "the print and its ticket never arrived";
+  for (const std::string& name : visible_files(folder_)) fs::remove(folder_ / name);
+  std::this_thread::sleep_for(300ms);
+  fs::remove_all(folder_);
+  expect_retried_while_gone_then_delivered_once(spooler, entry.id, folder_, body.size());
+}
+
+// A consumer that deletes the file instead of moving it to processed/ has taken it, once the
+// folder is seen to stay.
+TEST_F(HotFolderTest, AFileDeletedFromAFolderThatStaysIsTaken) {
+  cp::Spooler spooler(printer("?pickup_timeout_s=30"), options());
+  spooler.start();
+  const auto entry = spooler.submit("job-deleted", "lab", write_file("p.wrl", "x"));
+  ASSERT_TRUE(wait_for_visible_files(folder_, 2)) << "the print and its ticket never arrived";
+  for (const std::string& name : visible_files(folder_)) fs::remove(folder_ / name);
+  const auto done = finish(spooler, entry.id);
+  EXPECT_EQ(done.state, cp::SpoolState::completed) << done.last_error;
+  EXPECT_EQ(done.last_error, "taken by the consumer");
+  EXPECT_EQ(done.attempts, 1);
 }
 
 }  // namespace
