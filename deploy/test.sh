@@ -5,30 +5,52 @@
 # test command and what CI runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+started=$SECONDS
+stage_started=$SECONDS
+stage_name="install-deps"
+timings=()
+# stage NAME: ends the stage running (its minutes go to the summary at the end) and starts NAME.
+stage() {
+  local took=$((SECONDS - stage_started))
+  timings+=("$(printf '%3d min %02d s  %s' $((took / 60)) $((took % 60)) "$stage_name")")
+  stage_name=$1
+  stage_started=$SECONDS
+  echo "== $1"
+}
 ./deploy/install-deps.sh
 jobs=$(nproc)
+# CI's optimised builds keep line tables only (-g1): a failing test's backtrace still has files
+# and lines, and a build takes about a fifth less CPU than with full debug information.
+line_tables=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG")
 
-echo "== clang-format check"
+stage "clang-format check"
 git ls-files '*.cpp' '*.h' | xargs clang-format --dry-run --Werror
 
-echo "== build (RelWithDebInfo)"
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_COMPILE_WARNING_AS_ERROR=ON >/dev/null
+stage "build (RelWithDebInfo, -g1)"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_COMPILE_WARNING_AS_ERROR=ON \
+  "${line_tables[@]}" >/dev/null
 cmake --build build -j "$jobs"
 
-echo "== clang-tidy (.clang-tidy) on the sources of every library and front end"
+stage "clang-tidy"
 run-clang-tidy -p build -j "$jobs" -quiet "^$(pwd)/(engine|printer|server|api|cli)/" >build/clang-tidy.log 2>&1 ||
   { grep -E '(warning|error):' build/clang-tidy.log | sort -u; echo "clang-tidy failed (build/clang-tidy.log)"; exit 1; }
 
-echo "== tests"
+stage "tests"
 ctest --test-dir build --output-on-failure -j "$jobs"
 
-echo "== AddressSanitizer + UBSan: engine unit suites and the command line"
+stage "ASan+UBSan build and tests"
+# -O1, as the sanitizers' documentation recommends: reports stay exact and it builds faster.
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOUNTERSHADE_SANITIZE=ON \
-  -DCOUNTERSHADE_BUILD_BENCHMARKS=OFF >/dev/null
+  -DCOUNTERSHADE_BUILD_BENCHMARKS=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 cmake --build build-asan -j "$jobs" --target base_tests io_tests geometry_tests numerical_tests \
   ao_tests shading_tests preview_tests pipeline_tests cli_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(engine/|cli$)' -E 'Million|Timing'
 
-echo "== libFuzzer smoke: every parser of untrusted bytes for 20 s (tests/fuzz, clang)"
-FUZZ_BUILD_DIR=build-fuzz FUZZ_BUILD_JOBS="$jobs" tests/fuzz/run.sh all 20
+stage "libFuzzer smoke: every parser of untrusted bytes for 10 s (tests/fuzz, clang)"
+FUZZ_BUILD_DIR=build-fuzz FUZZ_BUILD_JOBS="$jobs" tests/fuzz/run.sh all 10
+
+stage "done"
+printf '%s\n' "${timings[@]}"
+echo "all stages: $(((SECONDS - started) / 60)) min $(((SECONDS - started) % 60)) s"

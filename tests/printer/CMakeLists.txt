@@ -7,7 +7,7 @@ add_executable(printer_tests
   backends/hotfolder_test.cpp
   spool/job_ticket_test.cpp
   spool/spooler_test.cpp)
-target_compile_options(printer_tests PRIVATE ${COUNTERSHADE_WARNINGS})
+target_compile_options(printer_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(printer_tests PRIVATE countershade::printer test_support GTest::gtest_main)
 gtest_discover_tests(printer_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS printer)
 
@@ -16,7 +16,7 @@ pkg_check_modules(UMOCKDEV REQUIRED IMPORTED_TARGET umockdev-1.0)
 add_executable(printer_usb_tests
   backends/mock_usb_printer.cpp
   backends/usb_backend_test.cpp)
-target_compile_options(printer_usb_tests PRIVATE ${COUNTERSHADE_WARNINGS})
+target_compile_options(printer_usb_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(printer_usb_tests PRIVATE
   countershade::printer test_support GTest::gtest_main PkgConfig::UMOCKDEV PkgConfig::LIBUSB)
 # umockdev-wrapper preloads libumockdev-preload.so, which redirects /sys and /dev into the

@@ -27,7 +27,7 @@ add_executable(server_tests
   support/raw_connection.cpp
   support/test_server.cpp)
 target_include_directories(server_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(server_tests PRIVATE ${COUNTERSHADE_WARNINGS})
+target_compile_options(server_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(server_tests PRIVATE countershade::server test_support GTest::gtest_main)
 target_compile_definitions(server_tests PRIVATE
   COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}"
