@@ -1,7 +1,7 @@
 # Two libraries. `base`: what every library of ours uses (errors, run control, atomic files,
 # the SQLite wrapper, small value types); it depends on no other folder of ours. `engine`: the
 # geometry -- mesh I/O, preparation, ambient occlusion, scattering, counter-shading, previews,
-# print sizing and estimates, and the pipeline that runs them. No networking here.
+# print sizing and estimates, packing parts into builds, and the pipeline that runs them. No networking here.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET GLOBAL sqlite3)
 
 configure_file(base/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/engine/base/version.h @ONLY)
@@ -42,6 +42,8 @@ add_library(engine STATIC
   shading/convexity_glow.cpp
   shading/counter_shading.cpp
   shading/detail_score.cpp
+  packing/build_packer.cpp
+  packing/voxel_grid.cpp
   preview/preview.cpp
   preview/preview_inputs.cpp
   pipeline/enhance.cpp

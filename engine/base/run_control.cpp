@@ -22,6 +22,8 @@ std::string_view stage_name(Stage stage) {
       return "shading";
     case Stage::write:
       return "write";
+    case Stage::packing:
+      return "packing";
   }
   return "unknown";
 }

@@ -12,7 +12,7 @@
 
 namespace countershade {
 
-enum class Stage { read, prepare, size, ambient_occlusion, scattering, shading, write };
+enum class Stage { read, prepare, size, ambient_occlusion, scattering, shading, write, packing };
 
 /// Stable lower-case name of a stage ("ambient_occlusion"), used in reports, logs and the API.
 std::string_view stage_name(Stage stage);

@@ -50,6 +50,7 @@ ENGINE_BELOW = {
     "shading": {"base", "geometry", "numerical"},
     "pipeline": {"base", "io", "geometry", "ao", "numerical", "shading"},
     "preview": {"base", "io", "geometry", "ao", "numerical", "shading", "pipeline"},
+    "packing": {"base", "geometry"},
 }
 
 

@@ -40,6 +40,15 @@ void add_grid(TriangleMesh& m, int nu, int nv, F point, bool flip) {
 
 }  // namespace
 
+TriangleMesh make_box(const Vec3f& lo, const Vec3f& hi) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i)
+    m.positions.push_back({(i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z});
+  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
+
 TriangleMesh make_plane(double side_mm, int n) {
   TriangleMesh m;
   add_grid(

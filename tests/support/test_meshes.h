@@ -11,6 +11,10 @@ namespace countershade::testing {
 /// Square grid in the z = 0 plane, side_mm wide, centred on the origin, n x n quads, normals +Z.
 TriangleMesh make_plane(double side_mm, int n);
 
+/// Axis-aligned box from lo to hi: 8 corners (corner i has hi.x when bit 0 of i is set, hi.y
+/// for bit 1, hi.z for bit 2) and 12 outward triangles.
+TriangleMesh make_box(const Vec3f& lo, const Vec3f& hi);
+
 /// Icosphere of the given radius (outward normals), subdivided `subdivisions` times
 /// (20 * 4^s triangles). inward = true flips the winding (normals point to the centre).
 TriangleMesh make_icosphere(double radius_mm, int subdivisions, bool inward = false);

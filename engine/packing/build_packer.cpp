@@ -1,0 +1,301 @@
+#include "engine/packing/build_packer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <sstream>
+#include <tuple>
+
+#include "engine/packing/voxel_grid.h"
+
+namespace countershade {
+namespace {
+
+// One turn of one part, as the search needs it.
+struct PartShape {
+  int quarter_turns = 0;
+  Vec3d size_mm;
+  int nx = 0, ny = 0;                // footprint of the solid, in voxels
+  int margin_nx = 0, margin_ny = 0;  // and of its margin (2 r more)
+  struct Column {
+    int i, j, z;
+  };
+  std::vector<Column> margin_bottoms;  // per column of the grown grid (origin -r): lowest voxel
+  std::vector<Column> solid_tops;      // per column of the solid: one past its highest voxel
+  std::vector<std::uint8_t> solid;     // the voxels, to tell turns that look the same
+
+  bool same_solid(const PartShape& o) const {
+    return nx == o.nx && ny == o.ny && norm(size_mm - o.size_mm) < 1e-9 && solid == o.solid;
+  }
+};
+
+PartShape shape_of(const TriangleMesh& turned_mesh, int quarter_turns, double voxel_mm,
+                   int margin_voxels, double* volume_mm3) {
+  const VoxelGrid solid = voxelize_solid(turned_mesh, voxel_mm);
+  const VoxelGrid margin = grown_by(solid, margin_voxels);
+  PartShape shape;
+  shape.quarter_turns = quarter_turns;
+  shape.size_mm = bounding_box(turned_mesh.positions).size();
+  shape.nx = solid.nx;
+  shape.ny = solid.ny;
+  shape.margin_nx = margin.nx;
+  shape.margin_ny = margin.ny;
+  shape.solid = solid.filled;
+  for (int j = 0; j < solid.ny; ++j)
+    for (int i = 0; i < solid.nx; ++i)
+      for (int z = solid.nz - 1; z >= 0; --z)
+        if (solid.at(i, j, z)) {
+          shape.solid_tops.push_back({i, j, z + 1});
+          break;
+        }
+  for (int j = 0; j < margin.ny; ++j)
+    for (int i = 0; i < margin.nx; ++i)
+      for (int z = 0; z < margin.nz; ++z)
+        if (margin.at(i, j, z)) {
+          shape.margin_bottoms.push_back({i, j, z});
+          break;
+        }
+  if (volume_mm3) *volume_mm3 = static_cast<double>(solid.count()) * std::pow(voxel_mm, 3);
+  return shape;
+}
+
+struct Candidate {
+  double height_mm, bed_area_mm2;
+  int z, y, x;
+  const PartShape* shape;
+  auto key() const { return std::tie(height_mm, bed_area_mm2, z, y, x); }
+};
+
+// A build being filled: the heightmap of its bed and what it holds so far.
+class BuildState {
+ public:
+  BuildState(const PackOptions& options, int margin_voxels)
+      : voxel_mm_(options.voxel_mm),
+        height_limit_mm_(options.volume.z_mm),
+        bed_x_(static_cast<int>(std::floor(options.volume.x_mm / options.voxel_mm + 1e-9))),
+        bed_y_(static_cast<int>(std::floor(options.volume.y_mm / options.voxel_mm + 1e-9))),
+        wall_(static_cast<int>(std::ceil(options.gap_mm / options.voxel_mm - 1e-9))),
+        margin_(margin_voxels),
+        heights_(static_cast<std::size_t>(bed_x_) * static_cast<std::size_t>(bed_y_),
+                 -margin_voxels) {}
+
+  /// The best place for this shape in this build, if any.
+  std::optional<Candidate> best_place(const PartShape& shape) const {
+    // Where the margin's whole footprint is empty bed the part stands on the bed; the window
+    // maximum of the heightmap tells that at once for every position.
+    if (shape.nx + 2 * wall_ > bed_x_ || shape.ny + 2 * wall_ > bed_y_) return std::nullopt;
+    const int span_x = bed_x_ + 2 * margin_ - shape.margin_nx + 1;
+    const std::vector<int> highest = window_max(shape.margin_nx, shape.margin_ny);
+    const double lowest_height_mm = std::max(build_.height_mm, shape.size_mm.z);
+    std::optional<Candidate> best;
+    for (int y = wall_; y + shape.ny + wall_ <= bed_y_; ++y)
+      for (int x = wall_; x + shape.nx + wall_ <= bed_x_; ++x) {
+        const double area = bed_area_with(shape, x, y);
+        // Nothing is lower than the lowest possible build, so a larger bed area cannot win.
+        if (best && best->height_mm <= lowest_height_mm && area > best->bed_area_mm2) continue;
+        std::optional<int> z = 0;
+        if (highest[static_cast<std::size_t>(y) * span_x + x] > -margin_) {
+          z = lowest_z(shape, x, y, best ? best->height_mm : height_limit_mm_);
+          if (!z) continue;
+        }
+        const double top_mm = *z * voxel_mm_ + shape.size_mm.z;
+        if (top_mm > height_limit_mm_ + 1e-9) continue;
+        Candidate c{std::max(build_.height_mm, top_mm), area, *z, y, x, &shape};
+        if (!best || c.key() < best->key()) best = c;
+      }
+    return best;
+  }
+
+  void place(std::size_t part, const Candidate& c, double volume_mm3) {
+    const PartShape& shape = *c.shape;
+    for (const PartShape::Column& col : shape.solid_tops) {
+      int& h = heights_[cell(c.x + col.i, c.y + col.j)];
+      h = std::max(h, c.z + col.z);
+    }
+    build_.placements.push_back({.part = part,
+                                 .quarter_turns = shape.quarter_turns,
+                                 .offset_mm = {c.x * voxel_mm_, c.y * voxel_mm_, c.z * voxel_mm_},
+                                 .size_mm = shape.size_mm});
+    build_.height_mm = c.height_mm;
+    build_.parts_volume_mm3 += volume_mm3;
+    const Vec3d lo{c.x * voxel_mm_, c.y * voxel_mm_, 0};
+    const Vec3d hi = lo + Vec3d{shape.size_mm.x, shape.size_mm.y, 0};
+    footprint_lo_ = build_.placements.size() == 1 ? lo
+                                                  : Vec3d{std::min(footprint_lo_.x, lo.x),
+                                                          std::min(footprint_lo_.y, lo.y), 0};
+    footprint_hi_ = build_.placements.size() == 1 ? hi
+                                                  : Vec3d{std::max(footprint_hi_.x, hi.x),
+                                                          std::max(footprint_hi_.y, hi.y), 0};
+    build_.bed_x_mm = footprint_hi_.x - footprint_lo_.x;
+    build_.bed_y_mm = footprint_hi_.y - footprint_lo_.y;
+  }
+
+  const PackedBuild& build() const { return build_; }
+
+ private:
+  std::size_t cell(int x, int y) const {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(bed_x_) +
+           static_cast<std::size_t>(x);
+  }
+
+  // The lowest voxel layer for the solid's origin at column (x, y) at which the margin clears
+  // everything placed; nothing when that would already put the top above limit_mm.
+  std::optional<int> lowest_z(const PartShape& shape, int x, int y, double limit_mm) const {
+    const int limit_z =
+        static_cast<int>(std::floor((limit_mm - shape.size_mm.z) / voxel_mm_ + 1e-9));
+    int z = 0;
+    for (const PartShape::Column& col : shape.margin_bottoms) {
+      const int bx = x - margin_ + col.i, by = y - margin_ + col.j;
+      if (bx < 0 || by < 0 || bx >= bed_x_ || by >= bed_y_) continue;
+      z = std::max(z, heights_[cell(bx, by)] + margin_ - col.z);
+      if (z > limit_z) return std::nullopt;
+    }
+    return z;
+  }
+
+  // The maximum of the heightmap over every w x h window of the bed padded by the margin (the
+  // padding is empty bed), indexed by the window's corner in padded columns, which is the
+  // solid's origin in bed columns. Sliding maxima along rows, then along columns.
+  std::vector<int> window_max(int w, int h) const {
+    const int px = bed_x_ + 2 * margin_, py = bed_y_ + 2 * margin_;
+    const int sx = px - w + 1, sy = py - h + 1;
+    std::vector<int> rows(static_cast<std::size_t>(sx) * py, -margin_);
+    std::vector<int> line(std::max(px, py));
+    std::vector<int> out(line.size());
+    for (int y = 0; y < py; ++y) {
+      for (int x = 0; x < px; ++x) {
+        const int bx = x - margin_, by = y - margin_;
+        line[x] =
+            (bx < 0 || by < 0 || bx >= bed_x_ || by >= bed_y_) ? -margin_ : heights_[cell(bx, by)];
+      }
+      sliding_max(line, px, w, out);
+      std::copy_n(out.begin(), sx, rows.begin() + static_cast<std::ptrdiff_t>(y) * sx);
+    }
+    std::vector<int> result(static_cast<std::size_t>(sx) * sy);
+    for (int x = 0; x < sx; ++x) {
+      for (int y = 0; y < py; ++y) line[y] = rows[static_cast<std::size_t>(y) * sx + x];
+      sliding_max(line, py, h, out);
+      for (int y = 0; y < sy; ++y) result[static_cast<std::size_t>(y) * sx + x] = out[y];
+    }
+    return result;
+  }
+
+  // out[i] = max(in[i .. i + w)) for i in [0, n - w], with a monotone queue of indices.
+  static void sliding_max(const std::vector<int>& in, int n, int w, std::vector<int>& out) {
+    std::deque<int> queue;
+    for (int i = 0; i < n; ++i) {
+      while (!queue.empty() && in[queue.back()] <= in[i]) queue.pop_back();
+      queue.push_back(i);
+      if (queue.front() <= i - w) queue.pop_front();
+      if (i >= w - 1) out[i - w + 1] = in[queue.front()];
+    }
+  }
+
+  double bed_area_with(const PartShape& shape, int x, int y) const {
+    const Vec3d lo{x * voxel_mm_, y * voxel_mm_, 0};
+    const Vec3d hi = lo + Vec3d{shape.size_mm.x, shape.size_mm.y, 0};
+    if (build_.placements.empty()) return (hi.x - lo.x) * (hi.y - lo.y);
+    return (std::max(hi.x, footprint_hi_.x) - std::min(lo.x, footprint_lo_.x)) *
+           (std::max(hi.y, footprint_hi_.y) - std::min(lo.y, footprint_lo_.y));
+  }
+
+  double voxel_mm_, height_limit_mm_;
+  int bed_x_, bed_y_, wall_, margin_;
+  // Per bed column: one past the highest solid voxel placed there; the empty bed is -margin, so
+  // a margin may reach below the bed while the solid stands on it.
+  std::vector<int> heights_;
+  PackedBuild build_;
+  Vec3d footprint_lo_, footprint_hi_;
+};
+
+void check_options(const PackOptions& options) {
+  if (!(options.gap_mm >= 0 && options.gap_mm <= 20))
+    throw ParamError("gap_mm", "must be between 0 and 20 mm");
+  if (!(options.voxel_mm > 0 && options.voxel_mm <= 1))
+    throw ParamError("voxel_mm", "must be more than 0 and at most 1 mm");
+  const BuildVolume& v = options.volume;
+  if (!(v.x_mm > 0 && v.y_mm > 0 && v.z_mm > 0))
+    throw ParamError("volume", "every side of the build volume must be positive");
+}
+
+}  // namespace
+
+PartDoesNotFitError::PartDoesNotFitError(std::size_t part, const std::string& name,
+                                         const Vec3d& size_mm, const BuildVolume& volume)
+    : Error([&] {
+        std::ostringstream out;
+        out.precision(4);
+        out << "part " << part + 1 << " (" << name << ", " << size_mm.x << " x " << size_mm.y
+            << " x " << size_mm.z << " mm) does not fit the " << volume.x_mm << " x " << volume.y_mm
+            << " x " << volume.z_mm << " mm build volume with its gap in any allowed turn";
+        return out.str();
+      }()),
+      part_(part) {}
+
+PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,
+                       const RunControl& control) {
+  check_options(options);
+  PackResult result;
+  result.voxel_mm = options.voxel_mm;
+  // Grown by the gap plus a voxel's diagonal: two solids whose voxels are this far apart are at
+  // least the gap apart, wherever in their voxels their surfaces lie.
+  const int margin_voxels =
+      static_cast<int>(std::ceil(options.gap_mm / options.voxel_mm + std::sqrt(3.0) - 1e-9));
+  result.margin_mm = margin_voxels * options.voxel_mm;
+
+  StageProgress progress(control, Stage::packing, parts.size() * 2);
+  std::vector<std::vector<PartShape>> shapes(parts.size());
+  std::vector<double> volume_mm3(parts.size(), 0);
+  const int turns = options.rotation == PackOptions::Rotation::quarter ? 4 : 1;
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    for (int k = 0; k < turns; ++k) {
+      PartShape shape = shape_of(quarter_turn(parts[p].mesh_mm, k), k, options.voxel_mm,
+                                 margin_voxels, k == 0 ? &volume_mm3[p] : nullptr);
+      // A turn that gives a shape already tried (a cube's four, a box's two) is tried once.
+      const bool seen = std::any_of(shapes[p].begin(), shapes[p].end(),
+                                    [&](const PartShape& s) { return s.same_solid(shape); });
+      if (!seen) shapes[p].push_back(std::move(shape));
+    }
+    progress.advance(1);
+  }
+
+  // Larger parts first; the order of the input breaks ties, so a run is reproducible.
+  std::vector<std::size_t> order(parts.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return volume_mm3[a] > volume_mm3[b]; });
+
+  std::vector<BuildState> builds;
+  for (const std::size_t p : order) {
+    bool placed = false;
+    for (std::size_t b = 0; b <= builds.size() && !placed; ++b) {
+      if (b == builds.size()) builds.emplace_back(options, margin_voxels);
+      std::optional<Candidate> best;
+      for (const PartShape& shape : shapes[p]) {
+        const std::optional<Candidate> c = builds[b].best_place(shape);
+        if (c && (!best || c->key() < best->key())) best = c;
+      }
+      if (best) {
+        builds[b].place(p, *best, volume_mm3[p]);
+        placed = true;
+      } else if (builds[b].build().placements.empty()) {
+        throw PartDoesNotFitError(p, parts[p].name, shapes[p].front().size_mm, options.volume);
+      }
+    }
+    progress.advance(1);
+  }
+  progress.finish();
+  for (const BuildState& b : builds) result.builds.push_back(b.build());
+  return result;
+}
+
+TriangleMesh placed_part(const TriangleMesh& mesh_mm, const PartPlacement& placement) {
+  TriangleMesh out = quarter_turn(mesh_mm, placement.quarter_turns);
+  for (Vec3f& p : out.positions) p = Vec3f(Vec3d(p) + placement.offset_mm);
+  return out;
+}
+
+}  // namespace countershade

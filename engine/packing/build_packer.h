@@ -1,0 +1,86 @@
+#pragma once
+// Packing finished parts into as few and as low printer builds as possible (issue 14).
+//
+// A powder printer spends the same time on a layer whatever it holds, so a build's print time
+// is its height. The packer places larger parts first (by solid volume), each at the position
+// and quarter turn that keeps the build lowest, then uses the least bed area (the bounding
+// rectangle of all footprints), then lies deepest, nearest the bed's origin corner.
+//
+// How a part is placed: on voxel grids (voxel_mm, 1 mm by default). Each build keeps a
+// heightmap, the top of everything placed in every column of the bed; a new part is lowered
+// from above until its margin (its solid grown by gap_mm plus a voxel's diagonal, so that parts
+// end up at least gap_mm apart however the voxels fall) meets the heightmap or the bed.
+//
+// The rule against interlocking: a part only ever goes where nothing is above it in any column
+// its margin covers. Taking the parts out in the reverse order of placement, each one can then
+// be lifted straight up: everything above it was placed after it and has been taken out
+// already. (Placement order is kept in the result.) The price is the space under overhangs,
+// which stays empty.
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/base/errors.h"
+#include "engine/base/mesh.h"
+#include "engine/base/run_control.h"
+#include "engine/base/vec3.h"
+#include "engine/geometry/print_size.h"
+
+namespace countershade {
+
+struct PackOptions {
+  BuildVolume volume;     // the Z450's by default
+  double gap_mm = 2.0;    // least distance between parts, and from the bed's walls; 0 to 20
+  double voxel_mm = 1.0;  // grid of the search; (0, 1]
+  enum class Rotation { none, quarter };
+  Rotation rotation = Rotation::quarter;  // quarter: 0, 90, 180 and 270 degrees about Z
+};
+
+/// One finished part, placed and sized in mm (as the enhance job wrote it).
+struct PackPart {
+  std::string name;
+  TriangleMesh mesh_mm;
+};
+
+struct PartPlacement {
+  std::size_t part = 0;   // index into the parts given
+  int quarter_turns = 0;  // counter-clockwise about +Z, before the offset
+  Vec3d offset_mm;        // where the turned part's bounding-box minimum goes in the build
+  Vec3d size_mm;          // of the turned part
+};
+
+struct PackedBuild {
+  std::vector<PartPlacement> placements;  // in placement order: take out in reverse
+  double height_mm = 0;                   // of the highest part's top
+  double parts_volume_mm3 = 0;            // the parts' solid voxels
+  double bed_x_mm = 0, bed_y_mm = 0;      // the bounding rectangle of the footprints
+};
+
+struct PackResult {
+  std::vector<PackedBuild> builds;
+  double voxel_mm = 0;
+  double margin_mm = 0;  // how far each part's solid was grown for the search
+};
+
+/// A part that fits the build volume in no allowed turn.
+class PartDoesNotFitError : public Error {
+ public:
+  PartDoesNotFitError(std::size_t part, const std::string& name, const Vec3d& size_mm,
+                      const BuildVolume& volume);
+  std::size_t part() const { return part_; }
+
+ private:
+  std::size_t part_;
+};
+
+/// Checks the options (ParamError naming "gap_mm" or "voxel_mm") and packs every part into as
+/// many builds as needed. Reports Stage::packing; cancellable between parts.
+PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,
+                       const RunControl& control = {});
+
+/// The part's mesh as it sits in its build: turned, then moved by the offset.
+TriangleMesh placed_part(const TriangleMesh& mesh_mm, const PartPlacement& placement);
+
+}  // namespace countershade

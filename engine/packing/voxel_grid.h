@@ -1,0 +1,52 @@
+#pragma once
+// A part as the packer sees it: the solid it fills, on a regular grid of cubic voxels in mm.
+//
+// voxelize_solid marks every voxel that a triangle touches (an exact triangle-box overlap test,
+// so the surface is covered without gaps however coarse the grid), then fills what the outside
+// cannot reach through empty voxels. Scans are rarely watertight: a hole smaller than a voxel
+// does not leak, a larger one leaves that part's inside hollow, which only makes the packer's
+// volume figure smaller, never lets another part in (the shell still blocks).
+//
+// Grown grids (grown_by) keep the part's own grid inside them at an offset, so a placement of
+// the part is also a placement of its margin.
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/base/mesh.h"
+
+namespace countershade {
+
+struct VoxelGrid {
+  int nx = 0, ny = 0, nz = 0;
+  double voxel_mm = 1.0;
+  std::vector<std::uint8_t> filled;  // x fastest, then y, then z; 1 = solid
+
+  bool empty() const { return filled.empty(); }
+  std::size_t index(int x, int y, int z) const {
+    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(ny) +
+            static_cast<std::size_t>(y)) *
+               static_cast<std::size_t>(nx) +
+           static_cast<std::size_t>(x);
+  }
+  bool at(int x, int y, int z) const { return filled[index(x, y, z)] != 0; }
+  std::size_t count() const;
+};
+
+/// The solid of a mesh in mm; the grid covers its bounding box, voxel (0,0,0) at the box's
+/// minimum corner (the origin for a part placed by print sizing or quarter_turn). Throws
+/// ParamError("voxel_mm") for a non-positive voxel or one that would make the grid larger than
+/// the memory budget (2^31 voxels).
+VoxelGrid voxelize_solid(const TriangleMesh& mesh_mm, double voxel_mm);
+
+/// The grid dilated by a ball of radius_voxels (Euclidean, voxel centres within the radius of a
+/// solid one), grown by radius_voxels on every side so nothing is cut: the input's voxel
+/// (x, y, z) is the result's (x + r, y + r, z + r).
+VoxelGrid grown_by(const VoxelGrid& grid, int radius_voxels);
+
+/// The mesh turned by quarter_turns x 90 degrees counter-clockwise about +Z and moved so its
+/// bounding box starts at the origin. (The packer voxelises each turn of a part afresh rather
+/// than turning a grid, so the grid and the mesh it places agree to the last voxel.)
+TriangleMesh quarter_turn(const TriangleMesh& mesh_mm, int quarter_turns);
+
+}  // namespace countershade

@@ -1,0 +1,204 @@
+#include "engine/packing/build_packer.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <stop_token>
+
+#include "engine/base/errors.h"
+#include "engine/geometry/print_size.h"
+#include "support/test_meshes.h"
+
+namespace cs = countershade;
+using countershade::testing::make_box;
+
+namespace {
+
+cs::PackPart box_part(const std::string& name, float x, float y, float z) {
+  return {name, make_box({0, 0, 0}, {x, y, z})};
+}
+
+std::vector<cs::PackPart> cubes(int count, float side) {
+  std::vector<cs::PackPart> parts;
+  for (int i = 0; i < count; ++i)
+    parts.push_back(box_part("cube" + std::to_string(i), side, side, side));
+  return parts;
+}
+
+// The placed part's box, from its mesh.
+cs::BoundingBox placed_box(const std::vector<cs::PackPart>& parts, const cs::PartPlacement& p) {
+  return cs::bounding_box(cs::placed_part(parts[p.part].mesh_mm, p).positions);
+}
+
+// Distance between two boxes (0 when they overlap).
+double box_distance(const cs::BoundingBox& a, const cs::BoundingBox& b) {
+  double sum = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double d = std::max({0.0, a.min[axis] - b.max[axis], b.min[axis] - a.max[axis]});
+    sum += d * d;
+  }
+  return std::sqrt(sum);
+}
+
+// Every part of every build: inside the volume by the gap, at least the gap from every other
+// part, and never under a part placed before it (so they come out in reverse order, upwards).
+void expect_valid(const std::vector<cs::PackPart>& parts, const cs::PackResult& result,
+                  const cs::PackOptions& options) {
+  std::vector<int> seen(parts.size(), 0);
+  for (const cs::PackedBuild& build : result.builds) {
+    double top = 0;
+    for (std::size_t i = 0; i < build.placements.size(); ++i) {
+      const cs::PartPlacement& p = build.placements[i];
+      ++seen[p.part];
+      const cs::BoundingBox a = placed_box(parts, p);
+      EXPECT_NEAR(a.min.x, p.offset_mm.x, 1e-4);
+      EXPECT_GE(a.min.x, options.gap_mm - 1e-4);
+      EXPECT_GE(a.min.y, options.gap_mm - 1e-4);
+      EXPECT_GE(a.min.z, -1e-4);
+      EXPECT_LE(a.max.x, options.volume.x_mm - options.gap_mm + 1e-4);
+      EXPECT_LE(a.max.y, options.volume.y_mm - options.gap_mm + 1e-4);
+      EXPECT_LE(a.max.z, options.volume.z_mm + 1e-4);
+      top = std::max(top, a.max.z);
+      for (std::size_t j = 0; j < i; ++j) {
+        const cs::BoundingBox earlier = placed_box(parts, build.placements[j]);
+        EXPECT_GE(box_distance(a, earlier), options.gap_mm - 1e-4) << "parts " << j << ", " << i;
+        const bool same_columns = a.min.x < earlier.max.x && earlier.min.x < a.max.x &&
+                                  a.min.y < earlier.max.y && earlier.min.y < a.max.y;
+        if (same_columns) {
+          EXPECT_GE(a.min.z, earlier.max.z) << "part under an earlier one";
+        }
+      }
+    }
+    EXPECT_NEAR(build.height_mm, top, 1e-4);
+  }
+  for (std::size_t p = 0; p < parts.size(); ++p) EXPECT_EQ(seen[p], 1) << "part " << p;
+}
+
+// The margin for the default 2 mm gap on 1 mm voxels: ceil(2 + sqrt 3) = 4 voxels.
+TEST(PackBuilds, TheMarginIsTheGapPlusAVoxelDiagonal) {
+  const std::vector<cs::PackPart> parts = cubes(1, 10);
+  const cs::PackResult r = cs::pack_builds(parts, {});
+  EXPECT_DOUBLE_EQ(r.margin_mm, 4.0);
+  EXPECT_DOUBLE_EQ(r.voxel_mm, 1.0);
+  ASSERT_EQ(r.builds.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.builds[0].parts_volume_mm3, 1000.0);
+}
+
+// Nine 60 mm cubes go side by side (3 x 3 on the 203 x 254 bed: 2 + 60 + 4 + 60 + 4 + 60 =
+// 190 mm), so the build is one cube high. A tenth finds no room on the bed (58 mm are left
+// along Y): it goes up, at most onto a cube (60 + 4 + 60 = 124 mm); here it ends 2 mm above and
+// 2 mm beside the last row, at the far wall (2.8 mm from it): 122 mm.
+TEST(PackBuilds, PartsGoSideBySideBeforeTheyStack) {
+  const cs::PackOptions options;
+  std::vector<cs::PackPart> parts = cubes(9, 60);
+  cs::PackResult r = cs::pack_builds(parts, options);
+  ASSERT_EQ(r.builds.size(), 1u);
+  EXPECT_NEAR(r.builds[0].height_mm, 60, 1e-4);
+  expect_valid(parts, r, options);
+
+  parts = cubes(10, 60);
+  r = cs::pack_builds(parts, options);
+  ASSERT_EQ(r.builds.size(), 1u);
+  EXPECT_NEAR(r.builds[0].height_mm, 122, 1e-4);
+  expect_valid(parts, r, options);
+}
+
+// Three 150 mm cubes: one fits the bed, two do not fit side by side (150 + 4 + 150 > 203 and
+// > 254) nor on top of each other (150 + 4 + 150 > 204): three builds.
+TEST(PackBuilds, PartsThatDoNotFitTogetherMakeMoreBuilds) {
+  const std::vector<cs::PackPart> parts = cubes(3, 150);
+  const cs::PackResult r = cs::pack_builds(parts, {});
+  ASSERT_EQ(r.builds.size(), 3u);
+  for (const cs::PackedBuild& b : r.builds) EXPECT_EQ(b.placements.size(), 1u);
+  expect_valid(parts, r, {});
+}
+
+// A 240 mm bar is longer than the bed's 203 mm X: it fits only turned a quarter, along Y.
+TEST(PackBuilds, AQuarterTurnFitsALongBarAlongTheBed) {
+  const std::vector<cs::PackPart> parts = {box_part("bar", 240, 20, 20)};
+  const cs::PackResult r = cs::pack_builds(parts, {});
+  ASSERT_EQ(r.builds.size(), 1u);
+  const cs::PartPlacement& p = r.builds[0].placements.at(0);
+  EXPECT_EQ(p.quarter_turns % 2, 1);
+  EXPECT_NEAR(p.size_mm.x, 20, 1e-4);
+  EXPECT_NEAR(p.size_mm.y, 240, 1e-4);
+  expect_valid(parts, r, {});
+
+  cs::PackOptions none;
+  none.rotation = cs::PackOptions::Rotation::none;
+  try {
+    (void)cs::pack_builds(parts, none);
+    FAIL() << "packed a part that does not fit";
+  } catch (const cs::PartDoesNotFitError& e) {
+    EXPECT_EQ(e.part(), 0u);
+    EXPECT_NE(std::string(e.what()).find("part 1 (bar, 240 x 20 x 20 mm)"), std::string::npos)
+        << e.what();
+  }
+}
+
+// Larger first, lowest build first: a mixed set of boxes, all placed, none too close, none
+// under an earlier one; and the same input packs the same way again.
+TEST(PackBuilds, MixedBoxesArePlacedOnceApartAndNeverUnderAnEarlierPart) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> side(5, 70);
+  std::vector<cs::PackPart> parts;
+  for (int i = 0; i < 30; ++i)
+    parts.push_back(box_part("box" + std::to_string(i), side(rng), side(rng), side(rng)));
+  cs::PackOptions options;
+  options.gap_mm = 3;
+  const cs::PackResult r = cs::pack_builds(parts, options);
+  expect_valid(parts, r, options);
+  const cs::PackResult again = cs::pack_builds(parts, options);
+  ASSERT_EQ(again.builds.size(), r.builds.size());
+  for (std::size_t b = 0; b < r.builds.size(); ++b) {
+    ASSERT_EQ(again.builds[b].placements.size(), r.builds[b].placements.size());
+    for (std::size_t i = 0; i < r.builds[b].placements.size(); ++i) {
+      EXPECT_EQ(again.builds[b].placements[i].part, r.builds[b].placements[i].part);
+      EXPECT_EQ(again.builds[b].placements[i].offset_mm.x, r.builds[b].placements[i].offset_mm.x);
+    }
+  }
+}
+
+TEST(PackBuilds, RefusesBadOptionsNamingTheField) {
+  const std::vector<cs::PackPart> parts = cubes(1, 10);
+  const auto refused_key = [&](const cs::PackOptions& o) {
+    try {
+      (void)cs::pack_builds(parts, o);
+    } catch (const cs::ParamError& e) {
+      return e.key();
+    }
+    return std::string("(accepted)");
+  };
+  cs::PackOptions o;
+  o.gap_mm = 25;
+  EXPECT_EQ(refused_key(o), "gap_mm");
+  o.gap_mm = -1;
+  EXPECT_EQ(refused_key(o), "gap_mm");
+  o = {};
+  o.voxel_mm = 2;
+  EXPECT_EQ(refused_key(o), "voxel_mm");
+  o.voxel_mm = 0;
+  EXPECT_EQ(refused_key(o), "voxel_mm");
+}
+
+TEST(PackBuilds, ReportsProgressAndCanBeCanceled) {
+  const std::vector<cs::PackPart> parts = cubes(3, 20);
+  std::vector<double> fractions;
+  cs::RunControl control;
+  control.on_progress = [&](cs::Stage stage, double f) {
+    EXPECT_EQ(stage, cs::Stage::packing);
+    fractions.push_back(f);
+  };
+  (void)cs::pack_builds(parts, {}, control);
+  ASSERT_FALSE(fractions.empty());
+  EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+
+  std::stop_source stop;
+  stop.request_stop();
+  cs::RunControl canceled;
+  canceled.stop = stop.get_token();
+  EXPECT_THROW((void)cs::pack_builds(parts, {}, canceled), cs::Canceled);
+}
+
+}  // namespace
