@@ -5,6 +5,7 @@ add_executable(countershade
   enhance_command.cpp
   info_command.cpp
   main.cpp
+  pack_command.cpp
   params_flags.cpp
   preview_command.cpp
   printer_commands.cpp

@@ -15,5 +15,6 @@ int run_info(Args args);
 int run_preview(Args args);   // render a preview PNG of the print
 int run_printers(Args args);  // list configured printers and USB devices
 int run_print(Args args);     // send a result to a printer
+int run_pack(Args args);      // pack finished parts into printer builds
 
 }  // namespace countershade::cli

@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/exit_code.h"
 #include "engine/base/errors.h"
+#include "engine/packing/build_packer.h"
 
 namespace {
 
@@ -28,6 +29,8 @@ constexpr const char* kUsage = R"(usage:
   countershade preview INPUT -o FILE.png --kind plain|enhanced|opaque|color [--view front|back|left|right|top|x,y,z] [--size 512] [--score] [enhance options]
   countershade printers [--config FILE] [--printer NAME=URI]
   countershade print RESULT.wrl --printer NAME [--config FILE]
+  countershade pack PART.ply ... -o BUILD.wrl [--gap-mm 2] [--rotate quarter|none] [--voxel-mm 1]
+                    [--layer-mm 0.102|0.089] [--report BUILD.json] [--quiet]
 
 INPUT: .ply (ascii/binary, tristrips), .obj, .off, .stl, .drc. Sizes are in millimetres.
 exit codes: 0 done, 2 usage, 3 unreadable input, 4 does not fit the build volume, 5 canceled.
@@ -54,6 +57,7 @@ int dispatch(std::string_view command, countershade::cli::Args rest) {
   if (command == "preview") return run_preview(rest);
   if (command == "printers") return run_printers(rest);
   if (command == "print") return run_print(rest);
+  if (command == "pack") return run_pack(rest);
   if (command == "help" || command == "--help" || command == "-h") {
     std::fputs(kUsage, stdout);
     return to_int(ExitCode::ok);
@@ -81,6 +85,8 @@ int main(int argc, char** argv) {
     // A --report file that is JSON but not a report: unreadable input, like a broken mesh.
     return failed(ExitCode::bad_input, e);
   } catch (const DoesNotFitError& e) {
+    return failed(ExitCode::does_not_fit, e);
+  } catch (const PartDoesNotFitError& e) {
     return failed(ExitCode::does_not_fit, e);
   } catch (const Canceled&) {
     std::fprintf(stderr, "countershade: canceled, no output written\n");

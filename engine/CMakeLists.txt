@@ -43,6 +43,7 @@ add_library(engine STATIC
   shading/counter_shading.cpp
   shading/detail_score.cpp
   packing/build_packer.cpp
+  packing/build_report.cpp
   packing/voxel_grid.cpp
   preview/preview.cpp
   preview/preview_inputs.cpp

@@ -77,6 +77,7 @@ countershade_test(pipeline_tests engine/pipeline SOURCES
 # The command line as a process: enhance, info, preview, printers and print.
 countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
   cli/cli_test.cpp
+  cli/pack_cli_test.cpp
   cli/preview_cli_test.cpp
   cli/print_cli_test.cpp)
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "engine/base/errors.h"
 #include "engine/geometry/vertex_adjacency.h"
 
@@ -58,6 +60,16 @@ PartMeasures measure_part(const TriangleMesh& mesh_mm) {
   m.closed =
       !mesh_mm.triangles.empty() && edges.boundary_edges == 0 && edges.non_manifold_edges == 0;
   return m;
+}
+
+nlohmann::json print_estimate_json(const PrintEstimate& e) {
+  return {{"layer_mm", e.layer_mm},
+          {"layers", e.layers},
+          {"print_minutes",
+           {{"nominal", e.minutes_nominal},
+            {"fastest", e.minutes_fastest},
+            {"slowest", e.minutes_slowest}}},
+          {"drying_minutes", e.drying_minutes}};
 }
 
 }  // namespace countershade

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "engine/base/mesh.h"
 #include "engine/geometry/print_size.h"
 
@@ -41,6 +43,10 @@ struct PrintEstimate {
 
 /// Throws ParamError("layer_mm") when the layer is not one of the model's choices.
 PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterModel& model = z450());
+
+/// The estimate as reports show it: layer_mm, layers, print_minutes {nominal, fastest,
+/// slowest} and drying_minutes (the height is the caller's to name).
+nlohmann::json print_estimate_json(const PrintEstimate& estimate);
 
 struct PartMeasures {
   double volume_cm3 = 0;  // signed-volume sum; meaningful for closed meshes

@@ -23,6 +23,15 @@ struct NamedField {
 void write_vrml(const std::filesystem::path& path, const TriangleMesh& mesh,
                 std::span<const Color3f> colors);
 
+/// One part of a VRML file with several (a packed build: ZPrint reads them as one job).
+struct VrmlShape {
+  const TriangleMesh& mesh;
+  std::span<const Color3f> colors;  // one per vertex of mesh
+};
+
+/// Several Shapes in one VRML 2.0 file, each with its own per-vertex colours.
+void write_vrml(const std::filesystem::path& path, std::span<const VrmlShape> shapes);
+
 /// Binary little-endian PLY. colors may be empty (no colour properties) or one per vertex.
 void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh,
                std::span<const Color3f> colors, std::span<const NamedField> fields = {});

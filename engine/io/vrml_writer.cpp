@@ -1,5 +1,5 @@
-// VRML 2.0 for ZPrint: one Shape with an IndexedFaceSet, per-vertex colours (ZPrint rejects
-// per-face colour), coordinates as given (the pipeline passes millimetres). Numbers are
+// VRML 2.0 for ZPrint: one Shape per part, each an IndexedFaceSet with per-vertex colours (ZPrint
+// rejects per-face colour), coordinates as given (the pipeline passes millimetres). Numbers are
 // formatted with std::to_chars (shortest form that reads back exactly) into a large buffer
 // that is handed to the AtomicFile in pieces.
 
@@ -57,16 +57,9 @@ float unit(float channel) {
   return channel >= 0.0f ? std::min(channel, 1.0f) : 0.0f;
 }
 
-}  // namespace
-
-void write_vrml(const std::filesystem::path& path, const TriangleMesh& mesh,
-                std::span<const Color3f> colors) {
-  detail::check_writable(mesh, colors, true, "write_vrml");
-  AtomicFile file(path);
-  TextOutput out(file);
-  out << "#VRML V2.0 utf8\n"
-         "# Written by countershade: coordinates in millimetres, one colour per vertex.\n"
-         "Shape {\n"
+// One Shape: an IndexedFaceSet with its own per-vertex colours.
+void write_shape(TextOutput& out, const TriangleMesh& mesh, std::span<const Color3f> colors) {
+  out << "Shape {\n"
          "  appearance Appearance { material Material { } }\n"
          "  geometry IndexedFaceSet {\n"
          "    solid TRUE\n"
@@ -92,6 +85,24 @@ void write_vrml(const std::filesystem::path& path, const TriangleMesh& mesh,
   out << "    ]\n"
          "  }\n"
          "}\n";
+}
+
+}  // namespace
+
+void write_vrml(const std::filesystem::path& path, const TriangleMesh& mesh,
+                std::span<const Color3f> colors) {
+  const VrmlShape shape{.mesh = mesh, .colors = colors};
+  write_vrml(path, std::span<const VrmlShape>(&shape, 1));
+}
+
+void write_vrml(const std::filesystem::path& path, std::span<const VrmlShape> shapes) {
+  for (const VrmlShape& shape : shapes)
+    detail::check_writable(shape.mesh, shape.colors, true, "write_vrml");
+  AtomicFile file(path);
+  TextOutput out(file);
+  out << "#VRML V2.0 utf8\n"
+         "# Written by countershade: coordinates in millimetres, one colour per vertex.\n";
+  for (const VrmlShape& shape : shapes) write_shape(out, shape.mesh, shape.colors);
   out.flush();
   file.commit();
 }

@@ -325,16 +325,10 @@ EnhanceReport make_report(const Result& result, InputSummary input, const Counte
 }
 
 json print_figures_json(const PrintSummary& s) {
-  const PrintEstimate& e = s.estimate;
-  return {{"scale_mm_per_unit", s.scale_mm_per_unit},
-          {"shrunk_to_fit", s.shrunk_to_fit},
-          {"layer_mm", e.layer_mm},
-          {"layers", e.layers},
-          {"print_minutes",
-           {{"nominal", e.minutes_nominal},
-            {"fastest", e.minutes_fastest},
-            {"slowest", e.minutes_slowest}}},
-          {"drying_minutes", e.drying_minutes}};
+  json j = print_estimate_json(s.estimate);
+  j["scale_mm_per_unit"] = s.scale_mm_per_unit;
+  j["shrunk_to_fit"] = s.shrunk_to_fit;
+  return j;
 }
 
 json prepare_report_json(const PrepareReport& r) {

@@ -12,6 +12,7 @@
 
 #include "engine/io/mesh_writer.h"
 #include "engine/preview/preview.h"
+#include "support/cli_shell.h"
 #include "support/preview_test_support.h"
 
 namespace countershade {
@@ -33,18 +34,13 @@ class PreviewCli : public ::testing::Test {
 
   /// Runs the CLI through the shell with stdout and stderr captured; returns the exit code.
   int run(const std::string& args) {
-    const std::string command = std::string(COUNTERSHADE_CLI) + " " + args + " >" +
-                                (dir_ / "out").string() + " 2>" + (dir_ / "err").string();
-    const int status = std::system(command.c_str());
-    out_ = read_text(dir_ / "out");
-    err_ = read_text(dir_ / "err");
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    testing::CliOutcome o = testing::run_cli_shell(COUNTERSHADE_CLI, args, dir_);
+    out_ = std::move(o.out);
+    err_ = std::move(o.err);
+    return o.exit_code;
   }
 
-  static std::string read_text(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-  }
+  static std::string read_text(const fs::path& p) { return testing::read_text_file(p); }
 
   std::optional<Image> read_png(const fs::path& p) {
     const std::string bytes = read_text(p);

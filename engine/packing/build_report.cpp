@@ -1,0 +1,39 @@
+#include "engine/packing/build_report.h"
+
+namespace countershade {
+
+nlohmann::json build_report_json(const PackResult& result, const PackOptions& options,
+                                 const BuildFiles& files, double layer_mm,
+                                 const PrinterModel& model) {
+  using nlohmann::json;
+  json builds = json::array();
+  for (std::size_t b = 0; b < result.builds.size(); ++b) {
+    const PackedBuild& build = result.builds[b];
+    const PrintEstimate e = estimate_print(build.height_mm, layer_mm, model);
+    json parts = json::array();
+    for (const PartPlacement& p : build.placements) {
+      parts.push_back({{"file", files.part_files.at(p.part)},
+                       {"rotation_deg", 90 * p.quarter_turns},
+                       {"offset_mm", {p.offset_mm.x, p.offset_mm.y, p.offset_mm.z}},
+                       {"size_mm", {p.size_mm.x, p.size_mm.y, p.size_mm.z}}});
+    }
+    const double used_mm3 = options.volume.x_mm * options.volume.y_mm * build.height_mm;
+    nlohmann::json entry = print_estimate_json(e);
+    entry["file"] = files.build_files.at(b);
+    entry["parts"] = parts;
+    entry["height_mm"] = build.height_mm;
+    entry["bed_used_mm"] = {build.bed_x_mm, build.bed_y_mm};
+    entry["parts_volume_cm3"] = build.parts_volume_mm3 / 1000.0;
+    entry["packing_density"] = used_mm3 > 0 ? build.parts_volume_mm3 / used_mm3 : 0.0;
+    builds.push_back(std::move(entry));
+  }
+  return {{"printer", model.name},
+          {"build_volume_mm", {options.volume.x_mm, options.volume.y_mm, options.volume.z_mm}},
+          {"gap_mm", options.gap_mm},
+          {"voxel_mm", result.voxel_mm},
+          {"margin_mm", result.margin_mm},
+          {"rotate", options.rotation == PackOptions::Rotation::quarter ? "quarter" : "none"},
+          {"builds", builds}};
+}
+
+}  // namespace countershade

@@ -1,0 +1,116 @@
+// `countershade pack` run as a process: one VRML build with a Shape per part, the build report,
+// more builds when needed, and the errors.
+#include <gtest/gtest.h>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/io/mesh_writer.h"
+#include "support/cli_shell.h"
+#include "support/test_dirs.h"
+#include "support/test_meshes.h"
+
+namespace countershade {
+namespace {
+
+namespace fs = std::filesystem;
+
+using testing::read_text_file;
+
+std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+class PackCli : public testing::TempDirTest {
+ protected:
+  /// A coloured box as enhance would have written it (PLY in mm, one colour per vertex).
+  std::string box(const std::string& name, float x, float y, float z, Color3f color) {
+    const TriangleMesh m = testing::make_box({0, 0, 0}, {x, y, z});
+    const std::vector<Color3f> colors(m.vertex_count(), color);
+    write_ply(dir_ / name, m, colors);
+    return (dir_ / name).string();
+  }
+
+  int run(const std::string& args) {
+    testing::CliOutcome o = testing::run_cli_shell(COUNTERSHADE_CLI, args, dir_);
+    out_ = std::move(o.out);
+    err_ = std::move(o.err);
+    return o.exit_code;
+  }
+
+  std::string path(const char* name) const { return (dir_ / name).string(); }
+  std::string out_, err_;
+};
+
+TEST_F(PackCli, TwoPartsMakeOneVrmlBuildAndAReport) {
+  const std::string a = box("a.ply", 40, 30, 20, {1, 0, 0});
+  const std::string b = box("b.ply", 50, 50, 50, {0, 0, 1});
+  ASSERT_EQ(run("pack " + a + " " + b + " -o " + path("build.wrl") + " --report " +
+                path("build.json") + " --quiet"),
+            0)
+      << err_;
+  const std::string vrml = read_text_file(dir_ / "build.wrl");
+  EXPECT_EQ(vrml.rfind("#VRML V2.0 utf8\n", 0), 0u);
+  EXPECT_EQ(occurrences(vrml, "Shape {"), 2u);
+  EXPECT_NE(vrml.find("1 0 0,"), std::string::npos);  // each part keeps its own colours
+  EXPECT_NE(vrml.find("0 0 1,"), std::string::npos);
+
+  const nlohmann::json report = nlohmann::json::parse(read_text_file(dir_ / "build.json"));
+  EXPECT_EQ(report["printer"], "z450");
+  EXPECT_EQ(report["gap_mm"], 2.0);
+  ASSERT_EQ(report["builds"].size(), 1u);
+  const nlohmann::json& build = report["builds"][0];
+  EXPECT_EQ(build["file"], path("build.wrl"));
+  EXPECT_DOUBLE_EQ(build["height_mm"].get<double>(), 50.0);  // the taller part; side by side
+  EXPECT_EQ(build["layers"], 491);                           // ceil(50 / 0.102)
+  EXPECT_NEAR(build["print_minutes"]["nominal"].get<double>(), 491 / 3.3, 1e-9);
+  EXPECT_DOUBLE_EQ(build["drying_minutes"].get<double>(), 90.0);
+  // Both boxes lie on voxel boundaries: their volumes are exact.
+  EXPECT_NEAR(build["parts_volume_cm3"].get<double>(), (40 * 30 * 20 + 50 * 50 * 50) / 1000.0,
+              1e-9);
+  EXPECT_NEAR(build["packing_density"].get<double>(),
+              (40.0 * 30 * 20 + 50.0 * 50 * 50) / (203.0 * 254 * 50), 1e-9);
+  ASSERT_EQ(build["parts"].size(), 2u);
+  EXPECT_EQ(build["parts"][0]["file"], b);  // larger first
+  EXPECT_EQ(build["parts"][1]["file"], a);
+  EXPECT_TRUE(out_.empty()) << out_;
+}
+
+TEST_F(PackCli, PartsThatNeedSeveralBuildsAreNumberedAndSaidSo) {
+  const std::string big = box("big.ply", 150, 150, 150, {0.5f, 0.5f, 0.5f});
+  ASSERT_EQ(run("pack " + big + " " + big + " -o " + path("build.wrl")), 0) << err_;
+  EXPECT_TRUE(fs::exists(dir_ / "build-1.wrl"));
+  EXPECT_TRUE(fs::exists(dir_ / "build-2.wrl"));
+  EXPECT_FALSE(fs::exists(dir_ / "build.wrl"));
+  EXPECT_NE(out_.find("the 2 parts need 2 builds"), std::string::npos) << out_;
+  EXPECT_NE(out_.find("wrote " + path("build-2.wrl") + ": 1 parts, 150.0 mm high"),
+            std::string::npos)
+      << out_;
+}
+
+TEST_F(PackCli, APartTooLargeForTheBuildIsExitFourNamingIt) {
+  const std::string bar = box("bar.ply", 240, 230, 20, {0.5f, 0.5f, 0.5f});
+  EXPECT_EQ(run("pack " + bar + " -o " + path("build.wrl") + " --quiet"), 4);
+  EXPECT_NE(err_.find("part 1 (" + bar + ", 240 x 230 x 20 mm) does not fit"), std::string::npos)
+      << err_;
+  EXPECT_FALSE(fs::exists(dir_ / "build.wrl"));
+}
+
+TEST_F(PackCli, BadFlagsAreUsageErrors) {
+  const std::string a = box("a.ply", 10, 10, 10, {0.5f, 0.5f, 0.5f});
+  EXPECT_EQ(run("pack " + a + " -o " + path("build.ply")), 2);
+  EXPECT_NE(err_.find("the build must end in .wrl"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate free"), 2);
+  EXPECT_NE(err_.find("--rotate free: must be none or quarter"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --gap-mm 21"), 2);
+  EXPECT_NE(err_.find("gap_mm"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --layer-mm 0.2"), 2);
+  EXPECT_EQ(run("pack -o " + path("b.wrl")), 2);
+  EXPECT_EQ(run("pack " + path("missing.ply") + " -o " + path("b.wrl")), 3);
+  EXPECT_FALSE(fs::exists(dir_ / "b.wrl"));
+}
+
+}  // namespace
+}  // namespace countershade
