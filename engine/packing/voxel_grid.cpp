@@ -137,6 +137,39 @@ void distance_pass(std::vector<double>& f, std::vector<double>& out, std::vector
   }
 }
 
+// Scans are rarely closed (the Stanford bunny's base has holes a tenth of its size), and the
+// flood fill then leaks inside. An empty voxel that still finds the surface along five of the
+// six axis directions (all but the one through a hole) is taken as inside. Open pockets such as
+// a cup's inside are then counted full: the solid comes out larger, never smaller, which is the
+// safe side for packing.
+void fill_enclosed_from_five_sides(const VoxelGrid& surface, VoxelGrid& solid) {
+  std::vector<std::uint8_t> sides(surface.filled.size(), 0);
+  const std::array<int, 3> n = {surface.nx, surface.ny, surface.nz};
+  const std::array<std::size_t, 3> stride = {1, static_cast<std::size_t>(surface.nx),
+                                             static_cast<std::size_t>(surface.nx) * surface.ny};
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+    for (int j = 0; j < n[b]; ++j)
+      for (int i = 0; i < n[a]; ++i) {
+        const std::size_t start = i * stride[a] + j * stride[b];
+        bool seen = false;  // surface met on the way from the low end
+        for (int p = 0; p < n[axis]; ++p) {
+          const std::size_t at = start + p * stride[axis];
+          if (seen) ++sides[at];
+          seen = seen || surface.filled[at];
+        }
+        seen = false;  // from the high end
+        for (int p = n[axis] - 1; p >= 0; --p) {
+          const std::size_t at = start + p * stride[axis];
+          if (seen) ++sides[at];
+          seen = seen || surface.filled[at];
+        }
+      }
+  }
+  for (std::size_t i = 0; i < sides.size(); ++i)
+    if (sides[i] >= 5) solid.filled[i] = 1;
+}
+
 }  // namespace
 
 std::size_t VoxelGrid::count() const {
@@ -169,8 +202,10 @@ VoxelGrid voxelize_solid(const TriangleMesh& mesh_mm, double voxel_mm) {
     for (Vec3f& p : at_origin.positions) p = Vec3f(Vec3d(p) - box.min);
     mark_surface(at_origin, grid);
   }
-  fill_inside(grid);
-  return grid;
+  VoxelGrid solid = grid;
+  fill_inside(solid);
+  fill_enclosed_from_five_sides(grid, solid);
+  return solid;
 }
 
 VoxelGrid grown_by(const VoxelGrid& grid, int radius_voxels) {

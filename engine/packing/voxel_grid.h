@@ -4,8 +4,9 @@
 // voxelize_solid marks every voxel that a triangle touches (an exact triangle-box overlap test,
 // so the surface is covered without gaps however coarse the grid), then fills what the outside
 // cannot reach through empty voxels. Scans are rarely watertight: a hole smaller than a voxel
-// does not leak, a larger one leaves that part's inside hollow, which only makes the packer's
-// volume figure smaller, never lets another part in (the shell still blocks).
+// does not leak; through a larger one the fill would leak inside, so an empty voxel that meets
+// the surface along five of the six axis directions counts as inside too (open pockets, such
+// as a cup's inside, then count as solid: larger, never smaller, the safe side for packing).
 //
 // Grown grids (grown_by) keep the part's own grid inside them at an offset, so a placement of
 // the part is also a placement of its margin.

@@ -64,6 +64,22 @@ TEST(VoxelizeSolid, AnEnclosedCavityCountsAsSolid) {
   EXPECT_EQ(cs::voxelize_solid(shell, 1).count(), solid.count());
 }
 
+// A scan with a hole (a sphere with its bottom cap cut away, a hole 20 mm across, far wider
+// than a voxel) still has its inside: the flood fill leaks in, but every inner voxel meets the
+// surface along at least five of the six axis directions.
+TEST(VoxelizeSolid, AHoleWiderThanAVoxelDoesNotEmptyTheInside) {
+  const cs::TriangleMesh closed = translated(make_icosphere(20, 4), {20, 20, 20});
+  cs::TriangleMesh open = closed;
+  std::erase_if(open.triangles, [&](const cs::Triangle& t) {
+    const float z =
+        (closed.positions[t[0]].z + closed.positions[t[1]].z + closed.positions[t[2]].z) / 3;
+    return z < 20 - 17;
+  });
+  ASSERT_LT(open.triangles.size(), closed.triangles.size());
+  const double full = static_cast<double>(cs::voxelize_solid(closed, 1).count());
+  EXPECT_NEAR(static_cast<double>(cs::voxelize_solid(open, 1).count()), full, 0.02 * full);
+}
+
 // An open surface (a flat square) has no inside: just the voxels it touches.
 TEST(VoxelizeSolid, AnOpenSurfaceIsItsShellOnly) {
   const cs::VoxelGrid g = cs::voxelize_solid(make_plane(10, 8), 1.0);
