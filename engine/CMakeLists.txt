@@ -35,6 +35,7 @@ add_library(engine STATIC
   geometry/vertex_normals.cpp
   numerical/conjugate_gradient.cpp
   numerical/cotan_laplacian.cpp
+  numerical/heat_polynomial.cpp
   numerical/scattering.cpp
   ao/ambient_occlusion.cpp
   ao/hemisphere_sampling.cpp

@@ -55,6 +55,7 @@ countershade_test(geometry_tests engine/geometry SOURCES
 countershade_test(numerical_tests engine/numerical SOURCES
   engine/numerical/conjugate_gradient_test.cpp
   engine/numerical/heat_diffusion_test.cpp
+  engine/numerical/heat_polynomial_test.cpp
   engine/numerical/laplacian_diffusion_test.cpp)
 countershade_test(ao_tests engine/ao SOURCES
   engine/ao/ambient_occlusion_test.cpp

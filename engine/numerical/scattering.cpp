@@ -1,5 +1,6 @@
 #include "engine/numerical/scattering.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -8,6 +9,7 @@
 #include "engine/numerical/conjugate_gradient.h"
 #include "engine/numerical/cotan_laplacian.h"
 #include "engine/numerical/detail/blocked_loops.h"
+#include "engine/numerical/heat_polynomial.h"
 
 namespace countershade {
 namespace {
@@ -25,6 +27,21 @@ void check_field(std::size_t field, std::size_t vertices, const char* what) {
 /// is needed to about 1e-4 (an 8-bit grey step after normalisation); with the condition of
 /// M + tau L at most about 10 on print-sized meshes this leaves errors near 1e-5.
 constexpr ConjugateGradientOptions kCgOptions{.tolerance = 1e-6, .max_iterations = 2000};
+
+/// The polynomial's distance to the scheme's damping on the spectrum, per unit of summed term
+/// weight. It bounds the error in the area-weighted norm; a single vertex can see up to about
+/// sqrt(vertices) times that (measured on the bunny: 1e-6 left 1.8e-4), so it is set far
+/// below the 1e-4 a blurred AO needs. Measured against conjugate gradients run to 1e-11:
+/// 6e-8 on the blurred AO, 8e-6 on the glow (bunny, blur_bench).
+constexpr double kPolynomialTolerance = 1e-9;
+/// Above this degree conjugate gradients are cheaper: on a 0.8M-vertex mesh one blur by them
+/// costs about as much as 120 polynomial terms (tests/benchmarks/blur_bench, 1 thread).
+constexpr int kMaxPolynomialDegree = 120;
+
+void check_radius(double radius_mm) {
+  if (!std::isfinite(radius_mm) || radius_mm < 0)
+    throw ParamError("scattering.radius_mm", "must be a non-negative number of millimetres");
+}
 
 }  // namespace
 
@@ -64,6 +81,13 @@ struct HeatDiffusion::Impl {
   /// Vertex areas used as the mass matrix; a vertex without area (isolated or only on
   /// zero-area faces) gets mass 1 and no coupling, so it keeps its value.
   std::vector<double> mass;
+  HeatSolver solver = HeatSolver::automatic;
+  double lambda_max = 0.0;  // bounds the spectrum of M^-1 L
+
+  /// The polynomial for the terms, empty where conjugate gradients serve.
+  std::vector<double> series(std::span<const BlurTerm> terms) const;
+  std::vector<double> cg_blur(std::span<const float> field, double radius_mm,
+                              const RunControl& control, StageProgress& progress) const;
 };
 
 double HeatDiffusion::damping_factor(double lambda, double radius_mm) {
@@ -71,15 +95,19 @@ double HeatDiffusion::damping_factor(double lambda, double radius_mm) {
   return std::pow(1.0 + t * lambda / kSubsteps, -kSubsteps);
 }
 
-HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm)
-    : HeatDiffusion(mesh_mm, build_vertex_adjacency(mesh_mm.vertex_count(), mesh_mm.triangles)) {}
+HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm, HeatSolver solver)
+    : HeatDiffusion(mesh_mm, build_vertex_adjacency(mesh_mm.vertex_count(), mesh_mm.triangles),
+                    solver) {}
 
-HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency)
+HeatDiffusion::HeatDiffusion(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency,
+                             HeatSolver solver)
     : impl_(std::make_unique<Impl>()) {
   impl_->laplacian = build_cotan_laplacian(mesh_mm, adjacency);
   impl_->mass = impl_->laplacian.areas;
   for (double& m : impl_->mass)
     if (!(m > 0.0)) m = 1.0;
+  impl_->solver = solver;
+  impl_->lambda_max = heat_spectrum_bound(impl_->laplacian, impl_->mass);
 }
 
 HeatDiffusion::~HeatDiffusion() = default;
@@ -171,34 +199,127 @@ void restore_area_mean(std::span<double> x, std::span<const double> r, double to
 
 }  // namespace
 
+std::vector<double> HeatDiffusion::Impl::cg_blur(std::span<const float> field, double radius_mm,
+                                                 const RunControl& control,
+                                                 StageProgress& progress) const {
+  std::vector<double> x(field.begin(), field.end());
+  if (radius_mm == 0.0) return x;
+  HeatStep step(laplacian, mass, radius_mm * radius_mm / 2.0 / kSubsteps);
+  const SpdSystem system = step.system();
+  std::vector<double> r(x.size());
+  for (int k = 0; k < kSubsteps; ++k) {
+    step.start_from(x, r);
+    const ConjugateGradientResult solved = conjugate_gradient(system, x, r, kCgOptions, control);
+    if (!solved.converged)
+      throw SolverError("heat diffusion: conjugate gradients did not converge in " +
+                        std::to_string(kCgOptions.max_iterations) +
+                        " iterations (relative residual " +
+                        std::to_string(solved.relative_residual) + ")");
+    restore_area_mean(x, r, step.total_mass());
+    progress.advance(1);
+  }
+  return x;
+}
+
+std::vector<double> HeatDiffusion::Impl::series(std::span<const BlurTerm> terms) const {
+  if (solver == HeatSolver::conjugate_gradient) return {};
+  double weights = 0.0;
+  for (const BlurTerm& term : terms) weights += std::abs(term.weight);
+  const auto damping = [&](double lambda) {
+    double sum = 0.0;
+    for (const BlurTerm& term : terms)
+      sum += term.weight * HeatDiffusion::damping_factor(lambda, term.radius_mm);
+    return sum;
+  };
+  return chebyshev_series(damping, lambda_max, kPolynomialTolerance * std::max(weights, 1e-300),
+                          kMaxPolynomialDegree);
+}
+
+int HeatDiffusion::polynomial_degree(std::span<const BlurTerm> terms) const {
+  for (const BlurTerm& term : terms) check_radius(term.radius_mm);
+  const std::vector<double> c = impl_->series(terms);
+  return c.empty() ? 0 : static_cast<int>(c.size()) - 1;
+}
+
 std::vector<float> HeatDiffusion::blur(std::span<const float> field, double radius_mm,
                                        const RunControl& control) const {
-  const std::size_t n = impl_->laplacian.size();
-  check_field(field.size(), n, "HeatDiffusion::blur");
-  if (!std::isfinite(radius_mm) || radius_mm < 0)
-    throw ParamError("scattering.radius_mm", "must be a non-negative number of millimetres");
-  if (radius_mm == 0.0 || n == 0) return {field.begin(), field.end()};
+  const BlurTerm term{.radius_mm = radius_mm, .weight = 1.0};
+  return std::move(blur_fields(std::span(&field, 1), std::span(&term, 1), control).front());
+}
 
-  HeatStep step(impl_->laplacian, impl_->mass, radius_mm * radius_mm / 2.0 / kSubsteps);
-  const SpdSystem system = step.system();
-  std::vector<double> x(field.begin(), field.end()), r(n);
-  StageProgress progress(control, Stage::scattering, kSubsteps);
+namespace {
+
+/// The scheme keeps a field within its range (M + tau L is an M-matrix), and so does a sum of
+/// blurs with non-negative weights within the weighted range: clamping the polynomial's
+/// overshoot there only moves values towards the scheme's.
+void clamp_to_input_range(std::vector<double>& u, std::span<const float> field,
+                          std::span<const BlurTerm> terms) {
+  double weights = 0.0;
+  for (const BlurTerm& term : terms) {
+    if (term.weight < 0) return;
+    weights += term.weight;
+  }
+  const auto [lo, hi] = std::minmax_element(field.begin(), field.end());
+  const double low = weights * *lo, high = weights * *hi;
+  for (double& v : u) v = std::clamp(v, low, high);
+}
+
+}  // namespace
+
+std::vector<std::vector<float>> HeatDiffusion::blur_fields(
+    std::span<const std::span<const float>> fields, std::span<const BlurTerm> terms,
+    const RunControl& control) const {
+  const std::size_t n = impl_->laplacian.size();
+  for (const auto& field : fields) check_field(field.size(), n, "HeatDiffusion::blur");
+  for (const BlurTerm& term : terms) check_radius(term.radius_mm);
+  std::vector<std::vector<float>> out(fields.size());
+  std::vector<BlurTerm> active;
+  double unblurred = 0.0;  // the summed weight of zero radii: those terms copy the field
+  for (const BlurTerm& term : terms) {
+    if (term.radius_mm > 0)
+      active.push_back(term);
+    else
+      unblurred += term.weight;
+  }
+  if (active.empty() || n == 0) {
+    for (std::size_t f = 0; f < fields.size(); ++f)
+      for (const float v : fields[f]) out[f].push_back(static_cast<float>(unblurred * v));
+    return out;
+  }
+
+  const std::vector<double> c = impl_->series(active);
+  const std::size_t groups = (fields.size() + 2) / 3;
+  StageProgress progress(control, Stage::scattering,
+                         c.empty() ? kSubsteps * active.size() * fields.size()
+                                   : std::max<std::size_t>(1, (c.size() - 1) * groups));
   with_thread_budget(control.threads, [&] {
-    for (int k = 0; k < kSubsteps; ++k) {
-      step.start_from(x, r);
-      const ConjugateGradientResult solved = conjugate_gradient(system, x, r, kCgOptions, control);
-      if (!solved.converged)
-        throw SolverError("heat diffusion: conjugate gradients did not converge in " +
-                          std::to_string(kCgOptions.max_iterations) +
-                          " iterations (relative residual " +
-                          std::to_string(solved.relative_residual) + ")");
-      restore_area_mean(x, r, step.total_mass());
-      progress.advance(1);
+    std::vector<std::vector<double>> blurred;
+    if (!c.empty()) {
+      blurred = apply_chebyshev(impl_->laplacian, impl_->mass, impl_->lambda_max, c, fields, [&] {
+        control.checkpoint();
+        progress.advance(1);
+      });
+      for (std::size_t f = 0; f < fields.size(); ++f)
+        clamp_to_input_range(blurred[f], fields[f], active);
+    } else {
+      for (const auto& field : fields) {
+        std::vector<double> sum(n, 0.0);
+        for (const BlurTerm& term : active) {
+          const std::vector<double> u = impl_->cg_blur(field, term.radius_mm, control, progress);
+          for (std::size_t i = 0; i < n; ++i) sum[i] += term.weight * u[i];
+        }
+        blurred.push_back(std::move(sum));
+      }
+    }
+    for (std::size_t f = 0; f < fields.size(); ++f) {
+      out[f].resize(n);
+      for (std::size_t i = 0; i < n; ++i)
+        out[f][i] = static_cast<float>(blurred[f][i] + unblurred * fields[f][i]);
     }
     return 0;
   });
   progress.finish();
-  return {x.begin(), x.end()};
+  return out;
 }
 
 std::vector<float> simulate_scattering(const TriangleMesh& mesh_mm,

@@ -34,12 +34,30 @@ std::vector<float> laplacian_diffusion(const VertexAdjacency& adjacency,
                                        std::span<const float> field, int iterations,
                                        const RunControl& control = {});
 
-/// Heat diffusion on a mesh in millimetres. Factors what can be reused once per mesh and then
+/// One part of a weighted sum of blurs: weight x the blur of radius_mm.
+struct BlurTerm {
+  double radius_mm = 0.0;
+  double weight = 1.0;
+};
+
+/// How HeatDiffusion evaluates its scheme; both give the scheme's answer within about 1e-5 on
+/// fields in [0, 1].
+enum class HeatSolver {
+  /// A Chebyshev polynomial of M^-1 L (engine/numerical/heat_polynomial.h) wherever its degree
+  /// stays below a cap, conjugate gradients where slivers make the spectrum too wide.
+  automatic,
+  /// Always the K conjugate-gradient solves (the reference the polynomial is tested against).
+  conjugate_gradient,
+};
+
+/// Heat diffusion on a mesh in millimetres. Builds what can be reused once per mesh and then
 /// serves several fields or radii (the previews blur many fields on one mesh).
 ///
-/// The scheme: K = kSubsteps backward Euler steps of tau = t / K, each (M + tau L) u = M u_prev
-/// solved by conjugate gradients with a Jacobi preconditioner (relative residual 1e-6 in the
-/// preconditioner's norm), warm-started from u_prev. An eigenmode L phi = lambda M phi is
+/// The scheme: K = kSubsteps backward Euler steps of tau = t / K, each (M + tau L) u = M u_prev.
+/// Evaluated either as solves by conjugate gradients with a Jacobi preconditioner (relative
+/// residual 1e-6 in the preconditioner's norm), warm-started from u_prev, or as a polynomial
+/// of M^-1 L within 1e-9 of the scheme's damping on the whole spectrum, clamped to the input's
+/// range (the scheme keeps it). An eigenmode L phi = lambda M phi is
 /// damped by (1 + t lambda / K)^-K instead of the exact exp(-t lambda); the absolute error of
 /// that factor is at most about 0.27 / K (at t lambda = 2), 3.4 % for K = 8, and it vanishes
 /// at both ends: constants are kept exactly, fine noise is removed completely. The
@@ -50,15 +68,24 @@ class HeatDiffusion {
   /// The factor by which the scheme damps an eigenmode of eigenvalue lambda (1/mm^2).
   static double damping_factor(double lambda, double radius_mm);
 
-  explicit HeatDiffusion(const TriangleMesh& mesh_mm);
+  explicit HeatDiffusion(const TriangleMesh& mesh_mm, HeatSolver solver = HeatSolver::automatic);
   /// Reuses an adjacency already built for the mesh.
-  HeatDiffusion(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency);
+  HeatDiffusion(const TriangleMesh& mesh_mm, const VertexAdjacency& adjacency,
+                HeatSolver solver = HeatSolver::automatic);
   ~HeatDiffusion();
   HeatDiffusion(HeatDiffusion&&) noexcept;
   HeatDiffusion& operator=(HeatDiffusion&&) noexcept;
 
   std::vector<float> blur(std::span<const float> field, double radius_mm,
                           const RunControl& control = {}) const;
+  /// sum_k weight_k blur(field, radius_k) for each field, with one pass over the mesh per
+  /// polynomial degree for up to three fields together: cheaper than blurring one by one.
+  std::vector<std::vector<float>> blur_fields(std::span<const std::span<const float>> fields,
+                                              std::span<const BlurTerm> terms,
+                                              const RunControl& control = {}) const;
+  /// The degree of the polynomial that blur_fields uses for these terms, 0 where it uses
+  /// conjugate gradients (for benchmarks and tests).
+  int polynomial_degree(std::span<const BlurTerm> terms) const;
   /// Lumped vertex areas in mm^2 (one third of the incident triangle areas).
   std::span<const double> vertex_areas() const;
 

@@ -18,21 +18,19 @@ std::vector<float> convexity_glow(const TriangleMesh& mesh_mm, std::span<const V
   if (n == 0 || !(radius_mm > 0)) return glow;
   const double walk_radius = radius_mm / model.gaussian_per_walk_radius;
 
-  // S[p] per coordinate: the two blurs of each coordinate field, weighted.
-  std::vector<Vec3d> smoothed(n, Vec3d{0, 0, 0});
-  std::vector<float> coordinate(n);
-  const std::pair<double, double> parts[] = {{model.fine_sigma, model.fine_weight},
-                                             {model.coarse_sigma, 1.0 - model.fine_weight}};
-  for (int axis = 0; axis < 3; ++axis) {
-    for (std::size_t v = 0; v < n; ++v) coordinate[v] = mesh_mm.positions[v][axis];
-    for (const auto& [sigma, weight] : parts) {
-      const std::vector<float> blurred = heat.blur(coordinate, sigma * walk_radius, control);
-      for (std::size_t v = 0; v < n; ++v) smoothed[v][axis] += weight * blurred[v];
-    }
-  }
+  // S[p] per coordinate: both blurs of all three coordinate fields in one call, so the solver
+  // passes over the mesh once for all of them.
+  std::vector<std::vector<float>> coordinates(3, std::vector<float>(n));
+  for (std::size_t v = 0; v < n; ++v)
+    for (int axis = 0; axis < 3; ++axis) coordinates[axis][v] = mesh_mm.positions[v][axis];
+  const std::span<const float> fields[] = {coordinates[0], coordinates[1], coordinates[2]};
+  const BlurTerm parts[] = {{model.fine_sigma * walk_radius, model.fine_weight},
+                            {model.coarse_sigma * walk_radius, 1.0 - model.fine_weight}};
+  const std::vector<std::vector<float>> smoothed = heat.blur_fields(fields, parts, control);
   const double gain = model.gain / walk_radius;
   for (std::size_t v = 0; v < n; ++v) {
-    const Vec3d offset = Vec3d(mesh_mm.positions[v]) - smoothed[v];
+    const Vec3d offset =
+        Vec3d(mesh_mm.positions[v]) - Vec3d{smoothed[0][v], smoothed[1][v], smoothed[2][v]};
     const double height = dot(offset, Vec3d(normals[v]));
     glow[v] = static_cast<float>(std::clamp(gain * height, -0.5, 1.0));
   }

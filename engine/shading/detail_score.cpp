@@ -37,12 +37,6 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& i
 
   std::optional<HeatDiffusion> own_heat;
   const HeatDiffusion& solver = heat ? *heat : own_heat.emplace(mesh_mm);
-  auto high_pass = [&](std::vector<float> field) {
-    const std::vector<float> low = solver.blur(field, in.band_mm, control);
-    for (std::size_t v = 0; v < n; ++v) field[v] -= low[v];
-    return field;
-  };
-
   std::vector<float> opaque(n), plain_minus_opaque(n), enhanced_minus_opaque(n);
   bool enhanced_is_plain = true;
   for (std::size_t v = 0; v < n; ++v) {
@@ -53,24 +47,30 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& i
     enhanced_minus_opaque[v] = albedo * in.shading[v] - opaque[v];
     enhanced_is_plain = enhanced_is_plain && albedo == base;
   }
+  // The three high-passes h(f) = f - G(f) from one call, so that the solver passes over the
+  // mesh once for all of them.
+  std::vector<std::span<const float>> fields{opaque, plain_minus_opaque};
+  if (!enhanced_is_plain) fields.emplace_back(enhanced_minus_opaque);
+  const BlurTerm band{.radius_mm = in.band_mm, .weight = 1.0};
+  const std::vector<std::vector<float>> low =
+      solver.blur_fields(fields, std::span(&band, 1), control);
+  std::vector<float>* highs[] = {&opaque, &plain_minus_opaque, &enhanced_minus_opaque};
+  for (std::size_t f = 0; f < fields.size(); ++f)
+    for (std::size_t v = 0; v < n; ++v) (*highs[f])[v] -= low[f][v];
+
   const std::span<const double> area = solver.vertex_areas();
   DetailScore score;
   score.band_mm = in.band_mm;
-  const double reference = weighted_square(area, high_pass(std::move(opaque)));
+  const double reference = weighted_square(area, opaque);
   // Below this the opaque shading has no fine detail, up to float rounding of its values.
   constexpr double kNoDetail = 1e-18;
   double total_area = 0;
   for (const double a : area) total_area += a;
   if (!(reference > kNoDetail * total_area)) return score;
-  control.checkpoint();
-  score.plain_error = std::sqrt(weighted_square(area, high_pass(plain_minus_opaque)) / reference);
-  if (enhanced_is_plain) {
-    score.enhanced_error = score.plain_error;
-  } else {
-    control.checkpoint();
-    score.enhanced_error =
-        std::sqrt(weighted_square(area, high_pass(std::move(enhanced_minus_opaque))) / reference);
-  }
+  score.plain_error = std::sqrt(weighted_square(area, plain_minus_opaque) / reference);
+  score.enhanced_error = enhanced_is_plain
+                             ? score.plain_error
+                             : std::sqrt(weighted_square(area, enhanced_minus_opaque) / reference);
   score.plain = std::max(0.0, 1.0 - score.plain_error);
   score.enhanced = std::max(0.0, 1.0 - score.enhanced_error);
   return score;

@@ -187,6 +187,29 @@ TEST(HeatDiffusion, HandlesSliversAndUnusedVertices) {
   EXPECT_FLOAT_EQ(u.back(), 0.25f);  // the unused vertex keeps its value
 }
 
+// blur_fields is the weighted sum of single blurs, field by field, for both solvers; a zero
+// radius copies its share of the field.
+TEST(HeatDiffusion, BlurFieldsIsTheWeightedSumOfSingleBlurs) {
+  const TriangleMesh m = testing::make_bumpy_sphere(5.0, 4, 0.3, 9.0);
+  for (const HeatSolver solver : {HeatSolver::automatic, HeatSolver::conjugate_gradient}) {
+    const HeatDiffusion heat(m, solver);
+    const std::vector<float> f = wavy_field(m, 2.0), g = wavy_field(m, 5.0), h = wavy_field(m, 1.0);
+    const std::vector<float> fa = heat.blur(f, 0.4), fb = heat.blur(f, 1.2);
+    const std::vector<float> ga = heat.blur(g, 0.4), gb = heat.blur(g, 1.2);
+    const std::vector<float> ha = heat.blur(h, 0.4), hb = heat.blur(h, 1.2);
+    const std::span<const float> fields[] = {f, g, h, f};
+    const BlurTerm terms[] = {{0.4, 0.7}, {1.2, 0.2}, {0.0, 0.1}};
+    const auto out = heat.blur_fields(fields, terms);
+    ASSERT_EQ(out.size(), 4u);
+    for (std::size_t v = 0; v < f.size(); ++v) {
+      EXPECT_NEAR(out[0][v], 0.7 * fa[v] + 0.2 * fb[v] + 0.1 * f[v], 2e-6);
+      EXPECT_NEAR(out[1][v], 0.7 * ga[v] + 0.2 * gb[v] + 0.1 * g[v], 2e-6);
+      EXPECT_NEAR(out[2][v], 0.7 * ha[v] + 0.2 * hb[v] + 0.1 * h[v], 2e-6);
+    }
+    EXPECT_EQ(out[3], out[0]) << "the fourth field is the first again, in a second group";
+  }
+}
+
 TEST(HeatDiffusion, ZeroRadiusBadInputProgressAndCancellation) {
   const TriangleMesh m = testing::make_plane(2.0, 8);
   const HeatDiffusion heat(m);
