@@ -13,7 +13,9 @@
 // twice (575k and 797k vertices); --mesh=PATH adds a file of your own.
 //
 //   build/tests/benchmarks/blur_bench [--rays=64] [--threads=1] [--subdivisions=2]
-//       [--mesh=PATH] [--baseline-cli=PATH] [--skip-cli]
+//       [--mesh=PATH] [--baseline-cli=PATH] [--skip-cli] [--reorder]
+// --reorder adds each subdivided mesh again with its vertices in breadth-first order, to show
+// what the vertex order costs.
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -62,6 +64,7 @@ struct Config {
   std::string cli = COUNTERSHADE_CLI;
   std::string baseline_cli;
   bool skip_cli = false;
+  bool reorder = false;
 };
 
 double seconds_since(Clock::time_point start) {
@@ -100,6 +103,35 @@ TriangleMesh midpoint_subdivision(const TriangleMesh& in) {
     out.triangles.push_back({ca, bc, t[2]});
     out.triangles.push_back({ab, bc, ca});
   }
+  return out;
+}
+
+/// The mesh with its vertices renumbered in breadth-first order from vertex 0 (Cuthill-McKee
+/// without the degree sort): neighbours get near indices, so a pass over the mesh reads
+/// memory nearly in order. For measuring how much the vertex order costs the solvers.
+TriangleMesh breadth_first_order(const TriangleMesh& in) {
+  const std::size_t n = in.vertex_count();
+  std::vector<std::vector<std::uint32_t>> around(n);
+  for (const auto& t : in.triangles)
+    for (int c = 0; c < 3; ++c) around[t[c]].push_back(t[(c + 1) % 3]);
+  std::vector<std::uint32_t> new_index(n, UINT32_MAX), queue;
+  queue.reserve(n);
+  for (std::uint32_t seed = 0; seed < n; ++seed) {
+    if (new_index[seed] != UINT32_MAX) continue;
+    new_index[seed] = static_cast<std::uint32_t>(queue.size());
+    queue.push_back(seed);
+    for (std::size_t head = queue.size() - 1; head < queue.size(); ++head)
+      for (const std::uint32_t w : around[queue[head]])
+        if (new_index[w] == UINT32_MAX) {
+          new_index[w] = static_cast<std::uint32_t>(queue.size());
+          queue.push_back(w);
+        }
+  }
+  TriangleMesh out;
+  out.positions.resize(n);
+  for (std::size_t v = 0; v < n; ++v) out.positions[new_index[v]] = in.positions[v];
+  for (const auto& t : in.triangles)
+    out.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
   return out;
 }
 
@@ -284,6 +316,10 @@ void run(const Config& config) {
     for (int s = 0; s < config.subdivisions; ++s) fine = midpoint_subdivision(fine);
     if (config.subdivisions > 0)
       bench_mesh(name + " subdivided x" + std::to_string(config.subdivisions), fine, config);
+    if (config.subdivisions > 0 && config.reorder)
+      bench_mesh(name + " subdivided x" + std::to_string(config.subdivisions) +
+                     ", breadth-first vertex order",
+                 breadth_first_order(fine), config);
   }
 }
 
@@ -307,12 +343,14 @@ int main(int argc, char** argv) {
       config.mesh = value;
     } else if (flag == "--baseline-cli") {
       config.baseline_cli = value;
+    } else if (arg == "--reorder") {
+      config.reorder = true;
     } else if (arg == "--skip-cli") {
       config.skip_cli = true;
     } else {
       std::fprintf(stderr,
                    "usage: %s [--rays=K] [--threads=T] [--subdivisions=S] [--mesh=PATH] "
-                   "[--baseline-cli=PATH] [--skip-cli]\n",
+                   "[--baseline-cli=PATH] [--skip-cli] [--reorder]\n",
                    argv[0]);
       return 2;
     }
