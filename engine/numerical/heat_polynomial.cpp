@@ -74,6 +74,9 @@ void run_recurrence(const ShiftedOperator& b, std::span<const double> c,
     });
     previous.swap(current);
   }
+  // Peak memory: the two terms go before the results are copied out of the sum.
+  std::vector<double>().swap(previous);
+  std::vector<double>().swap(current);
   for (std::size_t f = 0; f < Fields; ++f) {
     out[f].resize(n);
     for (std::size_t i = 0; i < n; ++i) out[f][i] = sum[i * Fields + f];
