@@ -1,6 +1,7 @@
 # The `countershade` command line: a front end over the engine and the printer spooler.
 add_executable(countershade
   arguments.cpp
+  calibrate_command.cpp
   cli_run.cpp
   enhance_command.cpp
   info_command.cpp

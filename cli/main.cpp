@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/exit_code.h"
 #include "engine/base/errors.h"
+#include "engine/calibration/plate_photo.h"
 #include "engine/packing/build_packer.h"
 
 namespace {
@@ -31,6 +32,9 @@ constexpr const char* kUsage = R"(usage:
   countershade print RESULT.wrl --printer NAME [--config FILE]
   countershade pack PART.ply ... -o BUILD.wrl [--gap-mm 2] [--rotate quarter|none] [--voxel-mm 1]
                     [--layer-mm 0.102|0.089] [--report BUILD.json] [--quiet]
+  countershade calibrate make -o PLATE.wrl|.ply [--size-mm 70]
+  countershade calibrate fit PHOTO.png [--light uniform|top] [--size-mm 70] [--json FILE.json]
+                    [--no-glow] [--rays K] [--threads N] [--quiet]
 
 INPUT: .ply (ascii/binary, tristrips), .obj, .off, .stl, .drc. Sizes are in millimetres.
 exit codes: 0 done, 2 usage, 3 unreadable input, 4 does not fit the build volume, 5 canceled.
@@ -58,6 +62,7 @@ int dispatch(std::string_view command, countershade::cli::Args rest) {
   if (command == "printers") return run_printers(rest);
   if (command == "print") return run_print(rest);
   if (command == "pack") return run_pack(rest);
+  if (command == "calibrate") return run_calibrate(rest);
   if (command == "help" || command == "--help" || command == "-h") {
     std::fputs(kUsage, stdout);
     return to_int(ExitCode::ok);
@@ -83,6 +88,9 @@ int main(int argc, char** argv) {
     return failed(ExitCode::bad_input, e);
   } catch (const ReportError& e) {
     // A --report file that is JSON but not a report: unreadable input, like a broken mesh.
+    return failed(ExitCode::bad_input, e);
+  } catch (const PhotoError& e) {
+    // A calibration photo that cannot be registered or linearised: unusable input.
     return failed(ExitCode::bad_input, e);
   } catch (const DoesNotFitError& e) {
     return failed(ExitCode::does_not_fit, e);

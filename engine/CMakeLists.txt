@@ -25,6 +25,7 @@ add_library(engine STATIC
   io/ply_header.cpp
   io/ply_reader.cpp
   io/ply_writer.cpp
+  io/png_reader.cpp
   io/png_writer.cpp
   io/stl_reader.cpp
   io/vrml_writer.cpp
@@ -46,6 +47,11 @@ add_library(engine STATIC
   packing/build_packer.cpp
   packing/build_report.cpp
   packing/voxel_grid.cpp
+  calibration/calibration_plate.cpp
+  calibration/homography.cpp
+  calibration/plate_model.cpp
+  calibration/plate_photo.cpp
+  calibration/radius_fit.cpp
   preview/preview.cpp
   preview/preview_inputs.cpp
   pipeline/enhance.cpp

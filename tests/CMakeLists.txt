@@ -43,6 +43,7 @@ countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
   engine/io/mesh_reader_test.cpp
   engine/io/mesh_writer_test.cpp
   engine/io/ply_reader_test.cpp
+  engine/io/png_reader_test.cpp
   engine/io/png_writer_test.cpp
   engine/io/stl_reader_test.cpp
   engine/io/text_formats_test.cpp)
@@ -68,6 +69,10 @@ countershade_test(shading_tests engine/shading SOURCES
 countershade_test(packing_tests engine/packing SOURCES
   engine/packing/build_packer_test.cpp
   engine/packing/voxel_grid_test.cpp)
+countershade_test(calibration_tests engine/calibration SOURCES
+  engine/calibration/calibration_plate_test.cpp
+  engine/calibration/plate_photo_test.cpp
+  engine/calibration/radius_fit_test.cpp)
 countershade_test(preview_tests engine/preview LIBS PNG::PNG SOURCES
   engine/preview/preview_inputs_test.cpp
   engine/preview/preview_test.cpp)

@@ -51,6 +51,7 @@ ENGINE_BELOW = {
     "pipeline": {"base", "io", "geometry", "ao", "numerical", "shading"},
     "preview": {"base", "io", "geometry", "ao", "numerical", "shading", "pipeline"},
     "packing": {"base", "geometry"},
+    "calibration": {"base", "io", "geometry", "ao", "numerical", "shading"},
 }
 
 
