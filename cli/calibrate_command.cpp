@@ -90,6 +90,10 @@ int run_fit(Arguments& a) {
       throw UsageError("--rays must be 16 .. 65536");
   }
   options.model.glow = !a.flag("--no-glow");
+  if (auto v = a.value("--min-radius-mm"))
+    options.min_radius_mm = Arguments::to_number(*v, "--min-radius-mm");
+  if (auto v = a.value("--max-radius-mm"))
+    options.max_radius_mm = Arguments::to_number(*v, "--max-radius-mm");
   const bool quiet = a.flag("--quiet");
   const PlateOptions plate_opts = plate_options(a);
   const auto photos = a.positionals();

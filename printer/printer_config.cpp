@@ -127,7 +127,8 @@ UsbUri parse_usb(std::string_view rest, const std::string& field) {
 }
 
 PrinterConfig parse_printer_object(const nlohmann::json& object, const std::string& at) {
-  if (!object.is_object()) throw ParamError(at, "must be an object with name, uri and model");
+  if (!object.is_object())
+    throw ParamError(at, "must be an object with name, uri, model and scattering_radius_mm");
   const auto text = [&](const char* key, bool required) -> std::string {
     const auto it = object.find(key);
     if (it == object.end()) {
@@ -139,7 +140,7 @@ PrinterConfig parse_printer_object(const nlohmann::json& object, const std::stri
   };
   for (const auto& [key, value] : object.items()) {
     (void)value;
-    if (key != "name" && key != "uri" && key != "model") {
+    if (key != "name" && key != "uri" && key != "model" && key != "scattering_radius_mm") {
       std::string where = at;
       where += ".";
       where += key;
@@ -153,6 +154,15 @@ PrinterConfig parse_printer_object(const nlohmann::json& object, const std::stri
   config.device = parse_device_uri(config.uri, at + ".uri");
   const std::string model = text("model", false);
   config.model = printer_model(model.empty() ? "z450" : model, at + ".model");
+  if (const auto it = object.find("scattering_radius_mm"); it != object.end()) {
+    // The same bound as a job's scattering.radius_mm (engine/pipeline/params.h), but a
+    // calibrated material scatters: zero is refused.
+    const std::string field = at + ".scattering_radius_mm";
+    if (!it->is_number()) throw ParamError(field, "must be a number (mm)");
+    const double radius = it->get<double>();
+    if (!(radius > 0 && radius <= 50)) throw ParamError(field, "must be in (0, 50] mm");
+    config.scattering_radius_mm = radius;
+  }
   return config;
 }
 

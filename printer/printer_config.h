@@ -45,6 +45,10 @@ struct PrinterConfig {
   std::string uri;  // as configured
   DeviceUri device;
   PrinterModel model;
+  /// The material's scattering radius as `countershade calibrate fit` measured it (the engine's
+  /// Gaussian radius, scattering.radius_mm), 0 < r <= 50 mm; unset: not calibrated. Jobs for
+  /// this printer that set no scattering.radius_mm of their own use it.
+  std::optional<double> scattering_radius_mm;
 };
 
 /// A model by name; only "z450" is known. Throws ParamError(field).

@@ -22,6 +22,7 @@ add_library(server STATIC
   jobs/metrics.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
+  jobs/printer_radius.cpp
   jobs/retention.cpp
   jobs/service_error.cpp
   jobs/task_pool.cpp

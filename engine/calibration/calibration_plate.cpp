@@ -13,6 +13,7 @@ namespace {
 // The layout at the reference width; calibration_plate() scales every length by width / 70.
 constexpr double kReferenceWidthMm = 70;
 constexpr double kFeatureWidthsMm[] = {0.5, 0.8, 1.2, 2.0, 3.0, 5.0};
+constexpr double kDepthPerWidth = 0.2;
 constexpr float kWedgeAlbedos[] = {0.2f, 0.3f, 0.4f, 0.5f, 0.6f, 0.7f, 0.8f, 0.9f};
 
 /// The flat border on each side of a feature: wide enough to read the flat level beside it and
@@ -33,7 +34,7 @@ void add_row(CalibrationPlate& plate, PlateFeature::Kind kind, double scale, dou
     PlateFeature f;
     f.kind = kind;
     f.width_mm = w * scale;
-    f.depth_mm = w / 2 * scale;
+    f.depth_mm = kDepthPerWidth * w * scale;
     f.centre_x_mm = (x + half_cell) * scale;
     f.y0_mm = y0 * scale;
     f.y1_mm = y1 * scale;

@@ -12,9 +12,12 @@
 // (70 mm: features 0.5 to 5 mm wide).
 //
 // A feature's cross-section is a raised cosine, z = -/+ depth (1 + cos(2 pi (x - centre) /
-// width)) / 2 over |x - centre| < width / 2, of depth width / 2 for every width, so that all
+// width)) / 2 over |x - centre| < width / 2, of depth 0.2 x width for every width, so that all
 // features have the same shape and the opaque shading (ambient occlusion) of each is the same
-// up to scale: only scattering, which has an absolute size, tells them apart. Along y each
+// up to scale: only scattering, which has an absolute size, tells them apart. Shallow on
+// purpose: like a sine of amplitude 0.1 x its period, near the slabs (0.05) on which the
+// engine's convexity glow was fitted; features half as deep as wide glow in a path tracer far
+// beyond what that linear model predicts (tests/fidelity/README.md, calibration). Along y each
 // feature has its full depth over [y0, y1] and tapers smoothly to the flat top over
 // taper_mm beyond.
 

@@ -9,6 +9,7 @@
 #include "server/jobs/disk_usage.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
+#include "server/jobs/printer_radius.h"
 #include "server/jobs/service_error.h"
 #include "server/jobs/upload_file.h"
 #include "server/log.h"
@@ -249,6 +250,8 @@ std::filesystem::path JobService::upload_path(const std::string& job_id) const {
 nlohmann::json JobService::check_params(const nlohmann::json& request) {
   nlohmann::json engine_request = request;
   const auto print = printing_.take_print_request(engine_request);
+  engine_request = with_printer_radius(std::move(engine_request), printing_.printers(),
+                                       print ? std::optional(print->printer) : std::nullopt);
   try {
     auto applied = engine_.apply_params(engine_request);
     if (print) applied["print"] = {{"printer", print->printer}};
@@ -278,6 +281,8 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     // What a run uses: the engine's params only; the print request is kept in its own column.
     nlohmann::json engine_request = request_params;
     const auto print = printing_.take_print_request(engine_request);
+    engine_request = with_printer_radius(std::move(engine_request), printing_.printers(),
+                                         print ? std::optional(print->printer) : std::nullopt);
     store_input(upload, dir, job);
     job.created_at_ms = now_ms();
     const auto event = insert_job(job, engine_request, print);

@@ -60,6 +60,7 @@ class PrintService {
       const std::string& job_id, const std::optional<std::string>& printer = std::nullopt) const;
 
   printer::Spooler& spooler() { return spooler_; }
+  const std::vector<printer::PrinterConfig>& printers() const { return printers_; }
 
  private:
   const printer::PrinterConfig* find(const std::string& name) const;

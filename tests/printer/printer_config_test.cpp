@@ -93,6 +93,24 @@ TEST(PrinterConfig, JsonNamesTheFailingField) {
             "printers[1].name");
 }
 
+TEST(PrinterConfig, ScatteringRadiusIsOptionalPositiveAndNamedWhenBad) {
+  const auto printers = cp::parse_printers(nlohmann::json::parse(R"({"printers": [
+      {"name": "a", "uri": "hotfolder:/x", "scattering_radius_mm": 0.25},
+      {"name": "b", "uri": "hotfolder:/y"}]})"));
+  ASSERT_EQ(printers.size(), 2u);
+  EXPECT_EQ(printers[0].scattering_radius_mm, 0.25);
+  EXPECT_FALSE(printers[1].scattering_radius_mm);
+  EXPECT_FALSE(cp::parse_printer_argument("c=hotfolder:/z").scattering_radius_mm);
+  const auto field = [](const char* radius) {
+    const std::string text = std::string(R"({"printers": [{"name": "a", "uri": "hotfolder:/x",
+        "scattering_radius_mm": )") +
+                             radius + "}]}";
+    return field_of([&] { cp::parse_printers(nlohmann::json::parse(text)); });
+  };
+  for (const char* bad : {"0", "-0.1", "51", "\"0.3\"", "null"})
+    EXPECT_EQ(field(bad), "printers[0].scattering_radius_mm") << bad;
+}
+
 TEST(PrinterConfig, CommandLineReplacesConfigByName) {
   std::vector<cp::PrinterConfig> printers = {cp::parse_printer_argument("a=hotfolder:/one"),
                                              cp::parse_printer_argument("b=hotfolder:/two")};

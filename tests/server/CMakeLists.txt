@@ -17,6 +17,7 @@ add_executable(server_tests
   jobs/client_paths_test.cpp
   jobs/lifecycle_test.cpp
   jobs/preview_test.cpp
+  jobs/printer_radius_test.cpp
   jobs/printing_test.cpp
   jobs/recovery_test.cpp
   jobs/retention_test.cpp

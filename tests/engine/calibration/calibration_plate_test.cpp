@@ -22,7 +22,7 @@ std::size_t row_near(const PlateTop& top, double y) {
   return best;
 }
 
-TEST(CalibrationPlate, TableStatesSixGroovesAndSixBumpsOfHalfTheirWidthDeep) {
+TEST(CalibrationPlate, TableStatesSixGroovesAndSixBumpsAFifthOfTheirWidthDeep) {
   const CalibrationPlate plate = calibration_plate();
   ASSERT_EQ(plate.features.size(), 12u);
   const double widths[] = {0.5, 0.8, 1.2, 2.0, 3.0, 5.0};
@@ -30,7 +30,7 @@ TEST(CalibrationPlate, TableStatesSixGroovesAndSixBumpsOfHalfTheirWidthDeep) {
     const PlateFeature& f = plate.features[i];
     EXPECT_EQ(f.kind, i < 6 ? PlateFeature::Kind::bump : PlateFeature::Kind::groove);
     EXPECT_DOUBLE_EQ(f.width_mm, widths[i % 6]);
-    EXPECT_DOUBLE_EQ(f.depth_mm, widths[i % 6] / 2);
+    EXPECT_DOUBLE_EQ(f.depth_mm, 0.2 * widths[i % 6]);
   }
 }
 

@@ -732,3 +732,33 @@ TEST(PrintingProcess, PrinterFlagAndAutoPrintSurviveKill9) {
 
 }  // namespace
 }  // namespace countershade::testing
+
+namespace countershade::testing {
+namespace {
+
+TEST_F(Printing, AJobTakesItsPrintersCalibratedRadiusUnlessItSetsOne) {
+  auto lab = hot_folder_printer("lab", hot_);
+  lab.scattering_radius_mm = 0.3;
+  auto annex = hot_folder_printer("annex", missing_);
+  annex.scattering_radius_mm = 0.15;
+  start({lab, annex});
+  // No printer named: the first configured printer's material.
+  auto created = upload_part(port(), kParams);
+  ASSERT_EQ(created.status, 201u) << created.body;
+  EXPECT_EQ(created.json()["params"]["scattering"]["radius_mm"], 0.3);
+  // The printer it is for.
+  auto params = kParams;
+  params["print"] = {{"printer", "annex"}};
+  created = upload_part(port(), params);
+  ASSERT_EQ(created.status, 201u) << created.body;
+  EXPECT_EQ(created.json()["params"]["scattering"]["radius_mm"], 0.15);
+  // A radius of its own wins.
+  params = kParams;
+  params["scattering"] = {{"radius_mm", 0.7}};
+  created = upload_part(port(), params);
+  ASSERT_EQ(created.status, 201u) << created.body;
+  EXPECT_EQ(created.json()["params"]["scattering"]["radius_mm"], 0.7);
+}
+
+}  // namespace
+}  // namespace countershade::testing
