@@ -90,6 +90,7 @@ int run_fit(Arguments& a) {
       throw UsageError("--rays must be 16 .. 65536");
   }
   options.model.glow = !a.flag("--no-glow");
+  options.free_amplitude = !a.flag("--fixed-amplitude");
   if (auto v = a.value("--min-radius-mm"))
     options.min_radius_mm = Arguments::to_number(*v, "--min-radius-mm");
   if (auto v = a.value("--max-radius-mm"))

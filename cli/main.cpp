@@ -34,7 +34,7 @@ constexpr const char* kUsage = R"(usage:
                     [--layer-mm 0.102|0.089] [--report BUILD.json] [--quiet]
   countershade calibrate make -o PLATE.wrl|.ply [--size-mm 70]
   countershade calibrate fit PHOTO.png [--light uniform|top] [--size-mm 70] [--json FILE.json]
-                    [--no-glow] [--rays K] [--min-radius-mm 0.02] [--max-radius-mm 3]
+                    [--no-glow] [--fixed-amplitude] [--rays K] [--min-radius-mm 0.02] [--max-radius-mm 3]
                     [--threads N] [--quiet]
 
 INPUT: .ply (ascii/binary, tristrips), .obj, .off, .stl, .drc. Sizes are in millimetres.

@@ -80,8 +80,9 @@ countershade_test(pipeline_tests engine/pipeline SOURCES
   engine/pipeline/enhance_report_test.cpp
   engine/pipeline/enhance_test.cpp
   engine/pipeline/params_test.cpp)
-# The command line as a process: enhance, info, preview, printers and print.
+# The command line as a process: enhance, info, preview, printers, print and calibrate.
 countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
+  cli/calibrate_cli_test.cpp
   cli/cli_test.cpp
   cli/pack_cli_test.cpp
   cli/preview_cli_test.cpp

@@ -91,13 +91,36 @@ double contrast(const std::vector<double>& profile) {
 struct Evaluation {
   double error = 0;
   std::vector<std::vector<double>> profiles;
+  double amplitude[2] = {1, 1};  // grooves, bumps
 };
+
+std::size_t row_index(PlateFeature::Kind kind) {
+  return kind == PlateFeature::Kind::groove ? 0 : 1;
+}
+
+/// Scales each row's predicted departures from the flat by the factor that fits the photo's
+/// best (least squares, at least 0), so that only how they vary with width counts.
+void fit_amplitudes(const std::vector<PlateFeature>& features,
+                    const std::vector<std::vector<double>>& photo, Evaluation& e) {
+  double cross[2] = {0, 0}, square[2] = {0, 0};
+  for (std::size_t i = 0; i < features.size(); ++i) {
+    const std::size_t row = row_index(features[i].kind);
+    for (std::size_t k = 0; k < photo[i].size(); ++k) {
+      cross[row] += (photo[i][k] - 1) * (e.profiles[i][k] - 1);
+      square[row] += (e.profiles[i][k] - 1) * (e.profiles[i][k] - 1);
+    }
+  }
+  for (std::size_t row = 0; row < 2; ++row)
+    e.amplitude[row] = square[row] > 0 ? std::max(0.0, cross[row] / square[row]) : 1.0;
+  for (std::size_t i = 0; i < features.size(); ++i)
+    for (double& v : e.profiles[i]) v = 1 + e.amplitude[row_index(features[i].kind)] * (v - 1);
+}
 
 class Objective {
  public:
   Objective(const PlatePhoto& photo, const CalibrationPlate& plate, const PlateModel& model,
-            const RunControl& control)
-      : plate_(plate), model_(model), control_(control) {
+            bool free_amplitude, const RunControl& control)
+      : plate_(plate), model_(model), control_(control), free_amplitude_(free_amplitude) {
     for (const PlateFeature& f : plate.features) {
       photo_.push_back(photo_profile(photo, f));
       const double mid = (f.y0_mm + f.y1_mm) / 2;
@@ -110,10 +133,11 @@ class Objective {
     control_.checkpoint();
     const std::vector<float> shading = model_.shading(radius_mm, control_);
     Evaluation e;
-    for (std::size_t i = 0; i < plate_.features.size(); ++i) {
+    for (std::size_t i = 0; i < plate_.features.size(); ++i)
       e.profiles.push_back(model_profile(model_, shading, plate_.features[i], blur_mm_[i]));
-      e.error += mean_square_difference(photo_[i], e.profiles.back());
-    }
+    if (free_amplitude_) fit_amplitudes(plate_.features, photo_, e);
+    for (std::size_t i = 0; i < plate_.features.size(); ++i)
+      e.error += mean_square_difference(photo_[i], e.profiles[i]);
     e.error /= static_cast<double>(plate_.features.size());
     return e;
   }
@@ -126,6 +150,7 @@ class Objective {
   const CalibrationPlate& plate_;
   const PlateModel& model_;
   const RunControl& control_;
+  bool free_amplitude_;
   std::vector<std::vector<double>> photo_;
   std::vector<double> blur_mm_;
 };
@@ -186,7 +211,7 @@ RadiusFit fit_radius(const PlatePhoto& photo, const CalibrationPlate& plate,
                      const RunControl& control) {
   if (!(options.min_radius_mm > 0 && options.max_radius_mm > options.min_radius_mm))
     throw ParamError("radius_mm", "the search needs 0 < min < max radius");
-  Objective objective(photo, plate, model, control);
+  Objective objective(photo, plate, model, options.free_amplitude, control);
   const auto [log_radius, at_bound] =
       search(objective, std::log(options.min_radius_mm), std::log(options.max_radius_mm));
   RadiusFit fit;
@@ -194,6 +219,8 @@ RadiusFit fit_radius(const PlatePhoto& photo, const CalibrationPlate& plate,
   fit.walk_radius_mm = fit.radius_mm / GlowModel{}.gaussian_per_walk_radius;
   fit.at_bound = at_bound;
   const Evaluation best = objective.evaluate(fit.radius_mm);
+  fit.amplitude_grooves = best.amplitude[0];
+  fit.amplitude_bumps = best.amplitude[1];
   double variance = 0;
   for (std::size_t i = 0; i < plate.features.size(); ++i) {
     const std::vector<double>& measured = objective.photo()[i];
@@ -232,6 +259,7 @@ nlohmann::json to_json(const RadiusFit& fit) {
           {"rms_error", fit.rms_error},
           {"explained", fit.explained},
           {"at_bound", fit.at_bound},
+          {"amplitude", {{"grooves", fit.amplitude_grooves}, {"bumps", fit.amplitude_bumps}}},
           {"evaluations", fit.evaluations},
           {"mm_per_px", fit.mm_per_px},
           {"tone_curve",
@@ -254,6 +282,8 @@ std::string to_text(const RadiusFit& fit) {
   text += "fit: rms " + fixed(fit.rms_error, 4) + " of the flat level, " +
           fixed(100 * fit.explained, 1) + " % of the profiles' variance explained, " +
           std::to_string(fit.evaluations) + " radii tried\n";
+  text += "model amplitude fitted to the photo: grooves x " + fixed(fit.amplitude_grooves, 2) +
+          ", bumps x " + fixed(fit.amplitude_bumps, 2) + " (1: the engine's model as it is)\n";
   text += "photo: " + fixed(fit.mm_per_px, 3) +
           " mm per pixel; tone curve albedo = " + fixed(fit.tone.gain, 3) + " x Y^" +
           fixed(fit.tone.exponent, 3) + " (rms " + fixed(100 * fit.tone.rms_log_error, 1) +

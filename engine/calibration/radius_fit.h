@@ -11,7 +11,8 @@
 // is smoothed by a Gaussian of 0.55 photo pixels across the feature: the pixel's own width
 // (sigma 0.29 px) and the bilinear reading between pixels (0.41 px) that the photo's profile
 // went through. The error of a radius is the mean over features of the mean squared difference
-// of the two profiles. The search: 10 radii spaced evenly in log between min and max radius,
+// of the two profiles, after each row's predicted contrast is scaled to fit (free_amplitude,
+// below). The search: 10 radii spaced evenly in log between min and max radius,
 // then golden-section search in log radius around the best, to 0.5 %.
 
 #include <string>
@@ -28,6 +29,12 @@ namespace countershade {
 
 struct RadiusFitOptions {
   double min_radius_mm = 0.02, max_radius_mm = 3.0;
+  /// Each row's (grooves', bumps') predicted contrast scaled by the factor that fits the photo
+  /// best, so the radius is read from how contrast varies with the features' width alone. On
+  /// by default: in a path tracer the plate's features glow about half as much (grooves) or
+  /// as much (bumps) as the engine's glow model says, at every radius (tests/fidelity/README.md),
+  /// and with fixed amplitudes the fit runs to the end of its range.
+  bool free_amplitude = true;
   PlateModelOptions model;
 };
 
@@ -44,6 +51,7 @@ struct RadiusFit {
   double rms_error = 0;       // over all features' profiles, at radius_mm
   double explained = 0;       // 1 - error / the profiles' own variance about the flat: 1 = exact
   bool at_bound = false;      // the best radius is at min or max: the material is out of range
+  double amplitude_grooves = 1, amplitude_bumps = 1;  // the fitted scales (1 when not free)
   std::vector<FeatureFit> features;
   ToneCurve tone;
   double mm_per_px = 0;  // at the plate's centre

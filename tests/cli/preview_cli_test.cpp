@@ -1,17 +1,12 @@
 // `countershade preview` run as a process: the PNG it writes, exit codes and messages.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <string>
 
 #include "engine/io/mesh_writer.h"
 #include "engine/preview/preview.h"
+#include "support/cli_process.h"
 #include "support/cli_shell.h"
 #include "support/preview_test_support.h"
 
@@ -20,14 +15,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class PreviewCli : public ::testing::Test {
+class PreviewCli : public testing::CliProcessTest {
  protected:
+  PreviewCli() : CliProcessTest("preview") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("countershade-preview-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    CliProcessTest::SetUp();
     write_ply(dir_ / "sphere.ply", testing::make_icosphere(10.0, 3), {});
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -46,11 +38,6 @@ class PreviewCli : public ::testing::Test {
     const std::string bytes = read_text(p);
     return testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
   }
-
-  std::string path(const char* name) const { return (dir_ / name).string(); }
-
-  fs::path dir_;
-  std::string out_, err_;
 };
 
 TEST_F(PreviewCli, WritesAPngOfTheRequestedSizeAndView) {
