@@ -39,8 +39,8 @@ Homography Homography::inverse() const {
     throw SolverError("homography: the map is singular");
   const Eigen::Matrix3d inv = m.inverse() / m.inverse()(2, 2);
   std::array<double, 9> rows{};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) rows[static_cast<std::size_t>(3 * r + c)] = inv(r, c);
+  for (Eigen::Index r = 0; r < 3; ++r)
+    for (Eigen::Index c = 0; c < 3; ++c) rows[static_cast<std::size_t>(3 * r + c)] = inv(r, c);
   return Homography(rows);
 }
 

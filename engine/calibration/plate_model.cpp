@@ -22,7 +22,7 @@ PlateModel::PlateModel(const CalibrationPlate& plate, const PlateModelOptions& o
 }
 
 std::vector<float> PlateModel::shading(double radius_mm, const RunControl& control) const {
-  const std::vector<float> blurred = heat_->blur(ao_, radius_mm, control);
+  std::vector<float> blurred = heat_->blur(ao_, radius_mm, control);
   if (!glow_) return blurred;
   const std::vector<float> glow =
       convexity_glow(top_.mesh, normals_, *heat_, radius_mm, {}, control);

@@ -63,9 +63,9 @@ TEST_P(PlateSizes, FeaturesOnTheMeshHaveTheStatedWidthAndDepth) {
 
 TEST_P(PlateSizes, MeshIsClosedOrientedAndFitsTheZ450) {
   const CalibrationPlate plate = calibration_plate({.width_mm = GetParam()});
-  const PlateMesh plate_mesh_ = plate_mesh(plate);
-  const TriangleMesh& mesh = plate_mesh_.mesh;
-  ASSERT_EQ(plate_mesh_.colors.size(), mesh.vertex_count());
+  const PlateMesh printable = plate_mesh(plate);
+  const TriangleMesh& mesh = printable.mesh;
+  ASSERT_EQ(printable.colors.size(), mesh.vertex_count());
   // Each directed edge once, and its reverse once: closed and consistently oriented.
   std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
   for (const Triangle& t : mesh.triangles)
@@ -83,7 +83,7 @@ TEST_P(PlateSizes, MeshIsClosedOrientedAndFitsTheZ450) {
   }
   EXPECT_NEAR(hi.x - lo.x, plate.width_mm, 1e-4);
   EXPECT_NEAR(hi.y - lo.y, plate.depth_mm, 1e-4);
-  const PrinterModel z450_model = z450();
+  const PrinterModel& z450_model = z450();
   EXPECT_LE(hi.x - lo.x, z450_model.volume.x_mm);
   EXPECT_LE(hi.y - lo.y, z450_model.volume.y_mm);
   EXPECT_LE(hi.z - lo.z, z450_model.volume.z_mm);

@@ -20,24 +20,22 @@ Image flat_photo(const CalibrationPlate& plate, const PlateModel& model, const H
   return testing::synthetic_photo(plate, model, ones, view, 900, 700, exposure);
 }
 
-class PlatePhotoTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    plate_ = new CalibrationPlate(calibration_plate());
-    PlateModelOptions options;
-    options.rays = 16;  // the colours are what these tests read, not the shading
-    model_ = new PlateModel(*plate_, options);
-  }
-  static void TearDownTestSuite() {
-    delete model_;
-    delete plate_;
-  }
-  static CalibrationPlate* plate_;
-  static PlateModel* model_;
+/// One plate and model for the tests: the rays are the costly part.
+struct Shared {
+  CalibrationPlate plate = calibration_plate();
+  PlateModel model{plate, PlateModelOptions{.lighting = {}, .rays = 16, .glow = true}};
 };
 
-CalibrationPlate* PlatePhotoTest::plate_ = nullptr;
-PlateModel* PlatePhotoTest::model_ = nullptr;
+class PlatePhotoTest : public ::testing::Test {
+ protected:
+  PlatePhotoTest() : plate_(&shared().plate), model_(&shared().model) {}
+  static const Shared& shared() {
+    static const Shared instance;
+    return instance;
+  }
+  const CalibrationPlate* plate_;
+  const PlateModel* model_;
+};
 
 TEST_F(PlatePhotoTest, FindsTheFiducialsOfAnObliqueView) {
   const Homography view = testing::oblique_view(*plate_);

@@ -17,19 +17,21 @@ namespace {
 using testing::oblique_view;
 using testing::synthetic_photo;
 
+/// One plate and model for the tests: the rays and the heat solver's set-up are the costly part.
+struct Shared {
+  CalibrationPlate plate = calibration_plate();
+  PlateModel model{plate, PlateModelOptions{}};
+};
+
 class RadiusFitTest : public ::testing::Test {
  protected:
-  // The rays and the heat solver's set-up, shared by the tests.
-  static void SetUpTestSuite() {
-    plate_ = new CalibrationPlate(calibration_plate());
-    model_ = new PlateModel(*plate_, PlateModelOptions{});
-  }
-  static void TearDownTestSuite() {
-    delete model_;
-    delete plate_;
+  RadiusFitTest() : plate_(&shared().plate), model_(&shared().model) {}
+  static const Shared& shared() {
+    static const Shared instance;
+    return instance;
   }
 
-  static RadiusFit fit_photo_of(double radius_mm, double exposure) {
+  RadiusFit fit_photo_of(double radius_mm, double exposure) const {
     const std::vector<float> shading = model_->shading(radius_mm);
     Image image =
         synthetic_photo(*plate_, *model_, shading, oblique_view(*plate_), 900, 700, exposure);
@@ -37,12 +39,9 @@ class RadiusFitTest : public ::testing::Test {
     return fit_radius(photo, *plate_, *model_, RadiusFitOptions{});
   }
 
-  static CalibrationPlate* plate_;
-  static PlateModel* model_;
+  const CalibrationPlate* plate_;
+  const PlateModel* model_;
 };
-
-CalibrationPlate* RadiusFitTest::plate_ = nullptr;
-PlateModel* RadiusFitTest::model_ = nullptr;
 
 TEST_F(RadiusFitTest, FindsASmallRadiusWithinFivePercent) {
   const RadiusFit fit = fit_photo_of(0.12, 0.9);
