@@ -31,9 +31,10 @@ struct RadiusFitOptions {
   double min_radius_mm = 0.02, max_radius_mm = 3.0;
   /// Each row's (grooves', bumps') predicted contrast scaled by the factor that fits the photo
   /// best, so the radius is read from how contrast varies with the features' width alone. On
-  /// by default: in a path tracer the plate's features glow about half as much (grooves) or
-  /// as much (bumps) as the engine's glow model says, at every radius (tests/fidelity/README.md),
-  /// and with fixed amplitudes the fit runs to the end of its range.
+  /// by default: in a path tracer the plate's features show about half the contrast the
+  /// engine's model gives them (scales 0.4 to 0.7 at every radius, tests/fidelity/README.md,
+  /// "Material calibration"), and with the model's contrast kept the fit runs to the end of
+  /// its range.
   bool free_amplitude = true;
   PlateModelOptions model;
 };
