@@ -2,6 +2,7 @@
 // synthetic photo, exit codes and messages for unusable photos.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -12,7 +13,7 @@
 #include "engine/calibration/synthetic_photo.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/io/png_writer.h"
-#include "support/cli_process.h"
+#include "support/cli_shell.h"
 
 namespace countershade {
 namespace {
@@ -20,9 +21,29 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-class CalibrateCli : public testing::CliProcessTest {
+class CalibrateCli : public ::testing::Test {
  protected:
-  CalibrateCli() : CliProcessTest("calibrate") {}
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("countershade-calibrate-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// Runs the CLI with stdout and stderr captured; returns the exit code.
+  int run(const std::string& args) {
+    const testing::CliOutcome outcome = testing::run_cli_shell(COUNTERSHADE_CLI, args, dir_);
+    out_ = outcome.out;
+    err_ = outcome.err;
+    return outcome.exit_code;
+  }
+  static std::string read_text(const fs::path& p) { return testing::read_text_file(p); }
+  std::string path(const char* name) const { return (dir_ / name).string(); }
+
+  fs::path dir_;
+  std::string out_, err_;
 };
 
 TEST_F(CalibrateCli, MakeWritesTheColouredPlateInMillimetres) {

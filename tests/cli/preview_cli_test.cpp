@@ -1,7 +1,13 @@
 // `countershade preview` run as a process: the PNG it writes, exit codes and messages.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "engine/io/mesh_writer.h"
@@ -15,11 +21,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class PreviewCli : public testing::CliProcessTest {
+class PreviewCli : public ::testing::Test {
  protected:
-  PreviewCli() : CliProcessTest("preview") {}
   void SetUp() override {
-    CliProcessTest::SetUp();
+    dir_ = fs::temp_directory_path() /
+           ("countershade-preview-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
     write_ply(dir_ / "sphere.ply", testing::make_icosphere(10.0, 3), {});
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -33,11 +42,31 @@ class PreviewCli : public testing::CliProcessTest {
   }
 
   static std::string read_text(const fs::path& p) { return testing::read_text_file(p); }
+  const std::string command = std::string(COUNTERSHADE_CLI) + " " + args + " >" +
+                              (dir_ / "out").string() + " 2>" + (dir_ / "err").string();
+  const int status = std::system(command.c_str());
+  out_ = read_text(dir_ / "out");
+  err_ = read_text(dir_ / "err");
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
 
-  std::optional<Image> read_png(const fs::path& p) {
-    const std::string bytes = read_text(p);
-    return testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
-  }
+static std::string
+read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::optional<Image> read_png(const fs::path& p) {
+  const std::string bytes = read_text(p);
+  return testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
+}
+
+std::string path(const char* name) const {
+  return (dir_ / name).string();
+}
+
+fs::path dir_;
+std::string out_, err_;
 };
 
 TEST_F(PreviewCli, WritesAPngOfTheRequestedSizeAndView) {
