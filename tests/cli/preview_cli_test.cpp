@@ -12,7 +12,6 @@
 
 #include "engine/io/mesh_writer.h"
 #include "engine/preview/preview.h"
-#include "support/cli_process.h"
 #include "support/cli_shell.h"
 #include "support/preview_test_support.h"
 
@@ -42,31 +41,16 @@ class PreviewCli : public ::testing::Test {
   }
 
   static std::string read_text(const fs::path& p) { return testing::read_text_file(p); }
-  const std::string command = std::string(COUNTERSHADE_CLI) + " " + args + " >" +
-                              (dir_ / "out").string() + " 2>" + (dir_ / "err").string();
-  const int status = std::system(command.c_str());
-  out_ = read_text(dir_ / "out");
-  err_ = read_text(dir_ / "err");
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
-static std::string
-read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+  std::optional<Image> read_png(const fs::path& p) {
+    const std::string bytes = read_text(p);
+    return testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
+  }
 
-std::optional<Image> read_png(const fs::path& p) {
-  const std::string bytes = read_text(p);
-  return testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
-}
+  std::string path(const char* name) const { return (dir_ / name).string(); }
 
-std::string path(const char* name) const {
-  return (dir_ / name).string();
-}
-
-fs::path dir_;
-std::string out_, err_;
+  fs::path dir_;
+  std::string out_, err_;
 };
 
 TEST_F(PreviewCli, WritesAPngOfTheRequestedSizeAndView) {
