@@ -44,7 +44,7 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOUNTERSHA
   -DCOUNTERSHADE_BUILD_BENCHMARKS=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 cmake --build build-asan -j "$jobs" --target base_tests io_tests geometry_tests numerical_tests \
-  ao_tests shading_tests packing_tests preview_tests pipeline_tests cli_tests
+  ao_tests shading_tests packing_tests calibration_tests preview_tests pipeline_tests cli_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(engine/|cli$)' -E 'Million|Timing'
 
