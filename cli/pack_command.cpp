@@ -15,10 +15,13 @@
 #include "engine/base/atomic_file.h"
 #include "engine/base/errors.h"
 #include "engine/geometry/print_estimate.h"
+#include "engine/geometry/vertex_normals.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/io/mesh_writer.h"
+#include "engine/io/png_writer.h"
 #include "engine/packing/build_packer.h"
 #include "engine/packing/build_report.h"
+#include "engine/preview/preview.h"
 
 namespace countershade::cli {
 namespace {
@@ -27,6 +30,7 @@ struct PackCommand {
   std::vector<std::string> inputs;
   std::filesystem::path output;
   std::optional<std::string> report;
+  std::optional<std::filesystem::path> top_picture, side_picture;  // PNG, per build
   PackOptions options;
   double layer_mm = z450().layer_choices_mm.front();
   bool quiet = false;
@@ -39,6 +43,14 @@ PackCommand pack_command(Args args) {
   std::optional<std::string> out = a.value("-o");
   if (!out) out = a.value("--output");
   c.report = a.value("--report");
+  for (const auto& [flag, picture] :
+       {std::pair{"--preview", &c.top_picture}, std::pair{"--preview-side", &c.side_picture}}) {
+    if (const auto value = a.value(flag)) {
+      if (std::filesystem::path(*value).extension() != ".png")
+        throw UsageError(std::string(flag) + " " + *value + ": the picture must end in .png");
+      *picture = *value;
+    }
+  }
   if (const auto gap = a.value("--gap-mm"))
     c.options.gap_mm = Arguments::to_number(*gap, "--gap-mm");
   if (const auto voxel = a.value("--voxel-mm"))
@@ -65,13 +77,39 @@ PackCommand pack_command(Args args) {
   return c;
 }
 
-// BUILD.wrl for one build; BUILD-1.wrl, BUILD-2.wrl, ... for several.
+// BUILD.wrl for one build; BUILD-1.wrl, BUILD-2.wrl, ... for several (the same for pictures).
 std::filesystem::path build_path(const std::filesystem::path& output, std::size_t index,
                                  std::size_t count) {
   if (count == 1) return output;
   std::filesystem::path p = output;
-  p.replace_filename(output.stem().string() + "-" + std::to_string(index + 1) + ".wrl");
+  p.replace_filename(output.stem().string() + "-" + std::to_string(index + 1) +
+                     output.extension().string());
   return p;
+}
+
+// A picture of what will come out of the powder: the build's parts in their colours, lit by a
+// light at the camera (so shapes read from every side), from above or from the front.
+void write_build_picture(const std::filesystem::path& path, std::span<const TriangleMesh> placed,
+                         std::span<const std::span<const Color3f>> colors, const PreviewView& view,
+                         const RunControl& control) {
+  TriangleMesh build;
+  std::vector<Color3f> shaded;
+  for (std::size_t i = 0; i < placed.size(); ++i) {
+    const auto base = static_cast<std::uint32_t>(build.positions.size());
+    build.positions.insert(build.positions.end(), placed[i].positions.begin(),
+                           placed[i].positions.end());
+    for (const Triangle& t : placed[i].triangles)
+      build.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    shaded.insert(shaded.end(), colors[i].begin(), colors[i].end());
+  }
+  const std::vector<Vec3f> normals = vertex_normals(build, NormalWeighting::area);
+  const Vec3f towards_camera = normalized(-view.direction);
+  for (std::size_t v = 0; v < shaded.size(); ++v) {
+    const float light = 0.35f + 0.65f * std::abs(dot(normals[v], towards_camera));
+    shaded[v] = {shaded[v].r * light, shaded[v].g * light, shaded[v].b * light};
+  }
+  const PreviewRenderer renderer(build);
+  write_png(path, renderer.render(shaded, view, 768, 2, control));
 }
 
 }  // namespace
@@ -103,6 +141,15 @@ int run_pack(Args args) {
         shapes.push_back({placed[i], parts[result.builds[b].placements[i].part].mesh_mm.colors});
       write_vrml(path, shapes);
       files.build_files.push_back(path.string());
+      std::vector<std::span<const Color3f>> colors;
+      for (const PartPlacement& p : result.builds[b].placements)
+        colors.emplace_back(parts[p.part].mesh_mm.colors);
+      for (const auto& [picture, view] : {std::pair{c.top_picture, PreviewView::top()},
+                                          std::pair{c.side_picture, PreviewView::front()}}) {
+        if (picture)
+          write_build_picture(build_path(*picture, b, result.builds.size()), placed, colors, view,
+                              run.control());
+      }
     }
     if (c.report)
       write_file_atomically(*c.report,

@@ -6,7 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/io/mesh_writer.h"
+#include "engine/preview/preview.h"
 #include "support/cli_shell.h"
+#include "support/preview_test_support.h"
 #include "support/test_dirs.h"
 #include "support/test_meshes.h"
 
@@ -88,6 +90,28 @@ TEST_F(PackCli, PartsThatNeedSeveralBuildsAreNumberedAndSaidSo) {
   EXPECT_NE(out_.find("wrote " + path("build-2.wrl") + ": 1 parts, 150.0 mm high"),
             std::string::npos)
       << out_;
+}
+
+// The operator's pictures: the build from above and from the front, one pair per build, the
+// parts drawn over the preview's background.
+TEST_F(PackCli, PicturesShowEachBuildFromAboveAndTheFront) {
+  const std::string big = box("big.ply", 150, 150, 150, {0.9f, 0.2f, 0.2f});
+  ASSERT_EQ(run("pack " + big + " " + big + " -o " + path("build.wrl") + " --preview " +
+                path("top.png") + " --preview-side " + path("side.png") + " --quiet"),
+            0)
+      << err_;
+  for (const char* name : {"top-1.png", "top-2.png", "side-1.png", "side-2.png"}) {
+    const std::string bytes = read_text_file(dir_ / name);
+    const auto image = testing::decode_png(std::as_bytes(std::span(bytes.data(), bytes.size())));
+    ASSERT_TRUE(image.has_value()) << name;
+    EXPECT_EQ(image->width(), 768);
+    const Rgb8 middle = image->at(384, 384);
+    EXPECT_FALSE(middle == kPreviewBackground) << name;
+    EXPECT_GT(middle.r, middle.g) << name;  // the part's own red, lit
+    EXPECT_TRUE(image->at(2, 2) == kPreviewBackground) << name;
+  }
+  EXPECT_EQ(run("pack " + big + " -o " + path("b.wrl") + " --preview " + path("top.jpg")), 2);
+  EXPECT_NE(err_.find("the picture must end in .png"), std::string::npos) << err_;
 }
 
 TEST_F(PackCli, APartTooLargeForTheBuildIsExitFourNamingIt) {
