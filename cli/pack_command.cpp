@@ -151,17 +151,20 @@ int run_pack(Args args) {
                               run.control());
       }
     }
-    if (c.report)
-      write_file_atomically(*c.report,
-                            build_report_json(result, c.options, files, c.layer_mm).dump(2) + "\n");
   } catch (const IoError& e) {
     throw std::runtime_error(std::string("cannot write the build: ") + e.what());
+  }
+  // One report, for the file and for what is printed.
+  const nlohmann::json report = build_report_json(result, c.options, files, c.layer_mm);
+  try {
+    if (c.report) write_file_atomically(*c.report, report.dump(2) + "\n");
+  } catch (const IoError& e) {
+    throw std::runtime_error(std::string("cannot write the build report: ") + e.what());
   }
   run.display().update(Stage::write, 1.0);
   run.display().close();
 
   if (!c.quiet) {
-    const nlohmann::json report = build_report_json(result, c.options, files, c.layer_mm);
     if (result.builds.size() > 1)
       std::printf("the %zu parts need %zu builds\n", parts.size(), result.builds.size());
     for (const nlohmann::json& b : report["builds"]) {
