@@ -1,9 +1,11 @@
 #include "server/jobs/job_service.h"
 
 #include <cerrno>
+#include <chrono>
 #include <system_error>
 
 #include "engine/base/atomic_file.h"
+#include "engine/base/backoff.h"
 #include "engine/base/errors.h"
 #include "server/jobs/client_paths.h"
 #include "server/jobs/disk_usage.h"
@@ -608,8 +610,8 @@ std::int64_t JobService::start_run(const api::Job& job) {
     std::lock_guard lock(live_mutex_);
     live_[job.id] = Live{};
   }
-  publish(store_.transition(job.id, {JobState::queued},
-                            {.to = JobState::running, .start_attempt = true}));
+  publish(transition_durably(job.id, {JobState::queued},
+                             {.to = JobState::running, .start_attempt = true}));
   if (job.attempts == 0) {
     metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job.created_at_ms) / 1000.0);
   }
@@ -636,8 +638,8 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
   try {
     const auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
     event =
-        store_.transition(id, {JobState::running},
-                          {.to = JobState::succeeded, .report = to_json(report), .finish = true});
+        transition_durably(id, {JobState::running},
+                           {.to = JobState::succeeded, .report = to_json(report), .finish = true});
     succeeded = true;
     // The engine counts the rays it cast on the mesh as cleaned; a header's vertex count is
     // no measure of that (an OBJ declares none, and cleaning drops vertices).
@@ -657,6 +659,32 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
   return event;
 }
 
+std::optional<api::JobEvent> JobService::transition_durably(const std::string& id,
+                                                            std::initializer_list<JobState> from,
+                                                            const Transition& change) {
+  // Short waits: the disk comes back when an operator frees space, and the job should move on
+  // soon after; this worker has nothing else it could do meanwhile.
+  const Backoff backoff{std::chrono::milliseconds(100), std::chrono::milliseconds(5'000), 2.0};
+  for (int failed = 1;; ++failed) {
+    try {
+      return store_.transition(id, from, change);
+    } catch (const sqlite::SqliteError& e) {
+      if (!e.is_disk_full() || queue_.stopping()) throw;
+      const auto wait = backoff_delay(backoff, failed);
+      if (failed == 1 || failed % 20 == 0) {
+        log_job_event("warning", id, "store_retry",
+                      {{"to", std::string(api::to_string(change.to))},
+                       {"attempt", std::to_string(failed)},
+                       {"message", e.what()}});
+      }
+      const auto until = std::chrono::steady_clock::now() + wait;
+      while (std::chrono::steady_clock::now() < until && !queue_.stopping()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+  }
+}
+
 std::optional<api::JobEvent> JobService::record_unsucceeded(const std::string& id,
                                                             const JobFailure& failure) {
   bool user_cancel = false;
@@ -666,17 +694,17 @@ std::optional<api::JobEvent> JobService::record_unsucceeded(const std::string& i
   }
   if (failure.code == FailureCode::canceled && !user_cancel) {
     // Stopped by a server shutdown: the job runs again at the next start.
-    auto event = store_.transition(id, {JobState::running}, {.to = JobState::queued});
+    auto event = transition_durably(id, {JobState::running}, {.to = JobState::queued});
     log_job_event("info", id, "requeued", {{"reason", "shutdown"}});
     return event;
   }
   if (failure.code == FailureCode::canceled) {
     auto event =
-        store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
+        transition_durably(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
     log_job_event("info", id, "canceled", {{"while", "running"}});
     return event;
   }
-  auto event = store_.transition(
+  auto event = transition_durably(
       id, {JobState::running}, {.to = JobState::failed, .error = to_api(failure), .finish = true});
   log_job_event(
       "warning", id, "failed",

@@ -155,6 +155,12 @@ class JobService {
   std::int64_t start_run(const api::Job& job);
   std::optional<api::JobEvent> run_engine(const api::Job& job, std::stop_token stop,
                                           std::int64_t started_ms);
+  /// A running job's state change, retried while the store's disk is full (a job must never
+  /// be left "running" with no worker, nor "queued" out of the queue); gives up, throwing, only
+  /// when the server stops, and the next start recovers the job from the state it is in.
+  std::optional<api::JobEvent> transition_durably(const std::string& id,
+                                                  std::initializer_list<api::JobState> from,
+                                                  const Transition& change);
   /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.
   std::optional<api::JobEvent> record_unsucceeded(const std::string& id, const JobFailure& failure);
   void end_run(const std::string& id);

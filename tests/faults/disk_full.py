@@ -15,7 +15,8 @@ upload, no result served for a failed job):
             keeps answering reads
   store     room for the upload but little or none for the store's commit, in steps of a
             page: each upload is 201 or refused with 503/507 and a reason, the server stays
-            up, and after a restart with space back every job answered 201 is there (whether
+            up, every job answered 201 ends once space is back (a state change the store
+            could not commit is retried, not dropped), and after a restart with space back every job answered 201 is there (whether
             SQLite itself ran out, SQLITE_FULL answered 507, is printed: its WAL may reuse
             pages it has)
   back      space is freed: the next upload succeeds with whole results
@@ -225,7 +226,13 @@ class DiskFull:
                 store_refusals += "job store" in body
             filler.release()
             self.healthy(server, "store: %d pages" % pages)
-        cs.wait_terminal(server, accepted, 120)
+        # Space is back: a job whose state change the store could not commit (its queued ->
+        # running, or running -> succeeded) must still end, not stay "running" for ever.
+        docs = cs.wait_terminal(server, accepted, 60)
+        stuck = sorted("%s %s" % (job_id[:8], doc["state"]) for job_id, doc in docs.items()
+                       if doc["state"] not in cs.TERMINAL)
+        self.expect(not stuck, "store: every job answered 201 ends once space is back %s"
+                    % (stuck or ""))
         print("info  store: %d accepted, %d refused by the store itself (SQLITE_FULL)"
               % (len(accepted), store_refusals))
         self.no_leftovers("store")
