@@ -45,11 +45,13 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOUNTERSHA
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 cmake --build build-asan -j "$jobs" --target base_tests io_tests geometry_tests numerical_tests \
   ao_tests shading_tests packing_tests calibration_tests preview_tests pipeline_tests cli_tests
-# Left out: the million-vertex timing, and two calibration fits (18 s each optimised) whose
-# code the smaller fit and the other suites already run under the sanitizers.
+# Left out: the million-vertex timing, and the calibration fits (16 to 25 s each optimised,
+# 90 s under the sanitizers: hundreds of heat blurs of the plate, code that the numerical and
+# shading suites run under the sanitizers too); the plate, its photo's registration and the
+# plate model stay in.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(engine/|cli$)' \
-  -E 'Million|Timing|FindsALargerRadius|FitGivesBackTheRadius'
+  -E 'Million|Timing|RadiusFitTest|FitGivesBackTheRadius'
 
 stage "libFuzzer smoke: every parser of untrusted bytes for 10 s (tests/fuzz, clang)"
 FUZZ_BUILD_DIR=build-fuzz FUZZ_BUILD_JOBS="$jobs" tests/fuzz/run.sh all 10
