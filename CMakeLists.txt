@@ -46,6 +46,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
+find_package(assimp 5 REQUIRED)
 find_package(PkgConfig REQUIRED)
 
 add_subdirectory(engine)

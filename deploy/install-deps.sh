@@ -10,6 +10,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libboost-dev libboost-system-dev libsqlite3-dev libssl-dev wrk
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
+  libjpeg62-turbo-dev libassimp-dev  # textured scans: JPEG images; OBJ+MTL, glTF/GLB, PLY with UVs
+  assimp-testmodels  # real textured models for the tests (/usr/share/assimp/models)
   clang-format clang-tidy
   sqlite3 systemd  # deploy/backup.sh, restore.sh; systemd-analyze for tests/deploy
   python3

@@ -19,6 +19,7 @@ target_link_libraries(base PUBLIC Threads::Threads TBB::tbb PRIVATE PkgConfig::S
 
 add_library(engine STATIC
   io/draco_reader.cpp
+  io/image_reader.cpp
   io/mesh_reader.cpp
   io/obj_reader.cpp
   io/off_reader.cpp
@@ -28,6 +29,7 @@ add_library(engine STATIC
   io/png_reader.cpp
   io/png_writer.cpp
   io/stl_reader.cpp
+  io/textured_reader.cpp
   io/vrml_writer.cpp
   geometry/prepare.cpp
   geometry/print_estimate.cpp
@@ -61,4 +63,4 @@ add_library(countershade::engine ALIAS engine)
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(engine
   PUBLIC countershade::base nlohmann_json::nlohmann_json
-  PRIVATE OpenMeshCore embree draco::draco Eigen3::Eigen PNG::PNG)
+  PRIVATE OpenMeshCore embree draco::draco Eigen3::Eigen PNG::PNG JPEG::JPEG assimp::assimp)

@@ -13,7 +13,8 @@ set(COUNTERSHADE_TEST_OPTIONS ${COUNTERSHADE_WARNINGS} $<$<CONFIG:Release,RelWit
 
 # Shared helpers: generated meshes with known answers (planes, spheres, pits, walls), readers of
 # the PNG and mesh files the engine writes, and a fresh temporary folder per test.
-add_library(test_support STATIC support/test_meshes.cpp support/test_dirs.cpp)
+add_library(test_support STATIC support/test_meshes.cpp support/test_dirs.cpp
+  support/textured_fixtures.cpp)
 target_include_directories(test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(test_support PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(test_support PUBLIC countershade::engine GTest::gtest)
@@ -39,6 +40,7 @@ countershade_test(base_tests engine/base LIBS PkgConfig::SQLITE3 SOURCES
 countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
   engine/io/corrupt_input_test.cpp
   engine/io/draco_reader_test.cpp
+  engine/io/image_reader_test.cpp
   engine/io/malformed_input_test.cpp
   engine/io/mesh_reader_test.cpp
   engine/io/mesh_writer_test.cpp
@@ -46,7 +48,8 @@ countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
   engine/io/png_reader_test.cpp
   engine/io/png_writer_test.cpp
   engine/io/stl_reader_test.cpp
-  engine/io/text_formats_test.cpp)
+  engine/io/text_formats_test.cpp
+  engine/io/textured_reader_test.cpp)
 countershade_test(geometry_tests engine/geometry SOURCES
   engine/geometry/large_mesh_timing_test.cpp
   engine/geometry/prepare_test.cpp

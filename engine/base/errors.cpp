@@ -23,6 +23,12 @@ std::string millimetres(double value) {
 MeshFormatError::MeshFormatError(Location where, const std::string& what)
     : Error(located(where, what)), where_(std::move(where)) {}
 
+TextureImageError::TextureImageError(Location where, std::string image, std::string field,
+                                     const std::string& why)
+    : MeshFormatError(std::move(where), field + ": image '" + image + "': " + why),
+      image_(std::move(image)),
+      field_(std::move(field)) {}
+
 ParamError::ParamError(std::string key, const std::string& what)
     : Error("parameter '" + key + "': " + what), key_(std::move(key)) {}
 

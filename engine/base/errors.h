@@ -31,6 +31,19 @@ class MeshFormatError : public Error {
   Location where_;
 };
 
+/// An image a textured mesh refers to is missing or cannot be decoded. where() is the file and
+/// line that named it (an MTL's map_Kd line, the glTF's "uri" line, a PLY's comment
+/// TextureFile); field() says which reference it was ("map_Kd of material 'Skin'").
+class TextureImageError : public MeshFormatError {
+ public:
+  TextureImageError(Location where, std::string image, std::string field, const std::string& why);
+  const std::string& image() const { return image_; }
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string image_, field_;
+};
+
 /// The mesh was read but holds nothing to work on: no face is left once the degenerate ones
 /// are dropped, it has no vertices, or coordinates that are not finite. Bad input, like a
 /// MeshFormatError, but with no position in a file to point at.
