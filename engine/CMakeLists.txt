@@ -46,6 +46,8 @@ add_library(engine STATIC
   shading/convexity_glow.cpp
   shading/counter_shading.cpp
   shading/detail_score.cpp
+  shading/texture_sampling.cpp
+  shading/texture_shading.cpp
   packing/build_packer.cpp
   packing/build_report.cpp
   packing/voxel_grid.cpp
