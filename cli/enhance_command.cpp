@@ -12,6 +12,7 @@
 #include "engine/base/atomic_file.h"
 #include "engine/base/errors.h"
 #include "engine/pipeline/enhance.h"
+#include "engine/pipeline/texture_stage.h"
 
 namespace countershade::cli {
 namespace {
@@ -20,6 +21,27 @@ bool has_output_extension(const std::filesystem::path& p) {
   auto ext = p.extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext == ".wrl" || ext == ".ply";
+}
+
+/// What a textured run wrote besides the print file: the PNGs a VRML refers to, or that the
+/// PLY's vertex colours come from the counter-shaded texture.
+void print_texture_lines(const std::filesystem::path& out, const Result& result) {
+  if (!result.textured_mm || !result.report.texture) return;
+  const auto& images = result.report.texture->images;
+  const bool vrml = out.extension() != ".ply" && out.extension() != ".PLY";
+  const std::vector<std::filesystem::path> files = texture_files(out, images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const TextureImageSummary& image = images[i];
+    if (vrml) {
+      std::printf("texture %s: %d x %d texels, %.3f mm per texel (from %s)\n", files[i].c_str(),
+                  image.width, image.height, image.mm_per_texel, image.file.c_str());
+    } else {
+      std::printf(
+          "vertex colours baked from the counter-shaded %s: %d x %d texels, %.3f mm per "
+          "texel\n",
+          image.file.c_str(), image.width, image.height, image.mm_per_texel);
+    }
+  }
 }
 
 }  // namespace
@@ -69,6 +91,7 @@ int run_enhance(Args args) {
         out->c_str(), result.mesh_mm.vertex_count(), result.mesh_mm.triangle_count(), size.x,
         size.y, size.z, result.estimate.layers, result.estimate.layer_mm,
         result.estimate.minutes_nominal, result.estimate.drying_minutes);
+    print_texture_lines(*out, result);
     if (report_path) std::printf("report: %s\n", report_path->c_str());
     if (fields_path) std::printf("fields: %s\n", fields_path->c_str());
   }

@@ -60,7 +60,8 @@ add_library(engine STATIC
   preview/preview_inputs.cpp
   pipeline/enhance.cpp
   pipeline/enhance_report.cpp
-  pipeline/params.cpp)
+  pipeline/params.cpp
+  pipeline/texture_stage.cpp)
 add_library(countershade::engine ALIAS engine)
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(engine

@@ -83,7 +83,8 @@ countershade_test(preview_tests engine/preview LIBS PNG::PNG SOURCES
 countershade_test(pipeline_tests engine/pipeline SOURCES
   engine/pipeline/enhance_report_test.cpp
   engine/pipeline/enhance_test.cpp
-  engine/pipeline/params_test.cpp)
+  engine/pipeline/params_test.cpp
+  engine/pipeline/texture_stage_test.cpp)
 # The command line as a process: enhance, info, preview, printers, print and calibrate.
 countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
   cli/calibrate_cli_test.cpp

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/base/mesh.h"
+#include "engine/base/textured_mesh.h"
 
 namespace countershade {
 
@@ -31,6 +32,15 @@ struct VrmlShape {
 
 /// Several Shapes in one VRML 2.0 file, each with its own per-vertex colours.
 void write_vrml(const std::filesystem::path& path, std::span<const VrmlShape> shapes);
+
+/// VRML 2.0 of a textured mesh, as ZPrint reads textured colour: one Shape per material that has
+/// faces, with that material's vertices. A material with an image gets an ImageTexture whose
+/// url is image_urls[image] (written beside the .wrl by the caller, before this), a
+/// TextureCoordinate with one point per corner and a texCoordIndex; one without an image gets
+/// per-vertex colours from `colors` (one per vertex of mesh.mesh). The images of `mesh` are not
+/// read here.
+void write_textured_vrml(const std::filesystem::path& path, const TexturedMesh& mesh,
+                         std::span<const std::string> image_urls, std::span<const Color3f> colors);
 
 /// Binary little-endian PLY. colors may be empty (no colour properties) or one per vertex.
 void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh,

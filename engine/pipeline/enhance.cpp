@@ -12,10 +12,15 @@
 #include "engine/ao/ray_scene.h"
 #include "engine/base/errors.h"
 #include "engine/io/mesh_writer.h"
+#include "engine/io/png_writer.h"
+#include "engine/io/textured_reader.h"
 #include "engine/numerical/scattering.h"
+#include "engine/pipeline/texture_stage.h"
 #include "engine/shading/convexity_glow.h"
 #include "engine/shading/counter_shading.h"
 #include "engine/shading/detail_score.h"
+#include "engine/shading/texture_sampling.h"
+#include "engine/shading/texture_shading.h"
 
 namespace countershade {
 namespace {
@@ -84,15 +89,24 @@ std::vector<float> glow_of(const PreparedMesh& prepared, const Params& params,
                         without_progress(control));
 }
 
-CounterShade shade(const PreparedMesh& prepared, const Result& result, const Params& params) {
+ShadingOptions shading_options(const PreparedMesh& prepared, const Params& params) {
   ShadingOptions options;
   options.strength = params.strength;
   options.amplitude = params.amplitude;
   options.base_color = params.base_color;
   if (params.base_color_from_scan) options.base_colors = prepared.mesh.colors;
-  if (params.amplitude != ShadingAmplitude::optimised)
-    return counter_shade(result.ao, result.blurred, options);
-  return counter_shade(result.ao, print_shading(result.blurred, result.glow), options);
+  return options;
+}
+
+/// What the amplitude compares occlusion with: the blur alone for the paper's mappings, the
+/// predicted print (blur and glow) for the optimised one.
+std::vector<float> print_seen(const Result& result, const Params& params) {
+  if (params.amplitude != ShadingAmplitude::optimised) return result.blurred;
+  return print_shading(result.blurred, result.glow);
+}
+
+CounterShade shade(const PreparedMesh& prepared, const Result& result, const Params& params) {
+  return counter_shade(result.ao, print_seen(result, params), shading_options(prepared, params));
 }
 
 /// The predicted detail score of a result's colours on `mesh` (the result's placed mesh).
@@ -118,7 +132,7 @@ void keep_mesh(Result& result, PreparedMesh&& prepared) {
 }
 
 Result run_pipeline(ReadResult input, const Params& params, const RunControl& control,
-                    InputSummary source) {
+                    InputSummary source, const TexturedMesh* textured = nullptr) {
   check_params(params, input.mesh);
   StageSeconds seconds;
   Result result;
@@ -145,11 +159,29 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   });
   result.difference = shading.difference;
   result.colors = shading.colors;
+  std::vector<float> gain;
+  double gain_seconds = 0;
+  if (textured) {
+    gain = timed(gain_seconds, [&] {
+      return shading_gain(result.ao, print_seen(result, params), shading_options(prepared, params));
+    });
+  }
   const DetailScore detail = timed(seconds.detail_score, [&] {
     return score_of(prepared.mesh, result, without_progress(control), heat ? &*heat : nullptr);
   });
   keep_mesh(result, std::move(prepared));
+  std::optional<TextureSummary> texture;
+  if (textured) {
+    double stage_seconds = 0;
+    TextureStage stage = timed(stage_seconds, [&] {
+      return shade_texture(*textured, result.mesh_mm, result.source_vertex, gain);
+    });
+    result.textured_mm = std::move(stage.mesh_mm);
+    texture = std::move(stage.summary);
+    texture->seconds = gain_seconds + stage_seconds;
+  }
   result.report = make_report(result, std::move(source), shading, detail, seconds);
+  result.report.texture = std::move(texture);
   return result;
 }
 
@@ -194,26 +226,74 @@ Result enhance_file(const std::filesystem::path& input, const Params& params,
   return in_arena(control, [&] {
     validate(params);  // refuse bad parameters before reading a big file
     const auto start = Clock::now();
-    ReadResult read = read_mesh(input, control);
+    std::optional<TexturedRead> textured;
+    ReadResult read;
+    std::string format;
+    Params applied = params;
+    if (has_texture_references(input)) {
+      textured = read_textured_mesh(input, control);
+      format = textured->format;
+      read.mesh = textured->textured.mesh;
+      // The scan's colours at the vertices: the base colour of the per-vertex shading (its
+      // report, the detail score and materials without an image).
+      read.mesh.colors = vertex_colors_from_texture(textured->textured);
+      read.stats.polygons_read = textured->polygons_read;
+      read.stats.triangles_produced = read.mesh.triangle_count();
+      read.stats.had_colors = true;
+      if (!params.base_color_given) applied.base_color_from_scan = true;
+    } else {
+      read = read_mesh(input, control);
+      format = std::string(format_name(read.stats.format));
+    }
     const double read_seconds = seconds_since(start);
     InputSummary source = summarize_input(read.stats);
     source.file = input.filename().string();
-    source.format = std::string(format_name(read.stats.format));
+    source.format = format;
     source.vertices = read.mesh.vertex_count();
     source.triangles = read.mesh.triangle_count();
-    Result result = run_pipeline(std::move(read), params, control, std::move(source));
+    // An explicit base colour (a flat grey) asks for vertex colours, not the scan's texture.
+    const bool shade_texture = textured && applied.base_color_from_scan;
+    Result result = run_pipeline(std::move(read), applied, control, std::move(source),
+                                 shade_texture ? &textured->textured : nullptr);
     result.report.seconds.read = read_seconds;
     result.report.seconds.total = seconds_since(start);
     return result;
   });
 }
 
+namespace {
+
+/// The PNGs first, so that the VRML never names an image that is not there yet.
+void write_textured_result(const std::filesystem::path& output, const TexturedMesh& textured,
+                           std::span<const Color3f> colors) {
+  const std::vector<std::filesystem::path> files = texture_files(output, textured.images.size());
+  std::vector<std::string> urls;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    write_png(files[i], textured.images[i].pixels);
+    urls.push_back(files[i].filename().string());
+  }
+  write_textured_vrml(output, textured, urls, colors);
+}
+
+/// Vertex colours baked from the counter-shaded texture, as the texture's own 8-bit codes.
+std::vector<Color3f> baked_colors(const TexturedMesh& textured) {
+  std::vector<Image> images;
+  for (const TextureImage& image : textured.images) images.push_back(image.pixels);
+  return vertex_colors_from_texture(textured, images, SampledValues::encoded);
+}
+
+}  // namespace
+
 void write_result(const std::filesystem::path& output, const Result& result) {
   auto ext = output.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".wrl") {
+  if (ext == ".wrl" && result.textured_mm) {
+    write_textured_result(output, *result.textured_mm, result.colors);
+  } else if (ext == ".wrl") {
     write_vrml(output, result.mesh_mm, result.colors);
+  } else if (ext == ".ply" && result.textured_mm) {
+    write_ply(output, result.mesh_mm, baked_colors(*result.textured_mm));
   } else if (ext == ".ply") {
     write_ply(output, result.mesh_mm, result.colors);
   } else {

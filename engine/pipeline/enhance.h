@@ -4,10 +4,12 @@
 // RunControl. Thread-safe: concurrent calls share nothing but the process's Embree device.
 
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 #include "engine/base/mesh.h"
 #include "engine/base/run_control.h"
+#include "engine/base/textured_mesh.h"
 #include "engine/geometry/prepare.h"
 #include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
@@ -26,7 +28,10 @@ struct Result {
   std::vector<float> glow;        // convexity glow (optimised amplitude, heat model), else empty
   std::vector<float> difference;  // ao - what the print shows: blurred x (1 + glow)
   std::vector<Color3f> colors;    // the colours to print
-  Params params;                  // as applied
+  /// Textured input only: mesh_mm with each triangle's texture coordinates and material, and
+  /// the counter-shaded images (engine/pipeline/texture_stage.h).
+  std::optional<TexturedMesh> textured_mm;
+  Params params;  // as applied
   Placement placement;
   PrepareReport prepare_report;
   PrintEstimate estimate;
@@ -37,11 +42,15 @@ struct Result {
 
 /// Runs the pipeline on a mesh already in memory (input units).
 Result enhance(TriangleMesh mesh, const Params& params, const RunControl& control = {});
-/// Reads the file and runs the pipeline; the report records the input file and format.
+/// Reads the file and runs the pipeline; the report records the input file and format. A
+/// textured scan (engine/io/textured_reader.h) is shaded in its texture, and its scan colours
+/// are the base colour unless params set base_color.
 Result enhance_file(const std::filesystem::path& input, const Params& params,
                     const RunControl& control = {});
 
-/// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others.
+/// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others. A
+/// textured result is written as a VRML with ImageTextures, its PNGs beside it first
+/// (texture_files), or as a PLY with vertex colours baked from the counter-shaded texture.
 void write_result(const std::filesystem::path& output, const Result& result);
 
 /// Binary PLY with the float fields ao, blurred, difference and (when computed) glow, for

@@ -86,6 +86,22 @@ json seconds_json(const StageSeconds& s) {
   return j;
 }
 
+json texture_json(const TextureSummary& t) {
+  json images = json::array();
+  for (const TextureImageSummary& i : t.images)
+    images.push_back({{"file", i.file},
+                      {"width", i.width},
+                      {"height", i.height},
+                      {"mm_per_texel", i.mm_per_texel}});
+  // The shading difference is computed at the vertices and interpolated to the texels.
+  return {{"images", images},
+          {"texels_shaded", t.texels_shaded},
+          {"texels_clamped", t.texels_clamped},
+          {"triangles_skipped", t.triangles_skipped},
+          {"shading_at", "vertices"},
+          {"seconds", t.seconds}};
+}
+
 // ---- reading ----------------------------------------------------------------------------
 
 /// One JSON object of the report being read, with its key path for error messages.
@@ -274,6 +290,22 @@ StageSeconds seconds_from(const Members& m) {
   return s;
 }
 
+TextureSummary texture_from(const Members& m) {
+  TextureSummary t;
+  const json& images = m.at("images");
+  if (!images.is_array()) throw ReportError(m.path_of("images"), "expected an array");
+  for (std::size_t k = 0; k < images.size(); ++k) {
+    const Members image(images[k], m.path_of("images") + "[" + std::to_string(k) + "]");
+    t.images.push_back({image.text("file"), static_cast<int>(image.integer("width")),
+                        static_cast<int>(image.integer("height")), image.number("mm_per_texel")});
+  }
+  t.texels_shaded = m.count("texels_shaded");
+  t.texels_clamped = m.count("texels_clamped");
+  t.triangles_skipped = m.count("triangles_skipped");
+  t.seconds = m.number("seconds");
+  return t;
+}
+
 }  // namespace
 
 PrintSummary summarize_print(const Placement& placement, const PrintEstimate& estimate) {
@@ -358,6 +390,7 @@ json to_json(const EnhanceReport& r) {
               {"enhanced_error", r.detail_score.enhanced_error},
               {"band_mm", r.detail_score.band_mm}}},
             {"seconds", seconds_json(r.seconds)}};
+  if (r.texture) j["texture"] = texture_json(*r.texture);
   if (r.output) j["output"] = *r.output;
   return j;
 }
@@ -382,6 +415,7 @@ EnhanceReport report_from_json(const json& j) {
   if (score.has("enhanced_error")) r.detail_score.enhanced_error = score.number("enhanced_error");
   if (score.has("band_mm")) r.detail_score.band_mm = score.number("band_mm");
   r.seconds = seconds_from(m.object("seconds"));
+  if (m.has("texture")) r.texture = texture_from(m.object("texture"));
   if (m.has("output")) r.output = m.text("output");
   return r;
 }

@@ -8,13 +8,16 @@
 //   {"engine": {"name", "version"}, "input": {...}, "mesh": {...}, "params": {...},
 //    "estimate": {"size_mm": {"x", "y", "z"}, "layers", ...}, "ambient_occlusion": {...},
 //    "shading": {...}, "detail_score": {"plain", "enhanced", "plain_error", "enhanced_error",
-//    "band_mm"}, "seconds": {...}, "output"?}
+//    "band_mm"}, "seconds": {...}, "texture"?: {"images": [{"file", "width", "height",
+//    "mm_per_texel"}], "texels_shaded", "texels_clamped", "triangles_skipped",
+//    "shading_at": "vertices", "seconds"}, "output"?}
 
 #include <array>
 #include <cstddef>
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -79,6 +82,21 @@ struct ShadingSummary {
   std::optional<FieldStatistics> difference;  // ao - blurred
 };
 
+/// One counter-shaded texture image written beside the print file.
+struct TextureImageSummary {
+  std::string file;           // the image's name in the input (the output's name is the writer's)
+  int width = 0, height = 0;  // texels
+  double mm_per_texel = 0;    // at the printed size, sqrt(surface area / UV area in texels)
+};
+
+/// A textured run: the shading difference is per vertex, interpolated to the texels
+/// (engine/shading/texture_shading.h).
+struct TextureSummary {
+  std::vector<TextureImageSummary> images;
+  std::size_t texels_shaded = 0, texels_clamped = 0, triangles_skipped = 0;
+  double seconds = 0;  // the factor per vertex and the texels shaded with it
+};
+
 /// Wall-clock seconds per stage. read is absent for a mesh handed over in memory.
 struct StageSeconds {
   std::optional<double> read;
@@ -99,7 +117,8 @@ struct EnhanceReport {
   ShadingSummary shading;
   DetailScore detail_score;  // how much fine detail a print shows, plain and enhanced
   StageSeconds seconds;
-  std::optional<std::string> output;  // the print file's name, when the CLI wrote one
+  std::optional<TextureSummary> texture;  // textured input only
+  std::optional<std::string> output;      // the print file's name, when the CLI wrote one
 };
 
 struct Result;

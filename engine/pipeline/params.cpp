@@ -214,6 +214,7 @@ Params params_from_json(const json& j) {
     p.amplitude = shading_amplitude_from_string(
         choice(j["amplitude"], "amplitude", {"optimised", "balanced", "percentile"}));
   if (j.contains("base_color")) {
+    p.base_color_given = true;
     const auto& c = j["base_color"];
     if (c.is_string() && c.get<std::string>() == "scan") {
       p.base_color_from_scan = true;

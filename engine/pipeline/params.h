@@ -16,7 +16,8 @@
 //   "strength": 1.0,           0 .. 10
 //   "amplitude": "optimised", "balanced" or "percentile": what strength 1 means
 //                              (counter_shading.h)
-//   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours)
+//   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours or texture; the
+//                              default for a textured input)
 //   "layer_mm": 0.102,         or 0.089: one of z450().layer_choices_mm, the first by default
 //   "seed": 1
 // }
@@ -49,6 +50,8 @@ struct Params {
   ShadingAmplitude amplitude = ShadingAmplitude::optimised;
   Color3f base_color{0.5f, 0.5f, 0.5f};
   bool base_color_from_scan = false;
+  /// base_color was set (a colour or "scan"); when not, a textured input uses its texture.
+  bool base_color_given = false;
   double layer_mm = z450().layer_choices_mm.front();
   std::uint64_t seed = 1;
 

@@ -61,10 +61,13 @@ Color3f sample_linear(const Image& image, ColorEncoding encoding, TexCoord uv) {
 }
 
 std::vector<Color3f> vertex_colors_from_texture(const TexturedMesh& textured,
-                                                std::span<const Image> images) {
+                                                std::span<const Image> images,
+                                                SampledValues values) {
   const std::size_t n = textured.mesh.vertex_count();
   std::vector<Color3f> sum(n);
   std::vector<int> count(n, 0);
+  // The encoding a vertex's colour is given back in: that of the last image sampled for it.
+  std::vector<ColorEncoding> encoding(n, ColorEncoding::linear);
   for (std::size_t t = 0; t < textured.mesh.triangle_count(); ++t) {
     const TextureMaterial& material = textured.materials.at(textured.face_material[t]);
     for (std::size_t c = 0; c < 3; ++c) {
@@ -76,6 +79,7 @@ std::vector<Color3f> vertex_colors_from_texture(const TexturedMesh& textured,
         colour = {colour.r * texel.r, colour.g * texel.g, colour.b * texel.b};
       }
       const std::uint32_t v = textured.mesh.triangles[t][c];
+      if (material.image) encoding[v] = textured.images[*material.image].encoding;
       sum[v] = {sum[v].r + colour.r, sum[v].g + colour.g, sum[v].b + colour.b};
       ++count[v];
     }
@@ -87,8 +91,12 @@ std::vector<Color3f> vertex_colors_from_texture(const TexturedMesh& textured,
       sum[v] = fallback;
     } else {
       const float k = 1.0f / static_cast<float>(count[v]);
-      sum[v] = {std::clamp(sum[v].r * k, 0.0f, 1.0f), std::clamp(sum[v].g * k, 0.0f, 1.0f),
-                std::clamp(sum[v].b * k, 0.0f, 1.0f)};
+      auto value = [&](float linear) {
+        const float c = std::clamp(linear * k, 0.0f, 1.0f);
+        if (values == SampledValues::linear) return c;
+        return static_cast<float>(encode_channel(c, encoding[v])) / 255.0f;
+      };
+      sum[v] = {value(sum[v].r), value(sum[v].g), value(sum[v].b)};
     }
   }
   return sum;

@@ -21,10 +21,17 @@ std::uint8_t encode_channel(float linear, ColorEncoding encoding);
 /// Bilinear sample (wrapping, as UVs outside [0, 1] repeat) of `image` at uv, linear RGB.
 Color3f sample_linear(const Image& image, ColorEncoding encoding, TexCoord uv);
 
+/// What the values of sampled vertex colours are: linear light, or the image's own 8-bit codes
+/// / 255 (sRGB for photos: what a viewer of vertex colours shows like the texture, and how the
+/// engine reads a PLY's vertex colours).
+enum class SampledValues { linear, encoded };
+
 /// Per vertex of textured.mesh, the mean over the corners that use it of its material's
-/// colour there: factor x image(uv) in linear RGB. `images` replaces textured.images when
-/// given (the counter-shaded ones). Vertices of no triangle get the first material's factor.
+/// colour there: factor x image(uv), averaged in linear light. `images` replaces
+/// textured.images when given (the counter-shaded ones). Vertices of no triangle get the first
+/// material's factor.
 std::vector<Color3f> vertex_colors_from_texture(const TexturedMesh& textured,
-                                                std::span<const Image> images = {});
+                                                std::span<const Image> images = {},
+                                                SampledValues values = SampledValues::linear);
 
 }  // namespace countershade
