@@ -91,7 +91,8 @@ countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
   cli/cli_test.cpp
   cli/pack_cli_test.cpp
   cli/preview_cli_test.cpp
-  cli/print_cli_test.cpp)
+  cli/print_cli_test.cpp
+  cli/texture_cli_test.cpp)
 
 if(COUNTERSHADE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
