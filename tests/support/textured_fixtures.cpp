@@ -210,19 +210,32 @@ fs::path TexturedFixture::write_obj(const fs::path& folder) const {
   return folder / "square.obj";
 }
 
-fs::path TexturedFixture::write_ply(const fs::path& folder) const {
+fs::path TexturedFixture::write_ply(const fs::path& folder, PlyUv uv) const {
   write_images(folder);
   std::ostringstream ply;
   ply.precision(9);
   ply << "ply\nformat ascii 1.0\ncomment TextureFile " << image_name(0) << "\nelement vertex "
-      << model.mesh.vertex_count()
-      << "\nproperty float x\nproperty float y\nproperty float z\nproperty float texture_u\n"
-         "property float texture_v\nelement face "
-      << model.mesh.triangle_count() << "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (const Vec3f& p : model.mesh.positions)
-    ply << p.x << " " << p.y << " " << p.z << " " << p.x << " " << p.y << "\n";
-  for (const Triangle& t : model.mesh.triangles)
-    ply << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+      << model.mesh.vertex_count() << "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (uv == PlyUv::texture_uv) ply << "property float texture_u\nproperty float texture_v\n";
+  if (uv == PlyUv::st) ply << "property float s\nproperty float t\n";
+  ply << "element face " << model.mesh.triangle_count()
+      << "\nproperty list uchar int vertex_indices\n";
+  if (uv == PlyUv::face_texcoord) ply << "property list uchar float texcoord\n";
+  ply << "end_header\n";
+  for (const Vec3f& p : model.mesh.positions) {
+    ply << p.x << " " << p.y << " " << p.z;
+    if (uv != PlyUv::face_texcoord) ply << " " << p.x << " " << p.y;
+    ply << "\n";
+  }
+  for (std::size_t t = 0; t < model.mesh.triangle_count(); ++t) {
+    const Triangle& tri = model.mesh.triangles[t];
+    ply << "3 " << tri[0] << " " << tri[1] << " " << tri[2];
+    if (uv == PlyUv::face_texcoord) {
+      ply << " 6";
+      for (const TexCoord& c : model.corner_uv[t]) ply << " " << c.u << " " << c.v;
+    }
+    ply << "\n";
+  }
   write_text(folder / "square.ply", ply.str());
   return folder / "square.ply";
 }

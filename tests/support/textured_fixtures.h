@@ -23,7 +23,11 @@ struct TexturedFixture {
 
   /// Each writes the model and its images into folder and returns the main file.
   std::filesystem::path write_obj(const std::filesystem::path& folder) const;
-  std::filesystem::path write_ply(const std::filesystem::path& folder) const;  // one material
+  /// How a PLY stores texture coordinates: per vertex as texture_u/texture_v or s/t, or per
+  /// face as a `texcoord` list of six floats.
+  enum class PlyUv { texture_uv, st, face_texcoord };
+  std::filesystem::path write_ply(const std::filesystem::path& folder,
+                                  PlyUv uv = PlyUv::texture_uv) const;  // one material
   std::filesystem::path write_gltf(const std::filesystem::path& folder) const;
   std::filesystem::path write_glb(const std::filesystem::path& folder) const;
 

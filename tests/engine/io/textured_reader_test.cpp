@@ -72,6 +72,26 @@ TEST_F(TexturedReader, ObjPlyGltfAndGlbReadAsTheSameModel) {
   }
 }
 
+TEST_F(TexturedReader, PlyTexturesAsSTAndPerFaceTexcoordRead) {
+  const TexturedFixture fixture = TexturedFixture::bumpy_square();
+  for (const auto uv : {TexturedFixture::PlyUv::st, TexturedFixture::PlyUv::face_texcoord}) {
+    SCOPED_TRACE(static_cast<int>(uv));
+    const auto file = fixture.write_ply(dir_, uv);
+    EXPECT_TRUE(has_texture_references(file));
+    expect_same_model(read_textured_mesh(file).textured, fixture.model);
+  }
+}
+
+TEST_F(TexturedReader, ABrokenGltfIsAFormatErrorNamingIt) {
+  const auto file = write_file("broken.gltf", "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
+  try {
+    read_textured_mesh(file);
+    FAIL() << "no error";
+  } catch (const MeshFormatError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("broken.gltf: assimp cannot read it"));
+  }
+}
+
 TEST_F(TexturedReader, SeveralMaterialsKeepTheirOwnImages) {
   const TexturedFixture fixture = TexturedFixture::bumpy_square(8, 2);
   for (const auto& file : {fixture.write_obj(dir_), fixture.write_gltf(dir_)}) {
