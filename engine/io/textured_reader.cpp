@@ -34,11 +34,14 @@ std::string lower_extension(const fs::path& path) {
   return ext;
 }
 
+/// The file's text (at most max_bytes); empty when it cannot be read.
 std::string read_text(const fs::path& path, std::size_t max_bytes = SIZE_MAX) {
+  std::error_code error;
+  const std::uintmax_t size = fs::file_size(path, error);
   std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
+  if (error || !in) return {};
   std::string text;
-  text.resize(std::min<std::size_t>(max_bytes, fs::file_size(path)));
+  text.resize(static_cast<std::size_t>(std::min<std::uintmax_t>(max_bytes, size)));
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   text.resize(static_cast<std::size_t>(in.gcount()));
   return text;
@@ -51,11 +54,12 @@ struct KeywordLine {
   std::string argument;
 };
 
-std::vector<KeywordLine> keyword_lines(const std::string& text, std::string_view keyword) {
+std::vector<KeywordLine> keyword_lines(const std::string& text, std::string_view keyword,
+                                       std::size_t most = SIZE_MAX) {
   std::vector<KeywordLine> found;
   std::istringstream in(text);
   std::string line;
-  for (std::uint64_t number = 1; std::getline(in, line); ++number) {
+  for (std::uint64_t number = 1; found.size() < most && std::getline(in, line); ++number) {
     const std::size_t start = line.find_first_not_of(" \t");
     if (start == std::string::npos || line.compare(start, keyword.size(), keyword) != 0) continue;
     const std::size_t after = start + keyword.size();
@@ -79,10 +83,10 @@ fs::path resolve_reference(const fs::path& folder, std::string reference) {
 
 bool obj_names_a_texture(const fs::path& path) {
   const std::string text = read_text(path);
-  if (keyword_lines(text, "vt").empty()) return false;
+  if (keyword_lines(text, "vt", 1).empty()) return false;
   for (const KeywordLine& lib : keyword_lines(text, "mtllib")) {
     const std::string mtl = read_text(resolve_reference(path.parent_path(), lib.argument));
-    if (!keyword_lines(mtl, "map_Kd").empty()) return true;
+    if (!keyword_lines(mtl, "map_Kd", 1).empty()) return true;
   }
   return false;
 }

@@ -107,6 +107,13 @@ TEST_F(TexturedReader, AnUntexturedObjTakesThePlainReader) {
   EXPECT_FALSE(has_texture_references(file));
 }
 
+TEST_F(TexturedReader, AnObjWhoseMtlIsNotBesideItIsReadAsGeometry) {
+  // An upload stored alone (the server keeps only the main file): the plain reader, as before.
+  const auto obj = TexturedFixture::bumpy_square().write_obj(dir_);
+  std::filesystem::remove(dir_ / "square.mtl");
+  EXPECT_FALSE(has_texture_references(obj));
+}
+
 TEST_F(TexturedReader, AMissingImageNamesItAndTheMtlLine) {
   const auto obj = TexturedFixture::bumpy_square().write_obj(dir_);
   std::filesystem::remove(dir_ / "checker0.png");
