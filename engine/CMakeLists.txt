@@ -61,7 +61,8 @@ add_library(engine STATIC
   pipeline/enhance.cpp
   pipeline/enhance_report.cpp
   pipeline/params.cpp
-  pipeline/texture_stage.cpp)
+  pipeline/texture_stage.cpp
+  builds/pack_build.cpp)
 add_library(countershade::engine ALIAS engine)
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(engine

@@ -73,6 +73,8 @@ countershade_test(shading_tests engine/shading SOURCES
 countershade_test(packing_tests engine/packing SOURCES
   engine/packing/build_packer_test.cpp
   engine/packing/voxel_grid_test.cpp)
+countershade_test(builds_tests engine/builds LIBS PNG::PNG SOURCES
+  engine/builds/pack_build_test.cpp)
 countershade_test(calibration_tests engine/calibration SOURCES
   engine/calibration/calibration_plate_test.cpp
   engine/calibration/plate_photo_test.cpp

@@ -11,7 +11,14 @@ nlohmann::json build_report_json(const PackResult& result, const PackOptions& op
     const PackedBuild& build = result.builds[b];
     const PrintEstimate e = estimate_print(build.height_mm, layer_mm, model);
     json parts = json::array();
+    // What the same parts take printed one by one: each its own height, and its own drying.
+    long alone_layers = 0;
+    double alone_minutes = 0, alone_drying = 0;
     for (const PartPlacement& p : build.placements) {
+      const PrintEstimate alone = estimate_print(p.size_mm.z, layer_mm, model);
+      alone_layers += alone.layers;
+      alone_minutes += alone.minutes_nominal;
+      alone_drying += alone.drying_minutes;
       parts.push_back({{"file", files.part_files.at(p.part)},
                        {"rotation_deg", 90 * p.quarter_turns},
                        {"offset_mm", {p.offset_mm.x, p.offset_mm.y, p.offset_mm.z}},
@@ -25,6 +32,9 @@ nlohmann::json build_report_json(const PackResult& result, const PackOptions& op
     entry["bed_used_mm"] = {build.bed_x_mm, build.bed_y_mm};
     entry["parts_volume_cm3"] = build.parts_volume_mm3 / 1000.0;
     entry["packing_density"] = used_mm3 > 0 ? build.parts_volume_mm3 / used_mm3 : 0.0;
+    entry["one_by_one"] = {{"layers", alone_layers},
+                           {"print_minutes", alone_minutes},
+                           {"drying_minutes", alone_drying}};
     builds.push_back(std::move(entry));
   }
   return {{"printer", model.name},

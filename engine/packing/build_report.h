@@ -2,7 +2,9 @@
 // What an operator needs to know of a packed build, as JSON: every part with its file, turn
 // and offset in mm, the build's height, and the print estimate as enhance's report gives it
 // (layers, print_minutes at the nominal, fastest and slowest rate, drying_minutes), and how full it
-// is (packing density = the parts' volume / (bed X x bed Y x build height)).
+// is (packing density = the parts' volume / (bed X x bed Y x build height)), and what the same
+// parts would take printed one by one ("one_by_one": layers, nominal print_minutes and
+// drying_minutes summed over the parts, each at its own height).
 
 #include <span>
 #include <string>

@@ -51,6 +51,8 @@ ENGINE_BELOW = {
     "pipeline": {"base", "io", "geometry", "ao", "numerical", "shading"},
     "preview": {"base", "io", "geometry", "ao", "numerical", "shading", "pipeline"},
     "packing": {"base", "geometry"},
+    # A build's files: parts read, packed, written with their pictures (CLI and server share it).
+    "builds": {"base", "io", "geometry", "packing", "preview"},
     "calibration": {"base", "io", "geometry", "ao", "numerical", "shading"},
 }
 
