@@ -10,6 +10,7 @@ add_library(server STATIC
   server.cpp
   utf8.cpp
   jobs/auto_print_retries.cpp
+  jobs/build_store.cpp
   jobs/client_paths.cpp
   jobs/disk_usage.cpp
   jobs/engine_adapter.cpp
@@ -25,6 +26,7 @@ add_library(server STATIC
   jobs/printer_radius.cpp
   jobs/retention.cpp
   jobs/service_error.cpp
+  jobs/state_events.cpp
   jobs/task_pool.cpp
   jobs/upload_file.cpp
   http/auth.cpp

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "server/jobs/state_events.h"
+
 namespace countershade::server {
 namespace {
 
@@ -101,18 +103,7 @@ api::Job job_from_row(const sqlite::Statement& row) {
   return job;
 }
 
-void append_event(sqlite::Database& db, const api::JobEvent& event) {
-  db.prepare(
-        "INSERT INTO job_events (job_id, seq, state, error_code, error_message, at_ms)"
-        " VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
-      .bind(1, event.job_id)
-      .bind(2, static_cast<std::int64_t>(event.id))
-      .bind(3, api::to_string(event.state))
-      .bind(4, event.error ? std::optional<std::string>(event.error->code) : std::nullopt)
-      .bind(5, event.error ? std::optional<std::string>(event.error->message) : std::nullopt)
-      .bind(6, event.at_ms)
-      .run();
-}
+const StateEventTable kEvents{"job_events", "job_id"};
 
 }  // namespace
 
@@ -155,7 +146,7 @@ api::JobEvent JobStore::insert(const api::Job& job, const nlohmann::json& reques
       .bind(11, job.created_at_ms)
       .bind(12, print_printer)
       .run();
-  append_event(writer_, event);
+  append_state_event(writer_, kEvents, event);
   transaction.commit();
   return event;
 }
@@ -165,23 +156,15 @@ std::optional<api::JobEvent> JobStore::transition(const std::string& id,
                                                   const Transition& change) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
-  auto query = writer_.prepare("SELECT state, event_seq FROM jobs WHERE id = ?1");
-  query.bind(1, id);
-  if (!query.step()) return std::nullopt;
-  const auto current = api::job_state_from_string(query.column_text_view(0));
-  bool allowed = false;
-  for (const auto state : from) allowed |= current == state;
-  if (!allowed) return std::nullopt;
-
+  const auto next = next_state_event(writer_, "jobs", id, from);
+  if (!next) return std::nullopt;
   api::JobEvent event;
-  event.id = static_cast<std::uint64_t>(query.column_int64(1)) + 1;
+  event.id = *next;
   event.type = api::JobEventType::state;
   event.job_id = id;
   event.state = change.to;
   event.error = change.error;
   event.at_ms = now_ms();
-  query.reset();
-
   writer_
       .prepare(
           "UPDATE jobs SET state = ?2, event_seq = ?3,"
@@ -201,7 +184,7 @@ std::optional<api::JobEvent> JobStore::transition(const std::string& id,
       .bind(8, event.at_ms)
       .bind(9, change.finish ? 1 : 0)
       .run();
-  append_event(writer_, event);
+  append_state_event(writer_, kEvents, event);
   transaction.commit();
   return event;
 }
@@ -297,21 +280,7 @@ std::vector<std::string> JobStore::ids_in_state(JobState state) {
 
 std::vector<api::JobEvent> JobStore::events_after(const std::string& id, std::uint64_t after) {
   std::lock_guard lock(read_mutex_);
-  auto query = reader_.prepare(
-      "SELECT seq, state, error_code, error_message, at_ms FROM job_events"
-      " WHERE job_id = ?1 AND seq > ?2 ORDER BY seq");
-  query.bind(1, id).bind(2, static_cast<std::int64_t>(after));
-  std::vector<api::JobEvent> events;
-  while (query.step()) {
-    api::JobEvent event;
-    event.id = static_cast<std::uint64_t>(query.column_int64(0));
-    event.job_id = id;
-    event.state = api::job_state_from_string(query.column_text_view(1)).value_or(JobState::failed);
-    if (!query.is_null(2)) event.error = api::JobError{query.column_text(2), query.column_text(3)};
-    event.at_ms = query.column_int64(4);
-    events.push_back(std::move(event));
-  }
-  return events;
+  return state_events_after(reader_, kEvents, id, after);
 }
 
 std::vector<FinishedJob> JobStore::finished_jobs() {

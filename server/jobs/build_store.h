@@ -1,0 +1,62 @@
+#pragma once
+// The durable build table, in the jobs' SQLite file (its own component in schema_versions,
+// like the spooler's): the builds and their state events. As for jobs, every state change is
+// one transaction that also appends the state event, so the ids a client resumes an event
+// stream from survive restarts. Thread-safe: one writer and one reader connection, each behind
+// its own mutex.
+
+#include <cstdint>
+#include <filesystem>
+#include <initializer_list>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "api/build.h"
+#include "api/job_event.h"
+#include "engine/base/sqlite_database.h"
+
+namespace countershade::server {
+
+struct BuildTransition {
+  api::JobState to;
+  std::optional<api::JobError> error{};
+  nlohmann::json report{};  // stored with left_over_jobs and builds_needed when not null
+  std::vector<std::string> left_over_jobs{};
+  int builds_needed = 0;
+  bool start_attempt = false;  // attempts + 1, started_at = now
+  bool finish = false;         // finished_at = now
+};
+
+class BuildStore {
+ public:
+  explicit BuildStore(const std::filesystem::path& file);
+
+  /// Stores a new queued build and its first event; the commit precedes the 201.
+  api::JobEvent insert(const api::Build& build);
+  /// Applies the change when the build is in one of `from`; nullopt when it is not or is unknown.
+  std::optional<api::JobEvent> transition(const std::string& id,
+                                          std::initializer_list<api::JobState> from,
+                                          const BuildTransition& change);
+  void set_cancel_requested(const std::string& id);
+  /// Records the spool entry the build's print became.
+  void set_print_entry(const std::string& id, std::int64_t spool_entry_id);
+
+  std::optional<api::Build> find(const std::string& id);
+  /// Newest first.
+  std::vector<api::Build> list(int limit);
+  /// Oldest first (the order they run in).
+  std::vector<std::string> ids_in_state(api::JobState state);
+  std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after);
+  /// Deletes a finished build's row and events; false when it is unknown or not finished.
+  bool remove(const std::string& id);
+
+ private:
+  std::mutex write_mutex_;
+  sqlite::Database writer_;
+  std::mutex read_mutex_;
+  sqlite::Database reader_;
+};
+
+}  // namespace countershade::server
