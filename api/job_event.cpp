@@ -80,6 +80,20 @@ std::optional<std::uint64_t> state_id_of(std::string_view last_event_id) {
   return value;
 }
 
+JobEvent progress_event(std::string id, std::uint64_t state_event, std::uint32_t k,
+                        std::string stage, double progress, std::int64_t at_ms) {
+  JobEvent event;
+  event.id = state_event;
+  event.progress_index = k;
+  event.type = JobEventType::progress;
+  event.job_id = std::move(id);
+  event.state = JobState::running;
+  event.stage = std::move(stage);
+  event.progress = progress;
+  event.at_ms = at_ms;
+  return event;
+}
+
 std::string to_sse(const JobEvent& event) {
   return "id: " + sse_id(event) + "\nevent: " + std::string(to_string(event.type)) +
          "\ndata: " + nlohmann::json(event).dump() + "\n\n";

@@ -38,6 +38,10 @@ struct JobEvent {
 void to_json(nlohmann::json& json, const JobEvent& event);
 void from_json(const nlohmann::json& json, JobEvent& event);
 
+/// The k-th progress event after state event N of a running job or build.
+JobEvent progress_event(std::string id, std::uint64_t state_event, std::uint32_t k,
+                        std::string stage, double progress, std::int64_t at_ms);
+
 /// "N" or "N.k".
 std::string sse_id(const JobEvent& event);
 /// N of a Last-Event-ID ("N" or "N.k"); nullopt when malformed.

@@ -450,6 +450,245 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Error"}
+  /api/v1/builds:
+    post:
+      operationId: createBuild
+      summary: Pack succeeded jobs into one Z450 build, planned on the worker pool
+      description: |
+        The parts are the jobs' result.ply files (placed, in mm, with their colours). Each is
+        voxelised and grown by gap_mm (also the least distance to the bed's walls), then placed
+        lowest first, turning about Z by quarter turns when rotate is "quarter"; a part only
+        goes where nothing is above it, so the parts come out in reverse order, lifted straight
+        up. 201 means the build is committed (never lost) and queued; follow it with GET
+        /api/v1/builds/{id} or its events.
+
+        One build is one print: when the parts need more than one Z450 build, the build holds
+        what fits in the first, `left_over_jobs` lists the jobs left out and `builds_needed`
+        says how many builds all of them need, for the client to plan another build of the
+        left-over jobs.
+
+        A part is refused (422 part_too_large) when its bounding box, with gap_mm to every wall,
+        fits the 203 x 254 x 204 mm volume in no allowed turn. The packer rounds up to whole
+        voxels (1 mm), so a part within a millimetre of the limit may pass this and fail the
+        build with error code does_not_fit.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/BuildRequest"}
+      responses:
+        "201":
+          description: Committed and queued.
+          headers:
+            Location:
+              description: The build's URL.
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Build"}
+        "400":
+          description: |
+            error.field names what is wrong: "body" (not a JSON object), an unknown member
+            (unknown_field), "jobs" (missing, not an array, empty), "jobs[i]" (not a string, or
+            listed twice), "gap_mm" (not a number from 0 to 20), "rotate" (not quarter or none),
+            "printer" (not a string; unknown_printer for a name no printer has).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404":
+          description: A job id names no job (not_found); error.field is "jobs[i]".
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "409":
+          description: A job has not succeeded (wrong_state); error.field is "jobs[i]".
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "410":
+          description: A job was removed (gone); error.field is "jobs[i]".
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "422":
+          description: A part is larger than the build volume (part_too_large); error.field is "jobs[i]".
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "503": {$ref: "#/components/responses/QueueFull"}
+    get:
+      operationId: listBuilds
+      summary: Builds, newest first
+      parameters:
+        - name: limit
+          in: query
+          schema: {type: integer, minimum: 1, maximum: 200, default: 50}
+      responses:
+        "200":
+          description: The builds.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/BuildList"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /api/v1/builds/{id}:
+    parameters:
+      - $ref: "#/components/parameters/BuildId"
+    get:
+      operationId: getBuild
+      summary: A build's state, progress, request, report once planned, and spool entry
+      responses:
+        "200":
+          description: The build.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Build"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+    delete:
+      operationId: deleteBuild
+      summary: Cancel a build, or remove a finished one
+      description: |
+        A queued build is canceled at once (200). A running one is asked to stop (202, with
+        cancel_requested true) and ends canceled. A finished build is removed with its files
+        (204); from then on its routes answer 404. A build whose print is still in the spool
+        (pending or sending) is 409: cancel its spool entry first.
+      responses:
+        "200":
+          description: Canceled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Build"}
+        "202":
+          description: Stopping.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Build"}
+        "204": {description: Removed.}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/builds/{id}/events:
+    parameters:
+      - $ref: "#/components/parameters/BuildId"
+    get:
+      operationId: getBuildEvents
+      summary: Server-Sent Events of a build
+      description: |
+        As a job's events (GET /api/v1/jobs/{id}/events): `event: state` (id "N", stored,
+        replayed after Last-Event-ID) and `event: progress` (id "N.k", live only; stages read,
+        packing, write), `event: stopping` when the server stops. data is a JobEvent whose
+        job_id is the build's id. The stream ends after the terminal state.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          schema: {type: string}
+      responses:
+        "200":
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema: {$ref: "#/components/schemas/JobEvent"}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /api/v1/builds/{id}/result.wrl:
+    parameters:
+      - $ref: "#/components/parameters/BuildId"
+    get:
+      operationId: getBuildResultWrl
+      summary: The whole build as one VRML 2.0 file (a Shape per part, placed, in mm, with its colours)
+      responses:
+        "200":
+          description: VRML.
+          content:
+            model/vrml:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/builds/{id}/report.json:
+    parameters:
+      - $ref: "#/components/parameters/BuildId"
+    get:
+      operationId: getBuildReport
+      summary: The build's report (the Build's report member)
+      responses:
+        "200":
+          description: The report.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/BuildReport"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/builds/{id}/preview.png:
+    parameters:
+      - $ref: "#/components/parameters/BuildId"
+    get:
+      operationId: getBuildPreview
+      summary: A picture of the build from above or from the front, the parts in their colours
+      parameters:
+        - {name: view, in: query, schema: {type: string, enum: [top, front], default: top}}
+      responses:
+        "200":
+          description: PNG, 768 x 768.
+          content:
+            image/png:
+              schema: {type: string, format: binary}
+        "400": {$ref: "#/components/responses/BadRequest"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/builds/{id}/print:
+    parameters:
+      - $ref: "#/components/parameters/BuildId"
+    post:
+      operationId: printBuild
+      summary: Send a succeeded build to a printer as one spool entry
+      description: |
+        One spool entry for the whole build: its job_id is the build's id, its print file the
+        build's VRML, its ticket lists the parts' job ids (parts). The printer is the body's,
+        else the one the build was planned for. An unfinished entry of the same build on the
+        same printer is not doubled: the answer is 409 with that entry in `spool_entry`.
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/PrintRequest"}
+      responses:
+        "201":
+          description: Spooled.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolEntry"}
+        "400":
+          description: |
+            The body is not {"printer": NAME} (bad_params, unknown_field), neither it nor the
+            build names a printer (bad_params), or no printer has that name (unknown_printer);
+            error.field is "printer".
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "409":
+          description: |
+            The build has not succeeded (wrong_state), or it is already spooled to this printer
+            and that entry has not finished (already_spooled, with the entry).
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/SpoolConflict"}
+        "503":
+          description: The spool is full or the server is stopping.
+          headers:
+            Retry-After:
+              description: Seconds.
+              schema: {type: integer}
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/Error"}
   /api/v1/printers:
     get:
       operationId: listPrinters
@@ -533,6 +772,11 @@ components:
       in: path
       required: true
       schema: {type: string, pattern: "^[0-9a-f]{32}$"}
+    BuildId:
+      name: id
+      in: path
+      required: true
+      schema: {type: string, pattern: "^[0-9a-f]{32}$"}
     SpoolId:
       name: id
       in: path
@@ -556,7 +800,7 @@ components:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
     NotFound:
-      description: No such job.
+      description: No such job (or build).
       content:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}
@@ -599,7 +843,7 @@ components:
                 body_too_large, header_too_large, unsupported_media_type, unsupported_format,
                 unreadable_mesh, checksum_mismatch, empty_upload, queue_full, io_error, internal,
                 unknown_printer, already_spooled, spool_unavailable, gone, insufficient_storage,
-                already_finished
+                already_finished, part_too_large
             message: {type: string}
             field: {type: string}
     JobState:
@@ -793,6 +1037,10 @@ components:
         drying_minutes: {type: number}
         params: {type: object, description: the engine's params as applied}
         printer_model: {type: string, enum: [z450]}
+        parts:
+          type: array
+          description: a build's print only (its job_id is the build's id), the parts' job ids
+          items: {type: string}
         spool_entry: {type: integer}
     SpoolEntry:
       type: object
@@ -822,6 +1070,116 @@ components:
         entries:
           type: array
           items: {$ref: "#/components/schemas/SpoolEntry"}
+    BuildRequest:
+      type: object
+      required: [jobs]
+      additionalProperties: false
+      properties:
+        jobs:
+          type: array
+          minItems: 1
+          uniqueItems: true
+          description: succeeded jobs, each once; their results are the build's parts
+          items: {type: string}
+        printer: {type: [string, "null"], description: the printer the build is for; its print goes there by default}
+        gap_mm: {type: number, minimum: 0, maximum: 20, default: 2, description: least distance between parts and to the bed's walls}
+        rotate: {type: string, enum: [quarter, none], default: quarter, description: turns about Z the packer may use}
+    Build:
+      type: object
+      required: [id, state, stage, progress, jobs, printer, gap_mm, rotate, report,
+                 left_over_jobs, builds_needed, error, cancel_requested, attempts, created_at,
+                 started_at, finished_at, spool_entry]
+      properties:
+        id: {type: string, pattern: "^[0-9a-f]{32}$"}
+        state: {$ref: "#/components/schemas/JobState"}
+        stage: {type: string, description: 'read, packing, write; "" unless running'}
+        progress: {type: number, minimum: 0, maximum: 1, description: of the current stage}
+        jobs:
+          type: array
+          items: {type: string}
+        printer: {type: [string, "null"]}
+        gap_mm: {type: number}
+        rotate: {type: string, enum: [quarter, none]}
+        report:
+          description: null until succeeded
+          oneOf:
+            - {$ref: "#/components/schemas/BuildReport"}
+            - {type: "null"}
+        left_over_jobs:
+          type: array
+          description: jobs that did not fit this build; plan another build with them
+          items: {type: string}
+        builds_needed: {type: [integer, "null"], description: builds all the jobs need; once succeeded}
+        error: {$ref: "#/components/schemas/JobError"}
+        cancel_requested: {type: boolean}
+        attempts: {type: integer, description: runs started; a restart mid-run counts again}
+        created_at: {type: string, format: date-time}
+        started_at: {type: [string, "null"], format: date-time}
+        finished_at: {type: [string, "null"], format: date-time}
+        spool_entry: {$ref: "#/components/schemas/JobSpoolEntry"}
+    BuildList:
+      type: object
+      required: [builds]
+      properties:
+        builds:
+          type: array
+          items: {$ref: "#/components/schemas/Build"}
+    BuildReport:
+      type: object
+      required: [parts, height_mm, layer_mm, layers, print_minutes, drying_minutes,
+                 packing_density, one_by_one]
+      properties:
+        parts:
+          type: array
+          description: in placement order; take them out in reverse
+          items:
+            type: object
+            required: [job_id, rotation_deg, offset_mm, size_mm]
+            properties:
+              job_id: {type: string}
+              rotation_deg: {type: integer, enum: [0, 90, 180, 270], description: "counter-clockwise about +Z, before the offset"}
+              offset_mm:
+                type: array
+                description: where the turned part's bounding-box minimum sits in the build
+                items: {type: number}
+                minItems: 3
+                maxItems: 3
+              size_mm:
+                type: array
+                items: {type: number}
+                minItems: 3
+                maxItems: 3
+        height_mm: {type: number, description: the highest part's top}
+        layer_mm: {type: number}
+        layers: {type: integer, description: ceil(height_mm / layer_mm)}
+        print_minutes:
+          type: object
+          properties:
+            nominal: {type: number, description: at 3.3 layers per minute}
+            fastest: {type: number, description: at 4}
+            slowest: {type: number, description: at 2}
+        drying_minutes: {type: number}
+        bed_used_mm:
+          type: array
+          description: x, y of the rectangle the footprints cover
+          items: {type: number}
+        parts_volume_cm3: {type: number}
+        packing_density: {type: number, description: "parts' volume / (203 x 254 x height_mm)"}
+        one_by_one:
+          type: object
+          description: the same parts printed one by one, each at its own height with its own drying
+          properties:
+            layers: {type: integer}
+            print_minutes: {type: number, description: nominal}
+            drying_minutes: {type: number}
+        printer: {type: string}
+        build_volume_mm:
+          type: array
+          items: {type: number}
+        gap_mm: {type: number}
+        voxel_mm: {type: number}
+        margin_mm: {type: number}
+        rotate: {type: string}
     SpoolConflict:
       allOf:
         - {$ref: "#/components/schemas/Error"}

@@ -10,6 +10,7 @@ add_library(server STATIC
   server.cpp
   utf8.cpp
   jobs/auto_print_retries.cpp
+  jobs/build_service.cpp
   jobs/build_store.cpp
   jobs/client_paths.cpp
   jobs/disk_usage.cpp
@@ -30,6 +31,7 @@ add_library(server STATIC
   jobs/task_pool.cpp
   jobs/upload_file.cpp
   http/auth.cpp
+  http/build_routes.cpp
   http/client_json.cpp
   http/error_mapping.cpp
   http/event_stream.cpp

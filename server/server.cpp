@@ -14,7 +14,8 @@ Server::Server(ServerConfig config, std::unique_ptr<JobEngine> engine)
     : config_(std::move(config)),
       engine_(std::move(engine)),
       service_(std::make_unique<JobService>(config_, *engine_, metrics_)),
-      router_(std::make_unique<Router>(config_, *service_, metrics_)),
+      builds_(std::make_unique<BuildService>(config_, *engine_, *service_)),
+      router_(std::make_unique<Router>(config_, *service_, *builds_, metrics_)),
       context_(std::make_unique<SessionContext>(
           SessionContext{config_, *router_, *service_, metrics_, idle_})),
       ioc_(config_.io_threads),
@@ -26,6 +27,7 @@ Server::~Server() {
 
 void Server::start() {
   service_->start();
+  builds_->start();  // after the spooler has started
   const net::ip::tcp::endpoint endpoint(
       net::ip::make_address(config_.listen_host == "localhost" ? "127.0.0.1" : config_.listen_host),
       config_.listen_port);
@@ -43,7 +45,9 @@ void Server::stop() {
   stopped_ = true;
   if (listener_) listener_->stop();
   drain();
-  // Running jobs stop at their next checkpoint and go back to queued.
+  // Running jobs and builds stop at their next checkpoint and go back to queued; builds first,
+  // while the spooler they print through still runs.
+  builds_->stop();
   service_->stop();
   // Preview renders post their answers to the I/O threads: they end first.
   router_->stop();

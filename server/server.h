@@ -17,6 +17,7 @@
 #include "server/config.h"
 #include "server/http/router.h"
 #include "server/http/session_context.h"
+#include "server/jobs/build_service.h"
 #include "server/jobs/job_engine.h"
 #include "server/jobs/job_service.h"
 #include "server/jobs/metrics.h"
@@ -40,6 +41,7 @@ class Server {
   /// "http://127.0.0.1:8080"
   std::string url() const;
   JobService& service() { return *service_; }
+  BuildService& builds() { return *builds_; }
 
  private:
   void drain();
@@ -49,6 +51,7 @@ class Server {
   Metrics metrics_;
   IdleConnections idle_;
   std::unique_ptr<JobService> service_;
+  std::unique_ptr<BuildService> builds_;
   std::unique_ptr<Router> router_;
   std::unique_ptr<SessionContext> context_;
   boost::asio::io_context ioc_;

@@ -235,6 +235,17 @@ PartDoesNotFitError::PartDoesNotFitError(std::size_t part, const std::string& na
       }()),
       part_(part) {}
 
+void require_box_fits(std::size_t part, const std::string& name, const Vec3d& size_mm,
+                      const PackOptions& options) {
+  const BuildVolume& v = options.volume;
+  const double wall_mm = 2 * options.gap_mm;
+  const bool straight = size_mm.x + wall_mm <= v.x_mm && size_mm.y + wall_mm <= v.y_mm;
+  const bool turned = options.rotation == PackOptions::Rotation::quarter &&
+                      size_mm.y + wall_mm <= v.x_mm && size_mm.x + wall_mm <= v.y_mm;
+  if ((straight || turned) && size_mm.z <= v.z_mm) return;
+  throw PartDoesNotFitError(part, name, size_mm, v);
+}
+
 PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,
                        const RunControl& control) {
   check_options(options);

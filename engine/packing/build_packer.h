@@ -75,6 +75,14 @@ class PartDoesNotFitError : public Error {
   std::size_t part_;
 };
 
+/// The packer's rule on a bounding box instead of voxels, for refusing a part before packing:
+/// the box must fit the bed with the gap to every wall, in an allowed turn, and be no taller
+/// than the volume. Throws PartDoesNotFitError (part, name) when it does not. (The packer rounds
+/// sizes up to whole voxels, so a part within a voxel of the limit may pass this and still not
+/// fit: pack_builds then throws.)
+void require_box_fits(std::size_t part, const std::string& name, const Vec3d& size_mm,
+                      const PackOptions& options);
+
 /// Checks the options (ParamError naming "gap_mm" or "voxel_mm") and packs every part into as
 /// many builds as needed. Reports Stage::packing; cancellable between parts.
 PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,

@@ -12,6 +12,7 @@ nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model) {
   if (info.estimated_minutes) t["estimated_minutes"] = *info.estimated_minutes;
   if (info.drying_minutes) t["drying_minutes"] = *info.drying_minutes;
   t["params"] = info.params;
+  if (!info.part_job_ids.empty()) t["parts"] = info.part_job_ids;
   t["printer_model"] = model.name;
   return t;
 }

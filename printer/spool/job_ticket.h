@@ -3,11 +3,14 @@
 // operator at the printer needs to know without opening the file.
 //   {"job_id", "part_name", "size_mm": [x, y, z], "layers", "layer_mm", "estimated_minutes",
 //    "drying_minutes", "params", "printer_model"}
+// A build's ticket (several jobs packed into one print) adds "parts": the jobs' ids, and its
+// job_id is the build's.
 // Absent values are left out. The spooler adds "spool_entry" when it sends.
 
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "engine/geometry/print_estimate.h"
 #include "engine/pipeline/enhance_report.h"
@@ -23,6 +26,7 @@ struct TicketInfo {
   std::optional<double> estimated_minutes;
   std::optional<double> drying_minutes;
   nlohmann::json params = nlohmann::json::object();
+  std::vector<std::string> part_job_ids;  // a build's parts; empty for one job's print
 };
 
 nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model = z450());

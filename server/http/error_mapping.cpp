@@ -45,6 +45,10 @@ Answer answer_for(ServiceErrorCode code) {
       return {http::status::service_unavailable, "stopping"};
     case Code::insufficient_space:
       return {http::status::insufficient_storage, "insufficient_storage"};
+    case Code::queue_full:
+      return {http::status::service_unavailable, "queue_full"};
+    case Code::part_too_large:
+      return {http::status::unprocessable_entity, "part_too_large"};
     case Code::internal:
       return {http::status::internal_server_error, "internal"};
   }

@@ -15,11 +15,11 @@ const std::string kEnd = "\x01end";  // marker in the queue: write the last chun
 
 }  // namespace
 
-EventStream::EventStream(beast::tcp_stream&& stream, JobService& service, std::string job_id,
+EventStream::EventStream(beast::tcp_stream&& stream, EventSource& source, std::string job_id,
                          std::uint64_t after_state_event, std::chrono::seconds heartbeat,
                          std::shared_ptr<void> connection_lease)
     : stream_(std::move(stream)),
-      service_(service),
+      source_(source),
       job_id_(std::move(job_id)),
       last_state_event_(after_state_event),
       heartbeat_(heartbeat),
@@ -45,7 +45,7 @@ void EventStream::start() {
   std::weak_ptr<EventStream> weak = shared_from_this();
   auto executor = stream_.get_executor();
   // Live first, then the stored history: an event in between arrives twice and is dropped.
-  subscription_ = service_.events().subscribe(
+  subscription_ = source_.events().subscribe(
       job_id_,
       [weak, executor](const api::JobEvent& e) {
         net::post(executor, [weak, e] {
@@ -57,13 +57,13 @@ void EventStream::start() {
           if (auto self = weak.lock()) self->on_server_stopping();
         });
       });
-  for (const auto& event : service_.events_after(job_id_, last_state_event_)) on_event(event);
+  for (const auto& event : source_.events_after(job_id_, last_state_event_)) on_event(event);
   if (!finishing_ && !waiting_for_print_) {
     // Resumed after the terminal event: nothing of the history is left to send.
-    const auto job = service_.get(job_id_);
-    if (!job) {
+    const auto finished = source_.finished(job_id_);
+    if (!finished) {
       finish();
-    } else if (api::is_terminal(job->state)) {
+    } else if (*finished) {
       on_finished();
     }
   }
@@ -95,10 +95,10 @@ void EventStream::on_event(const api::JobEvent& event) {
 }
 
 void EventStream::on_finished() {
-  if (service_.auto_print_pending(job_id_)) {
+  if (source_.auto_print_pending(job_id_)) {
     waiting_for_print_ = true;
     // A client that connects while the print waits learns of it at once, not at the next try.
-    if (const auto wait = service_.auto_print_wait_event(job_id_)) send(api::to_sse(*wait));
+    if (const auto wait = source_.auto_print_wait_event(job_id_)) send(api::to_sse(*wait));
     return;
   }
   finish();

@@ -1,9 +1,9 @@
 #pragma once
-// GET /api/v1/jobs/{id}/events: a Server-Sent Event stream that owns its connection. It
-// subscribes to live events first, then replays the stored state events after the client's
-// Last-Event-ID, skipping live duplicates, so nothing falls in the gap between the two. The
-// body is chunked; comments keep an idle stream alive; it ends after the terminal state, or
-// after an `event: stopping` when the server stops. A job that succeeded with a print request
+// GET /api/v1/jobs/{id}/events and /api/v1/builds/{id}/events: a Server-Sent Event stream that owns
+// its connection. It subscribes to live events first, then replays the stored state events after
+// the client's Last-Event-ID, skipping live duplicates, so nothing falls in the gap between the
+// two. The body is chunked; comments keep an idle stream alive; it ends after the terminal state,
+// or after an `event: stopping` when the server stops. A job that succeeded with a print request
 // not yet spooled keeps its stream open past "succeeded": auto_print events show the print
 // waiting to be retried, and the stream ends after the one that says it is spooled.
 
@@ -19,13 +19,13 @@
 
 #include "api/job_event.h"
 #include "server/jobs/event_hub.h"
-#include "server/jobs/job_service.h"
+#include "server/jobs/event_source.h"
 
 namespace countershade::server {
 
 class EventStream : public std::enable_shared_from_this<EventStream> {
  public:
-  EventStream(boost::beast::tcp_stream&& stream, JobService& service, std::string job_id,
+  EventStream(boost::beast::tcp_stream&& stream, EventSource& source, std::string job_id,
               std::uint64_t after_state_event, std::chrono::seconds heartbeat,
               std::shared_ptr<void> connection_lease = nullptr);
   ~EventStream();
@@ -46,7 +46,7 @@ class EventStream : public std::enable_shared_from_this<EventStream> {
   void close();
 
   boost::beast::tcp_stream stream_;
-  JobService& service_;
+  EventSource& source_;
   std::string job_id_;
   std::uint64_t last_state_event_;
   std::chrono::seconds heartbeat_;

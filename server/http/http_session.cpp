@@ -181,7 +181,7 @@ void HttpSession::on_small_body(beast::error_code ec, std::size_t) {
   auto result = context_.router.handle(small_parser_->release());
   small_parser_.reset();
   if (auto* start = std::get_if<EventStreamStart>(&result)) {
-    std::make_shared<EventStream>(std::move(stream_), context_.service, start->job_id,
+    std::make_shared<EventStream>(std::move(stream_), *start->source, start->job_id,
                                   start->after_state_event, context_.config.sse_heartbeat,
                                   std::move(connection_lease_))
         ->run();

@@ -2,6 +2,7 @@
 
 #include "api/job_list.h"
 #include "api/openapi_document.h"
+#include "server/http/build_routes.h"
 #include "server/http/error_mapping.h"
 #include "server/http/page_files.h"
 #include "server/http/preview_route.h"
@@ -56,6 +57,7 @@ struct Call {
   const std::string& id;  // as matched, unchecked ("" for a route without {id})
   const ServerConfig& config;
   JobService& jobs;
+  BuildService& builds;
   Metrics& metrics;
   PreviewService& previews;
   const Router& router;
@@ -158,19 +160,22 @@ RouteResult cancel_job(const Call& call) {
   return canceled(call, call.jobs.cancel(call.job_id()));
 }
 
+/// The state event a reconnecting stream resumes after (0: from the start).
+std::uint64_t last_event_id(const Call& call) {
+  const auto last = call.request["Last-Event-ID"];
+  if (last.empty()) return 0;
+  const auto parsed = api::state_id_of(last);
+  if (!parsed) {
+    throw ApiError(http::status::bad_request, "bad_last_event_id",
+                   "Last-Event-ID must be an id this server sent", "Last-Event-ID");
+  }
+  return *parsed;
+}
+
 RouteResult job_events(const Call& call) {
   const auto& id = call.job_id();
   if (!call.jobs.get(id)) throw call.jobs.missing(id);
-  std::uint64_t after = 0;
-  if (const auto last = call.request["Last-Event-ID"]; !last.empty()) {
-    const auto parsed = api::state_id_of(last);
-    if (!parsed) {
-      throw ApiError(http::status::bad_request, "bad_last_event_id",
-                     "Last-Event-ID must be an id this server sent", "Last-Event-ID");
-    }
-    after = *parsed;
-  }
-  return EventStreamStart{id, after};
+  return EventStreamStart{id, last_event_id(call), &call.jobs};
 }
 
 RouteResult job_preview(const Call& call) {
@@ -178,23 +183,26 @@ RouteResult job_preview(const Call& call) {
                        call.keep_alive());
 }
 
+RouteResult file_response(const Call& call, const std::filesystem::path& path,
+                          std::string_view content_type, const std::string& download_name,
+                          const std::string& missing) {
+  FileResponse response{http::status::ok, call.version()};
+  boost::beast::error_code ec;
+  response.body().open(path.c_str(), boost::beast::file_mode::scan, ec);
+  if (ec) throw ApiError(http::status::not_found, "not_found", missing);
+  response.set(http::field::content_type, content_type);
+  response.set(http::field::content_disposition, "attachment; filename=\"" + download_name + "\"");
+  response.keep_alive(call.keep_alive());
+  response.prepare_payload();
+  return response;
+}
+
 /// result.wrl, result.ply and report.json: the last part of the pattern names the file.
 RouteResult job_result(const Call& call) {
   const auto& id = call.job_id();
   const std::string name(call.pattern.substr(call.pattern.rfind('/') + 1));
-  const auto path = call.jobs.result_file(id, name);
-  FileResponse response{http::status::ok, call.version()};
-  boost::beast::error_code ec;
-  response.body().open(path.c_str(), boost::beast::file_mode::scan, ec);
-  if (ec) {
-    throw ApiError(http::status::not_found, "not_found", name + " of job " + id + " is missing");
-  }
-  response.set(http::field::content_type, content_type_of(name));
-  response.set(http::field::content_disposition,
-               "attachment; filename=\"" + id.substr(0, 8) + "-" + name + "\"");
-  response.keep_alive(call.keep_alive());
-  response.prepare_payload();
-  return response;
+  return file_response(call, call.jobs.result_file(id, name), content_type_of(name),
+                       id.substr(0, 8) + "-" + name, name + " of job " + id + " is missing");
 }
 
 // Spool entry ids are numbers: printer_routes.h checks its own ids.
@@ -212,6 +220,45 @@ RouteResult spool_entry(const Call& call) {
 }
 RouteResult cancel_spool(const Call& call) {
   return call.json(cancel_spool_entry(call.jobs, call.id));
+}
+
+// The build routes (build_routes.h).
+RouteResult create_build(const Call& call) {
+  auto reply = countershade::server::create_build(call.builds, call.request.body());
+  auto response = call.json(reply);
+  response.set(http::field::location, "/api/v1/builds/" + reply.body["id"].get<std::string>());
+  return response;
+}
+RouteResult list_builds(const Call& call) {
+  return call.json(countershade::server::list_builds(call.builds, call.target));
+}
+RouteResult get_build(const Call& call) {
+  return call.json(countershade::server::get_build(call.builds, call.id));
+}
+RouteResult delete_build(const Call& call) {
+  if (auto reply = countershade::server::delete_build(call.builds, call.id)) {
+    return call.json(*reply);
+  }
+  StringResponse response{http::status::no_content, call.version()};
+  response.keep_alive(call.keep_alive());
+  response.prepare_payload();
+  return response;
+}
+RouteResult print_build(const Call& call) {
+  return call.json(countershade::server::print_build(call.builds, call.id, call.request.body()));
+}
+RouteResult build_events(const Call& call) {
+  if (!countershade::server::is_valid_job_id(call.id) || !call.builds.finished(call.id)) {
+    throw ApiError(http::status::not_found, "not_found", "no build " + call.id);
+  }
+  return EventStreamStart{call.id, last_event_id(call), &call.builds};
+}
+/// result.wrl, report.json, preview.png: the last part of the pattern names the file.
+RouteResult build_result(const Call& call) {
+  const std::string name(call.pattern.substr(call.pattern.rfind('/') + 1));
+  const auto file = build_file(call.builds, call.id, name, call.target);
+  return file_response(call, file.path, file.content_type, file.download_name,
+                       name + " of build " + call.id + " is missing");
 }
 
 // ---- The route table ------------------------------------------------------------------------
@@ -245,6 +292,15 @@ const std::vector<Route>& table() {
       {{get, "/api/v1/jobs/{id}/report.json", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/preview.png", plain, true}, job_preview},
       {{post, "/api/v1/jobs/{id}/print", plain, true}, print},
+      {{post, "/api/v1/builds", plain, true}, create_build},
+      {{get, "/api/v1/builds", plain, true}, list_builds},
+      {{get, "/api/v1/builds/{id}", plain, true}, get_build},
+      {{delete_, "/api/v1/builds/{id}", plain, true}, delete_build},
+      {{get, "/api/v1/builds/{id}/events", plain, true}, build_events},
+      {{get, "/api/v1/builds/{id}/result.wrl", plain, true}, build_result},
+      {{get, "/api/v1/builds/{id}/report.json", plain, true}, build_result},
+      {{get, "/api/v1/builds/{id}/preview.png", plain, true}, build_result},
+      {{post, "/api/v1/builds/{id}/print", plain, true}, print_build},
       {{get, "/api/v1/printers", plain, true}, printers},
       {{get, "/api/v1/spool", plain, true}, spool},
       {{get, "/api/v1/spool/{id}", plain, true}, spool_entry},
@@ -308,8 +364,13 @@ const std::vector<RouteInfo>& routes() {
   return infos;
 }
 
-Router::Router(const ServerConfig& config, JobService& service, Metrics& metrics)
-    : config_(config), service_(service), metrics_(metrics), auth_(config.tokens) {}
+Router::Router(const ServerConfig& config, JobService& service, BuildService& builds,
+               Metrics& metrics)
+    : config_(config),
+      service_(service),
+      builds_(builds),
+      metrics_(metrics),
+      auth_(config.tokens) {}
 
 std::optional<RouteKind> Router::match(const http::request_header<>& header) const {
   try {
@@ -372,7 +433,7 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
                    "no handler for " + std::string(route.info.pattern));
   }
   return route.handler(Call{request, target, route.info.pattern, match.id, config_, service_,
-                            metrics_, previews_, *this});
+                            builds_, metrics_, previews_, *this});
 }
 
 UploadStart Router::begin_upload(const http::request<http::empty_body>& header) {

@@ -20,6 +20,7 @@
 #include "server/http/auth.h"
 #include "server/http/upload_receiver.h"
 #include "server/http/url.h"
+#include "server/jobs/build_service.h"
 #include "server/jobs/job_queue.h"
 #include "server/jobs/job_service.h"
 #include "server/jobs/preview_service.h"
@@ -31,10 +32,11 @@ namespace http = boost::beast::http;
 
 using StringResponse = http::response<http::string_body>;
 using FileResponse = http::response<http::file_body>;
-/// The session hands its stream to an EventStream for this job.
+/// The session hands its stream to an EventStream for this job or build.
 struct EventStreamStart {
-  std::string job_id;
+  std::string job_id;  // or build id
   std::uint64_t after_state_event = 0;
+  EventSource* source = nullptr;  // the job service or the build service
 };
 /// A response made later, off the I/O thread (a preview being rendered). The session calls
 /// start once; start's reply may be called from any thread, once (never, if the server stops).
@@ -67,7 +69,7 @@ struct UploadStart {
 
 class Router {
  public:
-  Router(const ServerConfig& config, JobService& service, Metrics& metrics);
+  Router(const ServerConfig& config, JobService& service, BuildService& builds, Metrics& metrics);
 
   /// The route a request's method and target name, if any.
   std::optional<RouteKind> match(const http::request_header<>& header) const;
@@ -97,6 +99,7 @@ class Router {
 
   const ServerConfig& config_;
   JobService& service_;
+  BuildService& builds_;
   Metrics& metrics_;
   Authenticator auth_;
   PreviewService previews_{config_, service_};

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "engine/base/atomic_file.h"
+#include "engine/builds/pack_build.h"
 #include "engine/io/png_writer.h"
 #include "engine/pipeline/enhance.h"
 #include "engine/pipeline/params.h"
@@ -74,7 +75,64 @@ class EngineAdapter final : public JobEngine {
   }
 };
 
+// A build's report.json: the first build of the packing, flat, its parts named by job id.
+nlohmann::json build_document_report(const nlohmann::json& packing) {
+  nlohmann::json report = packing["builds"].at(0);
+  report.erase("file");
+  for (nlohmann::json& part : report["parts"]) {
+    part["job_id"] = part["file"];
+    part.erase("file");
+  }
+  for (const char* key :
+       {"printer", "build_volume_mm", "gap_mm", "voxel_mm", "margin_mm", "rotate"})
+    report[key] = packing[key];
+  return report;
+}
+
 }  // namespace
+
+void check_build_part(const std::string& job_id, double size_x_mm, double size_y_mm,
+                      double size_z_mm, double gap_mm, bool quarter_turns) {
+  PackOptions options;
+  options.gap_mm = gap_mm;
+  options.rotation = quarter_turns ? PackOptions::Rotation::quarter : PackOptions::Rotation::none;
+  try {
+    require_box_fits(0, job_id, {size_x_mm, size_y_mm, size_z_mm}, options);
+  } catch (const PartDoesNotFitError& e) {
+    throw PartTooLarge(job_id, std::string(e.what()).replace(0, 6, "job"));
+  }
+}
+
+BuildPlan plan_build_with_engine(const BuildPlanRequest& request, const RunControl& control) {
+  std::vector<PackInput> inputs;
+  for (const auto& part : request.parts) inputs.push_back({part.job_id, part.file});
+  const std::vector<PackPart> parts = read_pack_parts(inputs, control);
+  PackOptions options;
+  options.gap_mm = request.gap_mm;
+  options.rotation =
+      request.quarter_turns ? PackOptions::Rotation::quarter : PackOptions::Rotation::none;
+  PackOutputs outputs;
+  outputs.build = request.out_dir / "result.wrl";
+  outputs.top_picture = request.out_dir / "top.png";
+  outputs.front_picture = request.out_dir / "front.png";
+  outputs.max_builds = 1;  // one build is one print: the rest is left over
+  PackBuildResult packed;
+  try {
+    packed = pack_build(parts, options, z450().layer_choices_mm.front(), outputs, control);
+  } catch (const PartDoesNotFitError& e) {
+    throw PartTooLarge(parts.at(e.part()).name, e.what());
+  }
+  BuildPlan plan;
+  plan.report = build_document_report(packed.report);
+  plan.builds_needed = static_cast<int>(packed.packing.builds.size());
+  std::vector<bool> in_build(parts.size(), false);
+  for (const PartPlacement& p : packed.packing.builds.front().placements) in_build[p.part] = true;
+  for (std::size_t i = 0; i < parts.size(); ++i)
+    if (!in_build[i]) plan.left_over_jobs.push_back(parts[i].name);
+  // Last: a build folder with report.json holds a complete build.
+  write_file_atomically(request.out_dir / "report.json", plan.report.dump(2));
+  return plan;
+}
 
 std::unique_ptr<JobEngine> make_engine_adapter() {
   return std::make_unique<EngineAdapter>();

@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,6 +46,44 @@ class UnsupportedFormat : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A build to plan (POST /api/v1/builds): finished jobs' results packed into one Z450 build.
+struct BuildPlanRequest {
+  struct Part {
+    std::string job_id;
+    std::filesystem::path file;  // the job's result.ply (mm, coloured)
+  };
+  std::vector<Part> parts;
+  double gap_mm = 2.0;
+  bool quarter_turns = true;      // else no turn at all
+  std::filesystem::path out_dir;  // gets result.wrl, top.png, front.png and report.json
+};
+
+/// What planning made: the first build written, the parts left for another.
+struct BuildPlan {
+  nlohmann::json report;  // report.json's contents (the first build; its parts by job_id)
+  std::vector<std::string> left_over_jobs;  // not in the build, in request order
+  int builds_needed = 1;                    // for all the parts
+};
+
+/// A part that fits the build volume in no allowed turn (HTTP 422): the job named.
+class PartTooLarge : public std::runtime_error {
+ public:
+  PartTooLarge(std::string job_id, const std::string& message)
+      : std::runtime_error(message), job_id_(std::move(job_id)) {}
+  const std::string& job_id() const { return job_id_; }
+
+ private:
+  std::string job_id_;
+};
+
+/// Refuses a part of this size before a build is planned: throws PartTooLarge when its
+/// bounding box with the gap around it fits the Z450 in no allowed turn.
+void check_build_part(const std::string& job_id, double size_x_mm, double size_y_mm,
+                      double size_z_mm, double gap_mm, bool quarter_turns);
+/// The real engine's packing (engine/builds/pack_build.h): writes the files atomically, the
+/// report last. Throws PartTooLarge, the engine's errors, Canceled on a stop.
+BuildPlan plan_build_with_engine(const BuildPlanRequest& request, const RunControl& control);
+
 class JobEngine {
  public:
   virtual ~JobEngine() = default;
@@ -66,6 +105,10 @@ class JobEngine {
   /// PreviewUnavailable when job_dir holds no preview inputs, Canceled on a stop.
   virtual void render_preview(const std::filesystem::path& job_dir, const PreviewRequest& request,
                               const std::filesystem::path& png_path, const RunControl& control) = 0;
+  /// Plans a build; the real engine's by default, so that engines substituting runs still pack.
+  virtual BuildPlan plan_build(const BuildPlanRequest& request, const RunControl& control) {
+    return plan_build_with_engine(request, control);
+  }
 };
 
 }  // namespace countershade::server

@@ -3,6 +3,7 @@
 #include <new>
 
 #include "engine/base/errors.h"
+#include "server/jobs/job_engine.h"
 #include "server/utf8.h"
 
 namespace countershade::server {
@@ -19,6 +20,8 @@ JobFailure describe(std::exception_ptr error) noexcept {
   } catch (const ParamError& e) {
     return {Code::bad_params, e.what()};
   } catch (const DoesNotFitError& e) {
+    return {Code::does_not_fit, e.what()};
+  } catch (const PartTooLarge& e) {
     return {Code::does_not_fit, e.what()};
   } catch (const IoError& e) {
     return {Code::io_error, e.what()};

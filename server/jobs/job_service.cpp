@@ -560,7 +560,8 @@ void JobService::finish_stage(Live& live) {
 }
 
 void JobService::on_progress(const std::string& id, Stage stage, double fraction) {
-  api::JobEvent event;
+  std::uint64_t state_event = 0;
+  std::uint32_t k = 0;
   {
     std::lock_guard lock(live_mutex_);
     auto& live = live_[id];
@@ -576,16 +577,11 @@ void JobService::on_progress(const std::string& id, Stage stage, double fraction
     // At most one event per 1 % of a stage, plus its start and end.
     if (!new_stage && fraction < 1.0 && fraction - live.last_published < 0.01) return;
     live.last_published = fraction;
-    event.id = live.state_event;
-    event.progress_index = ++live.progress_index;
+    state_event = live.state_event;
+    k = ++live.progress_index;
   }
-  event.type = api::JobEventType::progress;
-  event.job_id = id;
-  event.state = JobState::running;
-  event.stage = stage_name(stage);
-  event.progress = fraction;
-  event.at_ms = now_ms();
-  hub_.publish(event);
+  hub_.publish(
+      api::progress_event(id, state_event, k, std::string(stage_name(stage)), fraction, now_ms()));
 }
 
 void JobService::run_job(const std::string& id, std::stop_token stop) {

@@ -30,6 +30,7 @@
 #include "server/config.h"
 #include "server/jobs/auto_print_retries.h"
 #include "server/jobs/event_hub.h"
+#include "server/jobs/event_source.h"
 #include "server/jobs/job_engine.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_queue.h"
@@ -50,10 +51,10 @@ struct UploadedFile {
   std::string sha256;
 };
 
-class JobService {
+class JobService final : public EventSource {
  public:
   JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics);
-  ~JobService();
+  ~JobService() override;
   JobService(const JobService&) = delete;
   JobService& operator=(const JobService&) = delete;
 
@@ -115,15 +116,20 @@ class JobService {
   PrintService& printing() { return printing_; }
   /// The job succeeded and asked for a print that is not spooled yet (being spooled, or
   /// waiting to be tried again): an auto_print event will say when it is.
-  bool auto_print_pending(const std::string& id) { return store_.print_unspooled(id); }
+  bool auto_print_pending(const std::string& id) override { return store_.print_unspooled(id); }
   /// The wait of the job's auto-print as an auto_print event, when the spool could not take
   /// the print and it waits to be tried again.
-  std::optional<api::JobEvent> auto_print_wait_event(const std::string& id);
+  std::optional<api::JobEvent> auto_print_wait_event(const std::string& id) override;
 
-  std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) {
+  std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) override {
     return store_.events_after(id, after);
   }
-  EventHub& events() { return hub_; }
+  std::optional<bool> finished(const std::string& id) override {
+    const auto job = get(id);
+    if (!job) return std::nullopt;
+    return api::is_terminal(job->state);
+  }
+  EventHub& events() override { return hub_; }
   Gauges gauges();
 
  private:

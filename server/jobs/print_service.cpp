@@ -90,6 +90,31 @@ printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string&
   }
 }
 
+printer::SpoolEntry PrintService::submit_build(const api::Build& build, const std::string& printer,
+                                               const std::filesystem::path& print_file) {
+  require_printer(printer, "printer");
+  const nlohmann::json& report = build.report;
+  printer::TicketInfo info = printer::ticket_info(
+      build.id, "build of " + std::to_string(report.at("parts").size()) + " parts");
+  const auto& size = report.at("bed_used_mm");
+  info.size_x_mm = size.at(0).get<double>();
+  info.size_y_mm = size.at(1).get<double>();
+  info.size_z_mm = report.at("height_mm").get<double>();
+  info.layers = report.at("layers").get<long>();
+  info.layer_mm = report.at("layer_mm").get<double>();
+  info.estimated_minutes = report.at("print_minutes").at("nominal").get<double>();
+  info.drying_minutes = report.at("drying_minutes").get<double>();
+  info.params = {{"gap_mm", build.request.gap_mm},
+                 {"rotate", std::string(api::to_string(build.request.rotate))}};
+  for (const auto& part : report.at("parts")) info.part_job_ids.push_back(part.at("job_id"));
+  try {
+    return spooler_.submit(build.id, printer, print_file,
+                           printer::make_ticket(info, find(printer)->model));
+  } catch (...) {
+    throw_as_service_error(std::current_exception());
+  }
+}
+
 std::optional<printer::SpoolEntry> PrintService::newest_entry(
     const std::string& job_id, const std::optional<std::string>& printer) const {
   auto entries = spooler_.list(printer, job_id, 1);

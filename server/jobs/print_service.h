@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/build.h"
 #include "api/job.h"
 #include "api/spool_entry.h"
 #include "printer/printer_config.h"
@@ -55,6 +56,10 @@ class PrintService {
   /// (unknown_printer; spool_unavailable when the spool is full or stopping).
   printer::SpoolEntry submit(const api::Job& job, const std::string& printer,
                              const std::filesystem::path& print_file);
+  /// Spools a planned build's VRML as one print, its ticket listing the parts' job ids; the
+  /// spool entry's job_id is the build's. Throws like submit().
+  printer::SpoolEntry submit_build(const api::Build& build, const std::string& printer,
+                                   const std::filesystem::path& print_file);
   /// The newest entry of a job (on one printer), if any.
   std::optional<printer::SpoolEntry> newest_entry(
       const std::string& job_id, const std::optional<std::string>& printer = std::nullopt) const;

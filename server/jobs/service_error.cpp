@@ -18,6 +18,8 @@ void throw_as_service_error(std::exception_ptr error) {
     throw ServiceError(Code::unreadable_mesh, e.what(), "file");
   } catch (const InvalidMeshError& e) {
     throw ServiceError(Code::invalid_mesh, e.what(), "file");
+  } catch (const PartTooLarge& e) {
+    throw ServiceError(Code::part_too_large, e.what(), "jobs");
   } catch (const printer::SpoolNotFound& e) {
     throw ServiceError(Code::not_found, e.what());
   } catch (const printer::SpoolConflict& e) {

@@ -26,6 +26,8 @@ enum class ServiceErrorCode {
   no_preview,          // the job keeps nothing to render previews from
   stopping,            // the server is stopping; retry later
   insufficient_space,  // the upload would leave less free space than the reserve
+  part_too_large,      // a build's part fits the printer's volume in no allowed turn
+  queue_full,          // no room in the queue; retry later
   internal,            // anything else
 };
 

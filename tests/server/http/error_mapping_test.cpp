@@ -40,6 +40,8 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
       {Code::no_preview, http::status::not_found, "no_preview"},
       {Code::stopping, http::status::service_unavailable, "stopping"},
       {Code::insufficient_space, http::status::insufficient_storage, "insufficient_storage"},
+      {Code::part_too_large, http::status::unprocessable_entity, "part_too_large"},
+      {Code::queue_full, http::status::service_unavailable, "queue_full"},
       {Code::internal, http::status::internal_server_error, "internal"},
   };
   for (const auto& row : table) {

@@ -1,0 +1,345 @@
+#include "server/jobs/build_service.h"
+
+#include <system_error>
+
+#include "engine/base/atomic_file.h"
+#include "server/jobs/client_paths.h"
+#include "server/jobs/job_failure.h"
+#include "server/jobs/job_id.h"
+#include "server/jobs/job_store.h"
+#include "server/log.h"
+
+namespace countershade::server {
+namespace {
+
+using api::JobState;
+
+/// A planning that did not succeed keeps no file: half a build is no build.
+void remove_outputs(const std::filesystem::path& dir) {
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+}
+
+ServiceError for_field(const ServiceError& error, const std::string& field) {
+  return ServiceError(error.code(), error.what(), field);
+}
+
+}  // namespace
+
+BuildService::BuildService(const ServerConfig& config, JobEngine& engine, JobService& jobs)
+    : config_(config),
+      engine_(engine),
+      jobs_(jobs),
+      store_((std::filesystem::create_directories(config.data_dir),
+              config.data_dir / "countershade.db")),
+      // One worker: a planning holds every part's mesh in memory, so builds go one at a time.
+      queue_(
+          config.queue_capacity, 1,
+          [this](const std::string& id, std::stop_token stop) { run_build(id, std::move(stop)); },
+          config.worker_nice) {}
+
+BuildService::~BuildService() {
+  stop();
+}
+
+std::filesystem::path BuildService::build_dir(const std::string& id) const {
+  return config_.data_dir / "builds" / id;
+}
+
+void BuildService::start() {
+  std::filesystem::create_directories(config_.data_dir / "builds");
+  // A kill -9 while a build's file was written leaves its temporary; no writer runs yet.
+  for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "builds")) {
+    const auto id = dir.path().filename().string();
+    if (!store_.find(id)) {
+      std::filesystem::remove_all(dir.path());  // a removal a crash cut between row and files
+    } else if (dir.is_directory()) {
+      remove_stale_temporaries(dir.path());
+    }
+  }
+  for (const auto& id : store_.ids_in_state(JobState::running)) {
+    const auto build = store_.find(id);
+    if (build && build->cancel_requested) {
+      publish(
+          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
+    } else {
+      remove_outputs(build_dir(id));
+      publish(store_.transition(id, {JobState::running}, {.to = JobState::queued}));
+      log_job_event("info", id, "build_requeued", {{"reason", "restart"}});
+    }
+  }
+  for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+}
+
+void BuildService::stop() {
+  queue_.stop();
+}
+
+ServiceError BuildService::missing(const std::string& id) const {
+  return ServiceError(ServiceErrorCode::not_found, "no build " + id);
+}
+
+std::vector<BuildPlanRequest::Part> BuildService::parts_of(const api::BuildRequest& request,
+                                                           bool check_sizes) {
+  std::vector<BuildPlanRequest::Part> parts;
+  for (std::size_t i = 0; i < request.jobs.size(); ++i) {
+    const std::string& id = request.jobs[i];
+    const std::string field = "jobs[" + std::to_string(i) + "]";
+    const auto job = jobs_.get(id);
+    if (!job) throw for_field(jobs_.missing(id), field);
+    if (job->state != JobState::succeeded) {
+      throw ServiceError(ServiceErrorCode::wrong_state,
+                         "job " + id + " is " + std::string(api::to_string(job->state)) +
+                             "; only succeeded jobs can be packed into a build",
+                         field);
+    }
+    if (check_sizes) {
+      const auto& size = job->report.at("estimate").at("size_mm");
+      try {
+        check_build_part(id, size.at("x").get<double>(), size.at("y").get<double>(),
+                         size.at("z").get<double>(), request.gap_mm,
+                         request.rotate == api::BuildRotation::quarter);
+      } catch (const PartTooLarge& e) {
+        throw ServiceError(ServiceErrorCode::part_too_large, e.what(), field);
+      }
+    }
+    parts.push_back({id, jobs_.result_file(id, "result.ply")});
+  }
+  return parts;
+}
+
+api::Build BuildService::create(const api::BuildRequest& request) {
+  if (request.printer) jobs_.printing().require_printer(*request.printer, "printer");
+  (void)parts_of(request, true);
+  auto reservation = queue_.try_reserve();
+  if (!reservation) {
+    throw ServiceError(ServiceErrorCode::queue_full, "the build queue is full; retry later");
+  }
+  api::Build build;
+  build.id = new_job_id();
+  build.request = request;
+  build.created_at_ms = now_ms();
+  const auto event = store_.insert(build);
+  queue_.submit(std::move(*reservation), build.id);
+  log_job_event("info", build.id, "build_accepted",
+                {{"jobs", std::to_string(request.jobs.size())}});
+  publish(event);
+  return get(build.id).value_or(build);
+}
+
+std::optional<api::Build> BuildService::get(const std::string& id) {
+  if (!is_valid_job_id(id)) return std::nullopt;
+  auto build = store_.find(id);
+  if (!build) return build;
+  if (build->state == JobState::running) {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(id); it != live_.end()) {
+      if (it->second.stage) build->stage = stage_name(*it->second.stage);
+      build->progress = it->second.progress;
+    }
+    build->cancel_requested |= user_canceled_.contains(id);
+  } else if (build->state == JobState::succeeded) {
+    build->progress = 1;
+    if (const auto entry = jobs_.printing().newest_entry(id)) {
+      build->spool_entry = api::JobSpoolEntry{entry->id, entry->printer, to_api(entry->state)};
+    }
+  }
+  return build;
+}
+
+std::vector<api::Build> BuildService::list(int limit) {
+  auto builds = store_.list(limit);
+  for (auto& build : builds) {
+    if (build.state == JobState::succeeded) build.progress = 1;
+  }
+  return builds;
+}
+
+std::optional<bool> BuildService::finished(const std::string& id) {
+  const auto build = store_.find(id);
+  if (!build) return std::nullopt;
+  return api::is_terminal(build->state);
+}
+
+std::optional<api::Build> BuildService::cancel_or_remove(const std::string& id) {
+  const auto build = get(id);
+  if (!build) throw missing(id);
+  if (api::is_terminal(build->state)) {
+    if (const auto entry = jobs_.printing().newest_entry(id);
+        entry && !printer::is_final(entry->state)) {
+      throw ServiceError(ServiceErrorCode::wrong_state,
+                         "build " + id + " is waiting to print; cancel its spool entry first");
+    }
+    // Row first, then files: a folder without a row is removed at the next start.
+    if (!store_.remove(id)) throw missing(id);
+    remove_outputs(build_dir(id));
+    log_job_event("info", id, "build_removed");
+    return std::nullopt;
+  }
+  if (queue_.remove_queued(id)) {
+    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    log_job_event("info", id, "build_canceled", {{"while", "queued"}});
+    return get(id);
+  }
+  store_.set_cancel_requested(id);
+  {
+    std::lock_guard lock(live_mutex_);
+    user_canceled_.insert(id);
+  }
+  queue_.request_stop(id);
+  log_job_event("info", id, "build_cancel_requested");
+  return get(id);
+}
+
+std::filesystem::path BuildService::result_file(const std::string& id, const std::string& name) {
+  const auto build = get(id);
+  if (!build) throw missing(id);
+  if (build->state != JobState::succeeded) {
+    throw ServiceError(ServiceErrorCode::wrong_state,
+                       "build " + id + " is " + std::string(api::to_string(build->state)) +
+                           "; its files exist once it has succeeded");
+  }
+  return build_dir(id) / name;
+}
+
+BuildService::PrintOutcome BuildService::print(const std::string& id,
+                                               const std::optional<std::string>& printer) {
+  const auto build = get(id);
+  if (!build) throw missing(id);
+  if (build->state != JobState::succeeded) {
+    throw ServiceError(ServiceErrorCode::wrong_state,
+                       "build " + id + " is " + std::string(api::to_string(build->state)) +
+                           "; only a succeeded build can be printed");
+  }
+  const auto name = printer ? printer : build->request.printer;
+  if (!name) {
+    throw ServiceError(ServiceErrorCode::bad_params,
+                       "the build names no printer: send {\"printer\": NAME}", "printer");
+  }
+  jobs_.printing().require_printer(*name, "printer");
+  if (auto active = jobs_.printing().newest_entry(id, *name);
+      active && !printer::is_final(active->state)) {
+    return {std::move(*active), true};
+  }
+  auto entry = jobs_.printing().submit_build(*build, *name, build_dir(id) / "result.wrl");
+  store_.set_print_entry(id, entry.id);
+  log_job_event("info", id, "build_spooled",
+                {{"printer", *name}, {"entry", std::to_string(entry.id)}});
+  return {std::move(entry), false};
+}
+
+void BuildService::run_build(const std::string& id, std::stop_token stop) {
+  const auto build = store_.find(id);
+  if (!build || build->state != JobState::queued) return;
+  if (build->cancel_requested) {
+    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    return;
+  }
+  {
+    std::lock_guard lock(live_mutex_);
+    live_[id] = Live{};
+  }
+  publish(
+      store_.transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
+  log_job_event("info", id, "build_started", {{"attempt", std::to_string(build->attempts + 1)}});
+  const auto event = plan(*build, std::move(stop));
+  {
+    std::lock_guard lock(live_mutex_);
+    live_.erase(id);
+    user_canceled_.erase(id);
+  }
+  publish(event);
+}
+
+std::optional<api::JobEvent> BuildService::plan(const api::Build& build, std::stop_token stop) {
+  const std::string& id = build.id;
+  RunControl control;
+  control.stop = std::move(stop);
+  control.threads = config_.engine_threads;
+  control.on_progress = [this, &id](Stage stage, double fraction) {
+    on_progress(id, stage, fraction);
+  };
+  try {
+    BuildPlanRequest request;
+    request.parts = parts_of(build.request, false);  // a job removed meanwhile fails the build
+    request.gap_mm = build.request.gap_mm;
+    request.quarter_turns = build.request.rotate == api::BuildRotation::quarter;
+    request.out_dir = build_dir(id);
+    remove_outputs(request.out_dir);  // what an earlier attempt left
+    std::filesystem::create_directories(request.out_dir);
+    const BuildPlan plan = engine_.plan_build(request, control);
+    auto event = store_.transition(id, {JobState::running},
+                                   {.to = JobState::succeeded,
+                                    .report = plan.report,
+                                    .left_over_jobs = plan.left_over_jobs,
+                                    .builds_needed = plan.builds_needed,
+                                    .finish = true});
+    log_job_event("info", id, "build_succeeded",
+                  {{"parts", std::to_string(plan.report.at("parts").size())},
+                   {"left_over", std::to_string(plan.left_over_jobs.size())}});
+    return event;
+  } catch (...) {
+    remove_outputs(build_dir(id));
+    return record_unsucceeded(id, std::current_exception());
+  }
+}
+
+std::optional<api::JobEvent> BuildService::record_unsucceeded(const std::string& id,
+                                                              std::exception_ptr error) {
+  auto failure = job_failure_from(std::move(error));
+  failure.message = hide_server_paths(std::move(failure.message), {config_.data_dir, "", ""});
+  bool user_cancel = false;
+  {
+    std::lock_guard lock(live_mutex_);
+    user_cancel = user_canceled_.contains(id);
+  }
+  if (failure.code == FailureCode::canceled && !user_cancel) {
+    log_job_event("info", id, "build_requeued", {{"reason", "shutdown"}});
+    return store_.transition(id, {JobState::running}, {.to = JobState::queued});
+  }
+  if (failure.code == FailureCode::canceled) {
+    log_job_event("info", id, "build_canceled", {{"while", "running"}});
+    return store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
+  }
+  log_job_event(
+      "warning", id, "build_failed",
+      {{"code", std::string(failure_code_name(failure.code))}, {"message", failure.message}});
+  return store_.transition(id, {JobState::running},
+                           {.to = JobState::failed, .error = to_api(failure), .finish = true});
+}
+
+void BuildService::on_progress(const std::string& id, Stage stage, double fraction) {
+  std::uint64_t state_event = 0;
+  std::uint32_t k = 0;
+  {
+    std::lock_guard lock(live_mutex_);
+    auto& live = live_[id];
+    const bool new_stage = stage != live.stage;
+    if (new_stage) {
+      live.stage = stage;
+      live.last_published = -1;
+    }
+    live.progress = fraction;
+    // At most one event per 1 % of a stage, plus its start and end.
+    if (!new_stage && fraction < 1.0 && fraction - live.last_published < 0.01) return;
+    live.last_published = fraction;
+    state_event = live.state_event;
+    k = ++live.progress_index;
+  }
+  events().publish(
+      api::progress_event(id, state_event, k, std::string(stage_name(stage)), fraction, now_ms()));
+}
+
+void BuildService::publish(const std::optional<api::JobEvent>& event) {
+  if (!event) return;
+  {
+    std::lock_guard lock(live_mutex_);
+    if (const auto it = live_.find(event->job_id); it != live_.end()) {
+      it->second.state_event = event->id;
+      it->second.progress_index = 0;
+    }
+  }
+  events().publish(*event);
+}
+
+}  // namespace countershade::server

@@ -1,0 +1,109 @@
+#pragma once
+// The build service: finished jobs packed into one Z450 build and printed as one (issue 14),
+// independent of HTTP like the job service (it refuses with a ServiceError naming the field).
+//
+// One build is one print. When the jobs need more than one build, the build holds what fits in
+// the first and lists the jobs left over, for the client to plan another.
+//
+// Durable like jobs: a build is stored (build_store.h) before it is acknowledged; a build left
+// running by a kill -9 is planned again at the next start; its files (builds/<id>/result.wrl,
+// top.png, front.png, report.json) are written to temporary names and renamed, report.json
+// last, and a failed or stopped run leaves none. Builds run on their own queue of one worker
+// (the JobQueue class the jobs run on, not the jobs' instance: one queue runs one kind of work),
+// at the jobs' nice value, so a planning never holds up the uploads' queue slots.
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "api/build.h"
+#include "server/config.h"
+#include "server/jobs/build_store.h"
+#include "server/jobs/event_source.h"
+#include "server/jobs/job_engine.h"
+#include "server/jobs/job_queue.h"
+#include "server/jobs/job_service.h"
+#include "server/jobs/service_error.h"
+
+namespace countershade::server {
+
+class BuildService final : public EventSource {
+ public:
+  BuildService(const ServerConfig& config, JobEngine& engine, JobService& jobs);
+  ~BuildService() override;
+  BuildService(const BuildService&) = delete;
+  BuildService& operator=(const BuildService&) = delete;
+
+  /// Recovers (running builds are queued again, or canceled when that was asked) and starts
+  /// the worker. After the job service's start: the spooler must run.
+  void start();
+  /// Running builds stop and go back to queued for the next start.
+  void stop();
+
+  /// Checks and stores the build, then queues it. Throws ServiceError: not_found or gone (a job
+  /// id, field "jobs[i]"), wrong_state (a job not succeeded, "jobs[i]"), part_too_large
+  /// ("jobs[i]"), unknown_printer ("printer"), queue_full.
+  api::Build create(const api::BuildRequest& request);
+  /// With live stage and progress, and the newest spool entry.
+  std::optional<api::Build> get(const std::string& id);
+  /// Newest first.
+  std::vector<api::Build> list(int limit);
+  /// A queued build is canceled at once, a running one asked to stop (its document returned);
+  /// a finished one removed with its files (nullopt). Throws not_found, or wrong_state for a
+  /// build whose print is still in the spool.
+  std::optional<api::Build> cancel_or_remove(const std::string& id);
+  /// result.wrl, report.json, top.png or front.png of a succeeded build; throws not_found or
+  /// wrong_state.
+  std::filesystem::path result_file(const std::string& id, const std::string& name);
+  struct PrintOutcome {
+    printer::SpoolEntry entry;
+    bool already_spooled = false;  // an unfinished entry of this build on this printer existed
+  };
+  /// One spool entry for the whole build, to `printer` or else the build's own. Throws
+  /// not_found, wrong_state (not succeeded), bad_params ("printer": none given nor requested),
+  /// unknown_printer, spool_unavailable.
+  PrintOutcome print(const std::string& id, const std::optional<std::string>& printer);
+
+  EventHub& events() override { return jobs_.events(); }
+  std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) override {
+    return store_.events_after(id, after);
+  }
+  std::optional<bool> finished(const std::string& id) override;
+
+ private:
+  struct Live {
+    std::optional<Stage> stage;
+    double progress = 0;
+    std::uint64_t state_event = 0;
+    std::uint32_t progress_index = 0;
+    double last_published = -1;
+  };
+
+  ServiceError missing(const std::string& id) const;
+  /// The parts of a request: each job's result.ply, the job named by its field on a refusal.
+  std::vector<BuildPlanRequest::Part> parts_of(const api::BuildRequest& request, bool check_sizes);
+  void run_build(const std::string& id, std::stop_token stop);
+  std::optional<api::JobEvent> plan(const api::Build& build, std::stop_token stop);
+  /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.
+  std::optional<api::JobEvent> record_unsucceeded(const std::string& id, std::exception_ptr error);
+  void on_progress(const std::string& id, Stage stage, double fraction);
+  void publish(const std::optional<api::JobEvent>& event);
+  std::filesystem::path build_dir(const std::string& id) const;
+
+  const ServerConfig& config_;
+  JobEngine& engine_;
+  JobService& jobs_;
+  BuildStore store_;
+  std::mutex live_mutex_;
+  std::map<std::string, Live> live_;
+  std::set<std::string> user_canceled_;
+  JobQueue queue_;  // last: its worker uses everything above
+};
+
+}  // namespace countershade::server
