@@ -70,15 +70,28 @@ MeshFormat HoldingEngine::recognise(const std::filesystem::path& file,
 MeshHeader HoldingEngine::probe(const std::filesystem::path& file) {
   return real_->probe(file);
 }
-EnhanceReport HoldingEngine::run(const std::filesystem::path&, const nlohmann::json&,
-                                 const std::filesystem::path&, const RunControl& control) {
+namespace {
+
+// Reports progress until the run is stopped; a run not stopped within 60 s fails.
+[[noreturn]] void hold(const RunControl& control, Stage stage) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline) {
     control.checkpoint();
-    if (control.on_progress) control.on_progress(Stage::ambient_occlusion, 0.5);
+    if (control.on_progress) control.on_progress(stage, 0.5);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   throw SolverError("HoldingEngine: held for 60 s without a stop");
+}
+
+}  // namespace
+
+EnhanceReport HoldingEngine::run(const std::filesystem::path&, const nlohmann::json&,
+                                 const std::filesystem::path&, const RunControl& control) {
+  hold(control, Stage::ambient_occlusion);
+}
+server::BuildPlan HoldingEngine::plan_build(const server::BuildPlanRequest&,
+                                            const RunControl& control) {
+  hold(control, Stage::packing);
 }
 void HoldingEngine::render_preview(const std::filesystem::path& job_dir,
                                    const server::PreviewRequest& request,
@@ -103,23 +116,29 @@ std::string sphere_ply(int subdivisions) {
   return bytes;
 }
 
+nlohmann::json wait_for_document(std::uint16_t port, const std::string& target,
+                                 const std::set<std::string>& states, std::chrono::seconds timeout,
+                                 const std::map<std::string, std::string>& headers) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  nlohmann::json document;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto response = http_get(port, target, headers);
+    if (response.status != 200) {
+      ADD_FAILURE() << "GET " << target << " answered " << response.status << ": " << response.body;
+      return document;
+    }
+    document = response.json();
+    if (states.contains(document.at("state").get<std::string>())) return document;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << target << " did not reach the state in time; last: " << document.dump();
+  return document;
+}
+
 nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
                               const std::set<std::string>& states, std::chrono::seconds timeout,
                               const std::map<std::string, std::string>& headers) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  nlohmann::json job;
-  while (std::chrono::steady_clock::now() < deadline) {
-    const auto response = http_get(port, "/api/v1/jobs/" + id, headers);
-    if (response.status != 200) {
-      ADD_FAILURE() << "GET job answered " << response.status << ": " << response.body;
-      return job;
-    }
-    job = response.json();
-    if (states.contains(job.at("state").get<std::string>())) return job;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ADD_FAILURE() << "job " << id << " did not reach the state in time; last: " << job.dump();
-  return job;
+  return wait_for_document(port, "/api/v1/jobs/" + id, states, timeout, headers);
 }
 
 ChildServer::ChildServer(const std::filesystem::path& data_dir,

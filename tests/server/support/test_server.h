@@ -43,8 +43,8 @@ class TestServer {
   std::unique_ptr<server::Server> server_;
 };
 
-/// A real engine whose run() waits (checking the stop token) until released or stopped,
-/// for deterministic queue-full and cancel tests. Everything else is the real engine.
+/// A real engine whose run() and plan_build() wait (checking the stop token) until stopped, for
+/// deterministic queue-full, cancel and restart tests. Everything else is the real engine.
 class HoldingEngine : public server::JobEngine {
  public:
   HoldingEngine();
@@ -55,6 +55,8 @@ class HoldingEngine : public server::JobEngine {
                     const std::filesystem::path& out_dir, const RunControl& control) override;
   void render_preview(const std::filesystem::path& job_dir, const server::PreviewRequest& request,
                       const std::filesystem::path& png_path, const RunControl& control) override;
+  server::BuildPlan plan_build(const server::BuildPlanRequest& request,
+                               const RunControl& control) override;
 
  private:
   std::unique_ptr<server::JobEngine> real_;
@@ -63,6 +65,13 @@ class HoldingEngine : public server::JobEngine {
 /// A binary PLY of an icosphere (radius 10 mm), as bytes.
 std::string sphere_ply(int subdivisions);
 std::string read_file(const std::filesystem::path& path);
+
+/// Polls GET target (a job's or a build's document) until its state is one of `states`; fails
+/// the test on timeout.
+nlohmann::json wait_for_document(std::uint16_t port, const std::string& target,
+                                 const std::set<std::string>& states,
+                                 std::chrono::seconds timeout = std::chrono::seconds(120),
+                                 const std::map<std::string, std::string>& headers = {});
 
 /// Polls GET /api/v1/jobs/{id} until the state is one of `states`; fails the test on timeout.
 nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
