@@ -202,3 +202,27 @@ TEST(PackBuilds, ReportsProgressAndCanBeCanceled) {
 }
 
 }  // namespace
+
+TEST(RequireBoxFits, TheBoxWithTheGapToEveryWallMustFitInAnAllowedTurn) {
+  cs::PackOptions quarter;  // the Z450's 203 x 254 x 204 mm, gap 2 mm
+  cs::PackOptions none;
+  none.rotation = cs::PackOptions::Rotation::none;
+  // 199 + 2 x 2 = 203: just fits across; 200 does not, but turned it lies along the 254 mm side.
+  EXPECT_NO_THROW(cs::require_box_fits(0, "a", {199, 250, 204}, none));
+  EXPECT_THROW(cs::require_box_fits(0, "a", {200, 100, 10}, none), cs::PartDoesNotFitError);
+  EXPECT_NO_THROW(cs::require_box_fits(0, "a", {200, 100, 10}, quarter));
+  // Too wide both ways, or taller than the volume: no turn helps.
+  EXPECT_THROW(cs::require_box_fits(0, "a", {200, 200, 10}, quarter), cs::PartDoesNotFitError);
+  EXPECT_THROW(cs::require_box_fits(0, "a", {10, 10, 204.5}, quarter), cs::PartDoesNotFitError);
+  // Without a gap the 200 mm square fits.
+  cs::PackOptions no_gap;
+  no_gap.gap_mm = 0;
+  EXPECT_NO_THROW(cs::require_box_fits(0, "a", {200, 200, 10}, no_gap));
+  try {
+    cs::require_box_fits(2, "ball", {300, 300, 300}, quarter);
+    ADD_FAILURE() << "no throw";
+  } catch (const cs::PartDoesNotFitError& e) {
+    EXPECT_EQ(e.part(), 2u);
+    EXPECT_NE(std::string(e.what()).find("ball"), std::string::npos);
+  }
+}
