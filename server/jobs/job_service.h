@@ -8,8 +8,9 @@
 //
 // Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
 // received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
-// report.json once the job succeeded. A removed job's folder goes after its row, so a folder
-// whose job has a tombstone is a removal a crash cut short, finished at the next start.
+// report.json once the job succeeded; builds/<id>/ belongs to the build service (build_service.h).
+// A removed job's folder goes after its row, so a folder whose job has a tombstone is a removal a
+// crash cut short, finished at the next start.
 
 #include <atomic>
 #include <condition_variable>

@@ -148,9 +148,10 @@ TEST_F(InputAttacks, TraversalInFileNamesIsSanitisedAndNothingLeavesTheDataDir) 
     EXPECT_EQ(entry.path().filename(), "data") << "written outside the data dir: " << entry.path();
   }
   EXPECT_FALSE(std::filesystem::exists("/tmp/escape.ply"));
-  // Top level: the store (and its lock), uploads/ and jobs/; below jobs/ only id-named dirs.
+  // Top level: the store (and its lock), uploads/, jobs/ and builds/ (empty: no build was asked
+  // for); below jobs/ only id-named dirs.
   const std::regex allowed(
-      R"(countershade\.db.*|uploads(/[0-9a-f]{32}\.part)?|jobs|jobs/[0-9a-f]{32}(/.*)?)");
+      R"(countershade\.db.*|uploads(/[0-9a-f]{32}\.part)?|jobs|jobs/[0-9a-f]{32}(/.*)?|builds)");
   for (const auto& entry : std::filesystem::recursive_directory_iterator(data_dir())) {
     const auto relative = std::filesystem::relative(entry.path(), data_dir()).string();
     if (relative.rfind("spool", 0) == 0) continue;  // the printer spooler's own files
