@@ -20,7 +20,7 @@ constexpr const char* kUsage = R"(usage:
   countershade enhance INPUT -o OUTPUT.wrl|.ply [options]
       sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
       occlusion: --rays K  --lighting mixed|uniform|top|directional  --top-share S  --light-dir x,y,z  --spread-deg D
-      scatter:   --sss heat --radius-mm R | --sss laplacian --iterations N
+      scatter:   --sss heat --radius-mm R [--thin-light on|off] | --sss laplacian --iterations N
       colour:    --strength S  --amplitude optimised|balanced|percentile  --base-color r,g,b|scan
       print:     --layer-mm 0.102|0.089
       outputs:   --report FILE.json  --fields FILE.ply

@@ -67,6 +67,10 @@ json params_json_from(Arguments& a) {
     j["scattering"]["radius_mm"] = Arguments::to_number(*v, "--radius-mm");
   if (auto v = a.value("--iterations"))
     j["scattering"]["iterations"] = Arguments::to_integer(*v, "--iterations");
+  if (auto v = a.value("--thin-light")) {
+    if (*v != "on" && *v != "off") throw UsageError("--thin-light must be on or off");
+    j["scattering"]["thin_light"] = *v == "on";
+  }
   if (auto v = a.value("--strength")) j["strength"] = Arguments::to_number(*v, "--strength");
   if (auto v = a.value("--amplitude")) j["amplitude"] = *v;
   if (auto v = a.value("--base-color")) {

@@ -1,9 +1,9 @@
 #pragma once
 // The job-parameter flags that `enhance` and `preview` share: --params FILE.json, then the
 // flags overriding the file key by key (--height-mm | --scale | --fit, --orient, --rays,
-// --lighting, --light-dir, --spread-deg, --sss, --radius-mm, --iterations, --strength,
-// --amplitude, --base-color, --layer-mm, --seed). The result is Params JSON, validated by the
-// engine.
+// --lighting, --light-dir, --spread-deg, --sss, --radius-mm, --iterations, --thin-light,
+// --strength, --amplitude, --base-color, --layer-mm, --seed). The result is Params JSON,
+// validated by the engine.
 
 #include <nlohmann/json.hpp>
 

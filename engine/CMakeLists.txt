@@ -48,6 +48,7 @@ add_library(engine STATIC
   shading/detail_score.cpp
   shading/texture_sampling.cpp
   shading/texture_shading.cpp
+  shading/thin_light.cpp
   packing/build_packer.cpp
   packing/build_report.cpp
   packing/voxel_grid.cpp

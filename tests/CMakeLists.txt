@@ -69,7 +69,8 @@ countershade_test(shading_tests engine/shading SOURCES
   engine/shading/convexity_glow_test.cpp
   engine/shading/counter_shading_test.cpp
   engine/shading/detail_score_test.cpp
-  engine/shading/texture_shading_test.cpp)
+  engine/shading/texture_shading_test.cpp
+  engine/shading/thin_light_test.cpp)
 countershade_test(packing_tests engine/packing SOURCES
   engine/packing/build_packer_test.cpp
   engine/packing/voxel_grid_test.cpp)

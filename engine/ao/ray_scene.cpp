@@ -215,4 +215,19 @@ bool RayScene::occluded(const Vec3f& origin, const Vec3f& direction, float tnear
   return ray.tfar < 0.0f;
 }
 
+std::optional<RayHit> RayScene::first_hit(const Vec3f& origin, const Vec3f& direction, float tnear,
+                                          float tfar) const {
+  if (!scene_) return std::nullopt;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit query;
+  query.ray = make_occlusion_ray(origin, direction, tnear, tfar);
+  query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  query.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  query.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &context, &query);
+  if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  return RayHit{query.ray.tfar * norm(direction), query.hit.primID, query.hit.u, query.hit.v};
+}
+
 }  // namespace countershade

@@ -4,7 +4,9 @@
 // constructor, const afterwards. Queries on a committed scene are thread-safe.
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -54,6 +56,14 @@ class FlushDenormals {
   unsigned saved_ = 0;
 };
 
+/// The nearest surface a ray meets: its distance along the (unit) direction, the triangle and
+/// the barycentric coordinates of the hit, p = (1 - u - v) p0 + u p1 + v p2.
+struct RayHit {
+  float distance = 0;
+  std::uint32_t triangle = 0;
+  float u = 0, v = 0;
+};
+
 /// How a scene is built. The defaults are what the AO benchmark measured best
 /// (tests/benchmarks/ao_bench.cpp); the alternatives exist for that comparison.
 struct RaySceneOptions {
@@ -88,6 +98,9 @@ class RayScene {
 
   /// Any-hit query of one ray on [tnear, tfar].
   bool occluded(const Vec3f& origin, const Vec3f& direction, float tnear, float tfar) const;
+  /// Closest-hit query of one ray on [tnear, tfar]; nothing when it meets no surface.
+  std::optional<RayHit> first_hit(const Vec3f& origin, const Vec3f& direction, float tnear,
+                                  float tfar) const;
 
  private:
   RTCSceneTy* scene_ = nullptr;

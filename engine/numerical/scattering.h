@@ -27,6 +27,9 @@ struct ScatteringOptions {
   /// gypsum-based powder such as ZCorp zp150; measure your material and set it.
   double radius_mm = 0.5;
   int iterations = 10;  // laplacian only
+  /// heat only: the print model also adds the light that thin parts pass through
+  /// (engine/shading/thin_light.h) wherever it adds the convexity glow.
+  bool thin_light = false;
 };
 
 /// Eq. 1 iterated. Vertices without neighbours keep their value.

@@ -21,6 +21,7 @@
 #include "engine/shading/detail_score.h"
 #include "engine/shading/texture_sampling.h"
 #include "engine/shading/texture_shading.h"
+#include "engine/shading/thin_light.h"
 
 namespace countershade {
 namespace {
@@ -89,6 +90,15 @@ std::vector<float> glow_of(const PreparedMesh& prepared, const Params& params,
                         without_progress(control));
 }
 
+/// What else the print shows: light through its thin parts, with the glow's radius in mm.
+std::vector<float> thin_of(const RayScene& scene, const PreparedMesh& prepared,
+                           const Result& result, const Params& params, const RunControl& control,
+                           const std::optional<HeatDiffusion>& heat) {
+  if (!heat || !params.scattering.thin_light) return {};
+  return thin_light(scene, prepared.mesh, prepared.normals, result.blurred,
+                    params.scattering.radius_mm, {}, without_progress(control));
+}
+
 ShadingOptions shading_options(const PreparedMesh& prepared, const Params& params) {
   ShadingOptions options;
   options.strength = params.strength;
@@ -102,7 +112,7 @@ ShadingOptions shading_options(const PreparedMesh& prepared, const Params& param
 /// predicted print (blur and glow) for the optimised one.
 std::vector<float> print_seen(const Result& result, const Params& params) {
   if (params.amplitude != ShadingAmplitude::optimised) return result.blurred;
-  return print_shading(result.blurred, result.glow);
+  return print_shading(result.blurred, result.glow, result.thin);
 }
 
 CounterShade shade(const PreparedMesh& prepared, const Result& result, const Params& params) {
@@ -112,7 +122,7 @@ CounterShade shade(const PreparedMesh& prepared, const Result& result, const Par
 /// The predicted detail score of a result's colours on `mesh` (the result's placed mesh).
 DetailScore score_of(const TriangleMesh& mesh, const Result& result, const RunControl& control,
                      const HeatDiffusion* heat) {
-  const std::vector<float> shading = print_shading(result.blurred, result.glow);
+  const std::vector<float> shading = print_shading(result.blurred, result.glow, result.thin);
   DetailScoreInputs inputs;
   inputs.ao = result.ao;
   inputs.shading = shading;
@@ -155,6 +165,7 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
                          [&] { return scatter(prepared, result.ao, params, control, heat); });
   const CounterShade shading = timed(seconds.shading, [&] {
     result.glow = glow_of(prepared, params, control, heat);
+    result.thin = thin_of(scene, prepared, result, params, control, heat);
     return shade(prepared, result, params);
   });
   result.difference = shading.difference;
@@ -305,6 +316,7 @@ void write_fields(const std::filesystem::path& output, const Result& result) {
   std::vector<NamedField> fields{
       {"ao", result.ao}, {"blurred", result.blurred}, {"difference", result.difference}};
   if (!result.glow.empty()) fields.push_back({"glow", result.glow});
+  if (!result.thin.empty()) fields.push_back({"thin", result.thin});
   write_ply(output, result.mesh_mm, result.colors, fields);
 }
 

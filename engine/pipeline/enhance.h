@@ -26,7 +26,8 @@ struct Result {
   std::vector<float> ao;                     // accessibility, 1 = fully lit
   std::vector<float> blurred;                // ao after the scattering simulation
   std::vector<float> glow;        // convexity glow (optimised amplitude, heat model), else empty
-  std::vector<float> difference;  // ao - what the print shows: blurred x (1 + glow)
+  std::vector<float> thin;        // thin light (scattering.thin_light, heat model), else empty
+  std::vector<float> difference;  // ao - what the print shows: blurred x (1 + glow) + thin
   std::vector<Color3f> colors;    // the colours to print
   /// Textured input only: mesh_mm with each triangle's texture coordinates and material, and
   /// the counter-shaded images (engine/pipeline/texture_stage.h).
@@ -53,8 +54,8 @@ Result enhance_file(const std::filesystem::path& input, const Params& params,
 /// (texture_files), or as a PLY with vertex colours baked from the counter-shaded texture.
 void write_result(const std::filesystem::path& output, const Result& result);
 
-/// Binary PLY with the float fields ao, blurred, difference and (when computed) glow, for
-/// inspection.
+/// Binary PLY with the float fields ao, blurred, difference and (when computed) glow and thin,
+/// for inspection.
 void write_fields(const std::filesystem::path& output, const Result& result);
 
 /// The detail score of a finished run (its scattering options and base colours). heat: a

@@ -117,7 +117,7 @@ void parse_lighting(const json& j, Lighting& lighting) {
 
 void parse_scattering(const json& j, ScatteringOptions& scattering) {
   object(j, "scattering");
-  reject_unknown_keys(j, "scattering", {"model", "radius_mm", "iterations"});
+  reject_unknown_keys(j, "scattering", {"model", "radius_mm", "iterations", "thin_light"});
   if (j.contains("model")) {
     scattering.model = choice(j["model"], "scattering.model", {"heat", "laplacian"}) == "heat"
                            ? ScatteringOptions::Model::heat
@@ -128,6 +128,11 @@ void parse_scattering(const json& j, ScatteringOptions& scattering) {
   if (j.contains("iterations"))
     scattering.iterations =
         static_cast<int>(integer_in(j["iterations"], "scattering.iterations", 0, kMaxIterations));
+  if (j.contains("thin_light")) {
+    if (!j["thin_light"].is_boolean())
+      throw ParamError("scattering.thin_light", "must be true or false");
+    scattering.thin_light = j["thin_light"].get<bool>();
+  }
 }
 
 // "must be 0.102 or 0.089 (the Z450's layer thicknesses)"
@@ -250,7 +255,8 @@ json params_to_json(const Params& p) {
   j["scattering"] = {
       {"model", p.scattering.model == ScatteringOptions::Model::heat ? "heat" : "laplacian"},
       {"radius_mm", p.scattering.radius_mm},
-      {"iterations", p.scattering.iterations}};
+      {"iterations", p.scattering.iterations},
+      {"thin_light", p.scattering.thin_light}};
   j["strength"] = p.strength;
   j["amplitude"] = shading_amplitude_name(p.amplitude);
   j["base_color"] = p.base_color_from_scan

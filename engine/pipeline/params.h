@@ -12,7 +12,8 @@
 //   "rays": 256,               AO directions per vertex, 16 .. 65536
 //   "lighting": {"model": "mixed" | "uniform" | "top" | "directional",
 //                "direction": [x, y, z], "spread_deg": 30, "top_share": 0.5},
-//   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10},
+//   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10,
+//                  "thin_light": false},  light through thin parts (heat model)
 //   "strength": 1.0,           0 .. 10
 //   "amplitude": "optimised", "balanced" or "percentile": what strength 1 means
 //                              (counter_shading.h)

@@ -14,6 +14,7 @@ namespace {
 
 constexpr std::array<const char*, 5> kFieldNames = {"ao", "blurred", "base_r", "base_g", "base_b"};
 constexpr const char* kGlowName = "glow";
+constexpr const char* kThinName = "thin";
 
 std::vector<float> take_field(std::vector<VertexFieldValues>& fields, const char* name,
                               std::size_t vertices, const std::filesystem::path& path) {
@@ -53,6 +54,7 @@ void write_preview_inputs(const std::filesystem::path& path, const Result& resul
                                     {kFieldNames[3], base[1]},
                                     {kFieldNames[4], base[2]}};
   if (!result.glow.empty()) fields.push_back({kGlowName, result.glow});
+  if (!result.thin.empty()) fields.push_back({kThinName, result.thin});
   write_ply(path, result.mesh_mm, result.colors, fields);
 }
 
@@ -71,6 +73,7 @@ PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunCo
   inputs.base_colors.resize(n);
   for (std::size_t v = 0; v < n; ++v) inputs.base_colors[v] = {r[v], g[v], b[v]};
   inputs.glow = take_optional_field(fields, kGlowName, n, path);
+  inputs.thin = take_optional_field(fields, kThinName, n, path);
   inputs.colors = std::move(read.mesh.colors);
   read.mesh.colors.clear();
   inputs.mesh_mm = std::move(read.mesh);
@@ -78,8 +81,9 @@ PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunCo
 }
 
 std::vector<Color3f> preview_appearance(const PreviewInputs& inputs, PreviewKind kind) {
-  return preview_appearance(kind, inputs.ao, print_shading(inputs.blurred, inputs.glow),
-                            inputs.colors, Color3f{}, inputs.base_colors);
+  return preview_appearance(kind, inputs.ao,
+                            print_shading(inputs.blurred, inputs.glow, inputs.thin), inputs.colors,
+                            Color3f{}, inputs.base_colors);
 }
 
 }  // namespace countershade

@@ -27,6 +27,7 @@ struct PreviewInputs {
   std::vector<float> ao;             // accessibility, 1 = fully lit
   std::vector<float> blurred;        // ao after the scattering simulation
   std::vector<float> glow;           // the convexity glow, or empty (none modelled)
+  std::vector<float> thin;           // the thin light, or empty (none modelled)
   std::vector<Color3f> colors;       // the colours to print
   std::vector<Color3f> base_colors;  // the base albedo (the job's base colour, or the scan's)
 };

@@ -37,13 +37,21 @@ std::vector<float> convexity_glow(const TriangleMesh& mesh_mm, std::span<const V
   return glow;
 }
 
-std::vector<float> print_shading(std::span<const float> blurred, std::span<const float> glow) {
+std::vector<float> print_shading(std::span<const float> blurred, std::span<const float> glow,
+                                 std::span<const float> thin) {
   std::vector<float> shading(blurred.begin(), blurred.end());
-  if (glow.empty()) return shading;
-  if (glow.size() != blurred.size())
-    throw Error("print_shading: " + std::to_string(glow.size()) + " glow values for " +
-                std::to_string(blurred.size()) + " vertices");
-  for (std::size_t v = 0; v < shading.size(); ++v) shading[v] *= 1.0f + glow[v];
+  const auto check = [&](std::span<const float> field, const char* what) {
+    if (!field.empty() && field.size() != blurred.size())
+      throw Error("print_shading: " + std::to_string(field.size()) + " " + what + " values for " +
+                  std::to_string(blurred.size()) + " vertices");
+  };
+  check(glow, "glow");
+  check(thin, "thin light");
+  if (!glow.empty())
+    for (std::size_t v = 0; v < shading.size(); ++v) shading[v] *= 1.0f + glow[v];
+  if (!thin.empty())
+    for (std::size_t v = 0; v < shading.size(); ++v)
+      shading[v] = std::max(0.0f, shading[v] + thin[v]);
   return shading;
 }
 

@@ -41,8 +41,9 @@ std::vector<float> convexity_glow(const TriangleMesh& mesh_mm, std::span<const V
                                   const HeatDiffusion& heat, double radius_mm,
                                   const GlowModel& model = {}, const RunControl& control = {});
 
-/// What the print shows per unit of albedo: blurred x (1 + glow), or blurred where glow is
-/// empty.
-std::vector<float> print_shading(std::span<const float> blurred, std::span<const float> glow);
+/// What the print shows per unit of albedo: blurred x (1 + glow) + thin, at least 0, each term
+/// left out where its field is empty (thin: the thin light, engine/shading/thin_light.h).
+std::vector<float> print_shading(std::span<const float> blurred, std::span<const float> glow,
+                                 std::span<const float> thin = {});
 
 }  // namespace countershade

@@ -16,7 +16,7 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from render_print import build_world, render_rgba  # noqa: E402
+from render_print import build_world, grey_material, render_rgba  # noqa: E402
 
 
 def parse_args():
@@ -63,22 +63,7 @@ def main():
     scene = bpy.context.scene
     obj = bpy.data.objects.new("slab", slab(args.wavelength_mm, args.amplitude_mm))
     scene.collection.objects.link(obj)
-    material = bpy.data.materials.new("slab")
-    material.use_nodes = True
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    nodes.clear()
-    out = nodes.new("ShaderNodeOutputMaterial")
-    if args.material == "sss":
-        shader = nodes.new("ShaderNodeSubsurfaceScattering")
-        shader.falloff = "RANDOM_WALK"
-        shader.inputs["Scale"].default_value = args.radius_mm
-        shader.inputs["Radius"].default_value = (1.0, 1.0, 1.0)
-        shader.inputs["Color"].default_value = (0.5, 0.5, 0.5, 1.0)
-        links.new(shader.outputs["BSSRDF"], out.inputs["Surface"])
-    else:
-        shader = nodes.new("ShaderNodeBsdfDiffuse")
-        shader.inputs["Color"].default_value = (0.5, 0.5, 0.5, 1.0)
-        links.new(shader.outputs["BSDF"], out.inputs["Surface"])
+    material = grey_material("slab", args.material, args.radius_mm)
     obj.data.materials.append(material)
     build_world(argparse.Namespace(light=args.light))
     window = 4 * args.wavelength_mm

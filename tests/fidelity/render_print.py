@@ -122,6 +122,28 @@ def build_material(obj, kind, radius_mm):
     obj.data.materials.append(material)
 
 
+def grey_material(name, kind, radius_mm, albedo=0.5):
+    """A material of one grey: "sss" (random walk of radius_mm, as build_material's) or
+    "opaque" (Lambertian), for the measurement scenes (glow, thin parts)."""
+    material = bpy.data.materials.new(name)
+    material.use_nodes = True
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.clear()
+    out = nodes.new("ShaderNodeOutputMaterial")
+    if kind == "sss":
+        shader = nodes.new("ShaderNodeSubsurfaceScattering")
+        shader.falloff = "RANDOM_WALK"
+        shader.inputs["Scale"].default_value = radius_mm
+        shader.inputs["Radius"].default_value = (1.0, 1.0, 1.0)
+        shader.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
+        links.new(shader.outputs["BSSRDF"], out.inputs["Surface"])
+    else:
+        shader = nodes.new("ShaderNodeBsdfDiffuse")
+        shader.inputs["Color"].default_value = (albedo, albedo, albedo, 1.0)
+        links.new(shader.outputs["BSDF"], out.inputs["Surface"])
+    return material
+
+
 def build_world(args):
     world = bpy.data.worlds.new("sky")
     bpy.context.scene.world = world

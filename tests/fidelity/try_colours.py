@@ -37,7 +37,7 @@ def source_of(mesh, work):
     return os.path.join(work, "meshes", f"{mesh}.ply"), "keep"
 
 
-def fields(work, engine, mesh, size, engine_radius, light, extra=()):
+def fields(work, engine, mesh, size, engine_radius, light, extra=("--thin-light", "on")):
     lab = os.path.join(work, "lab")
     os.makedirs(lab, exist_ok=True)
     tag = f"{mesh}-{size:g}mm-r{engine_radius:.4g}-{light}" + "".join(extra).replace(" ", "")
@@ -51,16 +51,22 @@ def fields(work, engine, mesh, size, engine_radius, light, extra=()):
     return read_ply(out)
 
 
+def shown(f, glow=1.0, thin=0.0):
+    """What the print shows per unit albedo: blurred (1 + glow x the glow) + thin x the thin
+    light (engine/shading/thin_light.h; the fields are made with --thin-light on)."""
+    return f.fields["blurred"] * (1 + glow * f.fields["glow"]) + thin * f.fields["thin"]
+
+
 def joint(fu, ft, w_uniform=1.0, w_top=1.0, glow_uniform=1.0, glow_top=1.0, dark=0.25,
-          strength=1.0):
+          strength=1.0, thin=0.0):
     """a = c (sum_L w_L P_L t_L + mu) / (sum_L w_L P_L^2 + mu): one colour for both lights.
-    Each light's print P_L = blurred_L (1 + g_L glow) and target t_L are divided by P_L's mean,
-    so the weights weigh relative errors; mu = dark^2 x the sum of the weights."""
+    Each light's print P_L = blurred_L (1 + g_L glow) (+ thin light) and target t_L are divided
+    by P_L's mean, so the weights weigh relative errors; mu = dark^2 x the sum of the weights."""
     num, den, total = 0.0, 0.0, 0.0
     for f, w, g in ((fu, w_uniform, glow_uniform), (ft, w_top, glow_top)):
         if w == 0:
             continue
-        p = f.fields["blurred"] * (1 + g * f.fields["glow"])
+        p = np.maximum(shown(f, g, thin), 0)
         t = p + strength * (f.fields["ao"] - p)
         scale = np.mean(p)
         p, t = p / scale, t / scale
@@ -69,12 +75,14 @@ def joint(fu, ft, w_uniform=1.0, w_top=1.0, glow_uniform=1.0, glow_top=1.0, dark
     return np.clip(C * (num + mu) / (den + mu), 0, 1)
 
 
-def mixed_sky(fu, ft, top_share, glow=1.0, dark=0.25):
+def mixed_sky(fu, ft, top_share, glow=1.0, dark=0.25, thin=0.0, sky_glow=None):
     """One sky of both kinds: accessibility (1 - s) ao_uniform + s ao_top (each 1 for an open
-    surface facing up), then the optimised amplitude for that one light."""
+    surface facing up), then the optimised amplitude for that one light. sky_glow: the glow's
+    gain for the uniform sky's share alone (glow for the share from above)."""
     ao = (1 - top_share) * fu.fields["ao"] + top_share * ft.fields["ao"]
-    blurred = (1 - top_share) * fu.fields["blurred"] + top_share * ft.fields["blurred"]
-    p = blurred * (1 + glow * fu.fields["glow"])
+    sky_glow = glow if sky_glow is None else sky_glow
+    p = np.maximum((1 - top_share) * shown(fu, sky_glow, thin) + top_share * shown(ft, glow, thin),
+                   0)
     mu = (dark * np.mean(p)) ** 2
     return np.clip(C * (p * ao + mu) / (p * p + mu), 0, 1)
 
@@ -84,6 +92,13 @@ VARIANTS = {
     "mix50": lambda fu, ft: mixed_sky(fu, ft, 0.5),
     "mix67": lambda fu, ft: mixed_sky(fu, ft, 2 / 3),
     "mix50g15": lambda fu, ft: mixed_sky(fu, ft, 0.5, glow=1.5),
+    "mix50t": lambda fu, ft: mixed_sky(fu, ft, 0.5, thin=1.0),
+    "mix50ts15": lambda fu, ft: mixed_sky(fu, ft, 0.5, thin=1.0, sky_glow=1.5),
+    "mix50ts2": lambda fu, ft: mixed_sky(fu, ft, 0.5, thin=1.0, sky_glow=2.0),
+    "uniformt": lambda fu, ft: joint(fu, ft, w_top=0.0, thin=1.0),
+    "uniformtg15": lambda fu, ft: joint(fu, ft, w_top=0.0, thin=1.0, glow_uniform=1.5),
+    "uniformtg2": lambda fu, ft: joint(fu, ft, w_top=0.0, thin=1.0, glow_uniform=2.0),
+    "topt": lambda fu, ft: joint(fu, ft, w_uniform=0.0, thin=1.0),
     "uniform": lambda fu, ft: joint(fu, ft, w_top=0.0),
     "top": lambda fu, ft: joint(fu, ft, w_uniform=0.0),
     "joint1": lambda fu, ft: joint(fu, ft, w_uniform=1.0),

@@ -208,5 +208,33 @@ TEST(Enhance, ReportsThePredictedDetailErrors) {
                    to_json(flat.report)["detail_score"]["enhanced_error"].get<double>());
 }
 
+TEST(Enhance, ThinLightOnlyWhenAskedAndOnlyOnThinParts) {
+  // A sphere 20 mm across, walk radius 0.4 mm: every far side is beyond 8 R, so the thin light
+  // is 0 everywhere and the colours are those without it. The same sphere 1 mm across, as thick
+  // as the walk radius of 1 mm: light goes through, and the colours change.
+  const TriangleMesh sphere = testing::make_icosphere(1.0, 3);
+  Params p = quick_params();
+  p.height_mm = 20;
+  p.scattering.radius_mm = 0.1;
+  const Result off = enhance(sphere, p);
+  EXPECT_TRUE(off.thin.empty());
+  p.scattering.thin_light = true;
+  const Result thick = enhance(sphere, p);
+  ASSERT_EQ(thick.thin.size(), sphere.vertex_count());
+  for (const float t : thick.thin) EXPECT_EQ(t, 0.0f);
+  EXPECT_EQ(thick.colors, off.colors);
+  p.height_mm = 1;
+  p.scattering.radius_mm = 0.246;
+  const Result thin = enhance(sphere, p);
+  p.scattering.thin_light = false;
+  const Result plain = enhance(sphere, p);
+  ASSERT_EQ(thin.thin.size(), sphere.vertex_count());
+  // (A ray through the centre may slip through the antipodal vertex: nearly all, not all.)
+  const auto lit = std::count_if(thin.thin.begin(), thin.thin.end(),
+                                 [](float t) { return std::abs(t) > 0.01f; });
+  EXPECT_GT(static_cast<double>(lit), 0.98 * static_cast<double>(sphere.vertex_count()));
+  EXPECT_NE(thin.colors, plain.colors);
+}
+
 }  // namespace
 }  // namespace countershade

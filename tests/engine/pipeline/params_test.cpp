@@ -43,7 +43,7 @@ TEST(Params, RoundTripsThroughJson) {
       {"orient", "min-height"},
       {"rays", 64},
       {"lighting", {{"model", "directional"}, {"direction", {0, 0, 2}}, {"spread_deg", 10}}},
-      {"scattering", {{"model", "laplacian"}, {"iterations", 7}}},
+      {"scattering", {{"model", "laplacian"}, {"iterations", 7}, {"thin_light", true}}},
       {"strength", 2.5},
       {"amplitude", "balanced"},
       {"base_color", {0.8, 0.6, 0.4}},
@@ -54,6 +54,9 @@ TEST(Params, RoundTripsThroughJson) {
   EXPECT_EQ(p.orient, Orientation::min_height);
   EXPECT_EQ(p.lighting.direction, (Vec3f{0, 0, 1}));  // normalised
   EXPECT_EQ(p.scattering.iterations, 7);
+  EXPECT_TRUE(p.scattering.thin_light);
+  EXPECT_FALSE(Params{}.scattering.thin_light);
+  EXPECT_THROW(params_from_json({{"scattering", {{"thin_light", 1}}}}), ParamError);
   const json out = params_to_json(p);
   const Params again = params_from_json(out);
   EXPECT_EQ(params_to_json(again), out);

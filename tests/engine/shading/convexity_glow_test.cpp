@@ -69,6 +69,13 @@ TEST(ConvexityGlow, ClampsSpikesAndChecksItsInput) {
   EXPECT_EQ(print_shading(std::vector<float>{0.5f, 0.8f}, std::vector<float>{0.2f, -0.5f}),
             (std::vector<float>{0.6f, 0.4f}));
   EXPECT_EQ(print_shading(std::vector<float>{0.5f}, {}), std::vector<float>{0.5f});
+  // The thin light adds, and the sum never goes below 0.
+  const std::vector<float> thin =
+      print_shading(std::vector<float>{0.5f, 0.8f}, std::vector<float>{0.2f, -0.5f},
+                    std::vector<float>{0.25f, -1.0f});
+  EXPECT_NEAR(thin[0], 0.85f, 1e-6f);
+  EXPECT_EQ(thin[1], 0.0f);
+  EXPECT_THROW(print_shading(std::vector<float>{0.5f}, {}, std::vector<float>{0.1f, 0.2f}), Error);
 }
 
 }  // namespace
