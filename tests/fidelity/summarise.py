@@ -6,6 +6,9 @@ with issue 11's criteria checked per case, band and variant:
   contrast: the variant's amplitude ratio within 0.8 .. 1.25
 
   tests/fidelity/summarise.py /tmp/countershade-fidelity/results.jsonl [--variants default,matched]
+
+It also prints the criteria per light, and the worst amplitude and E / plain E per light and
+variant.
 """
 
 import argparse
@@ -59,6 +62,7 @@ def main():
             key = (r["mesh"], r["size_mm"], r["radius_mm"], r["light"], r["band_mm"])
             rows[key] = r  # the last run of a case wins
     counts = {v: {"gain": [0, 0], "no harm": [0, 0], "contrast": [0, 0]} for v in variants}
+    by_light = {}
     print("| mesh | size mm | R mm | light | band mm | noise E | E plain | " +
           " | ".join(f"E {v} (/ plain)" for v in variants) + " | amplitude plain | " +
           " | ".join(f"amplitude {v}" for v in variants) + " | verdict |")
@@ -68,6 +72,11 @@ def main():
         verdicts = []
         for name in variants:
             failed = verdict(r, r["variants"][name], counts[name])
+            light = by_light.setdefault((key[3], name), {
+                "gain": [0, 0], "no harm": [0, 0], "contrast": [0, 0], "amps": [], "ratios": []})
+            verdict(r, r["variants"][name], light)
+            light["amps"].append(r["variants"][name]["amplitude"])
+            light["ratios"].append(r["variants"][name]["e"] / r["plain_e"])
             if failed:
                 verdicts.append(f"{name}: " + ", ".join(failed))
         es = " | ".join(f"{r['variants'][v]['e']:.3f} ({r['variants'][v]['e'] / r['plain_e']:.2f})"
@@ -80,6 +89,15 @@ def main():
     for name in variants:
         print(f"{name}: " + ", ".join(f"{c} {ok} of {total} pass"
                                       for c, (ok, total) in counts[name].items()))
+    print("\n| light | variant | gain | no harm | contrast | amplitude min / max | "
+          "E / plain E median / max |")
+    print("|---|---|---|---|---|---|---|")
+    for (light, name), c in sorted(by_light.items()):
+        ratios = sorted(c["ratios"])
+        print(f"| {light} | {name} | " + " | ".join(f"{c[k][0]} / {c[k][1]}" for k in
+                                                   ("gain", "no harm", "contrast")) +
+              f" | {min(c['amps']):.2f} / {max(c['amps']):.2f} | "
+              f"{ratios[len(ratios) // 2]:.2f} / {ratios[-1]:.2f} |")
     print("\nEngine commands ($WORK is the work folder; renders: run_cases.py):")
     for name in variants:
         commands = sorted({(r["mesh"], r["size_mm"], r["radius_mm"], r["light"] if "lighting" in
