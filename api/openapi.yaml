@@ -950,6 +950,12 @@ components:
             model: {type: string, enum: [heat, laplacian]}
             radius_mm: {type: number}
             iterations: {type: integer}
+            thin_light:
+              type: boolean
+              default: false
+              description: |
+                Heat model: the print model also adds the light that thin parts (thinner than
+                about 12 x radius_mm) pass through from their far side.
         strength: {type: number, minimum: 0, maximum: 10, default: 1}
         amplitude:
           description: |
