@@ -1,10 +1,11 @@
 #pragma once
 // What a preview of a finished job needs, kept beside its results so that previews can be
 // rendered later, by another process, without running the pipeline again: the placed mesh
-// (mm), its accessibility, blurred accessibility and convexity glow, the colours to print and
-// the base albedo per vertex. Stored as binary PLY (positions, faces, uchar colours = the
-// printed colours, float properties ao, blurred, base_r, base_g, base_b, glow), written
-// atomically. Files written before the glow existed have no glow property and still read.
+// (mm), its accessibility, blurred accessibility, convexity glow and thin light, the colours
+// to print and the base albedo per vertex. Stored as binary PLY (positions, faces, uchar
+// colours = the printed colours, float properties ao, blurred, base_r, base_g, base_b, glow,
+// thin), written atomically. Glow and thin light are there only when the job modelled them;
+// files written before either existed still read.
 //
 // The colours go through 8 bits as in the printed files, so a preview rendered from these
 // inputs shows what is printed; one rendered from the in-memory Result may differ from it by
