@@ -2,7 +2,7 @@
 """Measures how much light thin parts pass: slabs of thickness t from R / 8 to 16 R.
 
   tests/fidelity/thin.py [--radii 1] [--ratios 0.125,0.25,0.5,1,2,4,8,16] [--samples 256]
-      [--work DIR]
+      [--albedo 0.5] [--work DIR]
 
 For each renderer radius R and thickness t = ratio x R it renders (Blender, thin_scene.py) a
 horizontal slab of albedo 0.5 with random-walk scattering, and a thick Lambertian one as the
@@ -11,7 +11,9 @@ reference, and prints, relative to the Lambertian top face under the same light:
   kept:  the top face under light from above (the bottom face unlit): what a lit face keeps
          of its own light when some of it leaves through the far side;
   through: the bottom face under light from above: what came through from the lit face.
-A thick slab gives sky = kept = 1 and through = 0; sky - kept - through is the check that the
+--albedo colours the slabs and the reference alike: whether a darker colour darkens the light
+that comes through as much as the light a thick face reflects (the print model's albedo x
+shading) shows as through at two albedos. A thick slab gives sky = kept = 1 and through = 0; sky - kept - through is the check that the
 two lights agree (the sky lights both faces alike, so its top face gets kept + through).
 """
 
@@ -27,14 +29,16 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def luminance(args, work, thickness, radius, material, light, view):
+    colour = "" if args.albedo == 0.5 else f"-a{args.albedo:g}"
     out = os.path.join(work, f"thin-{material}-t{thickness:g}-R{radius:g}-{light}-{view}-"
-                       f"{args.samples}spp.npz")
+                       f"{args.samples}spp{colour}.npz")
     if not os.path.exists(out):
         subprocess.run([args.blender, "-b", "--factory-startup", "-P",
                         os.path.join(HERE, "thin_scene.py"), "--", "--thickness-mm",
                         f"{thickness:g}", "--radius-mm", f"{radius:g}", "--material", material,
                         "--light", light, "--view", view, "--out", out, "--samples",
-                        str(args.samples)], check=True, stdout=subprocess.DEVNULL)
+                        str(args.samples), "--albedo", f"{args.albedo:g}"], check=True,
+                       stdout=subprocess.DEVNULL)
     return float(np.load(out)["luminance"])
 
 
@@ -43,6 +47,7 @@ def main():
     p.add_argument("--radii", default="1")
     p.add_argument("--ratios", default="0.125,0.25,0.5,1,2,4,8,16")
     p.add_argument("--samples", type=int, default=256)
+    p.add_argument("--albedo", type=float, default=0.5)
     p.add_argument("--work", default=None)
     p.add_argument("--blender", default="blender")
     args = p.parse_args()

@@ -1,7 +1,7 @@
 """Blender side of the transmission measurement (run by thin.py, not by hand).
 
   blender -b --factory-startup -P thin_scene.py -- --thickness-mm T --radius-mm R \
-      --material sss|opaque --light uniform|top --view top|bottom --out thin.npz
+      --material sss|opaque --light uniform|top --view top|bottom --out thin.npz [--albedo 0.5]
 
 A horizontal slab, 30 x 30 mm and T thick (top face at z = 0), of the random-walk material
 (albedo 0.5) or a Lambertian one, floating in the sky of render_print.py, seen straight down
@@ -34,6 +34,7 @@ def parse_args():
     p.add_argument("--pixels", type=int, default=48)
     p.add_argument("--samples", type=int, default=256)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--albedo", type=float, default=0.5)
     return p.parse_args(argv)
 
 
@@ -45,7 +46,7 @@ def main():
     slab = bpy.context.active_object
     slab.scale = (30.0, 30.0, args.thickness_mm)
     bpy.ops.object.transform_apply(scale=True)
-    material = grey_material("slab", args.material, args.radius_mm)
+    material = grey_material("slab", args.material, args.radius_mm, args.albedo)
     slab.data.materials.append(material)
     build_world(argparse.Namespace(light=args.light))
     camera_data = bpy.data.cameras.new("camera")
