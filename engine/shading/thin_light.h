@@ -20,6 +20,12 @@
 // on top of its blurred irradiance: in the units of the irradiance, 0 on a thick part, and
 // positive on a thin part lit on both sides. R = radius_mm / gaussian_per_walk_radius, as for
 // the convexity glow (engine/shading/convexity_glow.h).
+//
+// Off by default (ScatteringOptions::thin_light): the same renderer shows that colour cannot
+// cancel this light. A darker slab of its material passes more light, not less (thin.py
+// --albedo), so the darker colours the optimised amplitude gives thin parts leave them as
+// bright and only add error there (Suzanne's ears, tests/fidelity/README.md). Correcting it
+// would need a model of how colour changes translucency, measured on real prints.
 
 #include <optional>
 #include <span>
