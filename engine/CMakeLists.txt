@@ -41,6 +41,7 @@ add_library(engine STATIC
   numerical/heat_polynomial.cpp
   numerical/scattering.cpp
   ao/ambient_occlusion.cpp
+  ao/far_side.cpp
   ao/hemisphere_sampling.cpp
   ao/ray_scene.cpp
   shading/convexity_glow.cpp

@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include "engine/ao/ambient_occlusion.h"
+#include "engine/ao/far_side.h"
 #include "engine/ao/ray_scene.h"
 #include "engine/base/errors.h"
 #include "engine/io/mesh_writer.h"
@@ -95,8 +96,11 @@ std::vector<float> thin_of(const RayScene& scene, const PreparedMesh& prepared,
                            const Result& result, const Params& params, const RunControl& control,
                            const std::optional<HeatDiffusion>& heat) {
   if (!heat || !params.scattering.thin_light) return {};
-  return thin_light(scene, prepared.mesh, prepared.normals, result.blurred,
-                    params.scattering.radius_mm, {}, without_progress(control));
+  const double radius_mm = params.scattering.radius_mm;
+  const std::vector<std::optional<RayHit>> far = far_sides(
+      scene, prepared.mesh, prepared.normals, thin_reach_mm(radius_mm), without_progress(control));
+  return thin_light(far_side_distances(far), result.blurred,
+                    at_far_sides(prepared.mesh, far, result.blurred), radius_mm);
 }
 
 ShadingOptions shading_options(const PreparedMesh& prepared, const Params& params) {

@@ -27,14 +27,8 @@
 // bright and only add error there (Suzanne's ears, tests/fidelity/README.md). Correcting it
 // would need a model of how colour changes translucency, measured on real prints.
 
-#include <optional>
 #include <span>
 #include <vector>
-
-#include "engine/ao/ray_scene.h"
-#include "engine/base/mesh.h"
-#include "engine/base/run_control.h"
-#include "engine/base/vec3.h"
 
 namespace countershade {
 
@@ -42,7 +36,7 @@ struct ThinLightModel {
   double kept_loss = 0.87, kept_length = 0.23;        // of kept(t); length in units of R
   double through_gain = 1.74, through_length = 0.45;  // of through(t); length in units of R
   double gaussian_per_walk_radius = 0.246;            // as GlowModel's
-  /// Beyond this many R a part counts as thick: no ray is followed further.
+  /// Beyond this many R a part counts as thick: the far side need not be looked for further.
   double max_thickness = 8.0;
 };
 
@@ -50,25 +44,16 @@ struct ThinLightModel {
 double thin_kept(double thickness_mm, double walk_radius_mm, const ThinLightModel& model = {});
 double thin_through(double thickness_mm, double walk_radius_mm, const ThinLightModel& model = {});
 
-/// Per vertex, where the ray from the vertex along its inward normal (-n) leaves the part:
-/// the distance is the part's thickness there in mm. Nothing where the ray meets no surface
-/// within max_mm, or meets one whose face turns towards it (the vertex is not inside a closed
-/// part there: an open scan or a flipped face). mesh_mm is the scene's mesh, normals unit.
-std::vector<std::optional<RayHit>> far_sides(const RayScene& scene, const TriangleMesh& mesh_mm,
-                                             std::span<const Vec3f> normals, double max_mm,
-                                             const RunControl& control = {});
+/// How far to look for a far side: max_thickness walk radii, for the engine's Gaussian
+/// scattering radius_mm.
+double thin_reach_mm(double radius_mm, const ThinLightModel& model = {});
 
-/// The thin light per vertex (0 where a vertex has no far side), radius_mm the engine's
-/// Gaussian scattering radius, blurred the blurred irradiance per vertex.
-std::vector<float> thin_light(const TriangleMesh& mesh_mm,
-                              std::span<const std::optional<RayHit>> far,
-                              std::span<const float> blurred, double radius_mm,
+/// The thin light per vertex. thickness_mm: the distance to the far side along -n (+infinity
+/// where none, engine/ao/far_side.h); blurred: the blurred irradiance per vertex;
+/// far_blurred: the blurred irradiance at each far side; radius_mm the engine's Gaussian
+/// scattering radius (0: no thin light).
+std::vector<float> thin_light(std::span<const float> thickness_mm, std::span<const float> blurred,
+                              std::span<const float> far_blurred, double radius_mm,
                               const ThinLightModel& model = {});
-
-/// Convenience: far_sides then thin_light, following rays to max_thickness x R.
-std::vector<float> thin_light(const RayScene& scene, const TriangleMesh& mesh_mm,
-                              std::span<const Vec3f> normals, std::span<const float> blurred,
-                              double radius_mm, const ThinLightModel& model = {},
-                              const RunControl& control = {});
 
 }  // namespace countershade
