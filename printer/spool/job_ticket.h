@@ -26,7 +26,7 @@ struct TicketInfo {
   std::optional<double> estimated_minutes;
   std::optional<double> drying_minutes;
   nlohmann::json params = nlohmann::json::object();
-  std::vector<std::string> part_job_ids;  // a build's parts; empty for one job's print
+  std::vector<std::string> part_job_ids = {};  // a build's parts; empty for one job's print
 };
 
 nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model = z450());
