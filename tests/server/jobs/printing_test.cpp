@@ -18,6 +18,7 @@
 #include "api/job.h"
 #include "engine/base/sqlite_database.h"
 #include "printer/printer_config.h"
+#include "server/jobs/job_service.h"
 #include "server/jobs/job_store.h"
 #include "support/test_server.h"
 

@@ -9,6 +9,7 @@
 
 #include "printer/printer_config.h"
 #include "server/jobs/disk_usage.h"
+#include "server/jobs/job_service.h"
 #include "server/jobs/job_store.h"
 #include "server/jobs/retention.h"
 #include "support/test_server.h"

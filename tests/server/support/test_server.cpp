@@ -17,6 +17,7 @@
 #include "engine/io/mesh_writer.h"
 #include "server/jobs/engine_adapter.h"
 #include "server/log.h"
+#include "server/server.h"
 #include "support/test_meshes.h"
 
 namespace countershade::testing {
@@ -57,6 +58,16 @@ TestServer::TestServer(server::ServerConfig config, std::unique_ptr<server::JobE
 
 TestServer::~TestServer() {
   server_->stop();
+}
+
+std::uint16_t TestServer::port() const {
+  return server_->port();
+}
+void TestServer::stop() {
+  server_->stop();
+}
+server::JobService& TestServer::service() {
+  return server_->service();
 }
 
 HoldingEngine::HoldingEngine() : real_(server::make_engine_adapter()) {}

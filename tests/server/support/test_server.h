@@ -15,9 +15,15 @@
 
 #include "server/config.h"
 #include "server/jobs/job_engine.h"
-#include "server/server.h"
 #include "support/http_client.h"
 
+namespace countershade::server {
+class Server;
+class JobService;
+}  // namespace countershade::server
+
+// The server (and with it Asio and Beast) stays out of this header: about twenty test files
+// include it, and each compiled several seconds more with them.
 namespace countershade::testing {
 
 /// A fresh directory under the system's temp dir.
@@ -32,11 +38,11 @@ class TestServer {
   explicit TestServer(server::ServerConfig config,
                       std::unique_ptr<server::JobEngine> engine = nullptr);
   ~TestServer();
-  std::uint16_t port() const { return server_->port(); }
-  void stop() { server_->stop(); }
+  std::uint16_t port() const;
+  void stop();
   const server::ServerConfig& config() const { return config_; }
   /// The job service behind the HTTP API, for what a test cannot wait for (retention's clock).
-  server::JobService& service() { return server_->service(); }
+  server::JobService& service();
 
  private:
   server::ServerConfig config_;
