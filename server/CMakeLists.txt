@@ -14,6 +14,7 @@ add_library(server STATIC
   jobs/build_store.cpp
   jobs/client_paths.cpp
   jobs/disk_usage.cpp
+  jobs/durable_commit.cpp
   jobs/engine_adapter.cpp
   jobs/event_hub.cpp
   jobs/job_failure.cpp

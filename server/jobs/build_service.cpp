@@ -4,6 +4,7 @@
 
 #include "engine/base/atomic_file.h"
 #include "server/jobs/client_paths.h"
+#include "server/jobs/durable_commit.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
 #include "server/jobs/job_store.h"
@@ -119,7 +120,7 @@ api::Build BuildService::create(const api::BuildRequest& request) {
   build.id = new_job_id();
   build.request = request;
   build.created_at_ms = now_ms();
-  const auto event = store_.insert(build);
+  const auto event = insert_or_refuse([&] { return store_.insert(build); });
   queue_.submit(std::move(*reservation), build.id);
   log_job_event("info", build.id, "build_accepted",
                 {{"jobs", std::to_string(request.jobs.size())}});
@@ -232,7 +233,7 @@ void BuildService::run_build(const std::string& id, std::stop_token stop) {
   const auto build = store_.find(id);
   if (!build || build->state != JobState::queued) return;
   if (build->cancel_requested) {
-    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    publish(transition_durably(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
     return;
   }
   {
@@ -240,7 +241,7 @@ void BuildService::run_build(const std::string& id, std::stop_token stop) {
     live_[id] = Live{};
   }
   publish(
-      store_.transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
+      transition_durably(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
   log_job_event("info", id, "build_started", {{"attempt", std::to_string(build->attempts + 1)}});
   const auto event = plan(*build, std::move(stop));
   {
@@ -268,12 +269,12 @@ std::optional<api::JobEvent> BuildService::plan(const api::Build& build, std::st
     remove_outputs(request.out_dir);  // what an earlier attempt left
     std::filesystem::create_directories(request.out_dir);
     const BuildPlan plan = engine_.plan_build(request, control);
-    auto event = store_.transition(id, {JobState::running},
-                                   {.to = JobState::succeeded,
-                                    .report = plan.report,
-                                    .left_over_jobs = plan.left_over_jobs,
-                                    .builds_needed = plan.builds_needed,
-                                    .finish = true});
+    auto event = transition_durably(id, {JobState::running},
+                                    {.to = JobState::succeeded,
+                                     .report = plan.report,
+                                     .left_over_jobs = plan.left_over_jobs,
+                                     .builds_needed = plan.builds_needed,
+                                     .finish = true});
     log_job_event("info", id, "build_succeeded",
                   {{"parts", std::to_string(plan.report.at("parts").size())},
                    {"left_over", std::to_string(plan.left_over_jobs.size())}});
@@ -295,17 +296,25 @@ std::optional<api::JobEvent> BuildService::record_unsucceeded(const std::string&
   }
   if (failure.code == FailureCode::canceled && !user_cancel) {
     log_job_event("info", id, "build_requeued", {{"reason", "shutdown"}});
-    return store_.transition(id, {JobState::running}, {.to = JobState::queued});
+    return transition_durably(id, {JobState::running}, {.to = JobState::queued});
   }
   if (failure.code == FailureCode::canceled) {
     log_job_event("info", id, "build_canceled", {{"while", "running"}});
-    return store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
+    return transition_durably(id, {JobState::running}, {.to = JobState::canceled, .finish = true});
   }
   log_job_event(
       "warning", id, "build_failed",
       {{"code", std::string(failure_code_name(failure.code))}, {"message", failure.message}});
-  return store_.transition(id, {JobState::running},
-                           {.to = JobState::failed, .error = to_api(failure), .finish = true});
+  return transition_durably(id, {JobState::running},
+                            {.to = JobState::failed, .error = to_api(failure), .finish = true});
+}
+
+std::optional<api::JobEvent> BuildService::transition_durably(const std::string& id,
+                                                              std::initializer_list<JobState> from,
+                                                              const BuildTransition& change) {
+  return commit_durably(
+      id, change.to, [this] { return queue_.stopping(); },
+      [&] { return store_.transition(id, from, change); });
 }
 
 void BuildService::on_progress(const std::string& id, Stage stage, double fraction) {

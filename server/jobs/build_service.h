@@ -92,6 +92,10 @@ class BuildService final : public EventSource {
   std::optional<api::JobEvent> plan(const api::Build& build, std::stop_token stop);
   /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.
   std::optional<api::JobEvent> record_unsucceeded(const std::string& id, std::exception_ptr error);
+  /// A worker's state change, retried while the store's disk is full (durable_commit.h).
+  std::optional<api::JobEvent> transition_durably(const std::string& id,
+                                                  std::initializer_list<api::JobState> from,
+                                                  const BuildTransition& change);
   void on_progress(const std::string& id, Stage stage, double fraction);
   void publish(const std::optional<api::JobEvent>& event);
   std::filesystem::path build_dir(const std::string& id) const;

@@ -9,6 +9,7 @@
 #include "engine/base/errors.h"
 #include "server/jobs/client_paths.h"
 #include "server/jobs/disk_usage.h"
+#include "server/jobs/durable_commit.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
 #include "server/jobs/printer_radius.h"
@@ -306,15 +307,9 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
 
 api::JobEvent JobService::insert_job(const api::Job& job, const nlohmann::json& engine_request,
                                      const std::optional<PrintRequest>& print) {
-  try {
+  return insert_or_refuse([&] {
     return store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
-  } catch (const sqlite::SqliteError& e) {
-    // The store's disk is full: the transaction rolled back, nothing of the job is kept, and
-    // the client may send it again once there is room (507, like an upload that does not fit).
-    if (!e.is_disk_full()) throw;
-    throw ServiceError(ServiceErrorCode::insufficient_space,
-                       "the job store has no disk space left; retry later");
-  }
+  });
 }
 
 void JobService::store_input(const UploadedFile& upload, const std::filesystem::path& dir,
@@ -658,27 +653,9 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
 std::optional<api::JobEvent> JobService::transition_durably(const std::string& id,
                                                             std::initializer_list<JobState> from,
                                                             const Transition& change) {
-  // Short waits: the disk comes back when an operator frees space, and the job should move on
-  // soon after; this worker has nothing else it could do meanwhile.
-  const Backoff backoff{std::chrono::milliseconds(100), std::chrono::milliseconds(5'000), 2.0};
-  for (int failed = 1;; ++failed) {
-    try {
-      return store_.transition(id, from, change);
-    } catch (const sqlite::SqliteError& e) {
-      if (!e.is_disk_full() || queue_.stopping()) throw;
-      const auto wait = backoff_delay(backoff, failed);
-      if (failed == 1 || failed % 20 == 0) {
-        log_job_event("warning", id, "store_retry",
-                      {{"to", std::string(api::to_string(change.to))},
-                       {"attempt", std::to_string(failed)},
-                       {"message", e.what()}});
-      }
-      const auto until = std::chrono::steady_clock::now() + wait;
-      while (std::chrono::steady_clock::now() < until && !queue_.stopping()) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-    }
-  }
+  return commit_durably(
+      id, change.to, [this] { return queue_.stopping(); },
+      [&] { return store_.transition(id, from, change); });
 }
 
 std::optional<api::JobEvent> JobService::record_unsucceeded(const std::string& id,

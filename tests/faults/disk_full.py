@@ -28,6 +28,7 @@ Usage: disk_full.py --server BUILD/server/countershade-server
 
 import argparse
 import errno
+import json
 import os
 import shutil
 import subprocess
@@ -188,6 +189,8 @@ class DiskFull:
                     problem = cs.check_results(server, job_id)
                     self.expect(problem is None, "back: results whole (%s)" % (problem or "PLY and VRML parse"))
             self.no_leftovers("back")
+            self.builds_store_full(server, small)
+            self.no_leftovers("builds")
 
             if printing:
                 self.hot_folder(server, medium)
@@ -237,6 +240,46 @@ class DiskFull:
               % (len(accepted), store_refusals))
         self.no_leftovers("store")
         return accepted
+
+    def builds_store_full(self, server, mesh):
+        """Plans builds of one finished job with 0 .. 15 pages of room: a build answered 201
+        whose state change the store could not commit must still end once space is back."""
+        response = cs.upload(server, mesh, "small.ply", {"rays": 16, "scale": 10})  # 19 mm wide
+        if response.status != 201:
+            self.expect(False, "builds: a part to build (HTTP %d)" % response.status)
+            return
+        job_id = response.json()["id"]
+        if cs.wait_terminal(server, [job_id], 120)[job_id]["state"] != "succeeded":
+            self.expect(False, "builds: the part's job succeeded")
+            return
+        accepted = []
+        filler = Filler(self.data_dir)
+        body = json.dumps({"jobs": [job_id]}).encode()
+        for pages in range(16):
+            filler.leave(pages * 4096)
+            response = cs.request(server, "POST", "/api/v1/builds", body=body,
+                                  headers={"Content-Type": "application/json"})
+            if response.status == 201:
+                accepted.append(response.json()["id"])
+            else:
+                text = response.body.decode(errors="replace")
+                self.expect(response.status in (503, 507) and "space" in text.lower(),
+                            "builds: %d pages: refused with the reason (HTTP %d %s)"
+                            % (pages, response.status, text[:160]))
+            filler.release()
+        deadline = time.monotonic() + 60
+        states = {}
+        while accepted and time.monotonic() < deadline:
+            states = {b: cs.request(server, "GET", "/api/v1/builds/" + b).json()["state"]
+                      for b in accepted}
+            if all(state in cs.TERMINAL for state in states.values()):
+                break
+            time.sleep(0.1)
+        stuck = sorted("%s %s" % (b[:8], state) for b, state in states.items()
+                       if state not in cs.TERMINAL)
+        self.expect(not stuck, "builds: every build answered 201 ends once space is back %s"
+                    % (stuck or ""))
+        print("info  builds: %d accepted of 16" % len(accepted))
 
     def result_sizes(self, server, mesh):
         response = cs.upload(server, mesh, "medium.ply", {"rays": 16})

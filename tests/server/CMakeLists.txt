@@ -16,6 +16,7 @@ add_executable(server_tests
   http/upload_commit_test.cpp
   jobs/builds_test.cpp
   jobs/client_paths_test.cpp
+  jobs/durable_commit_test.cpp
   jobs/lifecycle_test.cpp
   jobs/preview_test.cpp
   jobs/printer_radius_test.cpp
