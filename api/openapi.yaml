@@ -546,6 +546,7 @@ paths:
               schema: {$ref: "#/components/schemas/Build"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
     delete:
       operationId: deleteBuild
       summary: Cancel a build, or remove a finished one
@@ -568,6 +569,7 @@ paths:
         "204": {description: Removed.}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/builds/{id}/events:
     parameters:
@@ -593,6 +595,7 @@ paths:
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
   /api/v1/builds/{id}/result.wrl:
     parameters:
       - $ref: "#/components/parameters/BuildId"
@@ -607,6 +610,7 @@ paths:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/builds/{id}/report.json:
     parameters:
@@ -622,6 +626,7 @@ paths:
               schema: {$ref: "#/components/schemas/BuildReport"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/builds/{id}/preview.png:
     parameters:
@@ -640,6 +645,7 @@ paths:
         "400": {$ref: "#/components/responses/BadRequest"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/builds/{id}/print:
     parameters:
@@ -673,6 +679,7 @@ paths:
               schema: {$ref: "#/components/schemas/Error"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
         "409":
           description: |
             The build has not succeeded (wrong_state), or it is already spooled to this printer
@@ -806,8 +813,8 @@ components:
           schema: {$ref: "#/components/schemas/Error"}
     Gone:
       description: |
-        The job was removed: by DELETE, or by the server's retention (retention_days,
-        retention_budget_bytes); the message says which.
+        The job or build was removed: by DELETE, or (jobs) by the server's retention
+        (retention_days, retention_budget_bytes); the message says which.
       content:
         application/json:
           schema: {$ref: "#/components/schemas/Error"}

@@ -30,6 +30,7 @@ add_library(server STATIC
   jobs/service_error.cpp
   jobs/state_events.cpp
   jobs/task_pool.cpp
+  jobs/tombstones.cpp
   jobs/upload_file.cpp
   http/auth.cpp
   http/build_routes.cpp

@@ -97,9 +97,7 @@ JsonReply list_builds(BuildService& builds, const Target& target) {
 }
 
 JsonReply get_build(BuildService& builds, const std::string& id) {
-  const auto build = builds.get(checked_id(id));
-  if (!build) throw no_build(id);
-  return {http::status::ok, *build};
+  return {http::status::ok, builds.require(checked_id(id))};
 }
 
 std::optional<JsonReply> delete_build(BuildService& builds, const std::string& id) {

@@ -248,9 +248,10 @@ RouteResult print_build(const Call& call) {
   return call.json(countershade::server::print_build(call.builds, call.id, call.request.body()));
 }
 RouteResult build_events(const Call& call) {
-  if (!countershade::server::is_valid_job_id(call.id) || !call.builds.finished(call.id)) {
+  if (!countershade::server::is_valid_job_id(call.id)) {
     throw ApiError(http::status::not_found, "not_found", "no build " + call.id);
   }
+  (void)call.builds.require(call.id);  // 404, or 410 for a removed build
   return EventStreamStart{call.id, last_event_id(call), &call.builds};
 }
 /// result.wrl, report.json, preview.png: the last part of the pattern names the file.

@@ -76,7 +76,12 @@ void BuildService::stop() {
   queue_.stop();
 }
 
-ServiceError BuildService::missing(const std::string& id) const {
+ServiceError BuildService::missing(const std::string& id) {
+  if (const auto tombstone = store_.tombstone(id)) {
+    return ServiceError(ServiceErrorCode::gone, "build " + id + " was removed (" +
+                                                    tombstone->reason + ") after it " +
+                                                    std::string(api::to_string(tombstone->state)));
+  }
   return ServiceError(ServiceErrorCode::not_found, "no build " + id);
 }
 
@@ -162,6 +167,12 @@ std::optional<bool> BuildService::finished(const std::string& id) {
   return api::is_terminal(build->state);
 }
 
+api::Build BuildService::require(const std::string& id) {
+  auto build = get(id);
+  if (!build) throw missing(id);
+  return std::move(*build);
+}
+
 std::optional<api::Build> BuildService::cancel_or_remove(const std::string& id) {
   const auto build = get(id);
   if (!build) throw missing(id);
@@ -172,7 +183,7 @@ std::optional<api::Build> BuildService::cancel_or_remove(const std::string& id) 
                          "build " + id + " is waiting to print; cancel its spool entry first");
     }
     // Row first, then files: a folder without a row is removed at the next start.
-    if (!store_.remove(id)) throw missing(id);
+    if (!store_.remove(id, "deleted")) throw missing(id);
     remove_outputs(build_dir(id));
     log_job_event("info", id, "build_removed");
     return std::nullopt;

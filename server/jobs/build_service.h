@@ -52,6 +52,8 @@ class BuildService final : public EventSource {
   api::Build create(const api::BuildRequest& request);
   /// With live stage and progress, and the newest spool entry.
   std::optional<api::Build> get(const std::string& id);
+  /// get(), or not_found, or gone for a removed build.
+  api::Build require(const std::string& id);
   /// Newest first.
   std::vector<api::Build> list(int limit);
   /// A queued build is canceled at once, a running one asked to stop (its document returned);
@@ -85,7 +87,8 @@ class BuildService final : public EventSource {
     double last_published = -1;
   };
 
-  ServiceError missing(const std::string& id) const;
+  /// 410 for a removed build (its tombstone), 404 for one never known.
+  ServiceError missing(const std::string& id);
   /// The parts of a request: each job's result.ply, the job named by its field on a refusal.
   std::vector<BuildPlanRequest::Part> parts_of(const api::BuildRequest& request, bool check_sizes);
   void run_build(const std::string& id, std::stop_token stop);

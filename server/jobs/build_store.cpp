@@ -15,7 +15,7 @@ constexpr std::string_view kBuildColumns =
     " error_code, error_message, cancel_requested, attempts, created_at_ms, started_at_ms,"
     " finished_at_ms";
 
-constexpr std::array<std::string_view, 1> kMigrations = {
+constexpr std::array<std::string_view, 2> kMigrations = {
     "CREATE TABLE builds ("
     " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
     " id TEXT NOT NULL UNIQUE,"
@@ -44,7 +44,14 @@ constexpr std::array<std::string_view, 1> kMigrations = {
     " error_code TEXT,"
     " error_message TEXT,"
     " at_ms INTEGER NOT NULL,"
-    " PRIMARY KEY (build_id, seq)) WITHOUT ROWID;"};
+    " PRIMARY KEY (build_id, seq)) WITHOUT ROWID;",
+    // 2: a removed build leaves a tombstone, so that its address answers 410 Gone (as a
+    // removed job's does) rather than 404, and a client can tell "removed" from "mistyped".
+    "CREATE TABLE build_tombstones ("
+    " id TEXT PRIMARY KEY,"
+    " state TEXT NOT NULL,"
+    " reason TEXT NOT NULL,"
+    " removed_at_ms INTEGER NOT NULL) WITHOUT ROWID;"};
 
 sqlite::Database open_database(const std::filesystem::path& file) {
   sqlite::Database db(file);
@@ -198,19 +205,26 @@ std::vector<api::JobEvent> BuildStore::events_after(const std::string& id, std::
   return state_events_after(reader_, kEvents, id, after);
 }
 
-bool BuildStore::remove(const std::string& id) {
+std::optional<Tombstone> BuildStore::remove(const std::string& id, std::string_view reason) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
   auto query = writer_.prepare("SELECT state FROM builds WHERE id = ?1");
   query.bind(1, id);
-  if (!query.step()) return false;
+  if (!query.step()) return std::nullopt;
   const auto state = api::job_state_from_string(query.column_text_view(0));
   query.reset();
-  if (!state || !api::is_terminal(*state)) return false;
+  if (!state || !api::is_terminal(*state)) return std::nullopt;
+  const Tombstone tombstone{*state, std::string(reason), now_ms()};
+  write_tombstone(writer_, "build_tombstones", id, tombstone);
   writer_.prepare("DELETE FROM build_events WHERE build_id = ?1").bind(1, id).run();
   writer_.prepare("DELETE FROM builds WHERE id = ?1").bind(1, id).run();
   transaction.commit();
-  return true;
+  return tombstone;
+}
+
+std::optional<Tombstone> BuildStore::tombstone(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  return read_tombstone(reader_, "build_tombstones", id);
 }
 
 }  // namespace countershade::server

@@ -11,11 +11,13 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "api/build.h"
 #include "api/job_event.h"
 #include "engine/base/sqlite_database.h"
+#include "server/jobs/tombstones.h"
 
 namespace countershade::server {
 
@@ -49,8 +51,10 @@ class BuildStore {
   /// Oldest first (the order they run in).
   std::vector<std::string> ids_in_state(api::JobState state);
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after);
-  /// Deletes a finished build's row and events; false when it is unknown or not finished.
-  bool remove(const std::string& id);
+  /// Deletes a finished build's row and events and leaves its tombstone, in one transaction;
+  /// nullopt when it is unknown or not finished.
+  std::optional<Tombstone> remove(const std::string& id, std::string_view reason);
+  std::optional<Tombstone> tombstone(const std::string& id);
 
  private:
   std::mutex write_mutex_;

@@ -307,15 +307,7 @@ std::optional<Tombstone> JobStore::remove(const std::string& id, std::string_vie
   query.reset();
   if (!state || !api::is_terminal(*state)) return std::nullopt;
   const Tombstone tombstone{*state, std::string(reason), now_ms()};
-  writer_
-      .prepare(
-          "INSERT OR REPLACE INTO job_tombstones (id, state, reason, removed_at_ms)"
-          " VALUES (?1, ?2, ?3, ?4)")
-      .bind(1, id)
-      .bind(2, api::to_string(tombstone.state))
-      .bind(3, tombstone.reason)
-      .bind(4, tombstone.removed_at_ms)
-      .run();
+  write_tombstone(writer_, "job_tombstones", id, tombstone);
   writer_.prepare("DELETE FROM jobs WHERE id = ?1").bind(1, id).run();
   transaction.commit();
   return tombstone;
@@ -323,12 +315,7 @@ std::optional<Tombstone> JobStore::remove(const std::string& id, std::string_vie
 
 std::optional<Tombstone> JobStore::tombstone(const std::string& id) {
   std::lock_guard lock(read_mutex_);
-  auto query =
-      reader_.prepare("SELECT state, reason, removed_at_ms FROM job_tombstones WHERE id = ?1");
-  query.bind(1, id);
-  if (!query.step()) return std::nullopt;
-  return Tombstone{api::job_state_from_string(query.column_text_view(0)).value_or(JobState::failed),
-                   query.column_text(1), query.column_int64(2)};
+  return read_tombstone(reader_, "job_tombstones", id);
 }
 
 std::vector<std::pair<JobState, std::int64_t>> JobStore::count_by_state() {

@@ -17,6 +17,7 @@
 #include "api/job_event.h"
 #include "api/job_list.h"
 #include "engine/base/sqlite_database.h"
+#include "server/jobs/tombstones.h"
 
 namespace countershade::server {
 
@@ -33,13 +34,6 @@ struct FinishedJob {
   std::string id;
   std::int64_t finished_at_ms = 0;
   bool print_unspooled = false;  // succeeded, and its print request has no recorded entry yet
-};
-
-/// What is left of a removed job: GET answers 410 with it.
-struct Tombstone {
-  api::JobState state;  // when it was removed
-  std::string reason;   // "deleted", "retention_age", "retention_budget"
-  std::int64_t removed_at_ms = 0;
 };
 
 class JobStore {

@@ -203,7 +203,18 @@ TEST_F(Builds, PacksEveryJobIntoOneBuildWithItsReportVrmlPicturesAndEvents) {
   EXPECT_EQ(list[0]["id"], second_id);
   EXPECT_EQ(list[1]["id"], id);
   EXPECT_EQ(http_request(port(), {"DELETE", "/api/v1/builds/" + second_id, {}, ""}).status, 204u);
-  EXPECT_EQ(http_get(port(), "/api/v1/builds/" + second_id).status, 404u);
+  // Removed, its addresses answer 410 with what it was (a tombstone), unlike an unknown id.
+  const auto gone = http_get(port(), "/api/v1/builds/" + second_id);
+  EXPECT_EQ(gone.status, 410u);
+  EXPECT_EQ(gone.json()["error"]["code"], "gone");
+  EXPECT_NE(gone.json()["error"]["message"].get<std::string>().find("removed (deleted) after it "
+                                                                    "succeeded"),
+            std::string::npos)
+      << gone.body;
+  EXPECT_EQ(http_get(port(), "/api/v1/builds/" + second_id + "/result.wrl").status, 410u);
+  EXPECT_EQ(http_get(port(), "/api/v1/builds/" + second_id + "/events").status, 410u);
+  EXPECT_EQ(http_request(port(), {"DELETE", "/api/v1/builds/" + second_id, {}, ""}).status, 410u);
+  EXPECT_EQ(http_get(port(), "/api/v1/builds/" + std::string(32, 'c')).status, 404u);
   EXPECT_FALSE(fs::exists(server_->config().data_dir / "builds" / second_id));
 }
 

@@ -1,0 +1,27 @@
+#include "server/jobs/tombstones.h"
+
+namespace countershade::server {
+
+void write_tombstone(sqlite::Database& db, std::string_view table, const std::string& id,
+                     const Tombstone& tombstone) {
+  db.prepare("INSERT OR REPLACE INTO " + std::string(table) +
+             " (id, state, reason, removed_at_ms) VALUES (?1, ?2, ?3, ?4)")
+      .bind(1, id)
+      .bind(2, api::to_string(tombstone.state))
+      .bind(3, tombstone.reason)
+      .bind(4, tombstone.removed_at_ms)
+      .run();
+}
+
+std::optional<Tombstone> read_tombstone(sqlite::Database& db, std::string_view table,
+                                        const std::string& id) {
+  auto query = db.prepare("SELECT state, reason, removed_at_ms FROM " + std::string(table) +
+                          " WHERE id = ?1");
+  query.bind(1, id);
+  if (!query.step()) return std::nullopt;
+  return Tombstone{
+      api::job_state_from_string(query.column_text_view(0)).value_or(api::JobState::failed),
+      query.column_text(1), query.column_int64(2)};
+}
+
+}  // namespace countershade::server

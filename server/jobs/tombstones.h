@@ -1,0 +1,29 @@
+#pragma once
+// What is left of a removed job or build: one row per removal in a table (job_tombstones,
+// build_tombstones) with the state it had and why it went, so that its address answers 410
+// Gone rather than 404, and a client can tell "removed" from "mistyped". Both stores keep
+// them alike; callers hold their store's connection lock and, for writes, its transaction.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "api/job.h"
+#include "engine/base/sqlite_database.h"
+
+namespace countershade::server {
+
+struct Tombstone {
+  api::JobState state;  // when it was removed
+  std::string reason;   // "deleted", "retention_age", "retention_budget"
+  std::int64_t removed_at_ms = 0;
+};
+
+/// The table's columns are id, state, reason, removed_at_ms.
+void write_tombstone(sqlite::Database& db, std::string_view table, const std::string& id,
+                     const Tombstone& tombstone);
+std::optional<Tombstone> read_tombstone(sqlite::Database& db, std::string_view table,
+                                        const std::string& id);
+
+}  // namespace countershade::server
