@@ -10,3 +10,10 @@ foreach(name ao_bench blur_bench pipeline_bench)
     COUNTERSHADE_CLI="$<TARGET_FILE:countershade>")
   add_dependencies(${name} countershade)
 endforeach()
+
+# Packing (issue 14): a plain program that prints a table (no Google Benchmark loop: one
+# packing of a set is the measurement).
+add_executable(pack_bench pack_bench.cpp)
+target_compile_options(pack_bench PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(pack_bench PRIVATE test_support)
+target_compile_definitions(pack_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
