@@ -6,7 +6,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS openapi.yaml)
 file(READ openapi.yaml OPENAPI_TEXT)
 configure_file(openapi_document.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp @ONLY)
 
-add_library(api STATIC build.cpp job.cpp error_body.cpp job_list.cpp job_event.cpp spool_entry.cpp
+add_library(api STATIC build.cpp job.cpp error_body.cpp job_list.cpp job_event.cpp printer_model.cpp spool_entry.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)
 add_library(countershade::api ALIAS api)
 target_include_directories(api PUBLIC ${PROJECT_SOURCE_DIR})

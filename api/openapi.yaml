@@ -3,7 +3,8 @@ info:
   title: countershade job service
   version: 1.0.0
   description: |
-    Counter-shading of scanned meshes for colour powder printers (ZCorp Z450), as a job
+    Counter-shading of scanned meshes for colour printers (the ZCorp Z450 and the printer
+    profiles of GET /api/v1/printer-models), as a job
     service. Upload a mesh, follow the job (poll or Server-Sent Events), download the
     counter-shaded VRML or PLY and the report. Units are in the names: *_bytes, *_mm,
     *_seconds; progress is a fraction in [0, 1]; timestamps are RFC 3339 UTC.
@@ -453,7 +454,7 @@ paths:
   /api/v1/builds:
     post:
       operationId: createBuild
-      summary: Pack succeeded jobs into one Z450 build, planned on the worker pool
+      summary: Pack succeeded jobs into one build of its printer, planned on the worker pool
       description: |
         The parts are the jobs' result.ply files (placed, in mm, with their colours). Each is
         voxelised and grown by gap_mm (also the least distance to the bed's walls), then placed
@@ -462,13 +463,16 @@ paths:
         up. 201 means the build is committed (never lost) and queued; follow it with GET
         /api/v1/builds/{id} or its events.
 
-        One build is one print: when the parts need more than one Z450 build, the build holds
+        The build is for its printer's profile (the request's printer, else the first configured
+        printer; z450 without printers): its bed, height limit, default layer and estimates.
+
+        One build is one print: when the parts need more than one build, the build holds
         what fits in the first, `left_over_jobs` lists the jobs left out and `builds_needed`
         says how many builds all of them need, for the client to plan another build of the
         left-over jobs.
 
         A part is refused (422 part_too_large) when its bounding box, with gap_mm to every wall,
-        fits the 203 x 254 x 204 mm volume in no allowed turn. The packer rounds up to whole
+        fits the printer's volume (203 x 254 x 204 mm on the z450) in no allowed turn. The packer rounds up to whole
         voxels (1 mm), so a part within a millimetre of the limit may pass this and fail the
         build with error code does_not_fit.
       requestBody:
@@ -706,6 +710,17 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/PrinterList"}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+  /api/v1/printer-models:
+    get:
+      operationId: listPrinterModels
+      summary: The printer profiles the server knows, for the page's limits
+      responses:
+        "200":
+          description: The built-in profiles, then the config's own, and the default's name.
+          content:
+            application/json:
+              schema: {$ref: "#/components/schemas/PrinterModelList"}
         "401": {$ref: "#/components/responses/Unauthorized"}
   /api/v1/spool:
     get:
@@ -979,7 +994,21 @@ components:
           oneOf:
             - {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 3, maxItems: 3}
             - {type: string, const: scan}
-        layer_mm: {type: number, enum: [0.102, 0.089]}
+        printer_model:
+          description: |
+            The printer profile the part is sized (fit, height_mm, the default height shrunk to
+            fit), checked (DoesNotFitError, layer_mm) and estimated for: a built-in or the
+            server's own profile by name (GET /api/v1/printer-models), or a whole profile. Left
+            out: the profile of the printer "print" names, else of the first configured printer,
+            else z450. The job's params show it as applied: a built-in by name, any other in
+            full. Naming a profile other than that of the printer "print" names is refused
+            (field printer_model).
+          oneOf:
+            - {type: string, pattern: "^[A-Za-z0-9._-]{1,64}$", examples: [z450, projet-cjp-660pro, projet-cjp-860pro, hp-jet-fusion-580]}
+            - {$ref: "#/components/schemas/PrinterProfile"}
+        layer_mm:
+          type: number
+          description: one of the printer profile's layer_mm; its first by default (0.102 on the z450)
         seed: {type: integer}
         print:
           type: object
@@ -1011,14 +1040,92 @@ components:
       description: busy = sending a print; offline = the last attempt found it unreachable (retried)
     Printer:
       type: object
-      required: [name, uri, model, state, last_error, queue_length]
+      required: [name, uri, model, profile, state, last_error, queue_length]
       properties:
         name: {type: string, pattern: "^[A-Za-z0-9._-]{1,64}$"}
         uri: {type: string, description: 'device URI as configured: hotfolder:/path[?pickup_timeout_s=N] or usb://VID:PID[?serial=S]'}
-        model: {type: string, enum: [z450]}
+        model: {type: string, description: the name of its printer profile}
+        profile: {$ref: "#/components/schemas/PrinterModel"}
         state: {$ref: "#/components/schemas/PrinterState"}
         last_error: {type: string, description: the last failed or retried attempt's message; "" if none}
         queue_length: {type: integer, minimum: 0, description: pending + sending entries}
+    PrinterProfile:
+      type: object
+      description: |
+        A printer profile of one's own, as the printer config's "profiles" and a job's
+        printer_model take it (engine/printers/printer_profile.h; deploy/printers.md).
+      additionalProperties: false
+      required: [name, volume_mm, layer_mm, speed, formats]
+      properties:
+        name: {type: string, pattern: "^[A-Za-z0-9._-]{1,64}$"}
+        description: {type: string}
+        volume_mm:
+          type: array
+          description: build volume X, Y, Z in mm
+          items: {type: number, exclusiveMinimum: 0, maximum: 10000}
+          minItems: 3
+          maxItems: 3
+        layer_mm:
+          type: array
+          description: layer thicknesses in mm, the default first
+          items: {type: number, exclusiveMinimum: 0, maximum: 10}
+          minItems: 1
+          maxItems: 16
+        speed:
+          type: object
+          description: slowest, nominal, fastest; one of the two units
+          minProperties: 1
+          maxProperties: 1
+          properties:
+            layers_per_minute: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
+            mm_per_hour: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
+        post_print_minutes: {type: number, minimum: 0, maximum: 10080, default: 0}
+        formats:
+          type: array
+          items: {type: string, enum: [vrml, ply, 3mf, obj]}
+          minItems: 1
+    PrinterModel:
+      type: object
+      description: A printer profile as the server shows it.
+      required: [name, description, volume_mm, printer-volume-supported, layer_mm, formats, speed, post_print_minutes]
+      properties:
+        name: {type: string}
+        description: {type: string}
+        volume_mm:
+          type: object
+          required: [x, y, z]
+          properties:
+            x: {type: number}
+            y: {type: number}
+            z: {type: number}
+        printer-volume-supported:
+          type: object
+          description: The build volume as IPP 3D printing (PWG 5100.21) gives it, in hundredths of a millimetre.
+          required: [x-dimension, y-dimension, z-dimension]
+          properties:
+            x-dimension: {type: integer}
+            y-dimension: {type: integer}
+            z-dimension: {type: integer}
+        layer_mm: {type: array, items: {type: number}, description: the default first}
+        formats: {type: array, items: {type: string, enum: [vrml, ply, 3mf, obj]}, description: "colour file formats, preferred first"}
+        speed:
+          type: object
+          required: [unit, slowest, nominal, fastest]
+          properties:
+            unit: {type: string, enum: [layers_per_minute, mm_per_hour]}
+            slowest: {type: number}
+            nominal: {type: number}
+            fastest: {type: number}
+        post_print_minutes: {type: number, description: drying or cooling before the part can be taken out}
+    PrinterModelList:
+      type: object
+      required: [printer_models, default]
+      properties:
+        printer_models:
+          type: array
+          description: the built-in profiles, then the server config's own
+          items: {$ref: "#/components/schemas/PrinterModel"}
+        default: {type: string, description: the profile of a job that names neither printer_model nor a printer}
     PrinterList:
       type: object
       required: [printers]
@@ -1049,7 +1156,7 @@ components:
         estimated_minutes: {type: number, description: nominal print time in minutes}
         drying_minutes: {type: number}
         params: {type: object, description: the engine's params as applied}
-        printer_model: {type: string, enum: [z450]}
+        printer_model: {type: string, description: the name of the printer's profile}
         parts:
           type: array
           description: a build's print only (its job_id is the build's id), the parts' job ids
@@ -1177,7 +1284,7 @@ components:
           description: x, y of the rectangle the footprints cover
           items: {type: number}
         parts_volume_cm3: {type: number}
-        packing_density: {type: number, description: "parts' volume / (203 x 254 x height_mm)"}
+        packing_density: {type: number, description: "parts' volume / (bed X x bed Y x height_mm)"}
         one_by_one:
           type: object
           description: the same parts printed one by one, each at its own height with its own drying

@@ -56,7 +56,8 @@ std::string_view to_string(PrinterState state) {
 void to_json(nlohmann::json& json, const PrinterStatus& status) {
   json = {{"name", status.name},
           {"uri", status.uri},
-          {"model", status.model},
+          {"model", status.model.name},
+          {"profile", status.model},
           {"state", to_string(status.state)},
           {"last_error", status.last_error},
           {"queue_length", status.queue_length}};

@@ -11,6 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/printer_model.h"
+
 namespace countershade::api {
 
 /// IPP's job states: pending -> sending -> completed | failed | canceled.
@@ -48,13 +50,14 @@ std::string_view to_string(PrinterState state);
 struct PrinterStatus {
   std::string name;
   std::string uri;
-  std::string model;
+  PrinterModel model;  // its profile; "model" in JSON is the profile's name
   PrinterState state = PrinterState::idle;
   std::string last_error;
   std::size_t queue_length = 0;  // pending + sending
 };
 
-/// {"name", "uri", "model", "state", "last_error", "queue_length"}
+/// {"name", "uri", "model" (the profile's name), "profile" (printer_model.h), "state",
+///  "last_error", "queue_length"}
 void to_json(nlohmann::json& json, const PrinterStatus& status);
 
 }  // namespace countershade::api

@@ -23,7 +23,8 @@ namespace {
 struct InfoOptions {
   std::string input;
   SizeRequest request;
-  double layer_mm = z450().layer_choices_mm.front();
+  PrinterProfile printer = default_profile();
+  double layer_mm = default_profile().layer_choices_mm.front();
   bool as_json = false;
 };
 
@@ -35,6 +36,7 @@ InfoOptions info_options(Args args) {
   sizing_json_from(a, sizing);
   const Params params = params_from_json(sizing);
   o.request = params.size_request();
+  o.printer = params.printer;
   o.layer_mm = params.layer_mm;
   o.as_json = a.flag("--json");
   const auto inputs = a.positionals();
@@ -62,8 +64,10 @@ Scan scan(const InfoOptions& o) {
          std::nullopt,
          std::nullopt};
   try {
-    const Placement placement = place_for_print(s.prepared.mesh.positions, o.request);
-    s.print = summarize_print(placement, estimate_print(placement.box_mm.size().z, o.layer_mm));
+    const Placement placement =
+        place_for_print(s.prepared.mesh.positions, o.request, o.printer.volume);
+    s.print = summarize_print(placement,
+                              estimate_print(placement.box_mm.size().z, o.layer_mm, o.printer));
   } catch (const DoesNotFitError& e) {
     s.does_not_fit = e;
   }
@@ -91,6 +95,7 @@ nlohmann::json info_json(const InfoOptions& o, const Scan& s) {
        {{"min", {box.min.x, box.min.y, box.min.z}}, {"max", {box.max.x, box.max.y, box.max.z}}}}};
   if (s.print) {
     info["print"] = print_json(*s.print);
+    info["print"]["printer_model"] = o.printer.name;
   } else {
     const DoesNotFitError& e = *s.does_not_fit;
     info["print"] = {{"fits", false},
@@ -120,13 +125,16 @@ void print_text(const InfoOptions& o, const Scan& s) {
   }
   const PrintSummary& p = *s.print;
   const PrintEstimate& e = p.estimate;
+  const BuildVolume& v = o.printer.volume;
+  const std::string& printer =
+      o.printer.description.empty() ? o.printer.name : o.printer.description;
   std::printf(
-      "  printed: %.1f x %.1f x %.1f mm (%.4g mm per unit)%s, fits the Z450 (203 x 254 x 204 "
-      "mm)\n",
+      "  printed: %.1f x %.1f x %.1f mm (%.4g mm per unit)%s, fits the %s (%g x %g x %g mm)\n",
       p.size_mm.x, p.size_mm.y, p.size_mm.z, p.scale_mm_per_unit,
-      p.shrunk_to_fit ? ", shrunk to fit" : "");
+      p.shrunk_to_fit ? ", shrunk to fit" : "", printer.c_str(), v.x_mm, v.y_mm, v.z_mm);
   std::printf(
-      "  %ld layers of %.3f mm, about %.0f min to print (%.0f to %.0f), then %.0f min drying\n",
+      "  %ld layers of %.3f mm, about %.0f min to print (%.0f to %.0f), then %.0f min drying or "
+      "cooling\n",
       e.layers, e.layer_mm, e.minutes_nominal, e.minutes_fastest, e.minutes_slowest,
       e.drying_minutes);
 }

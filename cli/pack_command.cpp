@@ -1,6 +1,7 @@
 // `countershade pack`: finished parts (the PLY files enhance wrote, in mm with their colours)
-// packed into as few Z450 builds as possible, each written as one VRML file that ZPrint reads
-// as one job, with a build report.
+// packed into as few builds of the printer (--printer-model, the Z450 by default) as possible,
+// each written as one VRML file that the printer's software reads as one job, with a build
+// report.
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -12,6 +13,7 @@
 #include "cli/cli_run.h"
 #include "cli/commands.h"
 #include "cli/exit_code.h"
+#include "cli/params_flags.h"
 #include "engine/base/errors.h"
 #include "engine/builds/pack_build.h"
 #include "engine/geometry/print_estimate.h"
@@ -25,7 +27,7 @@ struct PackCommand {
   std::optional<std::string> report;
   std::optional<std::filesystem::path> top_picture, side_picture;  // PNG, per build
   PackOptions options;
-  double layer_mm = z450().layer_choices_mm.front();
+  std::optional<double> layer_mm;  // the printer's first without --layer-mm
   bool quiet = false;
   std::optional<std::string> threads;
 };
@@ -50,6 +52,8 @@ PackCommand pack_command(Args args) {
     c.options.voxel_mm = Arguments::to_number(*voxel, "--voxel-mm");
   if (const auto layer = a.value("--layer-mm"))
     c.layer_mm = Arguments::to_number(*layer, "--layer-mm");
+  c.options.printer = printer_model_from(a);
+  if (!c.layer_mm) c.layer_mm = c.options.printer.layer_choices_mm.front();
   if (const auto rotate = a.value("--rotate")) {
     if (*rotate == "none") {
       c.options.rotation = PackOptions::Rotation::none;
@@ -66,7 +70,7 @@ PackCommand pack_command(Args args) {
   if (c.output.extension() != ".wrl")
     throw UsageError("-o " + *out + ": the build must end in .wrl");
   // Refused before anything is read: a layer the printer cannot print.
-  (void)estimate_print(1.0, c.layer_mm);
+  (void)estimate_print(1.0, *c.layer_mm, c.options.printer);
   return c;
 }
 
@@ -85,7 +89,7 @@ int run_pack(Args args) {
   if (c.report) outputs.report = *c.report;
   PackBuildResult packed;
   try {
-    packed = pack_build(parts, c.options, c.layer_mm, outputs, run.control());
+    packed = pack_build(parts, c.options, *c.layer_mm, outputs, run.control());
   } catch (const IoError& e) {
     // A file that cannot be written is not bad input: the exit code says "other".
     throw std::runtime_error(e.what());

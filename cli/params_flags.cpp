@@ -1,9 +1,11 @@
 #include "cli/params_flags.h"
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "engine/base/errors.h"
+#include "engine/printers/builtin_profiles.h"
 
 namespace countershade::cli {
 namespace {
@@ -25,7 +27,21 @@ json read_params_file(const std::string& path) {
   }
 }
 
+/// --printer-model NAME (a built-in profile) or FILE.json (a profile of one's own).
+json printer_model_json(const std::string& value) {
+  if (std::filesystem::path(value).extension() == ".json") return read_params_file(value);
+  return value;
+}
+
 }  // namespace
+
+PrinterProfile printer_model_from(Arguments& a) {
+  const auto value = a.value("--printer-model");
+  if (!value) return default_profile();
+  const json model = printer_model_json(*value);
+  if (model.is_string()) return builtin_profile(model.get<std::string>(), "--printer-model");
+  return profile_from_json(model, "--printer-model");
+}
 
 /// A sizing flag replaces any sizing j had, since the three are exclusive.
 void sizing_json_from(Arguments& a, json& j) {
@@ -44,6 +60,7 @@ void sizing_json_from(Arguments& a, json& j) {
   if (fit) j["fit"] = true;
   if (auto v = a.value("--orient")) j["orient"] = *v;
   if (auto v = a.value("--layer-mm")) j["layer_mm"] = Arguments::to_number(*v, "--layer-mm");
+  if (auto v = a.value("--printer-model")) j["printer_model"] = printer_model_json(*v);
 }
 
 /// Command-line flags override the --params file, key by key.

@@ -210,7 +210,7 @@ printer::SpoolEntry submit_print(printer::Spooler& spooler, const PrintRequest& 
                                  const nlohmann::json& report) {
   const fs::path& file = request.file;
   const std::string job_id = request.job_id ? *request.job_id : file.stem().string();
-  PrinterModel model = z450();
+  PrinterProfile model = default_profile();
   for (const auto& p : request.flags.printers) {
     if (p.name == request.target) model = p.model;
   }

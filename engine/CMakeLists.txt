@@ -31,6 +31,8 @@ add_library(engine STATIC
   io/stl_reader.cpp
   io/textured_reader.cpp
   io/vrml_writer.cpp
+  printers/builtin_profiles.cpp
+  printers/printer_profile.cpp
   geometry/prepare.cpp
   geometry/print_estimate.cpp
   geometry/print_size.cpp

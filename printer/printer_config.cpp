@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/base/errors.h"
+#include "engine/printers/builtin_profiles.h"
 
 namespace countershade::printer {
 namespace {
@@ -126,7 +127,8 @@ UsbUri parse_usb(std::string_view rest, const std::string& field) {
   return uri;
 }
 
-PrinterConfig parse_printer_object(const nlohmann::json& object, const std::string& at) {
+PrinterConfig parse_printer_object(const nlohmann::json& object, const std::string& at,
+                                   std::span<const PrinterProfile> profiles) {
   if (!object.is_object())
     throw ParamError(at, "must be an object with name, uri, model and scattering_radius_mm");
   const auto text = [&](const char* key, bool required) -> std::string {
@@ -152,8 +154,17 @@ PrinterConfig parse_printer_object(const nlohmann::json& object, const std::stri
   check_printer_name(config.name, at + ".name");
   config.uri = text("uri", true);
   config.device = parse_device_uri(config.uri, at + ".uri");
-  const std::string model = text("model", false);
-  config.model = printer_model(model.empty() ? "z450" : model, at + ".model");
+  // A profile of its own inline, or one by name.
+  const auto model = object.find("model");
+  if (model != object.end() && model->is_object()) {
+    config.model = profile_from_json(*model, at + ".model");
+    if (find_builtin_profile(config.model.name) != nullptr)
+      throw ParamError(at + ".model.name",
+                       "'" + config.model.name + "' is a built-in profile; name yours otherwise");
+  } else {
+    const std::string name = text("model", false);
+    config.model = name.empty() ? default_profile() : printer_model(name, profiles, at + ".model");
+  }
   if (const auto it = object.find("scattering_radius_mm"); it != object.end()) {
     // The same bound as a job's scattering.radius_mm (engine/pipeline/params.h), but a
     // calibrated material scatters: zero is refused.
@@ -175,17 +186,39 @@ DeviceUri parse_device_uri(std::string_view uri, const std::string& field) {
                               "' (use hotfolder:/path or usb://VID:PID?serial=S)");
 }
 
-PrinterModel printer_model(std::string_view name, const std::string& field) {
-  if (name == "z450") return z450();
-  throw ParamError(field, "unknown printer model '" + std::string(name) + "' (known: z450)");
+PrinterProfile printer_model(std::string_view name, std::span<const PrinterProfile> profiles,
+                             const std::string& field) {
+  for (const PrinterProfile& p : profiles)
+    if (p.name == name) return p;
+  if (const PrinterProfile* builtin = find_builtin_profile(name)) return *builtin;
+  std::string known;
+  for (const PrinterProfile& p : profiles) known += p.name + ", ";
+  throw ParamError(field, "unknown printer model '" + std::string(name) + "' (known: " + known +
+                              builtin_profile_names() + ")");
+}
+
+std::vector<PrinterProfile> parse_profiles(const nlohmann::json& config) {
+  std::vector<PrinterProfile> profiles;
+  if (!config.is_object()) return profiles;
+  const auto it = config.find("profiles");
+  if (it == config.end()) return profiles;
+  if (!it->is_array()) throw ParamError("profiles", "must be an array of printer profiles");
+  for (std::size_t i = 0; i < it->size(); ++i) {
+    const std::string at = "profiles[" + std::to_string(i) + "]";
+    PrinterProfile profile = profile_from_json((*it)[i], at);
+    const bool taken = find_builtin_profile(profile.name) != nullptr ||
+                       std::any_of(profiles.begin(), profiles.end(),
+                                   [&](const PrinterProfile& p) { return p.name == profile.name; });
+    if (taken)
+      throw ParamError(at + ".name", "profile name '" + profile.name + "' is already taken");
+    profiles.push_back(std::move(profile));
+  }
+  return profiles;
 }
 
 void check_printer_name(std::string_view name, const std::string& field) {
-  const bool ok =
-      !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
-      });
-  if (!ok) throw ParamError(field, "printer name must be 1..64 characters of A-Z a-z 0-9 . _ -");
+  if (!is_plain_name(name))
+    throw ParamError(field, "printer name must be 1..64 characters of A-Z a-z 0-9 . _ -");
 }
 
 PrinterConfig parse_printer_argument(std::string_view argument) {
@@ -198,14 +231,17 @@ PrinterConfig parse_printer_argument(std::string_view argument) {
   check_printer_name(config.name, "--printer");
   config.uri = std::string(argument.substr(eq + 1));
   config.device = parse_device_uri(config.uri, "--printer");
-  config.model = z450();
+  config.model = default_profile();
   return config;
 }
 
-std::vector<PrinterConfig> parse_printers(const nlohmann::json& config) {
+std::vector<PrinterConfig> parse_printers(const nlohmann::json& config,
+                                          std::span<const PrinterProfile> given_profiles) {
   std::vector<PrinterConfig> printers;
+  std::vector<PrinterProfile> profiles(given_profiles.begin(), given_profiles.end());
   const nlohmann::json* list = &config;
   if (config.is_object()) {
+    for (PrinterProfile& own : parse_profiles(config)) profiles.push_back(std::move(own));
     const auto it = config.find("printers");
     if (it == config.end()) return printers;
     list = &*it;
@@ -215,7 +251,7 @@ std::vector<PrinterConfig> parse_printers(const nlohmann::json& config) {
   if (!list->is_array()) throw ParamError("printers", "must be an array");
   for (std::size_t i = 0; i < list->size(); ++i) {
     const std::string at = "printers[" + std::to_string(i) + "]";
-    PrinterConfig printer = parse_printer_object((*list)[i], at);
+    PrinterConfig printer = parse_printer_object((*list)[i], at, profiles);
     for (const auto& other : printers) {
       if (other.name == printer.name)
         throw ParamError(at + ".name", "duplicate printer name '" + printer.name + "'");

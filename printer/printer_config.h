@@ -1,16 +1,23 @@
 #pragma once
-// Printers by name: a CUPS-style device URI and a model. Two kinds of URI:
+// Printers by name: a CUPS-style device URI and a printer profile. Two kinds of URI:
 //   hotfolder:/srv/zprint/in[?pickup_timeout_s=120]      a folder a printer's software watches
 //   usb://1a2b:0450[?serial=S][&interface=N]               a USB printer-class device by VID:PID
 //   usb://Z%20Corporation/ZPrinter%20450[?serial=S]       ... or by the 1284 device ID's MFG/MDL
 // From JSON: {"printers": [{"name": "lab-z450", "uri": "hotfolder:/srv/zprint/in",
-// "model": "z450"}]} and from "NAME=URI" command-line strings (model z450). Errors are
-// ParamError naming the field ("printers[1].uri") or the argument.
+// "model": "z450"}]} and from "NAME=URI" command-line strings (the default profile, z450).
+// "model" names a built-in profile (engine/printers/builtin_profiles.h) or one of the config's
+// own, given beside the printers or inline (engine/printers/printer_profile.h has the fields):
+//   {"profiles": [{"name": "lab-cjp", "volume_mm": [254, 381, 203], ...}],
+//    "printers": [{"name": "a", "uri": "...", "model": "lab-cjp"},
+//                 {"name": "b", "uri": "...", "model": {"name": "big", "volume_mm": ...}}]}
+// Errors are ParamError naming the field ("printers[1].uri", "profiles[0].speed") or the
+// argument.
 
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -18,7 +25,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "engine/geometry/print_estimate.h"
+#include "engine/printers/printer_profile.h"
 
 namespace countershade::printer {
 
@@ -44,15 +51,21 @@ struct PrinterConfig {
   std::string name;
   std::string uri;  // as configured
   DeviceUri device;
-  PrinterModel model;
+  PrinterProfile model;  // what its jobs are sized, checked and estimated for
   /// The material's scattering radius as `countershade calibrate fit` measured it (the engine's
   /// Gaussian radius, scattering.radius_mm), 0 < r <= 50 mm; unset: not calibrated. Jobs for
   /// this printer that set no scattering.radius_mm of their own use it.
   std::optional<double> scattering_radius_mm;
 };
 
-/// A model by name; only "z450" is known. Throws ParamError(field).
-PrinterModel printer_model(std::string_view name, const std::string& field = "model");
+/// A profile by name: one of `profiles` (a config's own), else a built-in one. Throws
+/// ParamError(field) naming the known ones.
+PrinterProfile printer_model(std::string_view name, std::span<const PrinterProfile> profiles,
+                             const std::string& field = "model");
+
+/// The "profiles" array of a config object (absent: none). A name used twice, or one of a
+/// built-in profile, is an error: a name means one printer.
+std::vector<PrinterProfile> parse_profiles(const nlohmann::json& config);
 
 /// Names are 1..64 characters of [A-Za-z0-9._-], so they are safe in URLs and file names.
 void check_printer_name(std::string_view name, const std::string& field = "name");
@@ -61,8 +74,9 @@ void check_printer_name(std::string_view name, const std::string& field = "name"
 PrinterConfig parse_printer_argument(std::string_view argument);
 
 /// The "printers" array of a config object (absent: none), or that array itself. Duplicate names
-/// are an error.
-std::vector<PrinterConfig> parse_printers(const nlohmann::json& config);
+/// are an error. Their models may name `profiles` and, in a config object, its own "profiles".
+std::vector<PrinterConfig> parse_printers(const nlohmann::json& config,
+                                          std::span<const PrinterProfile> profiles = {});
 
 /// Reads a JSON config file and parses its "printers". Throws IoError / ParamError.
 std::vector<PrinterConfig> load_printers_file(const std::filesystem::path& file);

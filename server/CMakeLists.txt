@@ -25,6 +25,7 @@ add_library(server STATIC
   jobs/metrics.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
+  jobs/printer_profiles.cpp
   jobs/printer_radius.cpp
   jobs/retention.cpp
   jobs/service_error.cpp

@@ -39,9 +39,10 @@ int parse_int_flag(const std::string& flag, const std::string& text) {
   throw ConfigError(flag + ": expected an integer, got '" + text + "'");
 }
 
-std::vector<printer::PrinterConfig> parse_printers_setting(const nlohmann::json& value) {
+std::vector<printer::PrinterConfig> parse_printers_setting(
+    const nlohmann::json& value, const std::vector<PrinterProfile>& profiles) {
   try {
-    return printer::parse_printers(value);
+    return printer::parse_printers(value, profiles);
   } catch (const ParamError& e) {
     // ParamError's message already names the entry and field ("printers[1].uri").
     throw ConfigError(std::string(e.what()));
@@ -74,6 +75,12 @@ bool is_loopback(const std::string& host) {
 
 void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
   if (!json.is_object()) throw ConfigError("the config must be a JSON object");
+  // The profiles first, whatever the keys' order, since the printers may name them.
+  try {
+    if (json.contains("profiles")) config.printer_profiles = printer::parse_profiles(json);
+  } catch (const ParamError& e) {
+    throw ConfigError(std::string(e.what()));
+  }
   for (const auto& [key, value] : json.items()) {
     // Keys starting with "//" are comments (JSON has none).
     if (key.rfind("//", 0) == 0) continue;
@@ -139,7 +146,9 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.spool_capacity = get_number<std::size_t>(value, key, 1, 1'000'000);
     } else if (key == "printers") {
       if (!value.is_array()) throw ConfigError("printers: expected an array");
-      config.printers = parse_printers_setting(value);
+      config.printers = parse_printers_setting(value, config.printer_profiles);
+    } else if (key == "profiles") {
+      continue;  // read above
     } else {
       throw ConfigError("unknown key '" + key + "'");
     }

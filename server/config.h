@@ -65,6 +65,9 @@ struct ServerConfig {
   // For the spooler: the config file's "printers", then each --printer NAME=URI (same name
   // replaces).
   std::vector<printer::PrinterConfig> printers;
+  // The config file's own printer profiles ("profiles", printer/printer_config.h), which its
+  // printers' "model" may name; jobs may name them as printer_model.
+  std::vector<PrinterProfile> printer_profiles;
 
   bool auth_required() const { return !tokens.empty(); }
 };

@@ -50,6 +50,9 @@ countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
   engine/io/stl_reader_test.cpp
   engine/io/text_formats_test.cpp
   engine/io/textured_reader_test.cpp)
+countershade_test(printers_tests engine/printers SOURCES
+  engine/printers/builtin_profiles_test.cpp
+  engine/printers/printer_profile_test.cpp)
 countershade_test(geometry_tests engine/geometry SOURCES
   engine/geometry/large_mesh_timing_test.cpp
   engine/geometry/prepare_test.cpp

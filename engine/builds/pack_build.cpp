@@ -92,7 +92,7 @@ std::vector<PackPart> read_pack_parts(std::span<const PackInput> inputs,
 PackBuildResult pack_build(std::span<const PackPart> parts, const PackOptions& options,
                            double layer_mm, const PackOutputs& outputs, const RunControl& control) {
   // Refused before the packing's minutes are spent: a layer the printer cannot print.
-  (void)estimate_print(1.0, layer_mm);
+  (void)estimate_print(1.0, layer_mm, options.printer);
   PackBuildResult out;
   out.packing = pack_builds(parts, options, control);
   if (control.on_progress) control.on_progress(Stage::write, 0.0);

@@ -1,9 +1,9 @@
 #pragma once
 // The front door of packing, shared by `countershade pack` and the server's builds: finished
-// parts read from their files, packed into Z450 builds, and each build written as one VRML
-// file (one Shape per part, its own per-vertex colours, coordinates already placed) with its
-// pictures from above and from the front, then the build report. Every file is written to a
-// temporary name and renamed when complete (engine/base/atomic_file.h).
+// parts read from their files, packed into builds of a printer (PackOptions::printer), and each
+// build written as one VRML file (one Shape per part, its own per-vertex colours, coordinates
+// already placed) with its pictures from above and from the front, then the build report. Every
+// file is written to a temporary name and renamed when complete (engine/base/atomic_file.h).
 //
 // Builds beyond max_builds are packed (so the report can say how many are needed) but not
 // written: the server prints one build per request and hands back the parts left over.

@@ -11,25 +11,22 @@
 
 namespace countershade {
 
-const PrinterModel& z450() {
-  static const PrinterModel model;
-  return model;
+namespace {
+
+/// Minutes for this many layers of layer_mm at a speed of the profile's unit.
+double minutes_at(double speed, const PrintSpeed::Unit unit, double layers, double layer_mm) {
+  if (unit == PrintSpeed::Unit::layers_per_minute) return layers / speed;
+  return layers * layer_mm / speed * 60.0;
 }
 
-bool PrinterModel::prints_layer(double layer_mm) const {
-  return std::any_of(layer_choices_mm.begin(), layer_choices_mm.end(),
-                     [&](double choice) { return std::abs(layer_mm - choice) <= 1e-9 * choice; });
-}
+}  // namespace
 
-PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterModel& model) {
+PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterProfile& profile) {
   if (!std::isfinite(height_mm) || height_mm < 0)
     throw ParamError("height_mm", "must be a non-negative number of millimetres");
-  if (!model.prints_layer(layer_mm)) {
-    std::string choices;
-    for (const double choice : model.layer_choices_mm)
-      choices += (choices.empty() ? "" : " or ") + std::to_string(choice);
-    throw ParamError("layer_mm", "the " + model.name + " prints layers of " + choices + " mm");
-  }
+  if (!profile.prints_layer(layer_mm))
+    throw ParamError("layer_mm", "the " + profile.name + " prints layers of " +
+                                     profile.layer_choices_text() + " mm");
 
   PrintEstimate e;
   e.height_mm = height_mm;
@@ -38,10 +35,11 @@ PrintEstimate estimate_print(double height_mm, double layer_mm, const PrinterMod
   // division's last bit, while 10 mm at 0.102 (98.04 layers) still needs 99.
   e.layers = static_cast<long>(std::ceil(height_mm / layer_mm * (1.0 - 1e-12)));
   const auto layers = static_cast<double>(e.layers);
-  e.minutes_nominal = layers / model.layers_per_minute_nominal;
-  e.minutes_fastest = layers / model.layers_per_minute_max;
-  e.minutes_slowest = layers / model.layers_per_minute_min;
-  e.drying_minutes = model.drying_minutes;
+  const PrintSpeed& speed = profile.speed;
+  e.minutes_nominal = minutes_at(speed.nominal, speed.unit, layers, layer_mm);
+  e.minutes_fastest = minutes_at(speed.fastest, speed.unit, layers, layer_mm);
+  e.minutes_slowest = minutes_at(speed.slowest, speed.unit, layers, layer_mm);
+  e.drying_minutes = profile.post_print_minutes;
   return e;
 }
 

@@ -9,13 +9,10 @@
 #include <span>
 
 #include "engine/base/vec3.h"
+#include "engine/printers/build_volume.h"
+#include "engine/printers/builtin_profiles.h"
 
 namespace countershade {
-
-/// Build volume in mm, X x Y x Z. The default is the ZCorp Z450's.
-struct BuildVolume {
-  double x_mm = 203.0, y_mm = 254.0, z_mm = 204.0;
-};
 
 /// keep: the file's Z is up. y_up: the file's Y is up (many OBJ and glTF exports and scanning
 /// tools), turned a quarter about X so the part stands as it was scanned. min_height: turned
@@ -51,8 +48,9 @@ struct Placement {
 BoundingBox bounding_box(std::span<const Vec3f> positions);
 
 /// Chooses the placement; throws ParamError for contradictory or non-positive requests and
-/// DoesNotFitError (naming the axis and the excess in mm) when the sized part is too large.
+/// DoesNotFitError (naming the axis and the excess in mm) when the sized part is too large for
+/// the volume (the chosen printer profile's).
 Placement place_for_print(std::span<const Vec3f> positions, const SizeRequest& request,
-                          const BuildVolume& volume = {});
+                          const BuildVolume& volume = default_profile().volume);
 
 }  // namespace countershade

@@ -74,9 +74,9 @@ class BuildState {
  public:
   BuildState(const PackOptions& options, int margin_voxels)
       : voxel_mm_(options.voxel_mm),
-        height_limit_mm_(options.volume.z_mm),
-        bed_x_(static_cast<int>(std::floor(options.volume.x_mm / options.voxel_mm + 1e-9))),
-        bed_y_(static_cast<int>(std::floor(options.volume.y_mm / options.voxel_mm + 1e-9))),
+        height_limit_mm_(options.printer.volume.z_mm),
+        bed_x_(static_cast<int>(std::floor(options.printer.volume.x_mm / options.voxel_mm + 1e-9))),
+        bed_y_(static_cast<int>(std::floor(options.printer.volume.y_mm / options.voxel_mm + 1e-9))),
         wall_(static_cast<int>(std::ceil(options.gap_mm / options.voxel_mm - 1e-9))),
         margin_(margin_voxels),
         heights_(static_cast<std::size_t>(bed_x_) * static_cast<std::size_t>(bed_y_),
@@ -216,7 +216,7 @@ void check_options(const PackOptions& options) {
     throw ParamError("gap_mm", "must be between 0 and 20 mm");
   if (!(options.voxel_mm > 0 && options.voxel_mm <= 1))
     throw ParamError("voxel_mm", "must be more than 0 and at most 1 mm");
-  const BuildVolume& v = options.volume;
+  const BuildVolume& v = options.printer.volume;
   if (!(v.x_mm > 0 && v.y_mm > 0 && v.z_mm > 0))
     throw ParamError("volume", "every side of the build volume must be positive");
 }
@@ -237,7 +237,7 @@ PartDoesNotFitError::PartDoesNotFitError(std::size_t part, const std::string& na
 
 void require_box_fits(std::size_t part, const std::string& name, const Vec3d& size_mm,
                       const PackOptions& options) {
-  const BuildVolume& v = options.volume;
+  const BuildVolume& v = options.printer.volume;
   const double wall_mm = 2 * options.gap_mm;
   const bool straight = size_mm.x + wall_mm <= v.x_mm && size_mm.y + wall_mm <= v.y_mm;
   const bool turned = options.rotation == PackOptions::Rotation::quarter &&
@@ -293,7 +293,8 @@ PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& optio
         builds[b].place(p, *best, volume_mm3[p]);
         placed = true;
       } else if (builds[b].build().placements.empty()) {
-        throw PartDoesNotFitError(p, parts[p].name, shapes[p].front().size_mm, options.volume);
+        throw PartDoesNotFitError(p, parts[p].name, shapes[p].front().size_mm,
+                                  options.printer.volume);
       }
     }
     progress.advance(1);

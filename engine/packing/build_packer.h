@@ -27,11 +27,13 @@
 #include "engine/base/run_control.h"
 #include "engine/base/vec3.h"
 #include "engine/geometry/print_size.h"
+#include "engine/printers/builtin_profiles.h"
+#include "engine/printers/printer_profile.h"
 
 namespace countershade {
 
 struct PackOptions {
-  BuildVolume volume;     // the Z450's by default
+  PrinterProfile printer = default_profile();  // its volume is the bed and the height limit
   double gap_mm = 2.0;    // least distance between parts, and from the bed's walls; 0 to 20
   double voxel_mm = 1.0;  // grid of the search; (0, 1]
   enum class Rotation { none, quarter };

@@ -3,19 +3,20 @@
 namespace countershade {
 
 nlohmann::json build_report_json(const PackResult& result, const PackOptions& options,
-                                 const BuildFiles& files, double layer_mm,
-                                 const PrinterModel& model) {
+                                 const BuildFiles& files, double layer_mm) {
   using nlohmann::json;
+  const PrinterProfile& printer = options.printer;
+  const BuildVolume& volume = printer.volume;
   json builds = json::array();
   for (std::size_t b = 0; b < result.builds.size(); ++b) {
     const PackedBuild& build = result.builds[b];
-    const PrintEstimate e = estimate_print(build.height_mm, layer_mm, model);
+    const PrintEstimate e = estimate_print(build.height_mm, layer_mm, printer);
     json parts = json::array();
     // What the same parts take printed one by one: each its own height, and its own drying.
     long alone_layers = 0;
     double alone_minutes = 0, alone_drying = 0;
     for (const PartPlacement& p : build.placements) {
-      const PrintEstimate alone = estimate_print(p.size_mm.z, layer_mm, model);
+      const PrintEstimate alone = estimate_print(p.size_mm.z, layer_mm, printer);
       alone_layers += alone.layers;
       alone_minutes += alone.minutes_nominal;
       alone_drying += alone.drying_minutes;
@@ -24,7 +25,7 @@ nlohmann::json build_report_json(const PackResult& result, const PackOptions& op
                        {"offset_mm", {p.offset_mm.x, p.offset_mm.y, p.offset_mm.z}},
                        {"size_mm", {p.size_mm.x, p.size_mm.y, p.size_mm.z}}});
     }
-    const double used_mm3 = options.volume.x_mm * options.volume.y_mm * build.height_mm;
+    const double used_mm3 = volume.x_mm * volume.y_mm * build.height_mm;
     nlohmann::json entry = print_estimate_json(e);
     entry["file"] = files.build_files.at(b);
     entry["parts"] = parts;
@@ -37,8 +38,8 @@ nlohmann::json build_report_json(const PackResult& result, const PackOptions& op
                            {"drying_minutes", alone_drying}};
     builds.push_back(std::move(entry));
   }
-  return {{"printer", model.name},
-          {"build_volume_mm", {options.volume.x_mm, options.volume.y_mm, options.volume.z_mm}},
+  return {{"printer", printer.name},
+          {"build_volume_mm", {volume.x_mm, volume.y_mm, volume.z_mm}},
           {"gap_mm", options.gap_mm},
           {"voxel_mm", result.voxel_mm},
           {"margin_mm", result.margin_mm},

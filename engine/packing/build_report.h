@@ -21,10 +21,9 @@ struct BuildFiles {
   std::vector<std::string> part_files;   // one per part given to the packer
 };
 
-/// The report of a packing: one entry per build, in order. Throws ParamError("layer_mm") for a
-/// layer the printer does not print.
+/// The report of a packing: one entry per build, in order, estimated for options.printer.
+/// Throws ParamError("layer_mm") for a layer the printer does not print.
 nlohmann::json build_report_json(const PackResult& result, const PackOptions& options,
-                                 const BuildFiles& files, double layer_mm,
-                                 const PrinterModel& model = z450());
+                                 const BuildFiles& files, double layer_mm);
 
 }  // namespace countershade

@@ -55,7 +55,8 @@ void check_params(const Params& params, const TriangleMesh& mesh) {
 
 /// Sizes and places the part in millimetres; normals turn with it.
 Placement place(PreparedMesh& prepared, const Params& params) {
-  const Placement placement = place_for_print(prepared.mesh.positions, params.size_request());
+  const Placement placement =
+      place_for_print(prepared.mesh.positions, params.size_request(), params.printer.volume);
   for (auto& p : prepared.mesh.positions) p = placement.apply(p);
   for (auto& n : prepared.normals) n = placement.apply_to_normal(n);
   return placement;
@@ -138,7 +139,8 @@ DetailScore score_of(const TriangleMesh& mesh, const Result& result, const RunCo
 
 /// Moves the placed mesh into the result, with its estimate and measures.
 void keep_mesh(Result& result, PreparedMesh&& prepared) {
-  result.estimate = estimate_print(result.placement.box_mm.size().z, result.params.layer_mm);
+  result.estimate = estimate_print(result.placement.box_mm.size().z, result.params.layer_mm,
+                                   result.params.printer);
   result.measures = measure_part(prepared.mesh);
   result.prepare_report = prepared.report;
   result.source_vertex = std::move(prepared.source_vertex);

@@ -1,6 +1,5 @@
 #include "engine/pipeline/params.h"
 
-#include <cctype>
 #include <cmath>
 #include <initializer_list>
 #include <set>
@@ -135,14 +134,18 @@ void parse_scattering(const json& j, ScatteringOptions& scattering) {
   }
 }
 
-// "must be 0.102 or 0.089 (the Z450's layer thicknesses)"
-std::string layer_choices_message(const PrinterModel& model) {
-  std::string choices;
-  for (const double choice : model.layer_choices_mm)
-    choices += (choices.empty() ? "" : " or ") + json(choice).dump();
-  std::string name = model.name;
-  for (char& c : name) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return "must be " + choices + " (the " + name + "'s layer thicknesses)";
+// "must be 0.102 or 0.089 (the ZCorp ZPrinter 450's layer thicknesses)"
+std::string layer_choices_message(const PrinterProfile& printer) {
+  return "must be " + printer.layer_choices_text() + " (the " +
+         (printer.description.empty() ? printer.name : printer.description) +
+         "'s layer thicknesses)";
+}
+
+PrinterProfile printer_from(const json& value) {
+  if (value.is_string()) return builtin_profile(value.get<std::string>(), "printer_model");
+  if (value.is_object()) return profile_from_json(value, "printer_model");
+  throw ParamError("printer_model", "must be a printer model's name (" + builtin_profile_names() +
+                                        ") or a printer profile object");
 }
 
 }  // namespace
@@ -187,14 +190,15 @@ void validate(const Params& p) {
     throw ParamError("strength", "must be in [0, 10]");
   for (float c : {p.base_color.r, p.base_color.g, p.base_color.b})
     if (!(c >= 0 && c <= 1)) throw ParamError("base_color", "channels must be in [0, 1]");
-  if (!z450().prints_layer(p.layer_mm)) throw ParamError("layer_mm", layer_choices_message(z450()));
+  if (!p.printer.prints_layer(p.layer_mm))
+    throw ParamError("layer_mm", layer_choices_message(p.printer));
 }
 
 Params params_from_json(const json& j) {
   if (!j.is_object()) throw ParamError("params", "must be a JSON object");
   reject_unknown_keys(j, "",
                       {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering",
-                       "strength", "amplitude", "base_color", "layer_mm", "seed"});
+                       "strength", "amplitude", "base_color", "printer_model", "layer_mm", "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
@@ -227,7 +231,9 @@ Params params_from_json(const json& j) {
       p.base_color = color_from(c, "base_color");
     }
   }
-  if (j.contains("layer_mm")) p.layer_mm = number_in(j["layer_mm"], "layer_mm", 0, 1, false);
+  if (j.contains("printer_model")) p.printer = printer_from(j["printer_model"]);
+  p.layer_mm = j.contains("layer_mm") ? number_in(j["layer_mm"], "layer_mm", 0, 10, false)
+                                      : p.printer.layer_choices_mm.front();
   if (j.contains("seed"))
     p.seed = static_cast<std::uint64_t>(integer_in(j["seed"], "seed", 0, 9007199254740991LL));
   validate(p);
@@ -262,6 +268,7 @@ json params_to_json(const Params& p) {
   j["base_color"] = p.base_color_from_scan
                         ? json("scan")
                         : json::array({p.base_color.r, p.base_color.g, p.base_color.b});
+  j["printer_model"] = printer_model_param(p.printer);
   j["layer_mm"] = p.layer_mm;
   j["seed"] = p.seed;
   return j;

@@ -19,7 +19,11 @@
 //                              (counter_shading.h)
 //   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours or texture; the
 //                              default for a textured input)
-//   "layer_mm": 0.102,         or 0.089: one of z450().layer_choices_mm, the first by default
+//   "printer_model": "z450",   what the part is sized, checked and estimated for: a built-in
+//                              profile's name (engine/printers/builtin_profiles.h) or a whole
+//                              profile object (printer_profile.h; the server puts a user
+//                              profile's in)
+//   "layer_mm": 0.102,         one of the printer's layer_choices_mm, its first by default
 //   "seed": 1
 // }
 
@@ -33,6 +37,8 @@
 #include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
 #include "engine/numerical/scattering.h"
+#include "engine/printers/builtin_profiles.h"
+#include "engine/printers/printer_profile.h"
 #include "engine/shading/counter_shading.h"
 
 namespace countershade {
@@ -53,9 +59,11 @@ struct Params {
   bool base_color_from_scan = false;
   /// base_color was set (a colour or "scan"); when not, a textured input uses its texture.
   bool base_color_given = false;
-  double layer_mm = z450().layer_choices_mm.front();
+  PrinterProfile printer = default_profile();
+  double layer_mm = default_profile().layer_choices_mm.front();
   std::uint64_t seed = 1;
 
+  /// The sizing, for printer.volume.
   SizeRequest size_request() const;
   AoOptions ao_options() const;
 };

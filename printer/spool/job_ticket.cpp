@@ -2,7 +2,7 @@
 
 namespace countershade::printer {
 
-nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model) {
+nlohmann::json make_ticket(const TicketInfo& info, const PrinterProfile& model) {
   nlohmann::json t = {{"job_id", info.job_id}, {"part_name", info.part_name}};
   if (info.size_x_mm && info.size_y_mm && info.size_z_mm) {
     t["size_mm"] = {*info.size_x_mm, *info.size_y_mm, *info.size_z_mm};

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/geometry/print_estimate.h"
 #include "engine/pipeline/enhance_report.h"
+#include "engine/printers/builtin_profiles.h"
 
 namespace countershade::printer {
 
@@ -29,7 +29,7 @@ struct TicketInfo {
   std::vector<std::string> part_job_ids = {};  // a build's parts; empty for one job's print
 };
 
-nlohmann::json make_ticket(const TicketInfo& info, const PrinterModel& model = z450());
+nlohmann::json make_ticket(const TicketInfo& info, const PrinterProfile& model = default_profile());
 
 /// A ticket with names only, for a print whose report is not at hand.
 TicketInfo ticket_info(std::string job_id, std::string part_name);

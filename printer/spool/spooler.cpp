@@ -525,7 +525,7 @@ std::vector<PrinterStatus> Spooler::printers() const {
     PrinterStatus s;
     s.name = w->config.name;
     s.uri = w->config.uri;
-    s.model = w->config.model.name;
+    s.model = w->config.model;
     // A printer known to be offline stays offline while the spooler probes it again.
     s.state = w->offline   ? PrinterState::offline
               : w->current ? PrinterState::busy

@@ -73,7 +73,7 @@ std::string_view state_name(PrinterState state);
 struct PrinterStatus {
   std::string name;
   std::string uri;
-  std::string model;
+  PrinterProfile model;  // the printer's profile (printer_config.h)
   PrinterState state = PrinterState::idle;
   std::string last_error;
   std::size_t queue_length = 0;  // pending + sending

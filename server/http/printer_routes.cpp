@@ -94,6 +94,14 @@ JsonReply list_printers(JobService& jobs) {
   return {http::status::ok, {{"printers", std::move(printers)}}};
 }
 
+JsonReply list_printer_models(const JobService& jobs) {
+  nlohmann::json models = nlohmann::json::array();
+  for (const auto& profile : jobs.printer_profiles()) models.push_back(to_api(profile));
+  return {
+      http::status::ok,
+      {{"printer_models", std::move(models)}, {"default", jobs.default_printer_profile().name}}};
+}
+
 JsonReply print_job(JobService& jobs, const std::string& id, const std::string& body) {
   if (!is_valid_job_id(id)) throw ApiError(http::status::not_found, "not_found", "no job " + id);
   const auto printer = printer_from_body(body);

@@ -1,8 +1,9 @@
 #pragma once
 // The printer and spool routes, beside the router (router.cpp keeps only their table lines):
-// GET /api/v1/printers, POST /api/v1/jobs/{id}/print, GET /api/v1/spool, GET and DELETE
-// /api/v1/spool/{id}. Plain functions from a request to a JSON answer; errors are thrown (as
-// ApiError or the service's ServiceError) and answered by the router like every other.
+// GET /api/v1/printers, GET /api/v1/printer-models, POST /api/v1/jobs/{id}/print, GET
+// /api/v1/spool, GET and DELETE /api/v1/spool/{id}. Plain functions from a request to a JSON
+// answer; errors are thrown (as ApiError or the service's ServiceError) and answered by the router
+// like every other.
 
 #include <cstdint>
 #include <optional>
@@ -24,6 +25,8 @@ struct JsonReply {
 
 /// GET /api/v1/printers.
 JsonReply list_printers(JobService& jobs);
+/// GET /api/v1/printer-models: every profile the server knows, and the default one's name.
+JsonReply list_printer_models(const JobService& jobs);
 /// POST /api/v1/jobs/{id}/print; `id` is the path's {id} as matched, not yet checked.
 JsonReply print_job(JobService& jobs, const std::string& id, const std::string& body);
 /// GET /api/v1/spool?printer=&job_id=&state=&limit=.

@@ -209,6 +209,9 @@ RouteResult job_result(const Call& call) {
 RouteResult printers(const Call& call) {
   return call.json(list_printers(call.jobs));
 }
+RouteResult printer_models(const Call& call) {
+  return call.json(list_printer_models(call.jobs));
+}
 RouteResult print(const Call& call) {
   return call.json(print_job(call.jobs, call.id, call.request.body()));
 }
@@ -303,6 +306,7 @@ const std::vector<Route>& table() {
       {{get, "/api/v1/builds/{id}/preview.png", plain, true}, build_result},
       {{post, "/api/v1/builds/{id}/print", plain, true}, print_build},
       {{get, "/api/v1/printers", plain, true}, printers},
+      {{get, "/api/v1/printer-models", plain, true}, printer_models},
       {{get, "/api/v1/spool", plain, true}, spool},
       {{get, "/api/v1/spool/{id}", plain, true}, spool_entry},
       {{delete_, "/api/v1/spool/{id}", plain, true}, cancel_spool},

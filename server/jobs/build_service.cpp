@@ -8,6 +8,7 @@
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/printer_profiles.h"
 #include "server/log.h"
 
 namespace countershade::server {
@@ -85,6 +86,10 @@ ServiceError BuildService::missing(const std::string& id) {
   return ServiceError(ServiceErrorCode::not_found, "no build " + id);
 }
 
+const PrinterProfile& BuildService::printer_of(const api::BuildRequest& request) const {
+  return profile_for_printer(jobs_.printing().printers(), request.printer);
+}
+
 std::vector<BuildPlanRequest::Part> BuildService::parts_of(const api::BuildRequest& request,
                                                            bool check_sizes) {
   std::vector<BuildPlanRequest::Part> parts;
@@ -104,7 +109,7 @@ std::vector<BuildPlanRequest::Part> BuildService::parts_of(const api::BuildReque
       try {
         check_build_part(id, size.at("x").get<double>(), size.at("y").get<double>(),
                          size.at("z").get<double>(), request.gap_mm,
-                         request.rotate == api::BuildRotation::quarter);
+                         request.rotate == api::BuildRotation::quarter, printer_of(request));
       } catch (const PartTooLarge& e) {
         throw ServiceError(ServiceErrorCode::part_too_large, e.what(), field);
       }
@@ -277,6 +282,7 @@ std::optional<api::JobEvent> BuildService::plan(const api::Build& build, std::st
     request.gap_mm = build.request.gap_mm;
     request.quarter_turns = build.request.rotate == api::BuildRotation::quarter;
     request.out_dir = build_dir(id);
+    request.printer = printer_of(build.request);
     remove_outputs(request.out_dir);  // what an earlier attempt left
     std::filesystem::create_directories(request.out_dir);
     const BuildPlan plan = engine_.plan_build(request, control);

@@ -1,6 +1,7 @@
 #pragma once
-// The build service: finished jobs packed into one Z450 build and printed as one (issue 14),
-// independent of HTTP like the job service (it refuses with a ServiceError naming the field).
+// The build service: finished jobs packed into one build of its printer's profile and printed as
+// one (issue 14), independent of HTTP like the job service (it refuses with a ServiceError naming
+// the field).
 //
 // One build is one print. When the jobs need more than one build, the build holds what fits in
 // the first and lists the jobs left over, for the client to plan another.
@@ -91,6 +92,8 @@ class BuildService final : public EventSource {
   ServiceError missing(const std::string& id);
   /// The parts of a request: each job's result.ply, the job named by its field on a refusal.
   std::vector<BuildPlanRequest::Part> parts_of(const api::BuildRequest& request, bool check_sizes);
+  /// The build's printer's profile (printer_profiles.h): its request's printer, else the first.
+  const PrinterProfile& printer_of(const api::BuildRequest& request) const;
   void run_build(const std::string& id, std::stop_token stop);
   std::optional<api::JobEvent> plan(const api::Build& build, std::stop_token stop);
   /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.

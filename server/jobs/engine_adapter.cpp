@@ -92,8 +92,10 @@ nlohmann::json build_document_report(const nlohmann::json& packing) {
 }  // namespace
 
 void check_build_part(const std::string& job_id, double size_x_mm, double size_y_mm,
-                      double size_z_mm, double gap_mm, bool quarter_turns) {
+                      double size_z_mm, double gap_mm, bool quarter_turns,
+                      const PrinterProfile& printer) {
   PackOptions options;
+  options.printer = printer;
   options.gap_mm = gap_mm;
   options.rotation = quarter_turns ? PackOptions::Rotation::quarter : PackOptions::Rotation::none;
   try {
@@ -108,6 +110,7 @@ BuildPlan plan_build_with_engine(const BuildPlanRequest& request, const RunContr
   for (const auto& part : request.parts) inputs.push_back({part.job_id, part.file});
   const std::vector<PackPart> parts = read_pack_parts(inputs, control);
   PackOptions options;
+  options.printer = request.printer;
   options.gap_mm = request.gap_mm;
   options.rotation =
       request.quarter_turns ? PackOptions::Rotation::quarter : PackOptions::Rotation::none;
@@ -118,7 +121,7 @@ BuildPlan plan_build_with_engine(const BuildPlanRequest& request, const RunContr
   outputs.max_builds = 1;  // one build is one print: the rest is left over
   PackBuildResult packed;
   try {
-    packed = pack_build(parts, options, z450().layer_choices_mm.front(), outputs, control);
+    packed = pack_build(parts, options, request.printer.layer_choices_mm.front(), outputs, control);
   } catch (const PartDoesNotFitError& e) {
     throw PartTooLarge(parts.at(e.part()).name, e.what());
   }

@@ -14,6 +14,8 @@
 #include "engine/base/run_control.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/pipeline/enhance_report.h"
+#include "engine/printers/builtin_profiles.h"
+#include "engine/printers/printer_profile.h"
 
 namespace countershade::server {
 
@@ -46,7 +48,8 @@ class UnsupportedFormat : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// A build to plan (POST /api/v1/builds): finished jobs' results packed into one Z450 build.
+/// A build to plan (POST /api/v1/builds): finished jobs' results packed into one build of the
+/// printer's profile.
 struct BuildPlanRequest {
   struct Part {
     std::string job_id;
@@ -56,6 +59,7 @@ struct BuildPlanRequest {
   double gap_mm = 2.0;
   bool quarter_turns = true;      // else no turn at all
   std::filesystem::path out_dir;  // gets result.wrl, top.png, front.png and report.json
+  PrinterProfile printer = default_profile();  // the bed, height limit, layer and estimates
 };
 
 /// What planning made: the first build written, the parts left for another.
@@ -77,9 +81,10 @@ class PartTooLarge : public std::runtime_error {
 };
 
 /// Refuses a part of this size before a build is planned: throws PartTooLarge when its
-/// bounding box with the gap around it fits the Z450 in no allowed turn.
+/// bounding box with the gap around it fits the printer's volume in no allowed turn.
 void check_build_part(const std::string& job_id, double size_x_mm, double size_y_mm,
-                      double size_z_mm, double gap_mm, bool quarter_turns);
+                      double size_z_mm, double gap_mm, bool quarter_turns,
+                      const PrinterProfile& printer);
 /// The real engine's packing (engine/builds/pack_build.h): writes the files atomically, the
 /// report last. Throws PartTooLarge, the engine's errors, Canceled on a stop.
 BuildPlan plan_build_with_engine(const BuildPlanRequest& request, const RunControl& control);

@@ -12,6 +12,7 @@
 #include "server/jobs/durable_commit.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
+#include "server/jobs/printer_profiles.h"
 #include "server/jobs/printer_radius.h"
 #include "server/jobs/service_error.h"
 #include "server/jobs/upload_file.h"
@@ -250,12 +251,27 @@ std::filesystem::path JobService::upload_path(const std::string& job_id) const {
   return config_.data_dir / "uploads" / (job_id + ".part");
 }
 
+std::vector<PrinterProfile> JobService::printer_profiles() const {
+  return known_profiles(config_.printer_profiles, printing_.printers());
+}
+
+const PrinterProfile& JobService::default_printer_profile() const {
+  return profile_for_printer(printing_.printers(), std::nullopt);
+}
+
+nlohmann::json JobService::engine_params(nlohmann::json params,
+                                         const std::optional<PrintRequest>& print) const {
+  const auto target = print ? std::optional(print->printer) : std::nullopt;
+  params = with_printer_radius(std::move(params), printing_.printers(), target);
+  return with_printer_profile(std::move(params), printing_.printers(), config_.printer_profiles,
+                              target);
+}
+
 nlohmann::json JobService::check_params(const nlohmann::json& request) {
   nlohmann::json engine_request = request;
   const auto print = printing_.take_print_request(engine_request);
-  engine_request = with_printer_radius(std::move(engine_request), printing_.printers(),
-                                       print ? std::optional(print->printer) : std::nullopt);
   try {
+    engine_request = engine_params(std::move(engine_request), print);
     auto applied = engine_.apply_params(engine_request);
     if (print) applied["print"] = {{"printer", print->printer}};
     return applied;
@@ -284,8 +300,7 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     // What a run uses: the engine's params only; the print request is kept in its own column.
     nlohmann::json engine_request = request_params;
     const auto print = printing_.take_print_request(engine_request);
-    engine_request = with_printer_radius(std::move(engine_request), printing_.printers(),
-                                         print ? std::optional(print->printer) : std::nullopt);
+    engine_request = engine_params(std::move(engine_request), print);
     store_input(upload, dir, job);
     job.created_at_ms = now_ms();
     const auto event = insert_job(job, engine_request, print);

@@ -133,7 +133,16 @@ class JobService final : public EventSource {
   EventHub& events() override { return hub_; }
   Gauges gauges();
 
+  /// Every printer profile this server knows (printer_profiles.h), and the one a job that
+  /// names neither a printer_model nor a printer is prepared for.
+  std::vector<PrinterProfile> printer_profiles() const;
+  const PrinterProfile& default_printer_profile() const;
+
  private:
+  /// What the engine runs: the params with the printer's calibrated radius and its profile
+  /// filled in (printer_radius.h, printer_profiles.h). Throws ParamError("printer_model").
+  nlohmann::json engine_params(nlohmann::json params,
+                               const std::optional<PrintRequest>& print) const;
   struct Live {
     std::optional<Stage> stage;  // none before the engine reports its first
     double progress = 0;

@@ -80,9 +80,17 @@ std::optional<PrintRequest> PrintService::take_print_request(nlohmann::json& par
 printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string& printer,
                                          const std::filesystem::path& print_file) {
   require_printer(printer, "printer");
-  const auto ticket = printer::make_ticket(
-      printer::ticket_info_from_report(report_from_json(job.report), job.id, job.filename),
-      find(printer)->model);
+  const EnhanceReport report = report_from_json(job.report);
+  const PrinterProfile& model = find(printer)->model;
+  // Sized and estimated for one printer, a part may not fit another (or print in its time).
+  if (!(report.params.printer == model))
+    throw ServiceError(ServiceErrorCode::bad_params,
+                       "job " + job.id + " was prepared for the " + report.params.printer.name +
+                           " and " + printer + " is a " + model.name +
+                           "; run the job again with printer_model " + model.name,
+                       "printer");
+  const auto ticket =
+      printer::make_ticket(printer::ticket_info_from_report(report, job.id, job.filename), model);
   try {
     return spooler_.submit(job.id, printer, print_file, ticket);
   } catch (...) {
@@ -172,11 +180,30 @@ api::SpoolEntry to_api(const printer::SpoolEntry& entry) {
   return out;
 }
 
+api::PrinterModel to_api(const PrinterProfile& profile) {
+  api::PrinterModel out;
+  out.name = profile.name;
+  out.description = profile.description;
+  out.volume_x_mm = profile.volume.x_mm;
+  out.volume_y_mm = profile.volume.y_mm;
+  out.volume_z_mm = profile.volume.z_mm;
+  out.layer_choices_mm = profile.layer_choices_mm;
+  for (const ColorFormat format : profile.formats)
+    out.formats.emplace_back(color_format_name(format));
+  const PrintSpeed& speed = profile.speed;
+  out.speed_unit = speed_unit_name(speed.unit);
+  out.speed_slowest = speed.slowest;
+  out.speed_nominal = speed.nominal;
+  out.speed_fastest = speed.fastest;
+  out.post_print_minutes = profile.post_print_minutes;
+  return out;
+}
+
 api::PrinterStatus to_api(const printer::PrinterStatus& status) {
   api::PrinterStatus out;
   out.name = status.name;
   out.uri = status.uri;
-  out.model = status.model;
+  out.model = to_api(status.model);
   switch (status.state) {
     case printer::PrinterState::idle:
       out.state = api::PrinterState::idle;

@@ -79,5 +79,7 @@ api::SpoolState to_api(printer::SpoolState state);
 printer::SpoolState from_api(api::SpoolState state);
 api::SpoolEntry to_api(const printer::SpoolEntry& entry);
 api::PrinterStatus to_api(const printer::PrinterStatus& status);
+/// A printer profile as the API shows it (api/printer_model.h).
+api::PrinterModel to_api(const PrinterProfile& profile);
 
 }  // namespace countershade::server

@@ -8,7 +8,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -19,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/io/mesh_reader.h"
+#include "engine/printers/builtin_profiles.h"
 #include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
 
@@ -288,6 +292,61 @@ TEST_F(CliTest, InfoSizesWithEnhancesFlagsAndSaysWhatEnhancePrints) {
   EXPECT_EQ(run({"info", mesh, "--fit", "--height-mm", "50"}).exit_code, 2);
   EXPECT_EQ(run({"info", mesh, "--orient", "sideways"}).exit_code, 2);
   EXPECT_EQ(run({"info", mesh, "--layer-mm", "0.2"}).exit_code, 2);
+}
+
+// --printer-model (issue 16): info sizes the bunny for every built-in profile, --fit filling
+// that profile's volume; enhance and a profile of one's own from a file follow it too.
+TEST_F(CliTest, InfoAndEnhanceFollowThePrinterModel) {
+  const fs::path bunny = fs::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
+  const fs::path mesh =
+      fs::exists(bunny) ? bunny : write_obj("post.obj", testing::make_box(10, 20, 40));
+  if (!fs::exists(bunny)) std::printf("(the bunny is absent: sized on a box instead)\n");
+  for (const PrinterProfile& profile : builtin_profiles()) {
+    const Outcome o =
+        run({"info", mesh.string(), "--fit", "--printer-model", profile.name, "--json"});
+    ASSERT_EQ(o.exit_code, 0) << o.err;
+    const auto print = nlohmann::json::parse(o.out)["print"];
+    EXPECT_EQ(print["printer_model"], profile.name);
+    const double limit[3] = {profile.volume.x_mm, profile.volume.y_mm, profile.volume.z_mm};
+    double fullest = 0;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LE(print["size_mm"][i].get<double>(), limit[i]) << profile.name << " axis " << i;
+      fullest = std::max(fullest, print["size_mm"][i].get<double>() / limit[i]);
+    }
+    EXPECT_NEAR(fullest, 1.0, 2e-6) << profile.name;
+    const double layer = profile.layer_choices_mm.front();
+    EXPECT_EQ(print["layer_mm"], layer) << profile.name;
+    EXPECT_EQ(print["layers"],
+              std::lround(std::ceil(print["size_mm"][2].get<double>() / layer * (1 - 1e-12))))
+        << profile.name;
+  }
+  const Outcome wrong = run({"info", mesh.string(), "--printer-model", "z650"});
+  EXPECT_NE(wrong.exit_code, 0);
+  EXPECT_NE(wrong.err.find("printer_model"), std::string::npos) << wrong.err;
+
+  // Enhance on a small post for the CJP 660Pro: 30 mm at 0.1 mm is 300 layers.
+  const auto post = write_obj("small.obj", testing::make_box(10, 10, 30));
+  const auto report = dir_ / "cjp.json";
+  const Outcome enhanced =
+      run({"enhance", post, "-o", (dir_ / "cjp.wrl").string(), "--report", report.string(),
+           "--scale", "1", "--printer-model", "projet-cjp-660pro", "--rays", "16", "--quiet"});
+  ASSERT_EQ(enhanced.exit_code, 0) << enhanced.err;
+  const auto saved = nlohmann::json::parse(slurp(report));
+  EXPECT_EQ(saved["params"]["printer_model"], "projet-cjp-660pro");
+  EXPECT_EQ(saved["estimate"]["layers"], 300);
+  EXPECT_NEAR(saved["estimate"]["print_minutes"]["nominal"].get<double>(), 30.0 / 28 * 60, 1e-9);
+
+  // A profile of one's own from a file: a 25 mm tall bed refuses the 30 mm post.
+  const auto own = dir_ / "tiny.json";
+  std::ofstream(own) << R"({"name": "tiny", "volume_mm": [50, 50, 25], "layer_mm": [0.05],
+      "speed": {"layers_per_minute": [1, 2, 3]}, "formats": ["ply"]})";
+  const Outcome tiny =
+      run({"info", post.string(), "--scale", "1", "--printer-model", own.string(), "--json"});
+  EXPECT_EQ(tiny.exit_code, 4) << tiny.err;  // does not fit
+  const auto refused = nlohmann::json::parse(tiny.out)["print"];
+  EXPECT_EQ(refused["fits"], false);
+  EXPECT_EQ(refused["axis"], "Z");
+  EXPECT_NEAR(refused["excess_mm"].get<double>(), 5.0, 1e-4);
 }
 
 TEST_F(CliTest, StanfordBunnyEndToEnd) {

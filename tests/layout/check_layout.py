@@ -44,15 +44,17 @@ HTTP_STATUS = re.compile(r"\bhttp::status\b")
 ENGINE_BELOW = {
     "base": set(),
     "io": {"base"},
-    "geometry": {"base", "io"},
+    # Printer profiles: value types and their JSON, below everything that sizes or estimates.
+    "printers": {"base"},
+    "geometry": {"base", "io", "printers"},
     "ao": {"base", "geometry"},
     "numerical": {"base", "geometry"},
     "shading": {"base", "geometry", "numerical"},
-    "pipeline": {"base", "io", "geometry", "ao", "numerical", "shading"},
+    "pipeline": {"base", "io", "geometry", "ao", "numerical", "shading", "printers"},
     "preview": {"base", "io", "geometry", "ao", "numerical", "shading", "pipeline"},
-    "packing": {"base", "geometry"},
+    "packing": {"base", "geometry", "printers"},
     # A build's files: parts read, packed, written with their pictures (CLI and server share it).
-    "builds": {"base", "io", "geometry", "packing", "preview"},
+    "builds": {"base", "io", "geometry", "packing", "preview", "printers"},
     "calibration": {"base", "io", "geometry", "ao", "numerical", "shading"},
 }
 

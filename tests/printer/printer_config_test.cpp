@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/base/errors.h"
+#include "engine/printers/builtin_profiles.h"
 
 namespace cp = countershade::printer;
 using countershade::ParamError;
@@ -122,3 +123,60 @@ TEST(PrinterConfig, CommandLineReplacesConfigByName) {
 }
 
 }  // namespace
+
+// Printer profiles (issue 16): a built-in one by name, one of the config's own "profiles" by
+// name, or one inline; every mistake names its field path.
+constexpr const char* kLabProfile = R"({"name": "lab-cjp", "volume_mm": [250, 380, 200],
+    "layer_mm": [0.1], "speed": {"mm_per_hour": [28, 28, 28]}, "formats": ["vrml"]})";
+
+TEST(PrinterConfig, ModelsNameBuiltInOwnOrInlineProfiles) {
+  const std::string text = std::string(R"({"profiles": [)") + kLabProfile + R"(],
+      "printers": [
+        {"name": "hp", "uri": "hotfolder:/hp", "model": "hp-jet-fusion-580"},
+        {"name": "cjp", "uri": "hotfolder:/cjp", "model": "lab-cjp"},
+        {"name": "big", "uri": "hotfolder:/big", "model": {"name": "big-bed",
+          "volume_mm": [500, 400, 300], "layer_mm": [0.1, 0.2],
+          "speed": {"layers_per_minute": [1, 2, 3]}, "formats": ["3mf", "obj"]}},
+        {"name": "z", "uri": "hotfolder:/z"}]})";
+  const auto config = nlohmann::json::parse(text);
+  const auto printers = cp::parse_printers(config);
+  ASSERT_EQ(printers.size(), 4u);
+  EXPECT_EQ(printers[0].model, *countershade::find_builtin_profile("hp-jet-fusion-580"));
+  EXPECT_EQ(printers[1].model.name, "lab-cjp");
+  EXPECT_EQ(printers[1].model.volume, (countershade::BuildVolume{250, 380, 200}));
+  EXPECT_EQ(printers[2].model.name, "big-bed");
+  EXPECT_EQ(printers[2].model.layer_choices_mm, (std::vector<double>{0.1, 0.2}));
+  EXPECT_EQ(printers[3].model, countershade::default_profile());
+  // The server's config keeps its profiles beside the printers' array.
+  const auto profiles = cp::parse_profiles(config);
+  ASSERT_EQ(profiles.size(), 1u);
+  EXPECT_EQ(cp::parse_printers(config["printers"], profiles)[1].model, printers[1].model);
+  EXPECT_EQ(cp::printer_model("lab-cjp", profiles).name, "lab-cjp");
+  EXPECT_EQ(cp::printer_model("z450", profiles), countershade::default_profile());
+}
+
+TEST(PrinterConfig, ProfileMistakesNameTheirField) {
+  const auto field = [](const std::string& text) {
+    return field_of([&] { cp::parse_printers(nlohmann::json::parse(text)); });
+  };
+  const std::string lab = kLabProfile;
+  EXPECT_EQ(field(R"({"profiles": {}})"), "profiles");
+  EXPECT_EQ(field(R"({"profiles": [7]})"), "profiles[0]");
+  EXPECT_EQ(field(R"({"profiles": [)" + lab + "," + lab + "]}"), "profiles[1].name");
+  // A built-in name means the built-in printer: one's own needs another.
+  std::string z450 = lab;
+  z450.replace(z450.find("lab-cjp"), 7, "z450");
+  EXPECT_EQ(field(R"({"profiles": [)" + z450 + "]}"), "profiles[0].name");
+  std::string slow = lab;
+  slow.replace(slow.find("[28, 28, 28]"), 12, "[28, 20, 28]");
+  EXPECT_EQ(field(R"({"profiles": [)" + slow + "]}"), "profiles[0].speed.mm_per_hour");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "model": "lab-cjp"}]})"),
+            "printers[0].model");
+  EXPECT_EQ(
+      field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "model": {"name": "m"}}]})"),
+      "printers[0].model.volume_mm");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "model": )" + z450 + "}]}"),
+            "printers[0].model.name");
+  EXPECT_EQ(field(R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "model": 450}]})"),
+            "printers[0].model");
+}

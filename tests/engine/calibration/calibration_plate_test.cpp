@@ -83,10 +83,10 @@ TEST_P(PlateSizes, MeshIsClosedOrientedAndFitsTheZ450) {
   }
   EXPECT_NEAR(hi.x - lo.x, plate.width_mm, 1e-4);
   EXPECT_NEAR(hi.y - lo.y, plate.depth_mm, 1e-4);
-  const PrinterModel& z450_model = z450();
-  EXPECT_LE(hi.x - lo.x, z450_model.volume.x_mm);
-  EXPECT_LE(hi.y - lo.y, z450_model.volume.y_mm);
-  EXPECT_LE(hi.z - lo.z, z450_model.volume.z_mm);
+  const BuildVolume& z450 = default_profile().volume;
+  EXPECT_LE(hi.x - lo.x, z450.x_mm);
+  EXPECT_LE(hi.y - lo.y, z450.y_mm);
+  EXPECT_LE(hi.z - lo.z, z450.z_mm);
 }
 
 INSTANTIATE_TEST_SUITE_P(Widths, PlateSizes, ::testing::Values(50.0, 70.0, 200.0));

@@ -45,7 +45,7 @@ TEST(PrintSize, HeightScalesUniformlyAndPutsTheMinimumCornerAtTheOrigin) {
   EXPECT_NEAR(p.box_mm.size().y, 5.0, 1e-9);
   EXPECT_NEAR(p.box_mm.size().z, 10.0, 1e-9);
   EXPECT_FALSE(p.shrunk_to_fit);
-  expect_placed_inside(m, p, {});
+  expect_placed_inside(m, p, default_profile().volume);
 }
 
 TEST(PrintSize, DefaultIsOneHundredMillimetresTallShrunkToFitWhenNeeded) {
@@ -58,14 +58,14 @@ TEST(PrintSize, DefaultIsOneHundredMillimetresTallShrunkToFitWhenNeeded) {
   const Placement shrunk = place_for_print(wide.positions, {});
   EXPECT_TRUE(shrunk.shrunk_to_fit);
   EXPECT_NEAR(shrunk.box_mm.size().x, 203.0, 1e-3);
-  expect_placed_inside(wide, shrunk, {});
+  expect_placed_inside(wide, shrunk, default_profile().volume);
 }
 
 TEST(PrintSize, FitEndsInsideTheVolumeTouchingTheLimitingAxis) {
   const TriangleMesh m = make_box(3, 1, 2, 2);
   SizeRequest request;
   request.fit = true;
-  const BuildVolume volume;
+  const BuildVolume volume = default_profile().volume;
   const Placement p = place_for_print(m.positions, request, volume);
   EXPECT_LE(p.box_mm.size().x, volume.x_mm);
   EXPECT_LE(p.box_mm.size().y, volume.y_mm);
@@ -124,7 +124,7 @@ TEST(PrintSize, MinHeightTurnsATallThinBoxFlat) {
   EXPECT_NEAR(determinant(p.rotation), 1.0, 1e-9);  // turned, never mirrored
   // The long side goes along Y, the printer's longest horizontal axis.
   EXPECT_NEAR(p.box_mm.size().y, 100.0, 1e-3);
-  expect_placed_inside(m, p, {});
+  expect_placed_inside(m, p, default_profile().volume);
 
   SizeRequest keep = request;
   keep.orient = Orientation::keep;
@@ -148,7 +148,7 @@ TEST(PrintSize, YUpStandsTheFilesYAxisUpright) {
   EXPECT_LT(p.apply({0, 0, 20}).y, p.apply({0, 0, 0}).y - 19);
   const Vec3f up_normal = p.apply_to_normal({0, 1, 0});
   EXPECT_NEAR(up_normal.z, 1.0f, 1e-6f);
-  expect_placed_inside(m, p, {});
+  expect_placed_inside(m, p, default_profile().volume);
   // A height then sizes the file's Y extent.
   SizeRequest sized;
   sized.height_mm = 50;
@@ -163,7 +163,7 @@ TEST(PrintSize, MinHeightFindsTheThinDirectionOfATiltedPart) {
   request.orient = Orientation::min_height;
   const Placement p = place_for_print(m.positions, request);
   EXPECT_NEAR(p.box_mm.size().z, 10.0, 1e-2);
-  expect_placed_inside(m, p, {});
+  expect_placed_inside(m, p, default_profile().volume);
 }
 
 TEST(PrintSize, MinHeightKeepsAPartThatIsAlreadyFlat) {
@@ -186,7 +186,7 @@ TEST(PrintSize, MinHeightTurnsTheFootprintToFit) {
   EXPECT_NEAR(p.box_mm.size().z, 10.0, 1e-3);
   EXPECT_LE(p.box_mm.size().x, 203.0);
   EXPECT_LE(p.box_mm.size().y, 254.0);
-  expect_placed_inside(m, p, {});
+  expect_placed_inside(m, p, default_profile().volume);
 }
 
 TEST(PrintSize, NormalsTurnWithThePart) {

@@ -56,9 +56,9 @@ void expect_valid(const std::vector<cs::PackPart>& parts, const cs::PackResult& 
       EXPECT_GE(a.min.x, options.gap_mm - 1e-4);
       EXPECT_GE(a.min.y, options.gap_mm - 1e-4);
       EXPECT_GE(a.min.z, -1e-4);
-      EXPECT_LE(a.max.x, options.volume.x_mm - options.gap_mm + 1e-4);
-      EXPECT_LE(a.max.y, options.volume.y_mm - options.gap_mm + 1e-4);
-      EXPECT_LE(a.max.z, options.volume.z_mm + 1e-4);
+      EXPECT_LE(a.max.x, options.printer.volume.x_mm - options.gap_mm + 1e-4);
+      EXPECT_LE(a.max.y, options.printer.volume.y_mm - options.gap_mm + 1e-4);
+      EXPECT_LE(a.max.z, options.printer.volume.z_mm + 1e-4);
       top = std::max(top, a.max.z);
       for (std::size_t j = 0; j < i; ++j) {
         const cs::BoundingBox earlier = placed_box(parts, build.placements[j]);

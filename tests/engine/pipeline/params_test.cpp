@@ -150,5 +150,50 @@ TEST(Params, MessageSaysWhatIsWrong) {
   }
 }
 
+// printer_model: what the part is sized, checked and estimated for (issue 16).
+TEST(Params, ThePrinterModelSetsTheDefaultLayerAndTheLayerCheck) {
+  EXPECT_EQ(params_from_json(json::object()).printer, default_profile());
+  EXPECT_EQ(params_to_json(params_from_json(json::object()))["printer_model"], "z450");
+  for (const PrinterProfile& profile : builtin_profiles()) {
+    const Params p = params_from_json({{"printer_model", profile.name}});
+    EXPECT_EQ(p.printer, profile);
+    EXPECT_EQ(p.layer_mm, profile.layer_choices_mm.front()) << profile.name;
+    EXPECT_EQ(params_to_json(p)["printer_model"], profile.name);
+    EXPECT_EQ(params_to_json(params_from_json(params_to_json(p))), params_to_json(p));
+  }
+  EXPECT_EQ(rejected_key({{"printer_model", "hp-jet-fusion-580"}, {"layer_mm", 0.102}}),
+            "layer_mm");
+  EXPECT_EQ(rejected_key({{"printer_model", "projet-cjp-660pro"}, {"layer_mm", 0.1}}),
+            "(accepted)");
+  try {
+    params_from_json({{"printer_model", "projet-cjp-660pro"}, {"layer_mm", 0.102}});
+    FAIL() << "accepted";
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("must be 0.1 (the 3D Systems ProJet CJP 660Pro's"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Params, APrinterModelOfOnesOwnIsKeptWhole) {
+  const json own = {{"name", "lab-cjp"},        {"volume_mm", {250, 380, 200}},
+                    {"layer_mm", {0.125}},      {"speed", {{"mm_per_hour", {20, 24, 28}}}},
+                    {"post_print_minutes", 60}, {"formats", {"ply"}}};
+  const Params p = params_from_json({{"printer_model", own}});
+  EXPECT_EQ(p.printer.name, "lab-cjp");
+  EXPECT_EQ(p.layer_mm, 0.125);
+  EXPECT_EQ(params_to_json(p)["printer_model"], own);
+  // A built-in name with other figures is not that printer: it is written out whole.
+  json changed = profile_to_json(default_profile());
+  changed["volume_mm"] = {100, 100, 100};
+  EXPECT_EQ(params_to_json(params_from_json({{"printer_model", changed}}))["printer_model"],
+            changed);
+  EXPECT_EQ(rejected_key({{"printer_model", "z650"}}), "printer_model");
+  EXPECT_EQ(rejected_key({{"printer_model", 450}}), "printer_model");
+  json broken = own;
+  broken["volume_mm"] = {250, 380};
+  EXPECT_EQ(rejected_key({{"printer_model", broken}}), "printer_model.volume_mm");
+}
+
 }  // namespace
 }  // namespace countershade

@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+
 #include "engine/base/errors.h"
 #include "engine/pipeline/enhance.h"
 #include "support/test_meshes.h"
@@ -31,9 +33,35 @@ TEST(JobTicket, CarriesTheReportsEstimateAndParams) {
   EXPECT_EQ(t["layers"], 295);  // ceil(30 / 0.102)
   EXPECT_DOUBLE_EQ(t["layer_mm"].get<double>(), 0.102);
   EXPECT_DOUBLE_EQ(t["estimated_minutes"].get<double>(), print.estimate.minutes_nominal);
-  EXPECT_DOUBLE_EQ(t["drying_minutes"].get<double>(), z450().drying_minutes);
+  EXPECT_DOUBLE_EQ(t["drying_minutes"].get<double>(), default_profile().post_print_minutes);
   EXPECT_EQ(t["params"], params_to_json(report.params));
   EXPECT_EQ(t["printer_model"], "z450");
+}
+
+// Every built-in profile: a 30 mm ball prepared for it gets a ticket with that printer's layers,
+// minutes and drying or cooling (issue 16).
+TEST(JobTicket, FollowsEachPrinterProfile) {
+  for (const PrinterProfile& profile : builtin_profiles()) {
+    Params p;
+    p.rays = 16;
+    p.height_mm = 30;
+    p.printer = profile;
+    p.layer_mm = profile.layer_choices_mm.front();
+    const EnhanceReport report = enhance(testing::make_icosphere(1.0, 2), p).report;
+    const nlohmann::json t =
+        printer::make_ticket(printer::ticket_info_from_report(report, "job/3", "ball"), profile);
+    const double layer = profile.layer_choices_mm.front();
+    const long layers = std::lround(std::ceil(30 / layer * (1 - 1e-12)));
+    EXPECT_EQ(t["printer_model"], profile.name);
+    EXPECT_EQ(t["layers"], layers) << profile.name;
+    EXPECT_DOUBLE_EQ(t["layer_mm"].get<double>(), layer) << profile.name;
+    EXPECT_NEAR(t["size_mm"][2].get<double>(), 30.0, 1e-4) << profile.name;
+    EXPECT_NEAR(t["estimated_minutes"].get<double>(),
+                estimate_print(30.0, layer, profile).minutes_nominal, 1e-9)
+        << profile.name;
+    EXPECT_DOUBLE_EQ(t["drying_minutes"].get<double>(), profile.post_print_minutes) << profile.name;
+    EXPECT_EQ(t["params"]["printer_model"], profile.name);
+  }
 }
 
 TEST(JobTicket, SameFromTheSavedReport) {

@@ -17,6 +17,7 @@
 
 #include "api/job.h"
 #include "engine/base/sqlite_database.h"
+#include "engine/printers/builtin_profiles.h"
 #include "printer/printer_config.h"
 #include "server/jobs/job_service.h"
 #include "server/jobs/job_store.h"
@@ -174,6 +175,92 @@ TEST_F(Printing, ListsThePrintersWithStateAndQueue) {
   EXPECT_EQ(printers[0]["queue_length"], 0);
   EXPECT_EQ(printers[0]["last_error"], "");
   EXPECT_EQ(printers[1]["name"], "annex");
+}
+
+// Printer profiles (issue 16): each printer reports its profile, IPP 3D's
+// printer-volume-supported in hundredths of a millimetre among it.
+TEST_F(Printing, EachPrinterReportsItsProfile) {
+  auto hp = hot_folder_printer("lab-hp", hot_);
+  hp.model = *find_builtin_profile("hp-jet-fusion-580");
+  start({hot_folder_printer("lab-z450", hot_), hp});
+  const auto printers = http_get(port(), "/api/v1/printers").json()["printers"];
+  ASSERT_EQ(printers.size(), 2u);
+  const json& z450 = printers[0]["profile"];
+  EXPECT_EQ(z450["name"], "z450");
+  EXPECT_EQ(z450["volume_mm"], (json{{"x", 203.0}, {"y", 254.0}, {"z", 204.0}}));
+  EXPECT_EQ(z450["printer-volume-supported"],
+            (json{{"x-dimension", 20300}, {"y-dimension", 25400}, {"z-dimension", 20400}}));
+  EXPECT_EQ(z450["layer_mm"], (json{0.102, 0.089}));
+  EXPECT_EQ(z450["formats"], (json{"vrml", "ply"}));
+  EXPECT_EQ(z450["speed"]["unit"], "layers_per_minute");
+  EXPECT_EQ(z450["post_print_minutes"], 90.0);
+  EXPECT_EQ(printers[1]["model"], "hp-jet-fusion-580");
+  EXPECT_EQ(printers[1]["profile"]["printer-volume-supported"],
+            (json{{"x-dimension", 33200}, {"y-dimension", 19000}, {"z-dimension", 24800}}));
+  EXPECT_EQ(printers[1]["profile"]["formats"], (json{"3mf", "obj", "vrml"}));
+}
+
+TEST_F(Printing, PrinterModelsListsTheBuiltInAndTheConfigsOwn) {
+  auto config = test_config(dir_ / "data");
+  config.printer_profiles = {profile_from_json(
+      json::parse(R"({"name": "lab-cjp", "volume_mm": [250, 380, 200], "layer_mm": [0.1],
+                      "speed": {"mm_per_hour": [28, 28, 28]}, "formats": ["ply"]})"),
+      "profiles[0]")};
+  config.printers = {hot_folder_printer("lab", hot_)};
+  config.printers[0].model = config.printer_profiles[0];
+  start(config);
+  const auto response = http_get(port(), "/api/v1/printer-models");
+  ASSERT_EQ(response.status, 200u) << response.body;
+  const json body = response.json();
+  EXPECT_EQ(body["default"], "lab-cjp");  // the first printer's
+  std::vector<std::string> names;
+  for (const auto& m : body["printer_models"]) names.push_back(m["name"]);
+  std::vector<std::string> expected;
+  for (const auto& p : builtin_profiles()) expected.push_back(p.name);
+  expected.push_back("lab-cjp");
+  EXPECT_EQ(names, expected);
+  EXPECT_EQ(body["printer_models"].back()["printer-volume-supported"],
+            (json{{"x-dimension", 25000}, {"y-dimension", 38000}, {"z-dimension", 20000}}));
+}
+
+// A job is prepared for the printer it will print on, a user's profile written in whole; a
+// printer_model naming another printer's profile is refused before the upload is kept.
+TEST_F(Printing, AJobIsPreparedForItsPrintersProfile) {
+  auto hp = hot_folder_printer("lab-hp", hot_);
+  hp.model = *find_builtin_profile("hp-jet-fusion-580");
+  auto own = hot_folder_printer("lab-own", hot_);
+  own.model = *find_builtin_profile("projet-cjp-660pro");
+  own.model.name = "slow-cjp";
+  own.model.speed = {PrintSpeed::Unit::mm_per_hour, 14, 14, 14};
+  start({hot_folder_printer("lab-z450", hot_), hp, own});
+
+  json params = kParams;
+  params["print"] = {{"printer", "lab-hp"}};
+  const auto created = upload_part(port(), params);
+  ASSERT_EQ(created.status, 201u) << created.body;
+  EXPECT_EQ(created.json()["params"]["printer_model"], "hp-jet-fusion-580");
+  EXPECT_EQ(created.json()["params"]["layer_mm"], 0.08);
+  const json done = wait_for_state(port(), created.json()["id"], {"succeeded", "failed"});
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+  // 20 mm at 0.08 mm: 250 layers, 20 mm at 28.8 mm an hour.
+  EXPECT_EQ(done["report"]["estimate"]["layers"], 250);
+  EXPECT_NEAR(done["report"]["estimate"]["print_minutes"]["nominal"].get<double>(),
+              20.0 / 28.8 * 60, 1e-9);
+
+  params["print"] = {{"printer", "lab-own"}};
+  const auto mine = upload_part(port(), params);
+  ASSERT_EQ(mine.status, 201u) << mine.body;
+  EXPECT_EQ(mine.json()["params"]["printer_model"], profile_to_json(own.model));
+
+  params["printer_model"] = "z450";
+  const auto refused = upload_part(port(), params);
+  EXPECT_EQ(refused.status, 400u) << refused.body;
+  EXPECT_EQ(refused.json()["error"]["field"], "printer_model") << refused.body;
+
+  // No print request: the first printer's profile, the Z450.
+  const auto plain = upload_part(port(), kParams);
+  ASSERT_EQ(plain.status, 201u) << plain.body;
+  EXPECT_EQ(plain.json()["params"]["printer_model"], "z450");
 }
 
 TEST_F(Printing, PrintRoutesNeedTheToken) {

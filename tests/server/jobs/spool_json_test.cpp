@@ -9,6 +9,7 @@
 
 #include "api/job.h"
 #include "api/spool_entry.h"
+#include "engine/printers/builtin_profiles.h"
 #include "printer/spool/spooler.h"
 #include "server/jobs/print_service.h"
 
@@ -93,13 +94,19 @@ TEST(SpoolJson, APrinterShowsItsStatus) {
   printer::PrinterStatus status;
   status.name = "lab";
   status.uri = "hotfolder:/x";
-  status.model = "Mimaki";
+  status.model = *find_builtin_profile("hp-jet-fusion-580");
   status.state = printer::PrinterState::offline;
   status.last_error = "hot folder missing";
   status.queue_length = 2;
   const nlohmann::json json = server::to_api(status);
-  EXPECT_EQ(keys_of(json),
-            (std::set<std::string>{"name", "uri", "model", "state", "last_error", "queue_length"}));
+  EXPECT_EQ(keys_of(json), (std::set<std::string>{"name", "uri", "model", "profile", "state",
+                                                  "last_error", "queue_length"}));
+  EXPECT_EQ(json["model"], "hp-jet-fusion-580");
+  // IPP 3D's printer-volume-supported: hundredths of a millimetre, 332 x 190 x 248 mm.
+  EXPECT_EQ(
+      json["profile"]["printer-volume-supported"],
+      nlohmann::json({{"x-dimension", 33200}, {"y-dimension", 19000}, {"z-dimension", 24800}}));
+  EXPECT_EQ(json["profile"]["formats"], nlohmann::json({"3mf", "obj", "vrml"}));
   EXPECT_EQ(json["state"], "offline");
   EXPECT_EQ(json["queue_length"], 2);
   status.state = printer::PrinterState::idle;
