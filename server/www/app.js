@@ -10,8 +10,12 @@ import {
 
 const $ = (id) => document.getElementById(id);
 
-// The Z450's build volume (engine/geometry/print_size.h, BuildVolume).
-const BUILD_VOLUME_MM = { x: 203, y: 254, z: 204 };
+// The printer profiles of GET /api/v1/printer-models by name, and the one the form is for: the
+// auto-print printer's, else the chosen model, else the server's default. Until they load (or on
+// a server without them) only the server checks the size.
+let printerModels = new Map();
+let defaultModelName = "";
+let printerModelOf = new Map();  // printer name -> its profile's name (GET /api/v1/printers)
 
 // The looks are strengths of the server's default amplitude, `optimised`, whose strength 1 is
 // calibrated against a path tracer to make the print show the opaque object's detail
@@ -61,17 +65,57 @@ function chooseFile(file) {
   $("file-error").textContent = "";
 }
 
-/// The height field checked against the build volume; an error text or "".
-export function heightProblem(text) {
+/// The profile the job will be prepared for, or null when none is known.
+function chosenModel() {
+  const printer = $("auto-printer-input").value;
+  const name = (printer && printerModelOf.get(printer)) || $("printer-model-input").value
+    || defaultModelName;
+  return printerModels.get(name) || null;
+}
+
+/// "the ZCorp ZPrinter 450": a profile in words.
+export function modelWords(model) {
+  return `the ${model.description || model.name}`;
+}
+
+/// "up to 203 × 254 mm wide and deep and up to 204 mm high": a profile's limits in words.
+export function limitWords(model) {
+  const v = model.volume_mm;
+  return `up to ${v.x} × ${v.y} mm wide and deep and up to ${v.z} mm high`;
+}
+
+/// The height field checked against the chosen printer's volume; an error text or "".
+export function heightProblem(text, model = chosenModel()) {
   const height = Number(text);
   if (text.trim() === "" || !Number.isFinite(height)) return "Enter the print height in mm.";
   if (height <= 0) return "The height must be more than 0 mm.";
-  if (height > BUILD_VOLUME_MM.z) {
-    const excess = (height - BUILD_VOLUME_MM.z).toFixed(1).replace(/\.0$/, "");
-    return `Does not fit the printer: the Z450 prints at most ${BUILD_VOLUME_MM.z} mm high, `
+  const limit = model ? model.volume_mm.z : Infinity;
+  if (height > limit) {
+    const excess = (height - limit).toFixed(1).replace(/\.0$/, "");
+    return `Does not fit the printer: ${modelWords(model)} prints at most ${limit} mm high, `
       + `so ${height} mm is ${excess} mm too tall.`;
   }
   return "";
+}
+
+/// The form's limits for the chosen profile: the help text, the height's maximum and the layers.
+function showModelLimits() {
+  const model = chosenModel();
+  if (!model) return;
+  $("height-help").textContent = `${modelWords(model)[0].toUpperCase()}${modelWords(model).slice(1)}`
+    + ` builds parts ${limitWords(model)}.`;
+  $("height-input").max = String(model.volume_mm.z);
+  const layers = model.layer_mm;
+  const thinnest = Math.min(...layers);
+  const thickest = Math.max(...layers);
+  const word = (mm) => (layers.length < 2 ? "" : mm === thickest ? " (faster)"
+    : mm === thinnest ? " (finer)" : "");
+  $("layer-input").replaceChildren(...layers.map((mm, i) => new Option(`${mm} mm${word(mm)}`,
+    String(mm), i === 0, i === 0)));
+  $("printer-model-input").disabled = Boolean($("auto-printer-input").value);
+  if ($("auto-printer-input").value) $("printer-model-input").value = model.name;
+  const heightText = $("height-input").value;
+  showError("height-error", heightText ? heightProblem(heightText, model) : "");
 }
 
 function numberProblem(text, min, max, what) {
@@ -107,10 +151,16 @@ function paramsFromForm() {
     lighting: LIGHTING_OF_LIGHT[light],
     rays: Number(rays),
     scattering: { radius_mm: Number($("radius-input").value) },
-    layer_mm: Number($("layer-input").value),
   };
+  // Empty until the printer models load: the printer's default layer.
+  if ($("layer-input").value) params.layer_mm = Number($("layer-input").value);
+  // With a printer to print on, the server prepares the job for that printer's profile.
   const printer = $("auto-printer-input").value;
-  if (printer) params.print = { printer };
+  if (printer) {
+    params.print = { printer };
+  } else if ($("printer-model-input").value) {
+    params.printer_model = $("printer-model-input").value;
+  }
   return params;
 }
 
@@ -185,7 +235,9 @@ function showJobEvent(event) {
 function showJobFailure(error) {
   const message = (error && error.message) || "no reason was given";
   if (error && error.code === "does_not_fit") {
-    showError("height-error", `At this height the part does not fit the Z450: ${message}`);
+    const model = chosenModel();
+    showError("height-error", `At this height the part does not fit ${model ? modelWords(model)
+      : "the printer"}: ${message}`);
   }
   showError("job-error", `The job failed: ${message}`);
 }
@@ -330,10 +382,30 @@ async function loadPrinters() {
     // A server without the spooler: no printing from the page.
   }
   showPrinters(printers);
+  printerModelOf = new Map(printers.map((p) => [p.name, p.model]));
   const select = $("auto-printer-input");
   select.replaceChildren(new Option("no, I will send it myself", ""),
     ...printers.map((p) => new Option(printerLabel(p), p.name)));
   select.closest(".field").hidden = printers.length === 0;
+  showModelLimits();
+}
+
+/// The printer models the server knows, for the form's limits; the server's default chosen.
+async function loadPrinterModels() {
+  try {
+    const list = await getJson("/api/v1/printer-models");
+    printerModels = new Map(list.printer_models.map((m) => [m.name, m]));
+    defaultModelName = list.default;
+  } catch {
+    // An older server: it checks the size itself.
+    return;
+  }
+  const select = $("printer-model-input");
+  select.replaceChildren(...[...printerModels.values()].map((m) => new Option(
+    `${m.description || m.name} (${m.volume_mm.x} × ${m.volume_mm.y} × ${m.volume_mm.z} mm)`,
+    m.name, m.name === defaultModelName, m.name === defaultModelName)));
+  select.closest(".field").hidden = printerModels.size === 0;
+  showModelLimits();
 }
 
 // The token prompt: shows the panel and resolves when a token is entered.
@@ -378,7 +450,9 @@ function init() {
   $("job-form").addEventListener("submit", submitJob);
   $("cancel-button").addEventListener("click", cancelJob);
   $("refresh-jobs").addEventListener("click", refreshJobs);
-  refreshJobs().then(loadPrinters);
+  $("printer-model-input").addEventListener("change", showModelLimits);
+  $("auto-printer-input").addEventListener("change", showModelLimits);
+  refreshJobs().then(loadPrinterModels).then(loadPrinters);
 }
 
 init();

@@ -175,6 +175,10 @@ test("a height beyond the build volume shows the fit error without uploading", a
     }, readFileSync(cubePath, "utf8")),
   });
   assert.match(await page.textContent("#file-chosen"), /^dropped-cube\.obj/);
+  // The limits come from GET /api/v1/printer-models: the server's default, the Z450.
+  await page.locator("#height-help", { hasText: "up to 204 mm high" }).waitFor();
+  assert.match(await page.textContent("#height-help"),
+    /^The ZCorp ZPrinter 450 builds parts up to 203 × 254 mm wide and deep and up to 204 mm high\.$/);
   await page.fill("#height-input", "250");
   await page.click("#submit-button");
   const error = page.locator("#height-error");
@@ -188,10 +192,53 @@ test("a height beyond the build volume shows the fit error without uploading", a
   await page.close();
 });
 
+test("another printer model shows its limits and layers, and the job is prepared for it",
+  async () => {
+    const page = await context.newPage();
+    const uploads = countUploads(page);
+    await page.goto(baseUrl);
+    await page.locator("#height-help", { hasText: "up to 204 mm high" }).waitFor();
+    const models = await page.$$eval("#printer-model-input option", (options) =>
+      options.map((o) => o.value));
+    assert.deepEqual(models, ["z450", "projet-cjp-660pro", "projet-cjp-860pro", "hp-jet-fusion-580"]);
+    await page.selectOption("#printer-model-input", "hp-jet-fusion-580");
+    await page.locator("#height-help", { hasText: "up to 248 mm high" }).waitFor();
+    assert.match(await page.textContent("#height-help"),
+      /^The HP Jet Fusion 580 Color builds parts up to 332 × 190 mm wide and deep and up to 248 mm high\.$/);
+    assert.deepEqual(await page.$$eval("#layer-input option", (options) => options.map((o) => o.value)),
+      ["0.08"]);
+    // 250 mm is too tall for the HP's 248 mm, though the Z450's error would say 204.
+    await page.setInputFiles("#file-input", cubePath);
+    await page.fill("#height-input", "250");
+    await page.click("#submit-button");
+    await page.locator("#height-error", { hasText: "2 mm too tall" }).waitFor();
+    assert.match(await page.textContent("#height-error"), /HP Jet Fusion 580 Color prints at most 248 mm high/);
+    assert.equal(uploads.length, 0, "no upload may be sent for a part that cannot fit");
+    await screenshot(page, "printer-model-hp");
+    // 240 mm is within the HP's height: the job is sent for the HP at its layer, and the engine
+    // measures the cube (as wide as high) against the HP's 190 mm Y, not the Z450's 254.
+    await page.fill("#height-input", "240");
+    await page.click("summary");
+    await page.fill("#rays-input", "16");
+    const [request] = await Promise.all([
+      page.waitForRequest((r) => r.method() === "POST" && new URL(r.url()).pathname === "/api/v1/jobs"),
+      page.click("#submit-button"),
+    ]);
+    const params = JSON.parse(request.headers()["x-countershade-params"]);
+    assert.equal(params.printer_model, "hp-jet-fusion-580");
+    assert.equal(params.layer_mm, 0.08);
+    assert.equal(params.height_mm, 240);
+    await page.locator("#job-error", { hasText: "The job failed" }).waitFor({ timeout: 60_000 });
+    assert.match(await page.textContent("#height-error"),
+      /does not fit the HP Jet Fusion 580 Color: .*Y is 240.0 mm, the limit is 190.0 mm \(50.0 mm too large\)/);
+    await page.close();
+  });
+
 test("a part that fits in height but not in width fails with the engine's words, axis and excess",
   async () => {
     const page = await context.newPage();
     await page.goto(baseUrl);
+    await page.locator("#height-help", { hasText: "up to 204 mm high" }).waitFor();
     await page.setInputFiles("#file-input", cubePath);
     await page.fill("#height-input", "204");  // the cube is as wide as high: X = 204 > 203 mm
     await page.click("summary");
