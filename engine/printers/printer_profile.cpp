@@ -153,8 +153,13 @@ PrinterProfile profile_from_json(const json& j, const std::string& at) {
                      "speed, post_print_minutes and formats");
   static const std::set<std::string> known{"name",  "description",        "volume_mm", "layer_mm",
                                            "speed", "post_print_minutes", "formats"};
-  for (const auto& [key, value] : j.items())
-    if (!known.contains(key)) throw ParamError(at + "." + key, "unknown profile setting");
+  for (const auto& [key, value] : j.items()) {
+    if (known.contains(key)) continue;
+    std::string field = at;
+    field += ".";
+    field += key;
+    throw ParamError(field, "unknown profile setting");
+  }
 
   PrinterProfile p;
   const json& name = member(j, at, "name");
