@@ -19,6 +19,7 @@ add_executable(server_tests
   jobs/durable_commit_test.cpp
   jobs/lifecycle_test.cpp
   jobs/preview_test.cpp
+  jobs/printer_profiles_test.cpp
   jobs/printer_radius_test.cpp
   jobs/printing_test.cpp
   jobs/recovery_test.cpp
