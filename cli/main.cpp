@@ -22,16 +22,17 @@ constexpr const char* kUsage = R"(usage:
       occlusion: --rays K  --lighting mixed|uniform|top|directional  --top-share S  --light-dir x,y,z  --spread-deg D
       scatter:   --sss heat --radius-mm R [--thin-light on|off] | --sss laplacian --iterations N
       colour:    --strength S  --amplitude optimised|balanced|percentile  --base-color r,g,b|scan
-      print:     --layer-mm 0.102|0.089
+      print:     --printer-model z450|projet-cjp-660pro|projet-cjp-860pro|hp-jet-fusion-580|FILE.json
+                 --layer-mm (one of the printer's; 0.102|0.089 on the z450)
       outputs:   --report FILE.json  --fields FILE.ply
       other:     --params FILE.json  --seed N  --threads N  --quiet
   countershade info INPUT [--height-mm H | --scale S | --fit] [--orient keep|y-up|min-height]
-                    [--layer-mm 0.102|0.089] [--json]
+                    [--printer-model NAME|FILE.json] [--layer-mm L] [--json]
   countershade preview INPUT -o FILE.png --kind plain|enhanced|opaque|color [--view front|back|left|right|top|x,y,z] [--size 512] [--score] [enhance options]
   countershade printers [--config FILE] [--printer NAME=URI]
   countershade print RESULT.wrl --printer NAME [--config FILE]
   countershade pack PART.ply ... -o BUILD.wrl [--gap-mm 2] [--rotate quarter|none] [--voxel-mm 1]
-                    [--layer-mm 0.102|0.089] [--report BUILD.json] [--preview TOP.png]
+                    [--printer-model NAME|FILE.json] [--layer-mm L] [--report BUILD.json] [--preview TOP.png]
                     [--preview-side SIDE.png] [--quiet]
   countershade calibrate make -o PLATE.wrl|.ply [--size-mm 70]
   countershade calibrate fit PHOTO.png [--light uniform|top] [--size-mm 70] [--json FILE.json]
