@@ -1,7 +1,6 @@
 #include "printer/printer_config.h"
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <fstream>
 #include <nlohmann/json.hpp>
