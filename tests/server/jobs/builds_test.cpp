@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "engine/printers/builtin_profiles.h"
 #include "printer/printer_config.h"
 #include "server/jobs/build_store.h"
 #include "server/jobs/job_store.h"
@@ -216,6 +217,30 @@ TEST_F(Builds, PacksEveryJobIntoOneBuildWithItsReportVrmlPicturesAndEvents) {
   EXPECT_EQ(http_request(port(), {"DELETE", "/api/v1/builds/" + second_id, {}, ""}).status, 410u);
   EXPECT_EQ(http_get(port(), "/api/v1/builds/" + std::string(32, 'c')).status, 404u);
   EXPECT_FALSE(fs::exists(server_->config().data_dir / "builds" / second_id));
+}
+
+// A build follows its printer's profile (issue 16): an HP's bed, layer and speed.
+TEST_F(Builds, ABuildForAnotherPrinterUsesItsProfile) {
+  auto settings = config();
+  settings.printers[0].model = *find_builtin_profile("hp-jet-fusion-580");
+  server_ = std::make_unique<TestServer>(settings, nullptr);
+  // Prepared for the first printer's profile, the HP's, at its 0.08 mm layer.
+  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 30)};
+  const auto created =
+      post_json(port(), "/api/v1/builds", json{{"jobs", jobs}, {"printer", "z1"}}.dump());
+  ASSERT_EQ(created.status, 201u) << created.body;
+  const auto build = wait_for_build(port(), created.json()["id"].get<std::string>(), kFinished);
+  ASSERT_EQ(build["state"], "succeeded") << build.dump();
+  const json& report = build["report"];
+  EXPECT_EQ(report["printer"], "hp-jet-fusion-580");
+  EXPECT_EQ(report["build_volume_mm"], (json{332.0, 190.0, 248.0}));
+  EXPECT_EQ(report["layer_mm"], 0.08);
+  const double height_mm = report["height_mm"].get<double>();
+  const auto layers = static_cast<long>(std::ceil(height_mm / 0.08 * (1 - 1e-12)));
+  EXPECT_EQ(report["layers"].get<long>(), layers);
+  // 28.8 mm of height an hour, applied to the stacked layers.
+  EXPECT_NEAR(report["print_minutes"]["nominal"].get<double>(), layers * 0.08 / 28.8 * 60, 1e-9);
+  EXPECT_DOUBLE_EQ(report["drying_minutes"].get<double>(), 0.0);
 }
 
 TEST_F(Builds, WhatDoesNotFitTheFirstBuildIsLeftOverForAnother) {
