@@ -12,6 +12,7 @@ packages=(
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   libjpeg62-turbo-dev libassimp-dev  # textured scans: JPEG images; OBJ+MTL, glTF/GLB, PLY with UVs
   assimp-testmodels  # real textured models for the tests (/usr/share/assimp/models)
+  lib3mf-dev  # 3MF output with colour (Materials and Properties extension)
   clang-format clang-tidy
   sqlite3 systemd  # deploy/backup.sh, restore.sh; systemd-analyze for tests/deploy
   python3

@@ -3,6 +3,15 @@
 # geometry -- mesh I/O, preparation, ambient occlusion, scattering, counter-shading, previews,
 # print sizing and estimates, packing parts into builds, and the pipeline that runs them. No networking here.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET GLOBAL sqlite3)
+# 3MF output: lib3mf 1.8 (Debian 12's lib3mf-dev). Found by hand rather than through its
+# lib3MF.pc, whose Libs line also names -lzip, which only a static link needs and which the
+# shared library already brings (linking it would need libzip-dev for nothing). GLOBAL so that
+# the tests reading files back with lib3mf see the target too.
+find_path(LIB3MF_INCLUDE_DIR Model/COM/NMR_DLLInterfaces.h PATH_SUFFIXES lib3mf REQUIRED)
+find_library(LIB3MF_LIBRARY NAMES 3MF REQUIRED)
+add_library(lib3mf::lib3mf UNKNOWN IMPORTED GLOBAL)
+set_target_properties(lib3mf::lib3mf PROPERTIES IMPORTED_LOCATION "${LIB3MF_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${LIB3MF_INCLUDE_DIR}")
 
 configure_file(base/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/engine/base/version.h @ONLY)
 
@@ -22,7 +31,9 @@ add_library(engine STATIC
   io/image_reader.cpp
   io/mesh_reader.cpp
   io/obj_reader.cpp
+  io/obj_writer.cpp
   io/off_reader.cpp
+  io/output_format.cpp
   io/ply_header.cpp
   io/ply_reader.cpp
   io/ply_writer.cpp
@@ -30,6 +41,7 @@ add_library(engine STATIC
   io/png_writer.cpp
   io/stl_reader.cpp
   io/textured_reader.cpp
+  io/threemf_writer.cpp
   io/vrml_writer.cpp
   printers/builtin_profiles.cpp
   printers/printer_profile.cpp
@@ -71,4 +83,5 @@ add_library(countershade::engine ALIAS engine)
 target_compile_options(engine PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(engine
   PUBLIC countershade::base nlohmann_json::nlohmann_json
-  PRIVATE OpenMeshCore embree draco::draco Eigen3::Eigen PNG::PNG JPEG::JPEG assimp::assimp)
+  PRIVATE OpenMeshCore embree draco::draco Eigen3::Eigen PNG::PNG JPEG::JPEG assimp::assimp
+    lib3mf::lib3mf)

@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_package(ZLIB REQUIRED)  # the 3MF test inflates the ZIP by hand
 include(GoogleTest)
 
 # Where the shared sample scans live (../shared/meshes beside the clone); tests that need them
@@ -37,19 +38,22 @@ countershade_test(base_tests engine/base LIBS PkgConfig::SQLITE3 SOURCES
   engine/base/atomic_file_test.cpp
   engine/base/backoff_test.cpp
   engine/base/sqlite_database_test.cpp)
-countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG SOURCES
+countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG lib3mf::lib3mf ZLIB::ZLIB SOURCES
   engine/io/corrupt_input_test.cpp
   engine/io/draco_reader_test.cpp
   engine/io/image_reader_test.cpp
   engine/io/malformed_input_test.cpp
   engine/io/mesh_reader_test.cpp
   engine/io/mesh_writer_test.cpp
+  engine/io/obj_writer_test.cpp
+  engine/io/output_format_test.cpp
   engine/io/ply_reader_test.cpp
   engine/io/png_reader_test.cpp
   engine/io/png_writer_test.cpp
   engine/io/stl_reader_test.cpp
   engine/io/text_formats_test.cpp
-  engine/io/textured_reader_test.cpp)
+  engine/io/textured_reader_test.cpp
+  engine/io/threemf_writer_test.cpp)
 countershade_test(printers_tests engine/printers SOURCES
   engine/printers/builtin_profiles_test.cpp
   engine/printers/printer_profile_test.cpp)

@@ -62,7 +62,7 @@ std::vector<std::filesystem::path> write_build(std::span<const PackPart> parts,
     placed.push_back(placed_part(parts[p.part].mesh_mm, p));
     colors.emplace_back(parts[p.part].mesh_mm.colors);
   }
-  std::vector<VrmlShape> shapes;
+  std::vector<MeshPart> shapes;
   for (std::size_t i = 0; i < placed.size(); ++i) shapes.push_back({placed[i], colors[i]});
   std::vector<std::filesystem::path> files{build_path(outputs.build, index, count)};
   write_vrml(files.front(), shapes);

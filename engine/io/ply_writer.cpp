@@ -11,11 +11,14 @@
 
 #include "engine/base/atomic_file.h"
 #include "engine/io/detail/binary_cursor.h"
+#include "engine/io/detail/color_channels.h"
 #include "engine/io/detail/mesh_writer_checks.h"
 #include "engine/io/mesh_writer.h"
 
 namespace countershade {
 namespace {
+
+using detail::channel_byte;
 
 /// Packs little-endian values into a block, flushing it to the file when nearly full.
 class BinaryOutput {
@@ -45,11 +48,6 @@ class BinaryOutput {
   AtomicFile& file_;
   std::vector<std::byte> bytes_;
 };
-
-/// 8-bit channel; NaN becomes 0 like any value below the range.
-std::uint8_t channel_byte(float channel) {
-  return to_byte(channel >= 0.0f ? channel : 0.0f);
-}
 
 void check_fields(const TriangleMesh& mesh, std::span<const NamedField> fields) {
   std::set<std::string> names = {"x", "y", "z", "red", "green", "blue"};

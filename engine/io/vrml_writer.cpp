@@ -1,63 +1,21 @@
 // VRML 2.0 for ZPrint: one Shape per part, each an IndexedFaceSet with per-vertex colours (ZPrint
-// rejects per-face colour), coordinates as given (the pipeline passes millimetres). Numbers are
-// formatted with std::to_chars (shortest form that reads back exactly) into a large buffer
-// that is handed to the AtomicFile in pieces.
+// rejects per-face colour), coordinates as given (the pipeline passes millimetres).
 
-#include <algorithm>
-#include <charconv>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "engine/base/atomic_file.h"
+#include "engine/io/detail/color_channels.h"
 #include "engine/io/detail/mesh_writer_checks.h"
+#include "engine/io/detail/text_output.h"
 #include "engine/io/mesh_writer.h"
 
 namespace countershade {
 namespace {
 
-/// Text assembled in a fixed-size block and flushed to the file when nearly full.
-class TextOutput {
- public:
-  explicit TextOutput(AtomicFile& file) : file_(file) { text_.reserve(kBlockBytes + kSlack); }
-
-  TextOutput& operator<<(std::string_view text) {
-    text_ += text;
-    flush_if_full();
-    return *this;
-  }
-  TextOutput& operator<<(float value) { return number(value); }
-  TextOutput& operator<<(std::uint32_t value) { return number(value); }
-
-  void flush() {
-    file_.write(text_);
-    text_.clear();
-  }
-
- private:
-  static constexpr std::size_t kBlockBytes = std::size_t{1} << 20;
-  static constexpr std::size_t kSlack = 64;
-
-  template <typename T>
-  TextOutput& number(T value) {
-    char digits[32];
-    const auto [end, ec] = std::to_chars(digits, digits + sizeof digits, value);
-    text_.append(digits, static_cast<std::size_t>(end - digits));
-    flush_if_full();
-    return *this;
-  }
-  void flush_if_full() {
-    if (text_.size() >= kBlockBytes) flush();
-  }
-
-  AtomicFile& file_;
-  std::string text_;
-};
-
-/// A colour channel as VRML wants it, in [0, 1] (NaN becomes 0).
-float unit(float channel) {
-  return channel >= 0.0f ? std::min(channel, 1.0f) : 0.0f;
-}
+using detail::TextOutput;
+using detail::unit_channel;
 
 // One Shape: an IndexedFaceSet with its own per-vertex colours.
 void write_shape(TextOutput& out, const TriangleMesh& mesh, std::span<const Color3f> colors) {
@@ -76,7 +34,8 @@ void write_shape(TextOutput& out, const TriangleMesh& mesh, std::span<const Colo
          "    color Color {\n"
          "      color [\n";
   for (const Color3f& c : colors) {
-    out << "        " << unit(c.r) << " " << unit(c.g) << " " << unit(c.b) << ",\n";
+    out << "        " << unit_channel(c.r) << " " << unit_channel(c.g) << " " << unit_channel(c.b)
+        << ",\n";
   }
   out << "      ]\n"
          "    }\n"
@@ -137,7 +96,8 @@ void write_material_shape(TextOutput& out, const TexturedMesh& m, std::uint32_t 
     out << "    color Color {\n      color [\n";
     for (std::uint32_t v : used) {
       const Color3f& c = colors[v];
-      out << "        " << unit(c.r) << " " << unit(c.g) << " " << unit(c.b) << ",\n";
+      out << "        " << unit_channel(c.r) << " " << unit_channel(c.g) << " " << unit_channel(c.b)
+          << ",\n";
     }
     out << "      ]\n    }\n";
   }
@@ -160,18 +120,18 @@ void write_material_shape(TextOutput& out, const TexturedMesh& m, std::uint32_t 
 
 void write_vrml(const std::filesystem::path& path, const TriangleMesh& mesh,
                 std::span<const Color3f> colors) {
-  const VrmlShape shape{.mesh = mesh, .colors = colors};
-  write_vrml(path, std::span<const VrmlShape>(&shape, 1));
+  const MeshPart shape{.mesh = mesh, .colors = colors};
+  write_vrml(path, std::span<const MeshPart>(&shape, 1));
 }
 
-void write_vrml(const std::filesystem::path& path, std::span<const VrmlShape> shapes) {
-  for (const VrmlShape& shape : shapes)
+void write_vrml(const std::filesystem::path& path, std::span<const MeshPart> shapes) {
+  for (const MeshPart& shape : shapes)
     detail::check_writable(shape.mesh, shape.colors, true, "write_vrml");
   AtomicFile file(path);
   TextOutput out(file);
   out << "#VRML V2.0 utf8\n"
          "# Written by countershade: coordinates in millimetres, one colour per vertex.\n";
-  for (const VrmlShape& shape : shapes) write_shape(out, shape.mesh, shape.colors);
+  for (const MeshPart& shape : shapes) write_shape(out, shape.mesh, shape.colors);
   out.flush();
   file.commit();
 }
