@@ -17,7 +17,7 @@
 namespace {
 
 constexpr const char* kUsage = R"(usage:
-  countershade enhance INPUT -o OUTPUT.wrl|.ply [options]
+  countershade enhance INPUT -o OUTPUT.wrl|.ply|.3mf|.obj [--format vrml|ply|3mf|obj] [options]
       sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
       occlusion: --rays K  --lighting mixed|uniform|top|directional  --top-share S  --light-dir x,y,z  --spread-deg D
       scatter:   --sss heat --radius-mm R [--thin-light on|off] | --sss laplacian --iterations N

@@ -100,6 +100,7 @@ countershade_test(pipeline_tests engine/pipeline SOURCES
 countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
   cli/calibrate_cli_test.cpp
   cli/cli_test.cpp
+  cli/format_cli_test.cpp
   cli/pack_cli_test.cpp
   cli/preview_cli_test.cpp
   cli/print_cli_test.cpp

@@ -1,7 +1,6 @@
 #include "engine/pipeline/enhance.h"
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <optional>
 #include <type_traits>
@@ -301,21 +300,24 @@ std::vector<Color3f> baked_colors(const TexturedMesh& textured) {
 
 }  // namespace
 
-void write_result(const std::filesystem::path& output, const Result& result) {
-  auto ext = output.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".wrl" && result.textured_mm) {
-    write_textured_result(output, *result.textured_mm, result.colors);
-  } else if (ext == ".wrl") {
-    write_vrml(output, result.mesh_mm, result.colors);
-  } else if (ext == ".ply" && result.textured_mm) {
-    write_ply(output, result.mesh_mm, baked_colors(*result.textured_mm));
-  } else if (ext == ".ply") {
-    write_ply(output, result.mesh_mm, result.colors);
-  } else {
-    throw ParamError("output", "unsupported output format '" + ext + "' (use .wrl or .ply)");
+void write_result(const std::filesystem::path& output, const Result& result, OutputFormat format) {
+  const auto& textured = result.textured_mm;
+  switch (format) {
+    case OutputFormat::vrml:
+      if (textured) return write_textured_result(output, *textured, result.colors);
+      return write_vrml(output, result.mesh_mm, result.colors);
+    case OutputFormat::ply:
+      return write_ply(output, result.mesh_mm, textured ? baked_colors(*textured) : result.colors);
+    case OutputFormat::threemf:
+      if (textured) return write_textured_3mf(output, *textured, result.colors);
+      return write_3mf(output, result.mesh_mm, result.colors);
+    case OutputFormat::obj:
+      return write_obj(output, result.mesh_mm, textured ? baked_colors(*textured) : result.colors);
   }
+}
+
+void write_result(const std::filesystem::path& output, const Result& result) {
+  write_result(output, result, resolve_output_format(output, std::nullopt));
 }
 
 void write_fields(const std::filesystem::path& output, const Result& result) {

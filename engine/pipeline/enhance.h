@@ -14,6 +14,7 @@
 #include "engine/geometry/print_estimate.h"
 #include "engine/geometry/print_size.h"
 #include "engine/io/mesh_reader.h"
+#include "engine/io/output_format.h"
 #include "engine/pipeline/enhance_report.h"
 #include "engine/pipeline/params.h"
 #include "engine/shading/detail_score.h"
@@ -49,9 +50,12 @@ Result enhance(TriangleMesh mesh, const Params& params, const RunControl& contro
 Result enhance_file(const std::filesystem::path& input, const Params& params,
                     const RunControl& control = {});
 
-/// Writes .wrl or .ply by the path's extension; throws ParamError("output") for others. A
-/// textured result is written as a VRML with ImageTextures, its PNGs beside it first
-/// (texture_files), or as a PLY with vertex colours baked from the counter-shaded texture.
+/// Writes the result in `format` (engine/io/output_format.h). A textured result is written as
+/// a VRML with ImageTextures, its PNGs beside it first (texture_files), as a 3MF with its
+/// counter-shaded images inside, or as a PLY or OBJ with vertex colours baked from the
+/// counter-shaded texture.
+void write_result(const std::filesystem::path& output, const Result& result, OutputFormat format);
+/// The same in the format of the path's extension; throws ParamError("output") for another.
 void write_result(const std::filesystem::path& output, const Result& result);
 
 /// Binary PLY with the float fields ao, blurred, difference and (when computed) glow and thin,
