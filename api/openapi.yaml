@@ -346,6 +346,49 @@ paths:
         "404": {$ref: "#/components/responses/NotFound"}
         "410": {$ref: "#/components/responses/Gone"}
         "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/result.3mf:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      operationId: getJobResultThreeMf
+      summary: The counter-shaded part as 3MF, in mm, coloured per triangle corner
+      description: |
+        One object and one build item. Colours are the Materials and Properties extension's
+        (a m:colorgroup, and pid with p1, p2, p3 on each triangle: each corner its vertex's
+        colour); a textured result carries its counter-shaded images as texture2d resources
+        inside the package, mapped with a texture2dgroup. For current colour printers (HP Jet
+        Fusion, Stratasys J-series through GrabCAD Print, ProJet CJP). A job that ran before
+        3MF output existed has none (404).
+      responses:
+        "200":
+          description: 3MF (a ZIP package).
+          content:
+            model/3mf:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/result.obj:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      operationId: getJobResultObj
+      summary: The counter-shaded part as OBJ, in mm, with per-vertex colours (v x y z r g b)
+      description: |
+        Colours as floats in [0, 1] after each vertex's position, the extension most viewers
+        and slicers read; a textured result's colours are baked from its counter-shaded
+        images. A job that ran before OBJ output existed has none (404).
+      responses:
+        "200":
+          description: OBJ.
+          content:
+            model/obj:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
+        "409": {$ref: "#/components/responses/Conflict"}
   /api/v1/jobs/{id}/preview.png:
     parameters:
       - $ref: "#/components/parameters/JobId"

@@ -39,6 +39,8 @@ StringResponse json_response(http::status status, const nlohmann::json& body, un
 std::string content_type_of(const std::string& name) {
   if (name.ends_with(".wrl")) return "model/vrml";
   if (name.ends_with(".ply")) return "application/octet-stream";
+  if (name.ends_with(".3mf")) return "model/3mf";
+  if (name.ends_with(".obj")) return "model/obj";
   return "application/json";
 }
 
@@ -197,7 +199,7 @@ RouteResult file_response(const Call& call, const std::filesystem::path& path,
   return response;
 }
 
-/// result.wrl, result.ply and report.json: the last part of the pattern names the file.
+/// result.wrl, .ply, .3mf, .obj and report.json: the last part of the pattern names the file.
 RouteResult job_result(const Call& call) {
   const auto& id = call.job_id();
   const std::string name(call.pattern.substr(call.pattern.rfind('/') + 1));
@@ -293,6 +295,8 @@ const std::vector<Route>& table() {
       {{get, "/api/v1/jobs/{id}/events", plain, true}, job_events},
       {{get, "/api/v1/jobs/{id}/result.wrl", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/result.ply", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/result.3mf", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/result.obj", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/report.json", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/preview.png", plain, true}, job_preview},
       {{post, "/api/v1/jobs/{id}/print", plain, true}, print},

@@ -6,6 +6,7 @@
 
 #include "engine/base/atomic_file.h"
 #include "engine/builds/pack_build.h"
+#include "engine/io/output_format.h"
 #include "engine/io/png_writer.h"
 #include "engine/pipeline/enhance.h"
 #include "engine/pipeline/params.h"
@@ -49,8 +50,11 @@ class EngineAdapter final : public JobEngine {
   EnhanceReport run(const std::filesystem::path& input, const nlohmann::json& params,
                     const std::filesystem::path& out_dir, const RunControl& control) override {
     const Result result = enhance_file(input, params_from_json(params), control);
-    write_result(out_dir / "result.ply", result);
-    write_result(out_dir / "result.wrl", result);
+    // Every format a printer may take, so that a download never waits for a conversion.
+    write_result(out_dir / "result.ply", result, OutputFormat::ply);
+    write_result(out_dir / "result.wrl", result, OutputFormat::vrml);
+    write_result(out_dir / "result.3mf", result, OutputFormat::threemf);
+    write_result(out_dir / "result.obj", result, OutputFormat::obj);
     // The page shows these as soon as the job has succeeded, so they are made now, from the
     // result in memory, with one ray scene; before report.json, which marks the run complete.
     write_preview_inputs(out_dir / kPreviewInputs, result);

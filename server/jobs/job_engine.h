@@ -99,7 +99,7 @@ class JobEngine {
   virtual MeshFormat recognise(const std::filesystem::path& file, const std::string& filename) = 0;
   /// Parses the header only; throws MeshFormatError for an unreadable mesh.
   virtual MeshHeader probe(const std::filesystem::path& file) = 0;
-  /// Runs the pipeline and writes result.wrl, result.ply and report.json into out_dir, each
+  /// Runs the pipeline and writes result.wrl, .ply, .3mf, .obj and report.json into out_dir, each
   /// atomically, and what previews need: preview inputs and previews/<kDefaultPreviews>.
   /// Returns the report (report.json holds its to_json). Throws the engine's errors (Canceled
   /// on a stop).

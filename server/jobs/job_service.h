@@ -7,7 +7,7 @@
 // with backoff (auto_print_retries.h).
 //
 // Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
-// received, removed at start), jobs/<id>/input.<format> and result.wrl, result.ply,
+// received, removed at start), jobs/<id>/input.<format> and result.wrl, .ply, .3mf, .obj,
 // report.json once the job succeeded; builds/<id>/ belongs to the build service (build_service.h).
 // A removed job's folder goes after its row, so a folder whose job has a tombstone is a removal a
 // crash cut short, finished at the next start.
@@ -101,7 +101,7 @@ class JobService final : public EventSource {
   std::size_t apply_retention(std::int64_t now_ms);
   /// The error for an id that names no job: gone when it has a tombstone, else not_found.
   ServiceError missing(const std::string& id);
-  /// A result file of a succeeded job (result.wrl, result.ply, report.json); throws
+  /// A result file of a succeeded job (result.wrl, .ply, .3mf, .obj, report.json); throws
   /// ServiceError not_found (unknown) or wrong_state (not succeeded).
   std::filesystem::path result_file(const std::string& id, const std::string& name);
   /// The engine jobs run on; previews render through it too (preview_service.h).

@@ -191,6 +191,7 @@ export function initResults() {
   $("view-select").addEventListener("change", loadPreviews);
   $("download-wrl").addEventListener("click", () => download("result.wrl"));
   $("download-ply").addEventListener("click", () => download("result.ply"));
+  $("download-3mf").addEventListener("click", () => download("result.3mf"));
   $("download-report").addEventListener("click", () => download("report.json"));
   $("print-form").addEventListener("submit", sendToPrinter);
 }

@@ -8,10 +8,10 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "support/cli_shell.h"
+#include "support/io_test_support.h"
 #include "support/test_dirs.h"
 #include "support/test_meshes.h"
 #include "support/textured_fixtures.h"
@@ -60,21 +60,6 @@ class FormatCli : public testing::TempDirTest {
   std::string out_, err_;
 };
 
-/// How many lines of an OBJ are `v` with six numbers.
-std::size_t coloured_vertex_lines(const std::string& obj) {
-  std::istringstream lines(obj);
-  std::size_t count = 0;
-  for (std::string line; std::getline(lines, line);) {
-    std::istringstream in(line);
-    std::string kind;
-    in >> kind;
-    int numbers = 0;
-    for (double value = 0; in >> value;) ++numbers;
-    if (kind == "v" && numbers == 6) ++count;
-  }
-  return count;
-}
-
 TEST_F(FormatCli, ThreemfByExtension) {
   ASSERT_EQ(run(enhance("ball.3mf")), 0) << err_;
   EXPECT_THAT(out_, HasSubstr("wrote " + (dir_ / "ball.3mf").string()));
@@ -86,7 +71,7 @@ TEST_F(FormatCli, ThreemfByExtension) {
 
 TEST_F(FormatCli, ObjByExtensionAndByAgreeingFormat) {
   ASSERT_EQ(run(enhance("ball.obj.out.obj", "--format obj")), 0) << err_;
-  EXPECT_EQ(coloured_vertex_lines(read_text_file(dir_ / "ball.obj.out.obj")),
+  EXPECT_EQ(testing::coloured_obj_vertices(read_text_file(dir_ / "ball.obj.out.obj")),
             ball_mesh_.vertex_count());
 }
 

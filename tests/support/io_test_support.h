@@ -15,6 +15,7 @@
 #include <fstream>
 #include <functional>
 #include <span>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -160,6 +161,22 @@ inline std::string to_binary_ply(const TriangleMesh& mesh, std::endian order) {
     for (std::uint32_t v : t) append(out, static_cast<std::int32_t>(v), order);
   }
   return out;
+}
+
+/// How many lines of an OBJ are `v` with six numbers (position and colour), as write_obj
+/// writes one per vertex.
+inline std::size_t coloured_obj_vertices(const std::string& obj) {
+  std::istringstream lines(obj);
+  std::size_t count = 0;
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream in(line);
+    std::string kind;
+    in >> kind;
+    int numbers = 0;
+    for (double value = 0; in >> value;) ++numbers;
+    if (kind == "v" && numbers == 6) ++count;
+  }
+  return count;
 }
 
 inline std::string to_obj(const TriangleMesh& mesh) {

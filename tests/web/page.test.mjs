@@ -269,7 +269,7 @@ test("a text file is refused in plain words next to the file picker", async () =
   await page.close();
 });
 
-test("the bunny: upload, job progress, previews, score, estimates, VRML download",
+test("the bunny: upload, job progress, previews, score, estimates, VRML and 3MF downloads",
   { skip: existsSync(BUNNY) ? false : `${BUNNY} is absent (the shared sample scans live in ../shared)` },
   async () => {
     const page = await context.newPage();
@@ -342,6 +342,15 @@ test("the bunny: upload, job progress, previews, score, estimates, VRML download
     const numbers = points[1].split(/[\s,]+/).filter((t) => t !== "").map(Number);
     assert.equal(numbers.length, 3 * report.mesh.vertices);
     assert.ok(numbers.every(Number.isFinite));
+
+    const [download3mf] = await Promise.all([
+      page.waitForEvent("download"),
+      page.click("#download-3mf"),
+    ]);
+    assert.match(download3mf.suggestedFilename(), /-result\.3mf$/);
+    const zip = readFileSync(await download3mf.path());
+    assert.equal(zip.subarray(0, 4).toString("latin1"), "PK\x03\x04", "a 3MF is a ZIP package");
+    assert.ok(zip.includes("3D/3dmodel.model"), "the package holds the model part");
 
     const row = page.locator("#jobs-table tbody tr", { hasText: "stanford-bunny.obj" });
     assert.match(await row.first().textContent(), /done/);

@@ -1,5 +1,5 @@
 // Whole job lifecycles with the real engine over real HTTP: raw and multipart uploads, polling,
-// SSE events in order (and resumed with Last-Event-ID), WRL/PLY/report downloads parsed,
+// SSE events in order (and resumed with Last-Event-ID), WRL/PLY/3MF/OBJ/report downloads parsed,
 // listing, metrics, cancel of a running engine job (DELETE, and the cancel-only route, which
 // never removes a finished job), and the bunny when the samples are there.
 #include <gtest/gtest.h>
@@ -40,6 +40,19 @@ class Lifecycle : public ::testing::Test {
     const auto mesh = read_mesh(ply_path);
     EXPECT_EQ(mesh.mesh.vertex_count(), input_vertices);
     EXPECT_TRUE(mesh.mesh.has_colors());
+    // The 3MF is a ZIP package holding the model part; the OBJ has a coloured vertex line
+    // per vertex (their contents: tests/engine/io/threemf_writer_test, obj_writer_test).
+    const auto threemf = http_get(port(), "/api/v1/jobs/" + id + "/result.3mf");
+    ASSERT_EQ(threemf.status, 200u);
+    EXPECT_EQ(threemf.header("content-type"), "model/3mf");
+    EXPECT_EQ(threemf.header("content-disposition"),
+              "attachment; filename=\"" + id.substr(0, 8) + "-result.3mf\"");
+    EXPECT_EQ(threemf.body.substr(0, 4), std::string("PK\x03\x04", 4));
+    EXPECT_NE(threemf.body.find("3D/3dmodel.model"), std::string::npos);
+    const auto obj = http_get(port(), "/api/v1/jobs/" + id + "/result.obj");
+    ASSERT_EQ(obj.status, 200u);
+    EXPECT_EQ(obj.header("content-type"), "model/obj");
+    EXPECT_EQ(coloured_obj_vertices(obj.body), input_vertices);
     const auto report = http_get(port(), "/api/v1/jobs/" + id + "/report.json");
     ASSERT_EQ(report.status, 200u);
     EXPECT_TRUE(report.json().is_object());
