@@ -4,6 +4,8 @@
 // texture2d resources whose PNGs are attachments of the package. lib3mf assembles the ZIP in
 // memory; the bytes then go through an AtomicFile, so the file appears complete or not at all.
 
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -117,19 +119,45 @@ DWORD add_texture(NMR::PLib3MFBase* model, const TextureImage& image, std::size_
   return id;
 }
 
-/// The package's bytes, through an AtomicFile.
+/// The package as lib3mf writes it: at the position it last sought to (its ZIP writer goes
+/// back to patch headers), growing as needed. The callbacks have the types of lib3mf's
+/// Common/Platform/NMR_ExportStream_Callback.h (ExportStream_WriteCallbackType and
+/// ExportStream_SeekCallbackType, not included: that header pulls in iostream and more) and
+/// return 0 for success.
+struct PackageBytes {
+  std::vector<std::byte> bytes;
+  std::size_t position = 0;
+
+  static std::uint32_t write(std::uint8_t* data, std::uint32_t size, void* self) {
+    auto& sink = *static_cast<PackageBytes*>(self);
+    if (sink.position + size > sink.bytes.size()) sink.bytes.resize(sink.position + size);
+    std::memcpy(sink.bytes.data() + sink.position, data, size);
+    sink.position += size;
+    return 0;
+  }
+  static std::uint32_t seek(std::uint64_t position, void* self) {
+    auto& sink = *static_cast<PackageBytes*>(self);
+    if (position > sink.bytes.size()) return 1;
+    sink.position = static_cast<std::size_t>(position);
+    return 0;
+  }
+};
+
+/// The package's bytes, through an AtomicFile. lib3mf writes them once into memory with
+/// callbacks (its writetobuffer would need getstreamsize first, which writes the whole package
+/// a first time just to count: twice the time, measured 6.4 + 5.2 s for 2 M triangles).
 void write_model(const std::filesystem::path& path, const Lib3mf& model) {
   Lib3mf writer;
   check(NMR::lib3mf_model_querywriter(model.get(), "3mf", writer.out()), model.get(),
         "write_3mf: lib3mf_model_querywriter");
-  ULONG64 size = 0;
-  check(NMR::lib3mf_writer_getstreamsize(writer.get(), &size), writer.get(),
-        "write_3mf: lib3mf_writer_getstreamsize");
-  std::vector<std::byte> bytes(size);
-  check(NMR::lib3mf_writer_writetobuffer(writer.get(), reinterpret_cast<BYTE*>(bytes.data()), size),
-        writer.get(), "write_3mf: lib3mf_writer_writetobuffer");
+  PackageBytes package;
+  std::uint32_t (*write)(std::uint8_t*, std::uint32_t, void*) = &PackageBytes::write;
+  std::uint32_t (*seek)(std::uint64_t, void*) = &PackageBytes::seek;
+  check(NMR::lib3mf_writer_writetocallback(writer.get(), reinterpret_cast<void*>(write),
+                                           reinterpret_cast<void*>(seek), &package),
+        writer.get(), "write_3mf: lib3mf_writer_writetocallback");
   AtomicFile file(path);
-  file.write(bytes);
+  file.write(package.bytes);
   file.commit();
 }
 

@@ -227,6 +227,24 @@ void run(const Config& config) {
   const double raw =
       raw_rays_per_second(scene, prepared.mesh.positions, prepared.normals, ao_options);
   std::printf("  whole (prepare..write)  %8.3f s\n", whole);
+  // The other print formats, outside the whole (a job writes all four, the CLI one).
+  const auto write_as = [&](const char* name, const char* file, auto write) {
+    stage(name, [&] {
+      write(dir / file);
+      return 0;
+    });
+    std::printf("    %-20s %9.1f MiB on disk\n", file,
+                static_cast<double>(std::filesystem::file_size(dir / file)) / (1024.0 * 1024.0));
+  };
+  write_as("write PLY", "torus.ply",
+           [&](const auto& path) { write_ply(path, prepared.mesh, shade.colors); });
+  write_as("write 3MF", "torus.3mf",
+           [&](const auto& path) { write_3mf(path, prepared.mesh, shade.colors); });
+  write_as("write OBJ", "torus.obj",
+           [&](const auto& path) { write_obj(path, prepared.mesh, shade.colors); });
+  std::printf(
+      "    %-20s %9.1f MiB on disk\n", "torus.wrl",
+      static_cast<double>(std::filesystem::file_size(dir / "torus.wrl")) / (1024.0 * 1024.0));
   std::printf("  AO stage: %.1f M rays/s; raw Embree, same rays: %.1f M rays/s; ratio %.0f %%\n",
               rays / ao_seconds / 1e6, raw / 1e6, 100.0 * (rays / ao_seconds) / raw);
 
