@@ -31,7 +31,7 @@ constexpr const char* kUsage = R"(usage:
   countershade preview INPUT -o FILE.png --kind plain|enhanced|opaque|color [--view front|back|left|right|top|x,y,z] [--size 512] [--score] [enhance options]
   countershade printers [--config FILE] [--printer NAME=URI]
   countershade print RESULT.wrl --printer NAME [--config FILE]
-  countershade pack PART.ply ... -o BUILD.wrl [--gap-mm 2] [--rotate quarter|none] [--voxel-mm 1]
+  countershade pack PART.ply ... -o BUILD.wrl|.3mf [--gap-mm 2] [--rotate quarter|none] [--voxel-mm 1]
                     [--printer-model NAME|FILE.json] [--layer-mm L] [--report BUILD.json] [--preview TOP.png]
                     [--preview-side SIDE.png] [--quiet]
   countershade calibrate make -o PLATE.wrl|.ply [--size-mm 70]

@@ -17,6 +17,7 @@
 #include "engine/base/errors.h"
 #include "engine/builds/pack_build.h"
 #include "engine/geometry/print_estimate.h"
+#include "engine/io/output_format.h"
 
 namespace countershade::cli {
 namespace {
@@ -65,10 +66,11 @@ PackCommand pack_command(Args args) {
   c.quiet = a.flag("--quiet");
   c.inputs = a.positionals();
   if (c.inputs.empty()) throw UsageError("pack needs at least one PART file");
-  if (!out) throw UsageError("pack needs -o BUILD.wrl");
+  if (!out) throw UsageError("pack needs -o BUILD.wrl or BUILD.3mf");
   c.output = *out;
-  if (c.output.extension() != ".wrl")
-    throw UsageError("-o " + *out + ": the build must end in .wrl");
+  const auto format = output_format_of(c.output);
+  if (format != OutputFormat::vrml && format != OutputFormat::threemf)
+    throw UsageError("-o " + *out + ": the build must end in .wrl or .3mf");
   // Refused before anything is read: a layer the printer cannot print.
   (void)estimate_print(1.0, *c.layer_mm, c.options.printer);
   return c;

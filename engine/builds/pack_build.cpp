@@ -9,6 +9,7 @@
 #include "engine/geometry/vertex_normals.h"
 #include "engine/io/mesh_reader.h"
 #include "engine/io/mesh_writer.h"
+#include "engine/io/output_format.h"
 #include "engine/io/png_writer.h"
 #include "engine/packing/build_report.h"
 #include "engine/preview/preview.h"
@@ -51,7 +52,7 @@ void write_build_picture(const std::filesystem::path& path, std::span<const Tria
   write_png(path, renderer.render(shaded, view, 768, 2, control));
 }
 
-// One build's VRML and pictures; returns the files written.
+// One build's VRML or 3MF and pictures; returns the files written.
 std::vector<std::filesystem::path> write_build(std::span<const PackPart> parts,
                                                const PackedBuild& build, std::size_t index,
                                                std::size_t count, const PackOutputs& outputs,
@@ -65,7 +66,12 @@ std::vector<std::filesystem::path> write_build(std::span<const PackPart> parts,
   std::vector<MeshPart> shapes;
   for (std::size_t i = 0; i < placed.size(); ++i) shapes.push_back({placed[i], colors[i]});
   std::vector<std::filesystem::path> files{build_path(outputs.build, index, count)};
-  write_vrml(files.front(), shapes);
+  // ZPrint's VRML, or a 3MF (an object and a build item per part) by the file's extension.
+  if (output_format_of(files.front()) == OutputFormat::threemf) {
+    write_3mf(files.front(), shapes);
+  } else {
+    write_vrml(files.front(), shapes);
+  }
   for (const auto& [picture, view] : {std::pair{outputs.top_picture, PreviewView::top()},
                                       std::pair{outputs.front_picture, PreviewView::front()}}) {
     if (!picture) continue;

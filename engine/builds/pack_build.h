@@ -29,7 +29,9 @@ struct PackInput {
 };
 
 struct PackOutputs {
-  std::filesystem::path build;  // BUILD.wrl; BUILD-1.wrl, BUILD-2.wrl, ... for several builds
+  /// BUILD.wrl; BUILD-1.wrl, BUILD-2.wrl, ... for several builds. BUILD.3mf writes 3MF (an
+  /// object and a build item per part) instead of VRML.
+  std::filesystem::path build;
   std::optional<std::filesystem::path> top_picture;    // PNG, numbered like the builds
   std::optional<std::filesystem::path> front_picture;  // PNG, numbered like the builds
   std::optional<std::filesystem::path> report;         // the report's JSON

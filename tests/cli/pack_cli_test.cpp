@@ -42,17 +42,21 @@ class PackCli : public testing::TempDirTest {
     return o.exit_code;
   }
 
+  /// Packs a red 40 x 30 x 20 box (a.ply) and a blue 50 mm cube (b.ply) into `build` with a
+  /// report (build.json); returns pack's exit code.
+  int pack_two_boxes(const char* build) {
+    const std::string a = box("a.ply", 40, 30, 20, {1, 0, 0});
+    const std::string b = box("b.ply", 50, 50, 50, {0, 0, 1});
+    return run("pack " + a + " " + b + " -o " + path(build) + " --report " + path("build.json") +
+               " --quiet");
+  }
+
   std::string path(const char* name) const { return (dir_ / name).string(); }
   std::string out_, err_;
 };
 
 TEST_F(PackCli, TwoPartsMakeOneVrmlBuildAndAReport) {
-  const std::string a = box("a.ply", 40, 30, 20, {1, 0, 0});
-  const std::string b = box("b.ply", 50, 50, 50, {0, 0, 1});
-  ASSERT_EQ(run("pack " + a + " " + b + " -o " + path("build.wrl") + " --report " +
-                path("build.json") + " --quiet"),
-            0)
-      << err_;
+  ASSERT_EQ(pack_two_boxes("build.wrl"), 0) << err_;
   const std::string vrml = read_text_file(dir_ / "build.wrl");
   EXPECT_EQ(vrml.rfind("#VRML V2.0 utf8\n", 0), 0u);
   EXPECT_EQ(occurrences(vrml, "Shape {"), 2u);
@@ -75,9 +79,22 @@ TEST_F(PackCli, TwoPartsMakeOneVrmlBuildAndAReport) {
   EXPECT_NEAR(build["packing_density"].get<double>(),
               (40.0 * 30 * 20 + 50.0 * 50 * 50) / (203.0 * 254 * 50), 1e-9);
   ASSERT_EQ(build["parts"].size(), 2u);
-  EXPECT_EQ(build["parts"][0]["file"], b);  // larger first
-  EXPECT_EQ(build["parts"][1]["file"], a);
+  EXPECT_EQ(build["parts"][0]["file"], path("b.ply"));  // larger first
+  EXPECT_EQ(build["parts"][1]["file"], path("a.ply"));
   EXPECT_TRUE(out_.empty()) << out_;
+}
+
+TEST_F(PackCli, ABuildAs3mf) {
+  // The package's contents (an object and a build item per part, their colours) are checked in
+  // tests/engine/io/threemf_writer_test.cpp; here, that -o BUILD.3mf writes one.
+  ASSERT_EQ(pack_two_boxes("build.3mf"), 0) << err_;
+  const std::string zip = read_text_file(dir_ / "build.3mf");
+  EXPECT_EQ(zip.substr(0, 4), std::string("PK\x03\x04", 4));
+  EXPECT_NE(zip.find("3D/3dmodel.model"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "build.wrl"));
+  const nlohmann::json report = nlohmann::json::parse(read_text_file(dir_ / "build.json"));
+  EXPECT_EQ(report["builds"][0]["file"], path("build.3mf"));
+  EXPECT_EQ(report["builds"][0]["parts"].size(), 2u);
 }
 
 TEST_F(PackCli, PartsThatNeedSeveralBuildsAreNumberedAndSaidSo) {
@@ -125,7 +142,7 @@ TEST_F(PackCli, APartTooLargeForTheBuildIsExitFourNamingIt) {
 TEST_F(PackCli, BadFlagsAreUsageErrors) {
   const std::string a = box("a.ply", 10, 10, 10, {0.5f, 0.5f, 0.5f});
   EXPECT_EQ(run("pack " + a + " -o " + path("build.ply")), 2);
-  EXPECT_NE(err_.find("the build must end in .wrl"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("the build must end in .wrl or .3mf"), std::string::npos) << err_;
   EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate free"), 2);
   EXPECT_NE(err_.find("--rotate free: must be none or quarter"), std::string::npos) << err_;
   EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --gap-mm 21"), 2);
