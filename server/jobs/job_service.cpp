@@ -304,12 +304,14 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     store_input(upload, dir, job);
     job.created_at_ms = now_ms();
     const auto event = insert_job(job, engine_request, print);
-    queue_.submit(std::move(reservation), job.id);
+    // Logged before the job is queued: a free worker may start it at once, and its "started"
+    // line must not come before "accepted" (deploy.job_log failed about 1 run in 3).
     log_job_event("info", job.id, "accepted",
                   {{"file", job.filename},
                    {"format", job.format},
                    {"bytes", std::to_string(job.size_bytes)},
                    {"vertices", std::to_string(job.vertex_count.value_or(0))}});
+    queue_.submit(std::move(reservation), job.id);
     publish(event);
     return get(job.id).value_or(job);
   } catch (...) {
