@@ -20,9 +20,11 @@ namespace countershade::cli {
 namespace {
 
 /// The output path and its format: -o's extension, which --format must agree with; an -o
-/// without an extension gets the --format's. UsageError (exit 2) otherwise.
+/// without an extension gets the --format's, else the printer profile's preferred format.
+/// UsageError (exit 2) otherwise.
 std::pair<std::filesystem::path, OutputFormat> output_and_format(
-    const std::string& out, const std::optional<std::string>& format_flag) {
+    const std::string& out, const std::optional<std::string>& format_flag,
+    OutputFormat printer_preferred) {
   std::optional<OutputFormat> requested;
   if (format_flag) {
     requested = parse_output_format(*format_flag);
@@ -30,7 +32,7 @@ std::pair<std::filesystem::path, OutputFormat> output_and_format(
   }
   std::filesystem::path path(out);
   try {
-    const OutputFormat format = resolve_output_format(path, requested);
+    const OutputFormat format = resolve_output_format(path, requested, printer_preferred);
     if (!path.has_extension()) path += std::string(output_extension(format));
     return {path, format};
   } catch (const ParamError& e) {
@@ -78,7 +80,8 @@ int run_enhance(Args args) {
   const auto inputs = a.positionals();
   if (inputs.size() != 1) throw UsageError("enhance takes exactly one INPUT mesh");
   if (!out) throw UsageError("enhance needs -o OUTPUT.wrl, .ply, .3mf or .obj");
-  const auto [output, format] = output_and_format(*out, format_flag);
+  const auto [output, format] =
+      output_and_format(*out, format_flag, params.printer.formats.front());
   if (fields_path && std::filesystem::path(*fields_path).extension() != ".ply")
     throw UsageError("--fields " + *fields_path + ": the fields file must end in .ply");
 

@@ -15,7 +15,7 @@ set(COUNTERSHADE_TEST_OPTIONS ${COUNTERSHADE_WARNINGS} $<$<CONFIG:Release,RelWit
 # Shared helpers: generated meshes with known answers (planes, spheres, pits, walls), readers of
 # the PNG and mesh files the engine writes, and a fresh temporary folder per test.
 add_library(test_support STATIC support/test_meshes.cpp support/test_dirs.cpp
-  support/textured_fixtures.cpp)
+  support/textured_fixtures.cpp support/triangle_distance.cpp)
 target_include_directories(test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(test_support PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(test_support PUBLIC countershade::engine GTest::gtest)

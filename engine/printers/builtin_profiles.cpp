@@ -25,7 +25,7 @@ const std::array<PrinterProfile, 4>& profiles() {
        .layer_choices_mm = {0.102, 0.089},
        .speed = {Unit::layers_per_minute, 2.0, 3.3, 4.0},
        .post_print_minutes = 90.0,
-       .formats = {ColorFormat::vrml, ColorFormat::ply}},
+       .formats = {OutputFormat::vrml, OutputFormat::ply}},
       // The Z450's line today (3D Systems bought Z Corporation): one quoted vertical speed.
       {.name = "projet-cjp-660pro",
        .description = "3D Systems ProJet CJP 660Pro",
@@ -33,7 +33,7 @@ const std::array<PrinterProfile, 4>& profiles() {
        .layer_choices_mm = {0.1},
        .speed = {Unit::mm_per_hour, 28.0, 28.0, 28.0},
        .post_print_minutes = 0.0,
-       .formats = {ColorFormat::vrml, ColorFormat::ply}},
+       .formats = {OutputFormat::vrml, OutputFormat::ply}},
       // The large bed of the same line: the speed is quoted as a range.
       {.name = "projet-cjp-860pro",
        .description = "3D Systems ProJet CJP 860Pro",
@@ -41,7 +41,7 @@ const std::array<PrinterProfile, 4>& profiles() {
        .layer_choices_mm = {0.1},
        .speed = {Unit::mm_per_hour, 5.0, 10.0, 15.0},
        .post_print_minutes = 0.0,
-       .formats = {ColorFormat::vrml, ColorFormat::ply}},
+       .formats = {OutputFormat::vrml, OutputFormat::ply}},
       // Multi Jet Fusion in colour. HP quotes a build speed in cm3/h over the whole bed:
       // 1817 cm3/h / (33.2 cm x 19.0 cm) = 2.88 cm/h of height.
       {.name = "hp-jet-fusion-580",
@@ -50,7 +50,7 @@ const std::array<PrinterProfile, 4>& profiles() {
        .layer_choices_mm = {0.08},
        .speed = {Unit::mm_per_hour, 28.8, 28.8, 28.8},
        .post_print_minutes = 0.0,
-       .formats = {ColorFormat::three_mf, ColorFormat::obj, ColorFormat::vrml}},
+       .formats = {OutputFormat::threemf, OutputFormat::obj, OutputFormat::vrml}},
   }};
   return kProfiles;
 }

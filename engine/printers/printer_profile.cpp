@@ -21,9 +21,6 @@ constexpr double kMaxLayerMm = 10.0;
 constexpr double kMaxPostMinutes = 7 * 24 * 60.0;
 constexpr std::size_t kMaxLayerChoices = 16;
 
-constexpr ColorFormat kFormats[] = {ColorFormat::vrml, ColorFormat::ply, ColorFormat::three_mf,
-                                    ColorFormat::obj};
-
 double positive_number(const json& value, const std::string& field, double max) {
   if (!value.is_number()) throw ParamError(field, "must be a number");
   const double x = value.get<double>();
@@ -79,23 +76,22 @@ PrintSpeed speed_from(const json& value, const std::string& field) {
   return speed;
 }
 
-ColorFormat format_from(const json& value, const std::string& field) {
-  std::string known;
-  for (const ColorFormat f : kFormats)
-    known += (known.empty() ? "" : ", ") + std::string(color_format_name(f));
-  if (value.is_string())
-    for (const ColorFormat f : kFormats)
-      if (value.get<std::string>() == color_format_name(f)) return f;
-  throw ParamError(field, "must be one of " + known + ", got " + value.dump());
+OutputFormat format_from(const json& value, const std::string& field) {
+  const auto format =
+      value.is_string() ? parse_output_format(value.get<std::string>()) : std::nullopt;
+  if (!format) {
+    throw ParamError(field, "must be one of " + output_format_names() + ", got " + value.dump());
+  }
+  return *format;
 }
 
-std::vector<ColorFormat> formats_from(const json& value, const std::string& field) {
+std::vector<OutputFormat> formats_from(const json& value, const std::string& field) {
   if (!value.is_array() || value.empty())
     throw ParamError(field, "must be a non-empty array of file formats, preferred first");
-  std::vector<ColorFormat> formats;
+  std::vector<OutputFormat> formats;
   for (std::size_t i = 0; i < value.size(); ++i) {
     const std::string at = field + "[" + std::to_string(i) + "]";
-    const ColorFormat format = format_from(value[i], at);
+    const OutputFormat format = format_from(value[i], at);
     if (std::find(formats.begin(), formats.end(), format) != formats.end())
       throw ParamError(at, "names " + value[i].dump() + " twice");
     formats.push_back(format);
@@ -104,20 +100,6 @@ std::vector<ColorFormat> formats_from(const json& value, const std::string& fiel
 }
 
 }  // namespace
-
-std::string_view color_format_name(ColorFormat format) {
-  switch (format) {
-    case ColorFormat::vrml:
-      return "vrml";
-    case ColorFormat::ply:
-      return "ply";
-    case ColorFormat::three_mf:
-      return "3mf";
-    case ColorFormat::obj:
-      return "obj";
-  }
-  return "vrml";
-}
 
 std::string_view speed_unit_name(PrintSpeed::Unit unit) {
   return unit == PrintSpeed::Unit::layers_per_minute ? "layers_per_minute" : "mm_per_hour";
@@ -186,7 +168,7 @@ PrinterProfile profile_from_json(const json& j, const std::string& at) {
 
 json profile_to_json(const PrinterProfile& p) {
   json formats = json::array();
-  for (const ColorFormat f : p.formats) formats.push_back(std::string(color_format_name(f)));
+  for (const OutputFormat f : p.formats) formats.push_back(std::string(output_format_name(f)));
   const std::string unit(speed_unit_name(p.speed.unit));
   json j = {{"name", p.name},
             {"volume_mm", {p.volume.x_mm, p.volume.y_mm, p.volume.z_mm}},

@@ -21,15 +21,10 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "engine/io/output_format.h"
 #include "engine/printers/build_volume.h"
 
 namespace countershade {
-
-/// The colour file formats countershade writes, by the names profiles use.
-enum class ColorFormat { vrml, ply, three_mf, obj };
-
-/// "vrml", "ply", "3mf", "obj".
-std::string_view color_format_name(ColorFormat format);
 
 /// How fast a printer builds in Z. Powder printers like the Z450 are quoted in layers per minute
 /// (the time per layer hardly depends on its thickness); the makers of current printers quote a
@@ -54,7 +49,7 @@ struct PrinterProfile {
   /// Minutes between the last layer and a part that can be taken out: drying for powder
   /// printers, cooling for fused ones.
   double post_print_minutes = 0;
-  std::vector<ColorFormat> formats;  // preferred first; never empty
+  std::vector<OutputFormat> formats;  // preferred first; never empty
 
   /// Whether layer_mm is one of layer_choices_mm (to a relative 1e-9).
   bool prints_layer(double layer_mm) const;

@@ -188,8 +188,8 @@ api::PrinterModel to_api(const PrinterProfile& profile) {
   out.volume_y_mm = profile.volume.y_mm;
   out.volume_z_mm = profile.volume.z_mm;
   out.layer_choices_mm = profile.layer_choices_mm;
-  for (const ColorFormat format : profile.formats)
-    out.formats.emplace_back(color_format_name(format));
+  for (const OutputFormat format : profile.formats)
+    out.formats.emplace_back(output_format_name(format));
   const PrintSpeed& speed = profile.speed;
   out.speed_unit = speed_unit_name(speed.unit);
   out.speed_slowest = speed.slowest;

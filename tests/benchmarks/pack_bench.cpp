@@ -98,7 +98,7 @@ Outcome shelf_pack(const std::vector<cs::PackPart>& parts, const cs::PackOptions
     boxes.push_back({s.x + options.gap_mm, s.y + options.gap_mm, s.z});
   }
   std::sort(boxes.begin(), boxes.end(), [](const Box& a, const Box& b) { return a.z > b.z; });
-  const auto& v = options.volume;
+  const auto& v = options.printer.volume;
   const double bed_x = v.x_mm - options.gap_mm, bed_y = v.y_mm - options.gap_mm;
   Outcome out;
   double layer_z = 0, layer_h = 0;  // the open layer's floor and height
@@ -204,7 +204,8 @@ void run_set(std::string_view name, const cs::TriangleMesh& scan, const cs::Pack
     heights.push_back(h);
     p = end;
   }
-  const Outcome packed{builds, heights, volume, density_of(options.volume, volume, heights)};
+  const Outcome packed{builds, heights, volume,
+                       density_of(options.printer.volume, volume, heights)};
   const Outcome shelf = shelf_pack(set.parts, options, volume);
   std::printf("| %s | %zu | %d | %s | %.1f %% | %d | %s | %.1f %% | %.2f | %.1f | %.0f |\n",
               set.name.c_str(), set.parts.size(), packed.builds,

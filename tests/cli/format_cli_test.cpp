@@ -90,9 +90,17 @@ TEST_F(FormatCli, DisagreeingUnknownOrMissingFormatsAreUsageErrorsThatWriteNothi
   EXPECT_THAT(err_, HasSubstr("'.stl'"));
   EXPECT_EQ(run(enhance("ball.3mf", "--format stl")), 2);
   EXPECT_THAT(err_, HasSubstr("--format stl"));
-  EXPECT_EQ(run(enhance("result")), 2);
-  EXPECT_THAT(err_, HasSubstr("no extension"));
   EXPECT_TRUE(written().empty());
+}
+
+// With neither an extension nor --format, the printer profile's first format: VRML for the
+// Z450 (the default), 3MF for the HP Jet Fusion 580.
+TEST_F(FormatCli, NoExtensionNorFormatTakesThePrintersPreferredFormat) {
+  ASSERT_EQ(run(enhance("for-z450")), 0) << err_;
+  EXPECT_TRUE(fs::exists(dir_ / "for-z450.wrl"));
+  ASSERT_EQ(run(enhance("for-hp", "--printer-model hp-jet-fusion-580")), 0) << err_;
+  EXPECT_TRUE(fs::exists(dir_ / "for-hp.3mf"));
+  EXPECT_THAT(written(), ::testing::UnorderedElementsAre("for-z450.wrl", "for-hp.3mf"));
 }
 
 TEST_F(FormatCli, TexturedScanAsThreemfCarriesItsTexture) {

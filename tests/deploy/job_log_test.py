@@ -80,12 +80,22 @@ def main():
             check(final[ok_id]["state"] == "succeeded", "first job: %s" % final[ok_id]["state"])
             check(final[queued_id]["state"] == "canceled", "second job: %s" % final[queued_id])
             check(final[failing_id]["state"] == "failed", "third job: %s" % final[failing_id])
-            # The auto-print lands in the hot folder (no pickup wait): give the spool a moment.
-            for _ in range(100):
-                if any(name.endswith(".wrl") for name in os.listdir(hot)):
+            # The auto-print lands in the hot folder (no pickup wait): wait until the spool
+            # says so, so that its "printed" line is in the log before the server stops (a
+            # fixed pause was too short when the whole suite loaded the machine).
+            entry = {}
+            for _ in range(400):
+                entry = cs.job(server, ok_id).get("spool_entry") or {}
+                if entry.get("state") in ("completed", "failed", "canceled"):
                     break
                 cs.time.sleep(0.05)
-            cs.time.sleep(0.3)
+            check(entry.get("state") == "completed", "first job's print: %s" % entry)
+            # The spool's listener logs "printed" after the store's commit that the API shows.
+            for _ in range(100):
+                with open(os.path.join(work, "server.log"), encoding="utf-8") as f:
+                    if any(ok_id in line and "event=printed" in line for line in f):
+                        break
+                cs.time.sleep(0.05)
         finally:
             server.stop()
         with open(os.path.join(work, "server.log"), encoding="utf-8") as f:

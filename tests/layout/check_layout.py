@@ -44,8 +44,9 @@ HTTP_STATUS = re.compile(r"\bhttp::status\b")
 ENGINE_BELOW = {
     "base": set(),
     "io": {"base"},
-    # Printer profiles: value types and their JSON, below everything that sizes or estimates.
-    "printers": {"base"},
+    # Printer profiles: value types and their JSON, below everything that sizes or estimates;
+    # their formats are the writers' (io/output_format.h).
+    "printers": {"base", "io"},
     "geometry": {"base", "io", "printers"},
     "ao": {"base", "geometry"},
     "numerical": {"base", "geometry"},

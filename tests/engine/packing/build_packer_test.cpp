@@ -8,7 +8,10 @@
 
 #include "engine/base/errors.h"
 #include "engine/geometry/print_size.h"
+#include "engine/packing/voxel_grid.h"
+#include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
+#include "support/triangle_distance.h"
 
 namespace cs = countershade;
 using countershade::testing::make_box;
@@ -41,6 +44,17 @@ double box_distance(const cs::BoundingBox& a, const cs::BoundingBox& b) {
   return std::sqrt(sum);
 }
 
+// Inside the volume, and the gap from the bed's walls, to `tolerance` mm.
+void expect_inside(const cs::BoundingBox& box, const cs::PackOptions& options, double tolerance) {
+  const cs::BuildVolume& v = options.printer.volume;
+  EXPECT_GE(box.min.x, options.gap_mm - tolerance);
+  EXPECT_GE(box.min.y, options.gap_mm - tolerance);
+  EXPECT_GE(box.min.z, -tolerance);
+  EXPECT_LE(box.max.x, v.x_mm - options.gap_mm + tolerance);
+  EXPECT_LE(box.max.y, v.y_mm - options.gap_mm + tolerance);
+  EXPECT_LE(box.max.z, v.z_mm + tolerance);
+}
+
 // Every part of every build: inside the volume by the gap, at least the gap from every other
 // part, and never under a part placed before it (so they come out in reverse order, upwards).
 void expect_valid(const std::vector<cs::PackPart>& parts, const cs::PackResult& result,
@@ -53,12 +67,7 @@ void expect_valid(const std::vector<cs::PackPart>& parts, const cs::PackResult& 
       ++seen[p.part];
       const cs::BoundingBox a = placed_box(parts, p);
       EXPECT_NEAR(a.min.x, p.offset_mm.x, 1e-4);
-      EXPECT_GE(a.min.x, options.gap_mm - 1e-4);
-      EXPECT_GE(a.min.y, options.gap_mm - 1e-4);
-      EXPECT_GE(a.min.z, -1e-4);
-      EXPECT_LE(a.max.x, options.printer.volume.x_mm - options.gap_mm + 1e-4);
-      EXPECT_LE(a.max.y, options.printer.volume.y_mm - options.gap_mm + 1e-4);
-      EXPECT_LE(a.max.z, options.printer.volume.z_mm + 1e-4);
+      expect_inside(a, options, 1e-4);
       top = std::max(top, a.max.z);
       for (std::size_t j = 0; j < i; ++j) {
         const cs::BoundingBox earlier = placed_box(parts, build.placements[j]);
@@ -225,4 +234,93 @@ TEST(RequireBoxFits, TheBoxWithTheGapToEveryWallMustFitInAnAllowedTurn) {
     EXPECT_EQ(e.part(), 2u);
     EXPECT_NE(std::string(e.what()).find("ball"), std::string::npos);
   }
+}
+
+// The exact distance the test below relies on, on hand-checked triangles.
+TEST(ExactDistance, TrianglesAtKnownDistances) {
+  using cs::testing::triangle_distance;
+  using V = cs::Vec3d;
+  const cs::testing::TriangleCorners floor{V{0, 0, 0}, V{4, 0, 0}, V{0, 4, 0}};
+  // Parallel, 3 above: the face against the face.
+  EXPECT_NEAR(triangle_distance(floor, {V{0, 0, 3}, V{1, 0, 3}, V{0, 1, 3}}), 3.0, 1e-12);
+  // A vertex 2 beyond the hypotenuse x + y = 4 in the plane: sqrt(2) from (2, 2, 0).
+  EXPECT_NEAR(triangle_distance(floor, {V{3, 3, 0}, V{5, 3, 0}, V{3, 5, 0}}), std::sqrt(2.0),
+              1e-12);
+  // Skew edges: the floor's edge along X (y = 0, z = 0) and an upright edge at x = 2, y = -1,
+  // z from -1 to 1: 1 apart at (2, 0, 0) and (2, -1, 0), while every vertex is sqrt(2) or more
+  // from the other triangle (only the edge term finds it).
+  EXPECT_NEAR(triangle_distance(floor, {V{2, -1, -1}, V{2, -1, 1}, V{2, -3, 0}}), 1.0, 1e-12);
+  // Crossing: an upright triangle through the floor's middle, no vertex near it.
+  EXPECT_EQ(triangle_distance(floor, {V{1, 1, -1}, V{1, 1, 1}, V{1.5, 1.5, 5}}), 0.0);
+  // Meshes: two unit cubes 2.5 apart along X; the search stops at its limit.
+  const auto a = make_box({0, 0, 0}, {1, 1, 1});
+  const auto b = make_box({3.5, 0, 0}, {4.5, 1, 1});
+  EXPECT_NEAR(cs::testing::mesh_distance_up_to(a, b, 10.0), 2.5, 1e-9);
+  EXPECT_EQ(cs::testing::mesh_distance_up_to(a, b, 1.0), 1.0);
+}
+
+// On the sample scan: copies sized 20 to 50 mm and turned three ways, packed, and checked with
+// geometry the packer does not use. Every pair of placed parts is at least the gap apart,
+// triangle against triangle (the parts' boxes may overlap: a small part nests by a larger one);
+// every vertex is inside the volume by the gap; each placed mesh is its part turned by the
+// allowed quarter turns and moved, vertex by vertex.
+TEST(PackBuilds, RealScansEndUpAtLeastTheGapApartTriangleAgainstTriangle) {
+  const auto scan = cs::testing::load_bunny();
+  if (!scan) GTEST_SKIP() << "../shared/meshes/stanford-bunny.obj is absent";
+  constexpr cs::Orientation kTurns[] = {cs::Orientation::y_up, cs::Orientation::keep,
+                                        cs::Orientation::min_height};
+  std::vector<cs::PackPart> parts;
+  constexpr int kParts = 8;
+  for (int i = 0; i < kParts; ++i) {
+    cs::SizeRequest request;
+    request.height_mm = 20.0 + 30.0 * i / (kParts - 1);
+    request.orient = kTurns[i % 3];
+    const cs::Placement placement = cs::place_for_print(scan->positions, request);
+    cs::PackPart part{"bunny" + std::to_string(i), *scan};
+    for (auto& p : part.mesh_mm.positions) p = placement.apply(p);
+    parts.push_back(std::move(part));
+  }
+  cs::PackOptions options;                   // 2 mm gap, quarter turns, 1 mm voxels
+  options.printer.volume = {120, 120, 204};  // a small bed, so that parts crowd each other
+  const cs::PackResult result = cs::pack_builds(parts, options);
+  ASSERT_EQ(result.builds.size(), 1u);
+  const auto& placements = result.builds[0].placements;
+  ASSERT_EQ(placements.size(), parts.size());
+
+  std::vector<cs::TriangleMesh> placed;
+  int nested_boxes = 0;
+  for (const auto& p : placements) {
+    EXPECT_GE(p.quarter_turns, 0);
+    EXPECT_LE(p.quarter_turns, 3);
+    placed.push_back(cs::placed_part(parts[p.part].mesh_mm, p));
+    // Vertex by vertex: the part turned about Z by its quarter turns, then moved.
+    const cs::TriangleMesh turned = cs::quarter_turn(parts[p.part].mesh_mm, p.quarter_turns);
+    ASSERT_EQ(placed.back().positions.size(), turned.positions.size());
+    for (std::size_t v = 0; v < turned.positions.size(); v += 997) {
+      const cs::Vec3d expected = cs::Vec3d(turned.positions[v]) + p.offset_mm;
+      EXPECT_LT(norm(cs::Vec3d(placed.back().positions[v]) - expected), 1e-3);
+    }
+    const cs::BoundingBox box = cs::bounding_box(placed.back().positions);
+    expect_inside(box, options, 1e-3);
+  }
+  double closest = INFINITY;
+  for (std::size_t i = 0; i < placed.size(); ++i) {
+    const cs::BoundingBox bi = cs::bounding_box(placed[i].positions);
+    for (std::size_t j = 0; j < i; ++j) {
+      const cs::BoundingBox bj = cs::bounding_box(placed[j].positions);
+      const bool boxes_overlap = bi.min.x < bj.max.x && bj.min.x < bi.max.x &&
+                                 bi.min.y < bj.max.y && bj.min.y < bi.max.y &&
+                                 bi.min.z < bj.max.z && bj.min.z < bi.max.z;
+      nested_boxes += boxes_overlap;
+      const double d = cs::testing::mesh_distance_up_to(placed[i], placed[j], 10.0);
+      closest = std::min(closest, d);
+      EXPECT_GE(d, options.gap_mm - 1e-3)
+          << parts[placements[i].part].name << " and " << parts[placements[j].part].name;
+    }
+  }
+  // The check must have had something to judge: parts near each other, closer than the
+  // packer's margin (gap + a voxel diagonal) somewhere.
+  EXPECT_LT(closest, result.margin_mm + 1.0) << "closest pair " << closest << " mm";
+  RecordProperty("closest_mm", std::to_string(closest));
+  RecordProperty("overlapping_boxes", std::to_string(nested_boxes));
 }

@@ -62,7 +62,7 @@ TEST(BuiltinProfiles, TheDefaultIsTheZ450WithTodaysFigures) {
   EXPECT_EQ(z.layer_choices_mm, (std::vector<double>{0.102, 0.089}));
   EXPECT_EQ(z.speed, (PrintSpeed{PrintSpeed::Unit::layers_per_minute, 2, 3.3, 4}));
   EXPECT_EQ(z.post_print_minutes, 90);
-  EXPECT_EQ(z.formats, (std::vector<ColorFormat>{ColorFormat::vrml, ColorFormat::ply}));
+  EXPECT_EQ(z.formats, (std::vector<OutputFormat>{OutputFormat::vrml, OutputFormat::ply}));
   EXPECT_EQ(&builtin_profiles().front(), &z);
 }
 

@@ -40,7 +40,7 @@ TEST(PrinterProfile, ReadsEveryFieldAndWritesThemBack) {
   EXPECT_EQ(p.layer_choices_mm, (std::vector<double>{0.1, 0.125}));
   EXPECT_EQ(p.speed, (PrintSpeed{PrintSpeed::Unit::mm_per_hour, 20, 24, 28}));
   EXPECT_EQ(p.post_print_minutes, 60);
-  EXPECT_EQ(p.formats, (std::vector<ColorFormat>{ColorFormat::ply, ColorFormat::vrml}));
+  EXPECT_EQ(p.formats, (std::vector<OutputFormat>{OutputFormat::ply, OutputFormat::vrml}));
   EXPECT_EQ(profile_to_json(p), lab_profile());
   EXPECT_TRUE(p.prints_layer(0.125));
   EXPECT_FALSE(p.prints_layer(0.102));
@@ -107,11 +107,13 @@ TEST(PrinterProfile, MistakesNameTheirField) {
   EXPECT_EQ(with("formats", json::array({"ply", "ply"})), "profiles[2].formats[1]");
 }
 
-TEST(PrinterProfile, FormatNames) {
-  EXPECT_EQ(color_format_name(ColorFormat::vrml), "vrml");
-  EXPECT_EQ(color_format_name(ColorFormat::ply), "ply");
-  EXPECT_EQ(color_format_name(ColorFormat::three_mf), "3mf");
-  EXPECT_EQ(color_format_name(ColorFormat::obj), "obj");
+TEST(PrinterProfile, FormatsAreTheWritersNames) {
+  // A profile names its formats as --format does ("wrl" is vrml's other name).
+  json j = lab_profile();
+  j["formats"] = json::array({"3mf", "wrl", "obj"});
+  EXPECT_EQ(
+      profile_from_json(j, "p").formats,
+      (std::vector<OutputFormat>{OutputFormat::threemf, OutputFormat::vrml, OutputFormat::obj}));
 }
 
 }  // namespace
