@@ -1,7 +1,8 @@
 // JPEG through libjpeg's classic API. libjpeg reports fatal errors through error_exit, which
 // must not return; it longjmps back into decode_jpeg_rows, whose frame holds only trivially
 // destructible objects, so no C++ destructor is skipped. The pixels go into an Image sized
-// from the header by the caller.
+// from the header by allocate_rgb, which is never inlined into that frame: inlined, its
+// std::string's locals would live across the longjmp (GCC's -Wclobbered said so at -O1).
 #include "engine/io/image_reader.h"
 
 #include <csetjmp>
@@ -12,6 +13,8 @@
 #include <array>
 #include <fstream>
 #include <iterator>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/base/errors.h"
@@ -36,11 +39,31 @@ extern "C" void jpeg_fail(j_common_ptr info) {
 
 extern "C" void jpeg_quiet(j_common_ptr /*info*/, int /*level*/) {}
 
-/// Header then rows; returns false with error.message set on any libjpeg failure. width and
-/// height are set after the header; `allocate` is called once with them and returns the
-/// buffer of width x height x 3 bytes.
-template <typename Allocate>
-bool decode_jpeg_rows(std::span<const std::byte> bytes, JpegError& error, Allocate& allocate) {
+/// Where a JPEG's pixels go: the image, or why it was refused.
+struct JpegTarget {
+  Image image;
+  std::string refusal;
+};
+
+/// Sizes target.image from the header and returns its bytes, or sets target.refusal and
+/// returns nullptr (CMYK, empty or too large).
+[[gnu::noinline]] unsigned char* allocate_rgb(JpegTarget& target, JDIMENSION width,
+                                              JDIMENSION height, J_COLOR_SPACE space) {
+  if (space == JCS_CMYK || space == JCS_YCCK) {
+    target.refusal = "a CMYK JPEG cannot be read as a colour texture";
+  } else if (width == 0 || height == 0 || std::uint64_t{width} * height > kMaxPixels) {
+    target.refusal = "a JPEG of " + std::to_string(width) + " x " + std::to_string(height) +
+                     " pixels is empty or too large to read";
+  } else {
+    target.image = Image(static_cast<int>(width), static_cast<int>(height));
+    return reinterpret_cast<unsigned char*>(target.image.pixels().data());
+  }
+  return nullptr;
+}
+
+/// Header then rows; returns false with error.message set on any libjpeg failure, true when
+/// decoded or refused by allocate_rgb (target.refusal says why).
+bool decode_jpeg_rows(std::span<const std::byte> bytes, JpegError& error, JpegTarget& target) {
   jpeg_decompress_struct info{};
   info.err = jpeg_std_error(&error.manager);
   error.manager.error_exit = jpeg_fail;
@@ -54,10 +77,11 @@ bool decode_jpeg_rows(std::span<const std::byte> bytes, JpegError& error, Alloca
                static_cast<unsigned long>(bytes.size()));
   jpeg_read_header(&info, TRUE);
   info.out_color_space = JCS_RGB;
-  unsigned char* pixels = allocate(info.image_width, info.image_height, info.jpeg_color_space);
+  unsigned char* pixels =
+      allocate_rgb(target, info.image_width, info.image_height, info.jpeg_color_space);
   if (pixels == nullptr) {
     jpeg_destroy_decompress(&info);
-    return true;  // refused by the caller, which knows why
+    return true;
   }
   jpeg_start_decompress(&info);
   while (info.output_scanline < info.output_height) {
@@ -81,25 +105,12 @@ std::vector<char> file_bytes(const std::filesystem::path& path) {
 
 Image decode_jpeg(std::span<const std::byte> bytes, const std::string& what) {
   static_assert(sizeof(Rgb8) == 3, "libjpeg fills Image rows as packed RGB bytes");
-  Image image;
-  std::string refusal;
-  auto allocate = [&](JDIMENSION width, JDIMENSION height, J_COLOR_SPACE space) -> unsigned char* {
-    if (space == JCS_CMYK || space == JCS_YCCK) {
-      refusal = "a CMYK JPEG cannot be read as a colour texture";
-    } else if (width == 0 || height == 0 || std::uint64_t{width} * height > kMaxPixels) {
-      refusal = "a JPEG of " + std::to_string(width) + " x " + std::to_string(height) +
-                " pixels is empty or too large to read";
-    } else {
-      image = Image(static_cast<int>(width), static_cast<int>(height));
-      return reinterpret_cast<unsigned char*>(image.pixels().data());
-    }
-    return nullptr;
-  };
+  JpegTarget target;
   JpegError error{};
-  if (!decode_jpeg_rows(bytes, error, allocate))
+  if (!decode_jpeg_rows(bytes, error, target))
     throw IoError(what + ": not a JPEG image libjpeg can read (" + error.message.data() + ")");
-  if (!refusal.empty()) throw IoError(what + ": " + refusal);
-  return image;
+  if (!target.refusal.empty()) throw IoError(what + ": " + target.refusal);
+  return std::move(target.image);
 }
 
 Image decode_image(std::span<const std::byte> bytes, const std::string& what) {
