@@ -50,7 +50,7 @@ cmake --build build-asan -j "$jobs" --target base_tests io_tests geometry_tests 
 # shading suites run under the sanitizers too); the plate, its photo's registration and the
 # plate model stay in.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(engine/|cli$)' \
+  LSAN_OPTIONS=suppressions="$(pwd)/tests/lsan.supp" ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(engine/|cli$)' \
   -E 'Million|Timing|RadiusFitTest|FitGivesBackTheRadius'
 
 stage "libFuzzer smoke: every parser of untrusted bytes for 10 s (tests/fuzz, clang)"

@@ -56,7 +56,11 @@ PrintSpeed speed_from(const json& value, const std::string& field) {
   if (!value.is_object() || value.size() != 1)
     throw ParamError(field, R"(must be {"layers_per_minute": [slowest, nominal, fastest]} or )"
                             R"({"mm_per_hour": [slowest, nominal, fastest]})");
-  const auto& [key, figures] = *value.items().begin();
+  // The object's one member. (Not `*value.items().begin()`: that names a proxy that dies at
+  // the end of the statement; ASan caught its key being read afterwards.)
+  const auto member_it = value.begin();
+  const std::string key = member_it.key();
+  const json& figures = member_it.value();
   PrintSpeed speed;
   if (key == speed_unit_name(PrintSpeed::Unit::layers_per_minute)) {
     speed.unit = PrintSpeed::Unit::layers_per_minute;
