@@ -59,7 +59,7 @@ PrintSpeed speed_from(const json& value, const std::string& field) {
   // The object's one member. (Not `*value.items().begin()`: that names a proxy that dies at
   // the end of the statement; ASan caught its key being read afterwards.)
   const auto member_it = value.begin();
-  const std::string key = member_it.key();
+  const std::string& key = member_it.key();
   const json& figures = member_it.value();
   PrintSpeed speed;
   if (key == speed_unit_name(PrintSpeed::Unit::layers_per_minute)) {
