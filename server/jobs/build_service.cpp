@@ -78,11 +78,7 @@ void BuildService::stop() {
 }
 
 ServiceError BuildService::missing(const std::string& id) {
-  if (const auto tombstone = store_.tombstone(id)) {
-    return ServiceError(ServiceErrorCode::gone, "build " + id + " was removed (" +
-                                                    tombstone->reason + ") after it " +
-                                                    std::string(api::to_string(tombstone->state)));
-  }
+  if (const auto tombstone = store_.tombstone(id)) return gone_error("build", id, *tombstone);
   return ServiceError(ServiceErrorCode::not_found, "no build " + id);
 }
 

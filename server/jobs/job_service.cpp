@@ -88,11 +88,7 @@ JobService::~JobService() {
 
 ServiceError JobService::missing(const std::string& id) {
   if (is_valid_job_id(id)) {
-    if (const auto tombstone = store_.tombstone(id)) {
-      return ServiceError(ServiceErrorCode::gone,
-                          "job " + id + " was removed (" + tombstone->reason + ") after it " +
-                              std::string(api::to_string(tombstone->state)));
-    }
+    if (const auto tombstone = store_.tombstone(id)) return gone_error("job", id, *tombstone);
   }
   return ServiceError(ServiceErrorCode::not_found, "no job " + id);
 }

@@ -24,4 +24,10 @@ std::optional<Tombstone> read_tombstone(sqlite::Database& db, std::string_view t
       query.column_text(1), query.column_int64(2)};
 }
 
+ServiceError gone_error(std::string_view kind, const std::string& id, const Tombstone& tombstone) {
+  return ServiceError(ServiceErrorCode::gone, std::string(kind) + " " + id + " was removed (" +
+                                                  tombstone.reason + ") after it " +
+                                                  std::string(api::to_string(tombstone.state)));
+}
+
 }  // namespace countershade::server

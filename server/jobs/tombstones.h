@@ -11,6 +11,7 @@
 
 #include "api/job.h"
 #include "engine/base/sqlite_database.h"
+#include "server/jobs/service_error.h"
 
 namespace countershade::server {
 
@@ -25,5 +26,9 @@ void write_tombstone(sqlite::Database& db, std::string_view table, const std::st
                      const Tombstone& tombstone);
 std::optional<Tombstone> read_tombstone(sqlite::Database& db, std::string_view table,
                                         const std::string& id);
+
+/// The 410 a removed job's or build's address answers: "job ID was removed (deleted) after it
+/// succeeded". `kind` is "job" or "build".
+ServiceError gone_error(std::string_view kind, const std::string& id, const Tombstone& tombstone);
 
 }  // namespace countershade::server
