@@ -80,6 +80,15 @@ bool segment_hits_triangle(const Vec3d& p, const Vec3d& q, const TriangleCorners
 
 }  // namespace
 
+double box_distance(const Vec3d& a_lo, const Vec3d& a_hi, const Vec3d& b_lo, const Vec3d& b_hi) {
+  double sum = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double d = std::max({0.0, a_lo[axis] - b_hi[axis], b_lo[axis] - a_hi[axis]});
+    sum += d * d;
+  }
+  return std::sqrt(sum);
+}
+
 double triangle_distance(const TriangleCorners& a, const TriangleCorners& b) {
   // Two triangles that do not meet are closest at a vertex of one against the other, or at
   // a pair of edges; when they meet, an edge of one crosses the other.
@@ -161,21 +170,12 @@ struct BoxTree {
   }
 };
 
-double box_gap(const BoxTree::Node& a, const BoxTree::Node& b) {
-  double sum = 0;
-  for (int axis = 0; axis < 3; ++axis) {
-    const double d = std::max({0.0, a.lo[axis] - b.hi[axis], b.lo[axis] - a.hi[axis]});
-    sum += d * d;
-  }
-  return std::sqrt(sum);
-}
-
 // Both trees at once: a pair of nodes is opened only while their boxes are nearer than the
 // best distance found so far.
 void nearest(const BoxTree& ta, int na, const BoxTree& tb, int nb, double& best) {
   const auto& a = ta.nodes[na];
   const auto& b = tb.nodes[nb];
-  if (box_gap(a, b) >= best) return;
+  if (box_distance(a.lo, a.hi, b.lo, b.hi) >= best) return;
   const bool a_leaf = a.left < 0, b_leaf = b.left < 0;
   if (a_leaf && b_leaf) {
     for (std::size_t i = a.begin; i < a.end; ++i)

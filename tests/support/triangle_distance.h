@@ -11,6 +11,9 @@ namespace countershade::testing {
 
 using TriangleCorners = std::array<Vec3d, 3>;
 
+/// The distance between two axis-aligned boxes given by their corners; 0 when they overlap.
+double box_distance(const Vec3d& a_lo, const Vec3d& a_hi, const Vec3d& b_lo, const Vec3d& b_hi);
+
 /// The least distance between two solid triangles; 0 when they touch or cross.
 double triangle_distance(const TriangleCorners& a, const TriangleCorners& b);
 

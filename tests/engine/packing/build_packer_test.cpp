@@ -36,12 +36,7 @@ cs::BoundingBox placed_box(const std::vector<cs::PackPart>& parts, const cs::Par
 
 // Distance between two boxes (0 when they overlap).
 double box_distance(const cs::BoundingBox& a, const cs::BoundingBox& b) {
-  double sum = 0;
-  for (int axis = 0; axis < 3; ++axis) {
-    const double d = std::max({0.0, a.min[axis] - b.max[axis], b.min[axis] - a.max[axis]});
-    sum += d * d;
-  }
-  return std::sqrt(sum);
+  return cs::testing::box_distance(a.min, a.max, b.min, b.max);
 }
 
 // Inside the volume, and the gap from the bed's walls, to `tolerance` mm.
