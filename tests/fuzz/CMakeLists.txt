@@ -13,7 +13,8 @@ add_library(fuzz_engine_io STATIC
   ${ENGINE}/io/off_reader.cpp ${ENGINE}/io/stl_reader.cpp ${ENGINE}/io/draco_reader.cpp
   ${ENGINE}/base/errors.cpp ${ENGINE}/base/run_control.cpp ${ENGINE}/pipeline/params.cpp
   ${ENGINE}/geometry/print_estimate.cpp ${ENGINE}/geometry/vertex_adjacency.cpp
-  ${ENGINE}/shading/counter_shading.cpp)
+  ${ENGINE}/shading/counter_shading.cpp ${ENGINE}/printers/printer_profile.cpp
+  ${ENGINE}/printers/builtin_profiles.cpp ${ENGINE}/io/output_format.cpp)
 target_include_directories(fuzz_engine_io PUBLIC ${PROJECT_SOURCE_DIR}
                                                  ${PROJECT_BINARY_DIR}/engine/generated)
 target_compile_options(fuzz_engine_io PRIVATE ${COUNTERSHADE_WARNINGS})

@@ -46,8 +46,13 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
     -DCOUNTERSHADE_BUILD_TESTS=OFF -DCOUNTERSHADE_BUILD_BENCHMARKS=OFF \
     -DCMAKE_COMPILE_WARNING_AS_ERROR=ON >/dev/null
 fi
-cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-$(nproc)}" --target "${targets[@]/#/fuzz_}" |
-  grep -v -e '^\[' -e '^-- ' || true
+# A target that does not build is a failure of this run, not a target skipped.
+if ! cmake --build "$build" -j "${FUZZ_BUILD_JOBS:-$(nproc)}" --target "${targets[@]/#/fuzz_}" \
+  >"$build/fuzz-build.log" 2>&1; then
+  grep -v -e '^\[' -e '^-- ' "$build/fuzz-build.log" | tail -40
+  echo "the fuzz targets did not build ($build/fuzz-build.log)" >&2
+  exit 1
+fi
 
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0:handle_abort=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
