@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs dependencies, checks formatting, builds (optimised, warnings as errors), runs
-# clang-tidy and every test; then builds the engine's and the CLI's suites with AddressSanitizer
+# clang-tidy and every test; then builds the engine's suites with AddressSanitizer
 # + UBSan and runs them, and runs each libFuzzer target for a short smoke. This is the README's
 # test command and what CI runs.
 set -euo pipefail
@@ -43,14 +43,17 @@ stage "ASan+UBSan build and tests"
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCOUNTERSHADE_SANITIZE=ON \
   -DCOUNTERSHADE_BUILD_BENCHMARKS=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
+# The engine's suites only: the CLI's suite would add the CLI and the printer library built
+# again (about 2.5 min of the 30 CI has), for a front end whose parameter parsing the pipeline
+# suite's Params tests run under the sanitizers too.
 cmake --build build-asan -j "$jobs" --target base_tests io_tests geometry_tests numerical_tests \
-  ao_tests shading_tests packing_tests calibration_tests preview_tests pipeline_tests cli_tests
+  ao_tests shading_tests packing_tests calibration_tests preview_tests pipeline_tests
 # Left out: the million-vertex timing, and the calibration fits (16 to 25 s each optimised,
 # 90 s under the sanitizers: hundreds of heat blurs of the plate, code that the numerical and
 # shading suites run under the sanitizers too); the plate, its photo's registration and the
 # plate model stay in.
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  LSAN_OPTIONS=suppressions="$(pwd)/tests/lsan.supp" ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^(engine/|cli$)' \
+  LSAN_OPTIONS=suppressions="$(pwd)/tests/lsan.supp" ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^engine/' \
   -E 'Million|Timing|RadiusFitTest|FitGivesBackTheRadius'
 
 stage "libFuzzer smoke: every parser of untrusted bytes for 10 s (tests/fuzz, clang)"
