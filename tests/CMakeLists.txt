@@ -20,17 +20,21 @@ target_include_directories(test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(test_support PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(test_support PUBLIC countershade::engine GTest::gtest)
 
-# countershade_test(NAME LABEL SOURCES ... [LIBS ...]): one GoogleTest executable, its tests
-# discovered into ctest under LABEL (the source folder it mirrors).
+# countershade_test(NAME LABEL [RUNS_CLI] SOURCES ... [LIBS ...]): one GoogleTest executable,
+# its tests discovered into ctest under LABEL (the source folder it mirrors). RUNS_CLI: the
+# tests run the countershade binary (COUNTERSHADE_CLI), which is then built first; the engine's
+# suites do not wait for the CLI and the printer library (CI's sanitizer build skips both).
 function(countershade_test name label)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "RUNS_CLI" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_compile_options(${name} PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
   target_link_libraries(${name} PRIVATE test_support GTest::gtest_main GTest::gmock ${T_LIBS})
   target_compile_definitions(${name} PRIVATE
-    COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}"
-    COUNTERSHADE_CLI="$<TARGET_FILE:countershade>")
-  add_dependencies(${name} countershade)
+    COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
+  if(T_RUNS_CLI)
+    target_compile_definitions(${name} PRIVATE COUNTERSHADE_CLI="$<TARGET_FILE:countershade>")
+    add_dependencies(${name} countershade)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS ${label})
 endfunction()
 
@@ -97,7 +101,7 @@ countershade_test(pipeline_tests engine/pipeline SOURCES
   engine/pipeline/params_test.cpp
   engine/pipeline/texture_stage_test.cpp)
 # The command line as a process: enhance, info, preview, printers, print and calibrate.
-countershade_test(cli_tests cli LIBS PNG::PNG SOURCES
+countershade_test(cli_tests cli RUNS_CLI LIBS PNG::PNG SOURCES
   cli/calibrate_cli_test.cpp
   cli/cli_test.cpp
   cli/format_cli_test.cpp
