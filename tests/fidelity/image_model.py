@@ -25,7 +25,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from fidelity_measure import BANDS_MM, Comparison  # noqa: E402
+from fidelity_measure import BANDS_MM, Comparison, erode, object_mask  # noqa: E402
 
 BASE_ALBEDO = 0.5
 
@@ -70,6 +70,29 @@ def case_renders(work, row, view, variant=None):
         vtag = f"{tag}-r{row['engine_radius_mm']:.4g}-{variant}"
         v = [cached(work, render_name(vtag, "sss", R, light, view, s, px, spp)) for s in (1, 2)]
     return o, x, v
+
+
+def front_cases(results_path):
+    """run_cases.py's JSON lines of the front view, grouped:
+    (mesh, size_mm, radius_mm, engine_radius_mm) -> light -> band_mm -> row."""
+    cases = {}
+    for line in open(results_path):
+        r = json.loads(line)
+        if r["views"] == ["front"]:
+            cases.setdefault((r["mesh"], r["size_mm"], r["radius_mm"], r["engine_radius_mm"]),
+                             {}).setdefault(r["light"], {})[r["band_mm"]] = r
+    return cases
+
+
+def shared_mask(renders):
+    """The pixels every render of a case covers (renders: light -> (opaque seeds, plain seeds,
+    _), as case_renders returns), and those inside it by 2 px."""
+    mask = None
+    for o, x, _ in renders.values():
+        for i in (*o, *x):
+            covered = object_mask(i["rgba"])
+            mask = covered if mask is None else mask & covered
+    return mask, erode(mask, 2)
 
 
 def check(args):

@@ -87,7 +87,27 @@ def mixed_sky(fu, ft, top_share, glow=1.0, dark=0.25, thin=0.0, sky_glow=None):
     return np.clip(C * (p * ao + mu) / (p * p + mu), 0, 1)
 
 
+def scaled_occlusion(fu, ft, top_share, k_uniform, k_top, dark=0.25):
+    """mixed_sky's colour with the target's occlusion detail scaled per light and the glow
+    corrected in full: target_L = blurred_L + k_L (ao_L - blurred_L) where mixed_sky has ao_L
+    (model_terms.py: the renders ask for k about 0.5 under the sky and 0.7 to 1 from above,
+    and for the glow's correction at about 1, on the bunny and the relief)."""
+    target = sum(share * (f.fields["blurred"] + k * (f.fields["ao"] - f.fields["blurred"]))
+                 for f, share, k in ((fu, 1 - top_share, k_uniform), (ft, top_share, k_top)))
+    p = np.maximum((1 - top_share) * shown(fu) + top_share * shown(ft), 0)
+    mu = (dark * np.mean(p)) ** 2
+    return np.clip(C * (p * target + mu) / (p * p + mu), 0, 1)
+
+
 VARIANTS = {
+    "k1top": lambda fu, ft: scaled_occlusion(fu, ft, 1.0, 1.0, 1.0),
+    "k1uniform": lambda fu, ft: scaled_occlusion(fu, ft, 0.0, 1.0, 1.0),
+    "k1mix50": lambda fu, ft: scaled_occlusion(fu, ft, 0.5, 1.0, 1.0),
+    "k08top": lambda fu, ft: scaled_occlusion(fu, ft, 1.0, 0.5, 0.8),
+    "k05uniform": lambda fu, ft: scaled_occlusion(fu, ft, 0.0, 0.5, 0.8),
+    "kmix50": lambda fu, ft: scaled_occlusion(fu, ft, 0.5, 0.5, 0.8),
+    "kmix33": lambda fu, ft: scaled_occlusion(fu, ft, 1 / 3, 0.5, 0.8),
+    "kmix67": lambda fu, ft: scaled_occlusion(fu, ft, 2 / 3, 0.5, 0.8),
     "mix33": lambda fu, ft: mixed_sky(fu, ft, 1 / 3),
     "mix50": lambda fu, ft: mixed_sky(fu, ft, 0.5),
     "mix67": lambda fu, ft: mixed_sky(fu, ft, 2 / 3),
