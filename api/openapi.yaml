@@ -1033,6 +1033,15 @@ components:
           type: string
           enum: [optimised, balanced, percentile]
           default: optimised
+        occlusion_share:
+          description: |
+            Optimised amplitude only: the share of the occlusion difference (ao - blurred) the
+            colour restores; the convexity glow is corrected in full either way. When absent,
+            0.5 under lighting model uniform and 1 under every other light: the fidelity
+            benchmark's renders ask for about half under a uniform sky (tests/fidelity).
+          type: number
+          minimum: 0
+          maximum: 1
         base_color:
           oneOf:
             - {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 3, maxItems: 3}

@@ -21,7 +21,7 @@ constexpr const char* kUsage = R"(usage:
       sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
       occlusion: --rays K  --lighting mixed|uniform|top|directional  --top-share S  --light-dir x,y,z  --spread-deg D
       scatter:   --sss heat --radius-mm R [--thin-light on|off] | --sss laplacian --iterations N
-      colour:    --strength S  --amplitude optimised|balanced|percentile  --base-color r,g,b|scan
+      colour:    --strength S  --amplitude optimised|balanced|percentile  --occlusion-share K  --base-color r,g,b|scan
       print:     --printer-model z450|projet-cjp-660pro|projet-cjp-860pro|hp-jet-fusion-580|FILE.json
                  --layer-mm (one of the printer's; 0.102|0.089 on the z450)
       outputs:   --report FILE.json  --fields FILE.ply

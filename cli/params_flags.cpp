@@ -90,6 +90,8 @@ json params_json_from(Arguments& a) {
   }
   if (auto v = a.value("--strength")) j["strength"] = Arguments::to_number(*v, "--strength");
   if (auto v = a.value("--amplitude")) j["amplitude"] = *v;
+  if (auto v = a.value("--occlusion-share"))
+    j["occlusion_share"] = Arguments::to_number(*v, "--occlusion-share");
   if (auto v = a.value("--base-color")) {
     if (*v == "scan") {
       j["base_color"] = "scan";

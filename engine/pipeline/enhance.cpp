@@ -119,8 +119,16 @@ std::vector<float> print_seen(const Result& result, const Params& params) {
   return print_shading(result.blurred, result.glow, result.thin);
 }
 
+/// The occlusion the colour restores: all of it for the paper's mappings, the params' share of
+/// the difference for the optimised one (params.h, occlusion_share).
+std::vector<float> occlusion_restored(const Result& result, const Params& params) {
+  if (params.amplitude != ShadingAmplitude::optimised) return result.ao;
+  return restored_occlusion(result.ao, result.blurred, occlusion_share(params));
+}
+
 CounterShade shade(const PreparedMesh& prepared, const Result& result, const Params& params) {
-  return counter_shade(result.ao, print_seen(result, params), shading_options(prepared, params));
+  return counter_shade(occlusion_restored(result, params), print_seen(result, params),
+                       shading_options(prepared, params));
 }
 
 /// The predicted detail score of a result's colours on `mesh` (the result's placed mesh).
@@ -179,7 +187,8 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   double gain_seconds = 0;
   if (textured) {
     gain = timed(gain_seconds, [&] {
-      return shading_gain(result.ao, print_seen(result, params), shading_options(prepared, params));
+      return shading_gain(occlusion_restored(result, params), print_seen(result, params),
+                          shading_options(prepared, params));
     });
   }
   const DetailScore detail = timed(seconds.detail_score, [&] {

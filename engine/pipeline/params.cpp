@@ -194,11 +194,20 @@ void validate(const Params& p) {
     throw ParamError("layer_mm", layer_choices_message(p.printer));
 }
 
+double default_occlusion_share(Lighting::Model model) {
+  return model == Lighting::Model::uniform ? 0.5 : 1.0;
+}
+
+double occlusion_share(const Params& params) {
+  return params.occlusion_share.value_or(default_occlusion_share(params.lighting.model));
+}
+
 Params params_from_json(const json& j) {
   if (!j.is_object()) throw ParamError("params", "must be a JSON object");
-  reject_unknown_keys(j, "",
-                      {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering",
-                       "strength", "amplitude", "base_color", "printer_model", "layer_mm", "seed"});
+  reject_unknown_keys(
+      j, "",
+      {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering", "strength",
+       "amplitude", "occlusion_share", "base_color", "printer_model", "layer_mm", "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
@@ -222,6 +231,8 @@ Params params_from_json(const json& j) {
   if (j.contains("amplitude"))
     p.amplitude = shading_amplitude_from_string(
         choice(j["amplitude"], "amplitude", {"optimised", "balanced", "percentile"}));
+  if (j.contains("occlusion_share") && !j["occlusion_share"].is_null())
+    p.occlusion_share = number_in(j["occlusion_share"], "occlusion_share", 0, 1);
   if (j.contains("base_color")) {
     p.base_color_given = true;
     const auto& c = j["base_color"];
@@ -265,6 +276,7 @@ json params_to_json(const Params& p) {
       {"thin_light", p.scattering.thin_light}};
   j["strength"] = p.strength;
   j["amplitude"] = shading_amplitude_name(p.amplitude);
+  j["occlusion_share"] = occlusion_share(p);
   j["base_color"] = p.base_color_from_scan
                         ? json("scan")
                         : json::array({p.base_color.r, p.base_color.g, p.base_color.b});

@@ -17,6 +17,9 @@
 //   "strength": 1.0,           0 .. 10
 //   "amplitude": "optimised", "balanced" or "percentile": what strength 1 means
 //                              (counter_shading.h)
+//   "occlusion_share": 0.5,    0 .. 1, optimised amplitude only: the share of the occlusion
+//                              difference the colour restores; by default 0.5 under the
+//                              uniform sky, 1 under every other light (restored_occlusion)
 //   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours or texture; the
 //                              default for a textured input)
 //   "printer_model": "z450",   what the part is sized, checked and estimated for: a built-in
@@ -55,6 +58,8 @@ struct Params {
   ScatteringOptions scattering;
   double strength = 1.0;
   ShadingAmplitude amplitude = ShadingAmplitude::optimised;
+  /// Absent: by the light (default_occlusion_share).
+  std::optional<double> occlusion_share;
   Color3f base_color{0.5f, 0.5f, 0.5f};
   bool base_color_from_scan = false;
   /// base_color was set (a colour or "scan"); when not, a textured input uses its texture.
@@ -67,6 +72,15 @@ struct Params {
   SizeRequest size_request() const;
   AoOptions ao_options() const;
 };
+
+/// What the renders of the fidelity benchmark ask for (tests/fidelity/README.md, 2026-12-20):
+/// under a uniform sky half the occlusion difference, whose full restoration over-darkens
+/// crevices that the print's glow already sets off (contrast within 0.8 to 1.25 in 13 of 24
+/// band-cases against 6, E lower on the bunny and the relief in every one); from above and in
+/// the mixed default all of it, where the same renders show no gain from less.
+double default_occlusion_share(Lighting::Model model);
+/// params.occlusion_share, or the light's default.
+double occlusion_share(const Params& params);
 
 /// Parses and validates; throws ParamError naming the key.
 Params params_from_json(const nlohmann::json& json);

@@ -116,4 +116,15 @@ CounterShade counter_shade(std::span<const float> ao, std::span<const float> blu
   return out;
 }
 
+std::vector<float> restored_occlusion(std::span<const float> ao, std::span<const float> blurred,
+                                      double share) {
+  if (ao.size() != blurred.size())
+    throw Error("restored_occlusion: " + std::to_string(ao.size()) + " AO values but " +
+                std::to_string(blurred.size()) + " blurred ones");
+  std::vector<float> out(ao.size());
+  for (std::size_t i = 0; i < ao.size(); ++i)
+    out[i] = static_cast<float>(blurred[i] + share * (ao[i] - blurred[i]));
+  return out;
+}
+
 }  // namespace countershade

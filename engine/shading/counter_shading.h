@@ -66,4 +66,11 @@ std::string_view shading_amplitude_name(ShadingAmplitude amplitude);
 CounterShade counter_shade(std::span<const float> ao, std::span<const float> blurred,
                            const ShadingOptions& options);
 
+/// The occlusion a colour restores when it restores `share` of the occlusion difference:
+/// blurred + share x (ao - blurred) per vertex, to pass to counter_shade as its ao (the glow
+/// and the rest of what the print shows stay in its `blurred`, corrected in full). Share 1
+/// is ao itself; the fidelity benchmark's renders ask for about 0.5 under a uniform sky.
+std::vector<float> restored_occlusion(std::span<const float> ao, std::span<const float> blurred,
+                                      double share);
+
 }  // namespace countershade

@@ -113,11 +113,29 @@ TEST(Params, ErrorsNameTheKey) {
   EXPECT_EQ(rejected_key({{"strength", 11}}), "strength");
   EXPECT_EQ(rejected_key({{"amplitude", "physical"}}), "amplitude");
   EXPECT_EQ(rejected_key({{"amplitude", 1}}), "amplitude");
+  EXPECT_EQ(rejected_key({{"occlusion_share", 1.5}}), "occlusion_share");
+  EXPECT_EQ(rejected_key({{"occlusion_share", -0.1}}), "occlusion_share");
+  EXPECT_EQ(rejected_key({{"occlusion_share", "half"}}), "occlusion_share");
   EXPECT_EQ(rejected_key({{"base_color", {1, 2, 0}}}), "base_color");
   EXPECT_EQ(rejected_key({{"layer_mm", 0.2}}), "layer_mm");
   EXPECT_EQ(rejected_key({{"seed", -1}}), "seed");
   EXPECT_EQ(rejected_key({{"fit", "yes"}}), "fit");
   EXPECT_EQ(rejected_key(json::array()), "params");
+}
+
+TEST(Params, OcclusionShareFollowsTheLightUnlessGiven) {
+  // Half under the uniform sky, all of it under every other light (params.h).
+  EXPECT_DOUBLE_EQ(occlusion_share(params_from_json(json::object())), 1.0);
+  EXPECT_DOUBLE_EQ(occlusion_share(params_from_json({{"lighting", {{"model", "uniform"}}}})), 0.5);
+  EXPECT_DOUBLE_EQ(occlusion_share(params_from_json({{"lighting", {{"model", "top"}}}})), 1.0);
+  const Params given =
+      params_from_json({{"lighting", {{"model", "uniform"}}}, {"occlusion_share", 0.8}});
+  EXPECT_DOUBLE_EQ(occlusion_share(given), 0.8);
+  // As applied: the share is written out, and reads back the same under any light.
+  const json out = params_to_json(params_from_json({{"lighting", {{"model", "uniform"}}}}));
+  EXPECT_DOUBLE_EQ(out["occlusion_share"].get<double>(), 0.5);
+  EXPECT_EQ(params_to_json(params_from_json(out)), out);
+  EXPECT_DOUBLE_EQ(occlusion_share(params_from_json({{"occlusion_share", nullptr}})), 1.0);
 }
 
 // An empty key once gave the empty key path "" (found by tests/fuzz/fuzz_params): the error

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "engine/base/errors.h"
@@ -142,6 +143,21 @@ TEST(CounterShade, BalancedAtStrengthOneMakesThePrintShowTheOpaqueShading) {
   }
   // Hand-checked: vertex 0 has d = -0.1, B = 0.3: 0.5 (1 - 1/3) = 1/3.
   EXPECT_NEAR(cs.colors[0].r, 1.0f / 3.0f, 1e-6f);
+}
+
+TEST(CounterShade, RestoredOcclusionIsTheShareOfTheDifferenceOnTheBlur) {
+  const std::vector<float> ao{0.2f, 0.9f, 0.5f}, blurred{0.4f, 0.6f, 0.5f};
+  // Hand-checked: 0.4 + 0.5 x (0.2 - 0.4) = 0.3, 0.6 + 0.5 x 0.3 = 0.75, no difference stays.
+  EXPECT_THAT(restored_occlusion(ao, blurred, 0.5),
+              testing::Pointwise(testing::FloatNear(1e-6f), std::vector<float>{0.3f, 0.75f, 0.5f}));
+  EXPECT_THAT(restored_occlusion(ao, blurred, 1.0), testing::Pointwise(testing::FloatEq(), ao));
+  EXPECT_THAT(restored_occlusion(ao, blurred, 0.0),
+              testing::Pointwise(testing::FloatEq(), blurred));
+  EXPECT_THROW(restored_occlusion(ao, std::vector<float>{0.5f}, 0.5), Error);
+  // Given to counter_shade as its ao, balanced at strength 1 the print then shows c x (the
+  // restored occlusion): half the crevice's darkening comes back, 0.5 x 0.3 / 0.4 = 0.375.
+  const std::vector<float> restored = restored_occlusion(ao, blurred, 0.5);
+  EXPECT_NEAR(counter_shade(restored, blurred, balanced(1.0)).colors[0].r, 0.375f, 1e-6f);
 }
 
 TEST(CounterShade, BalancedStrengthScalesTheCorrectionLinearly) {
