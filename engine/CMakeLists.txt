@@ -49,6 +49,7 @@ add_library(engine STATIC
   geometry/print_estimate.cpp
   geometry/print_size.cpp
   geometry/vertex_adjacency.cpp
+  geometry/edge_refinement.cpp
   geometry/vertex_normals.cpp
   numerical/conjugate_gradient.cpp
   numerical/cotan_laplacian.cpp
@@ -77,6 +78,7 @@ add_library(engine STATIC
   pipeline/enhance.cpp
   pipeline/enhance_report.cpp
   pipeline/params.cpp
+  pipeline/texel_stage.cpp
   pipeline/texture_stage.cpp
   builds/pack_build.cpp)
 add_library(countershade::engine ALIAS engine)

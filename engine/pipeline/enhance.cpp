@@ -15,6 +15,7 @@
 #include "engine/io/png_writer.h"
 #include "engine/io/textured_reader.h"
 #include "engine/numerical/scattering.h"
+#include "engine/pipeline/texel_stage.h"
 #include "engine/pipeline/texture_stage.h"
 #include "engine/shading/convexity_glow.h"
 #include "engine/shading/counter_shading.h"
@@ -131,6 +132,39 @@ CounterShade shade(const PreparedMesh& prepared, const Result& result, const Par
                        shading_options(prepared, params));
 }
 
+/// The texture counter-shaded at the resolution params.texture asks for: the shading factor
+/// of the vertex path interpolated to the texels, or computed at shading points texel_mm
+/// apart (never finer than the texture's own texels) from occlusion traced there.
+TextureStage texture_step(const TexturedMesh& input, const PreparedMesh& prepared,
+                          const RayScene& scene, const Result& result, const Params& params,
+                          const RunControl& control, const std::optional<HeatDiffusion>& heat) {
+  TexturedMesh placed = place_texture(input, prepared.mesh, prepared.source_vertex);
+  const ShadingOptions options = shading_options(prepared, params);
+  if (params.texture.resolution == TextureResolution::vertex)
+    return shade_texture(std::move(placed), shading_gain(occlusion_restored(result, params),
+                                                         print_seen(result, params), options));
+  // The texel stage's occlusion and blur are a second pass of stages the run has reported
+  // already: they keep the stop and the thread count, not the progress.
+  const RunControl quiet = without_progress(control);
+  TexelShadingInputs in;
+  in.mesh_mm = &placed;
+  in.normals = prepared.normals;
+  in.scene = &scene;
+  in.ao = params.ao_options();
+  in.vertex_ao = result.ao;
+  in.blur = [&](std::span<const float> field) {
+    if (heat) return heat->blur(field, params.scattering.radius_mm, quiet);
+    return simulate_scattering(prepared.mesh, prepared.adjacency, field, params.scattering, quiet);
+  };
+  in.glow = result.glow;
+  in.thin = result.thin;
+  in.print_with_glow = params.amplitude == ShadingAmplitude::optimised;
+  in.occlusion_share = in.print_with_glow ? occlusion_share(params) : 1.0;
+  in.shading = options;
+  in.texel_mm = std::max(params.texture.texel_mm, finest_texel_mm(mm_per_texel(placed)));
+  return shade_texture(std::move(placed), texel_shading(in, quiet));
+}
+
 /// The predicted detail score of a result's colours on `mesh` (the result's placed mesh).
 DetailScore score_of(const TriangleMesh& mesh, const Result& result, const RunControl& control,
                      const HeatDiffusion* heat) {
@@ -183,12 +217,11 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   });
   result.difference = shading.difference;
   result.colors = shading.colors;
-  std::vector<float> gain;
-  double gain_seconds = 0;
+  std::optional<TextureStage> stage;
+  double texture_seconds = 0;
   if (textured) {
-    gain = timed(gain_seconds, [&] {
-      return shading_gain(occlusion_restored(result, params), print_seen(result, params),
-                          shading_options(prepared, params));
+    stage = timed(texture_seconds, [&] {
+      return texture_step(*textured, prepared, scene, result, params, control, heat);
     });
   }
   const DetailScore detail = timed(seconds.detail_score, [&] {
@@ -196,14 +229,10 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   });
   keep_mesh(result, std::move(prepared));
   std::optional<TextureSummary> texture;
-  if (textured) {
-    double stage_seconds = 0;
-    TextureStage stage = timed(stage_seconds, [&] {
-      return shade_texture(*textured, result.mesh_mm, result.source_vertex, gain);
-    });
-    result.textured_mm = std::move(stage.mesh_mm);
-    texture = std::move(stage.summary);
-    texture->seconds = gain_seconds + stage_seconds;
+  if (stage) {
+    result.textured_mm = std::move(stage->mesh_mm);
+    texture = std::move(stage->summary);
+    texture->seconds = texture_seconds;
   }
   result.report = make_report(result, std::move(source), shading, detail, seconds);
   result.report.texture = std::move(texture);

@@ -93,13 +93,20 @@ json texture_json(const TextureSummary& t) {
                       {"width", i.width},
                       {"height", i.height},
                       {"mm_per_texel", i.mm_per_texel}});
-  // The shading difference is computed at the vertices and interpolated to the texels.
-  return {{"images", images},
-          {"texels_shaded", t.texels_shaded},
-          {"texels_clamped", t.texels_clamped},
-          {"triangles_skipped", t.triangles_skipped},
-          {"shading_at", "vertices"},
-          {"seconds", t.seconds}};
+  json j = {{"images", images},
+            {"texels_shaded", t.texels_shaded},
+            {"texels_clamped", t.texels_clamped},
+            {"triangles_skipped", t.triangles_skipped},
+            {"shading_at", t.resolution == TextureResolution::texel ? "texels" : "vertices"},
+            {"seconds", t.seconds}};
+  if (t.resolution == TextureResolution::texel)
+    j["texels"] = {{"texel_mm", t.texel_mm},
+                   {"longest_edge_mm", t.longest_edge_mm},
+                   {"shading_vertices", t.shading_vertices},
+                   {"budget_reached", t.budget_reached},
+                   {"ao_rays", t.ao_rays},
+                   {"ao_rays_per_second", t.ao_rays_per_second}};
+  return j;
 }
 
 // ---- reading ----------------------------------------------------------------------------
@@ -303,6 +310,16 @@ TextureSummary texture_from(const Members& m) {
   t.texels_clamped = m.count("texels_clamped");
   t.triangles_skipped = m.count("triangles_skipped");
   t.seconds = m.number("seconds");
+  if (m.has("texels")) {
+    const Members texels = m.object("texels");
+    t.resolution = TextureResolution::texel;
+    t.texel_mm = texels.number("texel_mm");
+    t.longest_edge_mm = texels.number("longest_edge_mm");
+    t.shading_vertices = texels.count("shading_vertices");
+    t.budget_reached = texels.boolean("budget_reached");
+    t.ao_rays = texels.count("ao_rays");
+    t.ao_rays_per_second = texels.number("ao_rays_per_second");
+  }
   return t;
 }
 

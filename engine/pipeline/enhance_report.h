@@ -10,7 +10,9 @@
 //    "shading": {...}, "detail_score": {"plain", "enhanced", "plain_error", "enhanced_error",
 //    "band_mm"}, "seconds": {...}, "texture"?: {"images": [{"file", "width", "height",
 //    "mm_per_texel"}], "texels_shaded", "texels_clamped", "triangles_skipped",
-//    "shading_at": "vertices", "seconds"}, "output"?}
+//    "shading_at": "vertices" | "texels", "seconds", "texels"?: {"texel_mm",
+//    "longest_edge_mm", "shading_vertices", "budget_reached", "ao_rays",
+//    "ao_rays_per_second"}}, "output"?}
 
 #include <array>
 #include <cstddef>
@@ -89,12 +91,20 @@ struct TextureImageSummary {
   double mm_per_texel = 0;    // at the printed size, sqrt(surface area / UV area in texels)
 };
 
-/// A textured run: the shading difference is per vertex, interpolated to the texels
-/// (engine/shading/texture_shading.h).
+/// A textured run (engine/shading/texture_shading.h, engine/pipeline/texel_stage.h).
 struct TextureSummary {
   std::vector<TextureImageSummary> images;
   std::size_t texels_shaded = 0, texels_clamped = 0, triangles_skipped = 0;
-  double seconds = 0;  // the factor per vertex and the texels shaded with it
+  double seconds = 0;  // the factor per shading vertex and the texels shaded with it
+  TextureResolution resolution = TextureResolution::vertex;
+  // texel resolution only: the edge limit of the shading mesh (mm at the printed size), the
+  // longest edge it reached, its vertices, whether the vertex budget stopped it first, and
+  // its occlusion rays.
+  double texel_mm = 0, longest_edge_mm = 0;
+  std::size_t shading_vertices = 0;
+  bool budget_reached = false;
+  std::size_t ao_rays = 0;
+  double ao_rays_per_second = 0;
 };
 
 /// Wall-clock seconds per stage. read is absent for a mesh handed over in memory.

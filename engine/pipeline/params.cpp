@@ -17,6 +17,9 @@ using nlohmann::json;
 // Limits that keep a job meaningful and bounded; each names its unit.
 constexpr double kMaxHeightMm = 1000.0;
 constexpr int kMinRays = 16, kMaxRays = 65536;
+// Finer than 0.02 mm is four times the Z450's finest dot pitch; coarser than 10 mm is no
+// finer than a scan's vertices.
+constexpr double kMinTexelMm = 0.02, kMaxTexelMm = 10.0;
 constexpr double kMaxSpreadDeg = 90.0;
 constexpr double kMaxRadiusMm = 50.0;
 constexpr int kMaxIterations = 100000;
@@ -134,6 +137,18 @@ void parse_scattering(const json& j, ScatteringOptions& scattering) {
   }
 }
 
+void parse_texture(const json& j, TextureOptions& texture) {
+  object(j, "texture");
+  reject_unknown_keys(j, "texture", {"resolution", "texel_mm"});
+  if (j.contains("resolution"))
+    texture.resolution =
+        choice(j["resolution"], "texture.resolution", {"texel", "vertex"}) == "texel"
+            ? TextureResolution::texel
+            : TextureResolution::vertex;
+  if (j.contains("texel_mm"))
+    texture.texel_mm = number_in(j["texel_mm"], "texture.texel_mm", kMinTexelMm, kMaxTexelMm);
+}
+
 // "must be 0.102 or 0.089 (the ZCorp ZPrinter 450's layer thicknesses)"
 std::string layer_choices_message(const PrinterProfile& printer) {
   return "must be " + printer.layer_choices_text() + " (the " +
@@ -175,6 +190,8 @@ void validate(const Params& p) {
     throw ParamError("height_mm", "must be in (0, " + json(kMaxHeightMm).dump() + "] mm");
   if (p.scale && !(std::isfinite(*p.scale) && *p.scale > 0))
     throw ParamError("scale", "must be a positive number (mm per input unit)");
+  if (!(p.texture.texel_mm >= kMinTexelMm && p.texture.texel_mm <= kMaxTexelMm))
+    throw ParamError("texture.texel_mm", "must be in [0.02, 10] mm");
   if (p.rays < kMinRays || p.rays > kMaxRays)
     throw ParamError(
         "rays", "must be in [" + std::to_string(kMinRays) + ", " + std::to_string(kMaxRays) + "]");
@@ -207,7 +224,8 @@ Params params_from_json(const json& j) {
   reject_unknown_keys(
       j, "",
       {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering", "strength",
-       "amplitude", "occlusion_share", "base_color", "printer_model", "layer_mm", "seed"});
+       "amplitude", "occlusion_share", "base_color", "printer_model", "layer_mm", "texture",
+       "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
@@ -245,6 +263,7 @@ Params params_from_json(const json& j) {
   if (j.contains("printer_model")) p.printer = printer_from(j["printer_model"]);
   p.layer_mm = j.contains("layer_mm") ? number_in(j["layer_mm"], "layer_mm", 0, 10, false)
                                       : p.printer.layer_choices_mm.front();
+  if (j.contains("texture")) parse_texture(j["texture"], p.texture);
   if (j.contains("seed"))
     p.seed = static_cast<std::uint64_t>(integer_in(j["seed"], "seed", 0, 9007199254740991LL));
   validate(p);
@@ -282,6 +301,9 @@ json params_to_json(const Params& p) {
                         : json::array({p.base_color.r, p.base_color.g, p.base_color.b});
   j["printer_model"] = printer_model_param(p.printer);
   j["layer_mm"] = p.layer_mm;
+  j["texture"] = {
+      {"resolution", p.texture.resolution == TextureResolution::texel ? "texel" : "vertex"},
+      {"texel_mm", p.texture.texel_mm}};
   j["seed"] = p.seed;
   return j;
 }

@@ -27,6 +27,8 @@
 //                              profile object (printer_profile.h; the server puts a user
 //                              profile's in)
 //   "layer_mm": 0.102,         one of the printer's layer_choices_mm, its first by default
+//   "texture": {"resolution": "texel" | "vertex", "texel_mm": 0.1},  textured input: where
+//                              the shading is computed (engine/pipeline/texel_stage.h)
 //   "seed": 1
 // }
 
@@ -45,6 +47,17 @@
 #include "engine/shading/counter_shading.h"
 
 namespace countershade {
+
+/// Where a textured run computes its shading: at the scan's vertices, interpolated to the
+/// texels, or at shading points texel_mm apart at the printed size (texel_stage.h).
+enum class TextureResolution { vertex, texel };
+
+struct TextureOptions {
+  /// texel: a texture carries the shading at the resolution the print shows, as it carries
+  /// the scan's colour; vertex is the faster choice (the vertices' rays only).
+  TextureResolution resolution = TextureResolution::texel;
+  double texel_mm = 0.1;  // in [0.02, 10]; never finer than the texture's own texels
+};
 
 struct Params {
   std::optional<double> height_mm;
@@ -66,6 +79,7 @@ struct Params {
   bool base_color_given = false;
   PrinterProfile printer = default_profile();
   double layer_mm = default_profile().layer_choices_mm.front();
+  TextureOptions texture;
   std::uint64_t seed = 1;
 
   /// The sizing, for printer.volume.

@@ -27,7 +27,22 @@ std::vector<std::size_t> source_faces(const TriangleMesh& input, const TriangleM
   return source;
 }
 
-/// Per image, sqrt(surface area in mm^2 / UV area in texels) over the triangles that use it.
+}  // namespace
+
+TexturedMesh place_texture(const TexturedMesh& input, const TriangleMesh& mesh_mm,
+                           std::span<const std::uint32_t> source_vertex) {
+  TexturedMesh out;
+  out.mesh.positions = mesh_mm.positions;
+  out.mesh.triangles = mesh_mm.triangles;
+  out.materials = input.materials;
+  for (const std::size_t f : source_faces(input.mesh, mesh_mm, source_vertex)) {
+    out.corner_uv.push_back(input.corner_uv[f]);
+    out.face_material.push_back(input.face_material[f]);
+  }
+  out.images = input.images;
+  return out;
+}
+
 std::vector<double> mm_per_texel(const TexturedMesh& m) {
   std::vector<double> area_mm2(m.images.size(), 0.0), area_texels(m.images.size(), 0.0);
   for (std::size_t t = 0; t < m.mesh.triangle_count(); ++t) {
@@ -49,36 +64,58 @@ std::vector<double> mm_per_texel(const TexturedMesh& m) {
   return size;
 }
 
+namespace {
+
+/// The stage's result: placed with its shaded images, and the figures of the shading.
+TextureStage finish(TexturedMesh placed, TextureShading shaded) {
+  TextureStage stage;
+  for (std::size_t i = 0; i < placed.images.size(); ++i)
+    placed.images[i].pixels = std::move(shaded.images[i]);
+  const std::vector<double> texel_mm = mm_per_texel(placed);
+  for (std::size_t i = 0; i < placed.images.size(); ++i)
+    stage.summary.images.push_back({placed.images[i].file, placed.images[i].pixels.width(),
+                                    placed.images[i].pixels.height(), texel_mm[i]});
+  stage.summary.texels_shaded = shaded.texels_shaded;
+  stage.summary.texels_clamped = shaded.texels_clamped;
+  stage.summary.triangles_skipped = shaded.triangles_skipped;
+  stage.mesh_mm = std::move(placed);
+  return stage;
+}
+
 }  // namespace
+
+TextureStage shade_texture(TexturedMesh placed, std::span<const float> gain) {
+  TextureShading shaded = shade_textures(placed, gain);
+  return finish(std::move(placed), std::move(shaded));
+}
 
 TextureStage shade_texture(const TexturedMesh& input, const TriangleMesh& mesh_mm,
                            std::span<const std::uint32_t> source_vertex,
                            std::span<const float> gain) {
-  // Vertices prepare_mesh dropped are on no kept face; their factor 1 changes nothing.
-  std::vector<float> input_gain(input.mesh.vertex_count(), 1.0f);
-  for (std::size_t k = 0; k < source_vertex.size(); ++k) input_gain[source_vertex[k]] = gain[k];
-  TextureShading shaded = shade_textures(input, input_gain);
+  return shade_texture(place_texture(input, mesh_mm, source_vertex), gain);
+}
 
-  TextureStage stage;
-  TexturedMesh& out = stage.mesh_mm;
-  out.mesh.positions = mesh_mm.positions;
-  out.mesh.triangles = mesh_mm.triangles;
-  out.materials = input.materials;
-  for (const std::size_t f : source_faces(input.mesh, mesh_mm, source_vertex)) {
-    out.corner_uv.push_back(input.corner_uv[f]);
-    out.face_material.push_back(input.face_material[f]);
-  }
-  for (std::size_t i = 0; i < input.images.size(); ++i)
-    out.images.push_back(
-        {input.images[i].file, std::move(shaded.images[i]), input.images[i].encoding});
-
-  const std::vector<double> texel_mm = mm_per_texel(out);
-  for (std::size_t i = 0; i < out.images.size(); ++i)
-    stage.summary.images.push_back({out.images[i].file, out.images[i].pixels.width(),
-                                    out.images[i].pixels.height(), texel_mm[i]});
-  stage.summary.texels_shaded = shaded.texels_shaded;
-  stage.summary.texels_clamped = shaded.texels_clamped;
-  stage.summary.triangles_skipped = shaded.triangles_skipped;
+TextureStage shade_texture(TexturedMesh placed, TexelShading texels) {
+  // The refined mesh borrows placed's materials and images for the rasterisation.
+  const std::size_t shading_vertices = texels.refined.mesh.vertex_count();
+  TexturedMesh refined;
+  refined.mesh = std::move(texels.refined.mesh);
+  refined.corner_uv = std::move(texels.refined.corner_uv);
+  refined.face_material = std::move(texels.refined.face_material);
+  refined.materials = placed.materials;
+  refined.images = std::move(placed.images);
+  TextureShading shaded = shade_textures(refined, texels.gain);
+  placed.images = std::move(refined.images);
+  TextureStage stage = finish(std::move(placed), std::move(shaded));
+  TextureSummary& s = stage.summary;
+  s.resolution = TextureResolution::texel;
+  s.texel_mm = texels.texel_mm;
+  s.longest_edge_mm = texels.refined.longest_edge;
+  s.shading_vertices = shading_vertices;
+  s.budget_reached = texels.refined.budget_reached;
+  s.ao_rays = texels.rays;
+  s.ao_rays_per_second =
+      texels.ao_seconds > 0 ? static_cast<double>(texels.rays) / texels.ao_seconds : 0.0;
   return stage;
 }
 
