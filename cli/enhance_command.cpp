@@ -63,6 +63,15 @@ void print_texture_lines(const std::filesystem::path& out, OutputFormat format,
           image.file.c_str(), image.width, image.height, image.mm_per_texel);
     }
   }
+  const TextureSummary& t = *result.report.texture;
+  if (t.resolution == TextureResolution::texel)
+    std::printf(
+        "texture shading: %zu texels from %zu shading points at most %.3f mm apart (asked "
+        "%.3f mm%s)\n",
+        t.texels_shaded, t.shading_vertices, t.longest_edge_mm, t.texel_mm,
+        t.budget_reached ? ", stopped by the vertex budget" : "");
+  else
+    std::printf("texture shading: %zu texels, interpolated from the vertices\n", t.texels_shaded);
 }
 
 }  // namespace

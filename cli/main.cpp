@@ -24,6 +24,7 @@ constexpr const char* kUsage = R"(usage:
       colour:    --strength S  --amplitude optimised|balanced|percentile  --occlusion-share K  --base-color r,g,b|scan
       print:     --printer-model z450|projet-cjp-660pro|projet-cjp-860pro|hp-jet-fusion-580|FILE.json
                  --layer-mm (one of the printer's; 0.102|0.089 on the z450)
+      texture:   --texture-resolution texel|vertex (texel: shading --texel-mm apart, 0.1 by default)
       outputs:   --report FILE.json  --fields FILE.ply
       other:     --params FILE.json  --seed N  --threads N  --quiet
   countershade info INPUT [--height-mm H | --scale S | --fit] [--orient keep|y-up|min-height]

@@ -100,6 +100,9 @@ json params_json_from(Arguments& a) {
       j["base_color"] = {c.r, c.g, c.b};
     }
   }
+  if (auto v = a.value("--texture-resolution")) j["texture"]["resolution"] = *v;
+  if (auto v = a.value("--texel-mm"))
+    j["texture"]["texel_mm"] = Arguments::to_number(*v, "--texel-mm");
   if (auto v = a.value("--seed")) j["seed"] = Arguments::to_integer(*v, "--seed");
   return j;
 }

@@ -62,6 +62,7 @@ countershade_test(printers_tests engine/printers SOURCES
   engine/printers/builtin_profiles_test.cpp
   engine/printers/printer_profile_test.cpp)
 countershade_test(geometry_tests engine/geometry SOURCES
+  engine/geometry/edge_refinement_test.cpp
   engine/geometry/large_mesh_timing_test.cpp
   engine/geometry/prepare_test.cpp
   engine/geometry/print_estimate_test.cpp
@@ -99,6 +100,7 @@ countershade_test(pipeline_tests engine/pipeline SOURCES
   engine/pipeline/enhance_report_test.cpp
   engine/pipeline/enhance_test.cpp
   engine/pipeline/params_test.cpp
+  engine/pipeline/texel_stage_test.cpp
   engine/pipeline/texture_stage_test.cpp)
 # The command line as a process: enhance, info, preview, printers, print and calibrate.
 countershade_test(cli_tests cli RUNS_CLI LIBS PNG::PNG SOURCES

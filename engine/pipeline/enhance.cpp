@@ -258,7 +258,37 @@ InputSummary summarize_input(const ReadStats& stats) {
   return in;
 }
 
+/// A textured scan's mesh with the scan's colours at the vertices: the base colour of the
+/// per-vertex shading (its report, the detail score and materials without an image). The
+/// scan's colours become the base colour unless params set one.
+ReadResult with_scan_colors(const TexturedMesh& textured, std::size_t polygons_read,
+                            const Params& params, Params& applied) {
+  ReadResult read;
+  read.mesh = textured.mesh;
+  read.mesh.colors = vertex_colors_from_texture(textured);
+  read.stats.polygons_read = polygons_read;
+  read.stats.triangles_produced = read.mesh.triangle_count();
+  read.stats.had_colors = true;
+  if (!params.base_color_given) applied.base_color_from_scan = true;
+  return read;
+}
+
 }  // namespace
+
+Result enhance(const TexturedMesh& textured, const Params& params, const RunControl& control) {
+  return in_arena(control, [&] {
+    validate(params);
+    const auto start = Clock::now();
+    Params applied = params;
+    ReadResult read = with_scan_colors(textured, textured.mesh.triangle_count(), params, applied);
+    InputSummary source = summarize_input(read.stats);
+    const bool shade_texture = applied.base_color_from_scan;
+    Result result = run_pipeline(std::move(read), applied, control, std::move(source),
+                                 shade_texture ? &textured : nullptr);
+    result.report.seconds.total = seconds_since(start);
+    return result;
+  });
+}
 
 Result enhance(TriangleMesh mesh, const Params& params, const RunControl& control) {
   return in_arena(control, [&] {
@@ -287,14 +317,7 @@ Result enhance_file(const std::filesystem::path& input, const Params& params,
     if (has_texture_references(input)) {
       textured = read_textured_mesh(input, control);
       format = textured->format;
-      read.mesh = textured->textured.mesh;
-      // The scan's colours at the vertices: the base colour of the per-vertex shading (its
-      // report, the detail score and materials without an image).
-      read.mesh.colors = vertex_colors_from_texture(textured->textured);
-      read.stats.polygons_read = textured->polygons_read;
-      read.stats.triangles_produced = read.mesh.triangle_count();
-      read.stats.had_colors = true;
-      if (!params.base_color_given) applied.base_color_from_scan = true;
+      read = with_scan_colors(textured->textured, textured->polygons_read, params, applied);
     } else {
       read = read_mesh(input, control);
       format = std::string(format_name(read.stats.format));

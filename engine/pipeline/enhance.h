@@ -44,6 +44,9 @@ struct Result {
 
 /// Runs the pipeline on a mesh already in memory (input units).
 Result enhance(TriangleMesh mesh, const Params& params, const RunControl& control = {});
+/// Runs the pipeline on a textured scan in memory (input units), shaded in its texture unless
+/// params set a base colour (as enhance_file does for a textured file).
+Result enhance(const TexturedMesh& textured, const Params& params, const RunControl& control = {});
 /// Reads the file and runs the pipeline; the report records the input file and format. A
 /// textured scan (engine/io/textured_reader.h) is shaded in its texture, and its scan colours
 /// are the base colour unless params set base_color.

@@ -17,3 +17,10 @@ add_executable(pack_bench pack_bench.cpp)
 target_compile_options(pack_bench PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(pack_bench PRIVATE test_support)
 target_compile_definitions(pack_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
+
+# Texel-resolution shading of a texture (issue 13): a plain program that prints a table, one
+# process per case so that each peak RSS is its own.
+add_executable(texel_bench texel_bench.cpp)
+target_compile_options(texel_bench PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(texel_bench PRIVATE test_support)
+target_compile_definitions(texel_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")

@@ -72,13 +72,15 @@ TEST_F(TextureCli, SpiderObjRunsEndToEnd) {
   if (!fs::exists(spider))
     GTEST_SKIP() << spider << " is absent (Debian package assimp-testmodels)";
   ASSERT_EQ(run("enhance " + spider.string() + " -o " + (dir_ / "spider.wrl").string() +
-                " --height-mm 50 --rays 32"),
+                " --height-mm 50 --rays 32 --texel-mm 1"),
             0)
       << err_;
   // Five materials, one image each; one material has no faces, so four Shapes.
   for (int i = 1; i <= 5; ++i)
     EXPECT_TRUE(fs::exists(dir_ / ("spider_" + std::to_string(i) + ".png"))) << i;
   EXPECT_THAT(out_, HasSubstr("(from .\\SpiderTex.jpg)"));
+  EXPECT_THAT(out_, HasSubstr("texture shading: "));
+  EXPECT_THAT(out_, HasSubstr("shading points at most"));
   const std::string wrl = read_text_file(dir_ / "spider.wrl");
   EXPECT_THAT(wrl, HasSubstr("url \"spider_3.png\""));
 }
@@ -92,7 +94,11 @@ TEST_F(TextureCli, BoxTexturedGivesOneTextureAsGltfGlbAndEmbedded) {
   std::vector<Image> textures;
   for (std::size_t k = 0; k < 3; ++k) {
     const fs::path wrl = dir_ / ("box" + std::to_string(k) + ".wrl");
-    ASSERT_EQ(run("enhance " + files[k].string() + " -o " + wrl.string() + " --height-mm 40"), 0)
+    // At the vertices' resolution: the formats are compared, not the shading (the texel
+    // path's CLI run is the spider's).
+    ASSERT_EQ(run("enhance " + files[k].string() + " -o " + wrl.string() +
+                  " --height-mm 40 --texture-resolution vertex"),
+              0)
         << files[k] << ": " << err_;
     textures.push_back(read_png(dir_ / ("box" + std::to_string(k) + ".png")));
   }

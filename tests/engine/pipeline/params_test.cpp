@@ -97,6 +97,22 @@ TEST(Params, ScanBaseColourIsAKeyword) {
   EXPECT_EQ(rejected_key({{"base_color", "red"}}), "base_color");
 }
 
+TEST(Params, TextureResolutionAndTexelSizeRoundTrip) {
+  const Params defaults = params_from_json(json::object());
+  EXPECT_EQ(defaults.texture.resolution, TextureResolution::texel);
+  EXPECT_DOUBLE_EQ(defaults.texture.texel_mm, 0.1);
+  const Params p =
+      params_from_json({{"texture", {{"resolution", "vertex"}, {"texel_mm", 0.25}}}});
+  EXPECT_EQ(p.texture.resolution, TextureResolution::vertex);
+  EXPECT_DOUBLE_EQ(p.texture.texel_mm, 0.25);
+  const Params again = params_from_json(params_to_json(p));
+  EXPECT_EQ(again.texture.resolution, TextureResolution::vertex);
+  EXPECT_DOUBLE_EQ(again.texture.texel_mm, 0.25);
+  EXPECT_EQ(rejected_key({{"texture", {{"resolution", "pixel"}}}}), "texture.resolution");
+  EXPECT_EQ(rejected_key({{"texture", {{"texel_mm", 0.001}}}}), "texture.texel_mm");
+  EXPECT_EQ(rejected_key({{"texture", {{"size", 1}}}}), "texture.size");
+}
+
 TEST(Params, ErrorsNameTheKey) {
   EXPECT_EQ(rejected_key({{"colour", 1}}), "colour");
   EXPECT_EQ(rejected_key({{"lighting", {{"modle", "top"}}}}), "lighting.modle");

@@ -1,0 +1,128 @@
+// Texel-resolution shading (issue 13) on the Stanford bunny at 50 mm: texels shaded, shading
+// points, occlusion rays per second at the shading points against the vertex path's in the
+// same run, seconds and peak memory, for a 1024 and a 4096 texel texture. A plain program that
+// prints a table (one run of a case is the measurement); each case runs in its own process so
+// that its peak RSS (getrusage) is its own.
+//
+// The bunny has no texture: it gets a generated box atlas (each face projected along the axis
+// its normal is closest to, into one of six tiles of a 3 x 2 grid) and a checkerboard image.
+//
+//   texel_bench [--mesh PATH] [--rays K]
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "engine/io/mesh_reader.h"
+#include "engine/pipeline/enhance.h"
+#include "support/textured_fixtures.h"
+
+namespace cs = countershade;
+
+namespace {
+
+/// The mesh with a box atlas: tile (axis, sign) at column axis, row sign, inset by 2 %.
+cs::TexturedMesh box_atlas(cs::TriangleMesh mesh, int texels) {
+  cs::TexturedMesh m;
+  cs::Vec3f lo = mesh.positions.front(), hi = lo;
+  for (const cs::Vec3f& p : mesh.positions) {
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+  }
+  const float extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  for (const cs::Triangle& t : mesh.triangles) {
+    const cs::Vec3f& a = mesh.positions[t[0]];
+    const cs::Vec3f n = cross(mesh.positions[t[1]] - a, mesh.positions[t[2]] - a);
+    const float c[3] = {std::abs(n.x), std::abs(n.y), std::abs(n.z)};
+    const int axis = c[0] >= c[1] && c[0] >= c[2] ? 0 : (c[1] >= c[2] ? 1 : 2);
+    const float along[3] = {n.x, n.y, n.z};
+    const int row = along[axis] >= 0 ? 0 : 1;
+    std::array<cs::TexCoord, 3> uv{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const cs::Vec3f q = (mesh.positions[t[k]] - lo) * (1.0f / extent);
+      const float qs[3] = {q.x, q.y, q.z};
+      const float s = qs[(axis + 1) % 3], r = qs[(axis + 2) % 3];
+      uv[k] = {(static_cast<float>(axis) + 0.02f + 0.96f * s) / 3.0f,
+               (static_cast<float>(row) + 0.02f + 0.96f * r) / 2.0f};
+    }
+    m.corner_uv.push_back(uv);
+    m.face_material.push_back(0);
+  }
+  mesh.colors.clear();
+  m.mesh = std::move(mesh);
+  m.materials.push_back({"checker", {1, 1, 1}, 0});
+  m.images.push_back({"checker.png", cs::testing::checkerboard(texels, texels / 64, {200, 180, 160},
+                                                               {120, 100, 90})});
+  return m;
+}
+
+void run_case(const std::filesystem::path& mesh_path, int texels, cs::TextureResolution resolution,
+              int rays) {
+  cs::Params p;
+  p.height_mm = 50.0;
+  p.orient = cs::Orientation::y_up;
+  p.rays = rays;
+  p.texture.resolution = resolution;
+  const cs::TexturedMesh textured = box_atlas(cs::read_mesh(mesh_path).mesh, texels);
+  const cs::Result r = cs::enhance(textured, p);
+  const cs::TextureSummary& t = *r.report.texture;
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double vertex_rps = r.report.ambient_occlusion.rays_per_second;
+  const bool texel = resolution == cs::TextureResolution::texel;
+  std::printf("%5d  %-6s %9zu %9zu %7.3f %7.3f %10.2f %10.2f %6.3f %8.2f %8.2f %8.0f\n", texels,
+              texel ? "texel" : "vertex", t.texels_shaded,
+              texel ? t.shading_vertices : r.mesh_mm.vertex_count(), texel ? t.texel_mm : 0.0,
+              texel ? t.longest_edge_mm : 0.0, vertex_rps / 1e6, t.ao_rays_per_second / 1e6,
+              texel && vertex_rps > 0 ? t.ao_rays_per_second / vertex_rps : 0.0, t.seconds,
+              r.report.seconds.total, static_cast<double>(usage.ru_maxrss) / 1024.0);
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::filesystem::path mesh =
+      std::filesystem::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
+  int rays = 256;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string_view key = argv[i];
+    if (key == "--mesh")
+      mesh = argv[i + 1];
+    else if (key == "--rays")
+      rays = std::atoi(argv[i + 1]);
+  }
+  if (!std::filesystem::exists(mesh)) {
+    std::fprintf(stderr, "texel_bench: %s is absent\n", mesh.c_str());
+    return 2;
+  }
+  std::printf(
+      "%s at 50 mm, %d rays; Mrays/s of the vertex AO and of the texel AO in the same "
+      "process, their ratio; texture seconds, total seconds, peak RSS MB\n",
+      mesh.filename().c_str(), rays);
+  std::printf(
+      "texels res    shaded    points texel_mm edge_mm  vertexMr/s texelMr/s  ratio  tex_s  "
+      "total_s  rss_MB\n");
+  std::fflush(stdout);
+  for (const int texels : {1024, 4096})
+    for (const auto resolution : {cs::TextureResolution::vertex, cs::TextureResolution::texel}) {
+      const pid_t child = fork();
+      if (child == 0) {
+        run_case(mesh, texels, resolution, rays);
+        std::_Exit(0);
+      }
+      int status = 0;
+      waitpid(child, &status, 0);
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        std::fprintf(stderr, "texel_bench: the %d-texel case failed\n", texels);
+        return 1;
+      }
+    }
+  return 0;
+}
