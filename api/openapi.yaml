@@ -1061,6 +1061,17 @@ components:
         layer_mm:
           type: number
           description: one of the printer profile's layer_mm; its first by default (0.102 on the z450)
+        texture:
+          type: object
+          additionalProperties: false
+          description: |
+            Textured input: where the counter-shading is computed. texel (the default): at
+            shading points texel_mm apart at the printed size (never finer than the texture's
+            own texels), occlusion traced there; vertex: at the scan's vertices, interpolated
+            to the texels (13 to 20 times faster on the 35k-vertex bunny at 50 mm).
+          properties:
+            resolution: {type: string, enum: [texel, vertex], default: texel}
+            texel_mm: {type: number, minimum: 0.02, maximum: 10, default: 0.1}
         seed: {type: integer}
         print:
           type: object

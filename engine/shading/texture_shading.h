@@ -1,10 +1,10 @@
 #pragma once
 // Counter-shading a scan's own texture: colour = clamp(texel x g), where g is the factor that
 // counter_shade (counter_shading.h) puts on the base colour of a vertex in every amplitude mode
-// (for percentile 1 + s d / N). In this slice g is computed per vertex, as for vertex colours,
-// and interpolated to each texel with the barycentric coordinates of the triangle whose UV
-// image covers the texel's centre: the texture carries the scan's colour detail at its own
-// resolution, the shading only at the vertices' (per-texel occlusion is a later step).
+// (for percentile 1 + s d / N). g is given per vertex and interpolated to each texel with the
+// barycentric coordinates of the triangle whose UV image covers the texel's centre: the
+// vertices of the scan (the vertex resolution), or of the scan refined to the texel size, where
+// occlusion was traced at the printer's resolution (engine/pipeline/texel_stage.h).
 //
 // The product is taken in linear light (an sRGB image is decoded, multiplied, encoded again):
 // g is a ratio of reflectances. A texel whose g is exactly 1 and whose material factor is 1 is
