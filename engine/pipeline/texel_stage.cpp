@@ -6,6 +6,7 @@
 
 #include "engine/base/errors.h"
 #include "engine/shading/convexity_glow.h"
+#include "engine/shading/counter_shading.h"
 #include "engine/shading/texture_shading.h"
 
 namespace countershade {
