@@ -1,8 +1,12 @@
 # The HTTP job service on Boost.Beast: library `server` (everything but main) and the thin
 # executable countershade-server. jobs/ is the job service (store, queue, workers, events,
-# the engine and spooler behind it), free of HTTP; http/ speaks HTTP and maps onto it.
+# the engine and spooler behind it), free of HTTP; http/ speaks HTTP and maps onto it;
+# storage/ is RAII over libpq for the PostgreSQL store.
 find_package(Boost 1.74 REQUIRED COMPONENTS system)
 find_package(OpenSSL REQUIRED)
+# The PostgreSQL store (storage/, jobs/pg_job_store.cpp): Debian's libpq-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
 
 add_library(server STATIC
   config.cpp
@@ -23,16 +27,25 @@ add_library(server STATIC
   jobs/job_service.cpp
   jobs/job_store.cpp
   jobs/metrics.cpp
+  jobs/open_job_store.cpp
+  jobs/pg_job_store.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
   jobs/printer_profiles.cpp
   jobs/printer_radius.cpp
   jobs/retention.cpp
   jobs/service_error.cpp
+  jobs/sqlite_job_store.cpp
   jobs/state_events.cpp
   jobs/task_pool.cpp
   jobs/tombstones.cpp
   jobs/upload_file.cpp
+  storage/pg_connection.cpp
+  storage/pg_error.cpp
+  storage/pg_migrations.cpp
+  storage/pg_result.cpp
+  storage/pg_transaction.cpp
+  storage/pg_url.cpp
   http/auth.cpp
   http/build_routes.cpp
   http/client_json.cpp
@@ -59,7 +72,7 @@ set_property(SOURCE http/page_files.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 target_link_libraries(server
   PUBLIC countershade::api countershade::engine countershade::printer Boost::system
          Threads::Threads
-  PRIVATE OpenSSL::Crypto)
+  PRIVATE OpenSSL::Crypto PkgConfig::LIBPQ)
 
 add_executable(countershade-server main.cpp)
 target_compile_options(countershade-server PRIVATE ${COUNTERSHADE_WARNINGS})

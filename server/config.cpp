@@ -6,6 +6,7 @@
 #include <boost/asio/ip/address.hpp>
 
 #include "engine/base/errors.h"
+#include "server/storage/pg_url.h"
 
 namespace countershade::server {
 namespace {
@@ -88,6 +89,8 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       parse_listen(get_string(value, key), config.listen_host, config.listen_port);
     } else if (key == "data_dir") {
       config.data_dir = get_string(value, key);
+    } else if (key == "store") {
+      config.store = get_string(value, key);
     } else if (key == "www_dir") {
       config.www_dir = get_string(value, key);
     } else if (key == "workers") {
@@ -197,6 +200,8 @@ ServerConfig config_from_command_line(int argc, const char* const argv[]) {
       parse_listen(value, config.listen_host, config.listen_port);
     } else if (flag == "--data-dir") {
       config.data_dir = value;
+    } else if (flag == "--store") {
+      config.store = value;
     } else if (flag == "--www-dir") {
       config.www_dir = value;
     } else if (flag == "--workers") {
@@ -211,13 +216,24 @@ ServerConfig config_from_command_line(int argc, const char* const argv[]) {
         throw ConfigError(std::string(e.what()));
       }
     } else {
-      throw ConfigError(
-          "unknown flag " + flag +
-          " (use --config FILE --listen HOST:PORT --data-dir DIR --workers N --www-dir DIR)");
+      throw ConfigError("unknown flag " + flag +
+                        " (use --config FILE --listen HOST:PORT --data-dir DIR --workers N "
+                        "--www-dir DIR --store sqlite|URL)");
     }
   }
   validate(config);
   return config;
+}
+
+void check_store(const std::string& store) {
+  if (store == "sqlite") return;
+  if (!pg::is_postgresql_url(store)) {
+    throw ConfigError("store: expected \"sqlite\" or a postgresql:// URL, not \"" +
+                      pg::redact_url(store) + "\"");
+  }
+  if (const auto problem = pg::url_problem(store)) {
+    throw ConfigError("store: " + pg::redact_url(store) + " is not a valid URL: " + *problem);
+  }
 }
 
 void validate(const ServerConfig& config) {
@@ -229,6 +245,7 @@ void validate(const ServerConfig& config) {
   for (const auto& token : config.tokens) {
     if (token.size() < 16) throw ConfigError("tokens: each token needs 16 characters or more");
   }
+  check_store(config.store);
   if (config.auto_print_retry_max < config.auto_print_retry_initial) {
     throw ConfigError("auto_print_retry_max_seconds: at least auto_print_retry_initial_seconds");
   }

@@ -25,7 +25,10 @@ struct ServerConfig {
   std::string listen_host = "127.0.0.1";
   std::uint16_t listen_port = 8080;  // 0 = any free port (tests)
   std::filesystem::path data_dir = "./var";
-  std::filesystem::path www_dir;    // the web page's files; empty: installed copy or source tree
+  std::filesystem::path www_dir;  // the web page's files; empty: installed copy or source tree
+  // Where jobs are kept (server/jobs/open_job_store.h): "sqlite", countershade.db in data_dir,
+  // or a postgresql:// URL of a database that several nodes share.
+  std::string store = "sqlite";
   int workers = 1;                  // jobs run at once
   int engine_threads = 0;           // threads per job; 0 = all hardware threads
   int io_threads = 2;               // Beast sessions
@@ -77,9 +80,12 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json);
 /// Reads and applies a config file; throws ConfigError naming the file and the key.
 void apply_config_file(ServerConfig& config, const std::filesystem::path& file);
 /// Defaults, then --config FILE, then the other flags (--listen HOST:PORT, --data-dir DIR,
-/// --workers N, --token T, --www-dir DIR); then checks: a non-loopback listen address requires
-/// tokens.
+/// --workers N, --token T, --www-dir DIR, --store sqlite|URL); then checks: a non-loopback listen
+/// address requires tokens.
 ServerConfig config_from_command_line(int argc, const char* const argv[]);
+/// Throws ConfigError naming `store` unless it is "sqlite" or a postgresql:// URL that libpq
+/// can parse (nothing is connected).
+void check_store(const std::string& store);
 /// Throws ConfigError when the settings cannot work together.
 void validate(const ServerConfig& config);
 

@@ -7,8 +7,24 @@
 #include "engine/base/sqlite_database.h"
 #include "server/jobs/service_error.h"
 #include "server/log.h"
+#include "server/storage/pg_error.h"
 
 namespace countershade::server {
+namespace {
+
+// The store's disk is full, whichever store: SQLite's SQLITE_FULL or PostgreSQL's 53100; the
+// statement's transaction was undone either way.
+bool is_store_disk_full(const std::exception& error) {
+  if (const auto* sqlite_error = dynamic_cast<const sqlite::SqliteError*>(&error)) {
+    return sqlite_error->is_disk_full();
+  }
+  if (const auto* pg_error = dynamic_cast<const pg::PgError*>(&error)) {
+    return pg_error->is_disk_full();
+  }
+  return false;
+}
+
+}  // namespace
 
 std::optional<api::JobEvent> commit_durably(
     const std::string& id, api::JobState to, const std::function<bool()>& stopping,
@@ -19,8 +35,8 @@ std::optional<api::JobEvent> commit_durably(
   for (int failed = 1;; ++failed) {
     try {
       return write();
-    } catch (const sqlite::SqliteError& e) {
-      if (!e.is_disk_full() || stopping()) throw;
+    } catch (const Error& e) {
+      if (!is_store_disk_full(e) || stopping()) throw;
       if (failed == 1 || failed % 20 == 0) {
         log_job_event("warning", id, "store_retry",
                       {{"to", std::string(api::to_string(to))},
@@ -39,8 +55,8 @@ std::optional<api::JobEvent> commit_durably(
 api::JobEvent insert_or_refuse(const std::function<api::JobEvent()>& insert) {
   try {
     return insert();
-  } catch (const sqlite::SqliteError& e) {
-    if (!e.is_disk_full()) throw;
+  } catch (const Error& e) {
+    if (!is_store_disk_full(e)) throw;
     throw ServiceError(ServiceErrorCode::insufficient_space,
                        "the job store has no disk space left; retry later");
   }

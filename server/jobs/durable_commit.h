@@ -16,15 +16,15 @@
 
 namespace countershade::server {
 
-/// Calls `write` until it returns. A disk-full SqliteError waits (100 ms, doubling to 5 s)
-/// and tries again, logging a `store_retry` line on the first failure and every 20th; any
-/// other error, or a disk-full one once `stopping()` is true, is rethrown: the next start
-/// recovers the row from the state it is in.
+/// Calls `write` until it returns. A disk-full store error (SQLite's or PostgreSQL's) waits (100
+/// ms, doubling to 5 s) and tries again, logging a `store_retry` line on the first failure and
+/// every 20th; any other error, or a disk-full one once `stopping()` is true, is rethrown: the next
+/// start recovers the row from the state it is in.
 std::optional<api::JobEvent> commit_durably(
     const std::string& id, api::JobState to, const std::function<bool()>& stopping,
     const std::function<std::optional<api::JobEvent>()>& write);
 
-/// Calls `insert`; a disk-full SqliteError becomes ServiceError(insufficient_space) saying
+/// Calls `insert`; a disk-full store error becomes ServiceError(insufficient_space) saying
 /// that the store has no room. Other errors pass unchanged.
 api::JobEvent insert_or_refuse(const std::function<api::JobEvent()>& insert);
 

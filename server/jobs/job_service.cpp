@@ -12,6 +12,7 @@
 #include "server/jobs/durable_commit.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
+#include "server/jobs/open_job_store.h"
 #include "server/jobs/printer_profiles.h"
 #include "server/jobs/printer_radius.h"
 #include "server/jobs/service_error.h"
@@ -64,8 +65,7 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
     : config_(config),
       engine_(engine),
       metrics_(metrics),
-      store_((std::filesystem::create_directories(config.data_dir),
-              config.data_dir / "countershade.db")),
+      store_(open_job_store(config.store, config.data_dir)),
       printing_(config.printers, config.data_dir / "countershade.db", config.spool_capacity,
                 [this](const std::string& job_id) { invalidate(job_id); }),
       auto_print_retries_(
@@ -88,7 +88,7 @@ JobService::~JobService() {
 
 ServiceError JobService::missing(const std::string& id) {
   if (is_valid_job_id(id)) {
-    if (const auto tombstone = store_.tombstone(id)) return gone_error("job", id, *tombstone);
+    if (const auto tombstone = store_->tombstone(id)) return gone_error("job", id, *tombstone);
   }
   return ServiceError(ServiceErrorCode::not_found, "no job " + id);
 }
@@ -104,24 +104,24 @@ void JobService::start() {
   for (const auto& dir : std::filesystem::recursive_directory_iterator(config_.data_dir / "jobs")) {
     if (dir.is_directory()) remove_stale_temporaries(dir.path());
   }
-  for (const auto& id : store_.ids_in_state(JobState::running)) {
-    const auto job = store_.find(id);
+  for (const auto& id : store_->ids_in_state(JobState::running)) {
+    const auto job = store_->find(id);
     if (job && job->cancel_requested) {
       publish(
-          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
+          store_->transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
     } else {
-      publish(store_.transition(id, {JobState::running}, {.to = JobState::queued}));
+      publish(store_->transition(id, {JobState::running}, {.to = JobState::queued}));
       log_job_event("info", id, "requeued", {{"reason", "restart"}});
     }
   }
   // Killed between "succeeded" and the spool's commit (or ours of the entry's id).
-  for (const auto& [id, printer] : store_.unspooled_prints()) start_auto_print(id, printer);
+  for (const auto& [id, printer] : store_->unspooled_prints()) start_auto_print(id, printer);
   auto_print_retries_.start();
-  for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+  for (auto& id : store_->ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
   // Removals a crash cut between the row and the files.
   for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "jobs")) {
     const auto id = dir.path().filename().string();
-    if (is_valid_job_id(id) && !store_.find(id) && store_.tombstone(id)) {
+    if (is_valid_job_id(id) && !store_->find(id) && store_->tombstone(id)) {
       std::filesystem::remove_all(dir.path());
     }
   }
@@ -161,7 +161,7 @@ std::size_t JobService::apply_retention(std::int64_t now_ms) {
   if (policy.max_age.count() == 0 && policy.budget_bytes == 0) return 0;
   std::lock_guard lock(removal_mutex_);
   std::map<std::string, StoredJob> stored;
-  for (const auto& job : store_.finished_jobs()) {
+  for (const auto& job : store_->finished_jobs()) {
     stored[job.id] = {job.id, job.finished_at_ms, 0,
                       !waiting_to_print(job.id, job.print_unspooled)};
   }
@@ -190,12 +190,12 @@ bool JobService::waiting_to_print(const std::string& id, bool print_unspooled) c
 }
 
 bool JobService::remove_finished(const std::string& id, RemovalReason reason) {
-  const auto job = store_.find(id);
+  const auto job = store_->find(id);
   if (!job || !api::is_terminal(job->state)) return false;
-  if (waiting_to_print(id, store_.print_unspooled(id))) return false;
+  if (waiting_to_print(id, store_->print_unspooled(id))) return false;
   const auto dir = job_dir(id);
   const auto bytes = folder_bytes(dir);
-  const auto tombstone = store_.remove(id, removal_reason_name(reason));
+  const auto tombstone = store_->remove(id, removal_reason_name(reason));
   if (!tombstone) return false;
   invalidate(id);
   std::error_code ec;
@@ -217,7 +217,7 @@ std::optional<api::Job> JobService::cancel_or_remove(const std::string& id) {
   if (!api::is_terminal(job->state)) return cancel(id);
   std::lock_guard lock(removal_mutex_);
   if (!remove_finished(id, RemovalReason::deleted)) {
-    if (!store_.find(id)) throw missing(id);
+    if (!store_->find(id)) throw missing(id);
     throw ServiceError(ServiceErrorCode::wrong_state,
                        "job " + id + " is waiting to print; cancel its spool entry first");
   }
@@ -321,7 +321,8 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
 api::JobEvent JobService::insert_job(const api::Job& job, const nlohmann::json& engine_request,
                                      const std::optional<PrintRequest>& print) {
   return insert_or_refuse([&] {
-    return store_.insert(job, engine_request, print ? std::optional(print->printer) : std::nullopt);
+    return store_->insert(job, engine_request,
+                          print ? std::optional(print->printer) : std::nullopt);
   });
 }
 
@@ -361,7 +362,7 @@ std::optional<api::Job> JobService::get(const std::string& id) {
     generation = cache_generation_;
   }
   if (!job) {
-    job = store_.find(id);
+    job = store_->find(id);
     if (!job) return job;
     std::lock_guard lock(cache_mutex_);
     if (generation == cache_generation_) {
@@ -409,7 +410,7 @@ std::optional<std::string> JobService::job_document(const std::string& id) {
 api::JobListPage JobService::list(std::optional<JobState> state, std::optional<std::string> cursor,
                                   int limit) {
   try {
-    auto page = store_.list(state, std::move(cursor), limit);
+    auto page = store_->list(state, std::move(cursor), limit);
     for (auto& job : page.jobs) {
       if (job.state == JobState::succeeded) add_spool_entry(job);
     }
@@ -429,12 +430,12 @@ api::Job JobService::cancel(const std::string& id) {
                            "; nothing to cancel");
   }
   if (queue_.remove_queued(id)) {
-    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    publish(store_->transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
     log_job_event("info", id, "canceled", {{"while", "queued"}});
     return get(id).value();
   }
   // Running (or just taken by a worker): the engine stops at its next checkpoint.
-  store_.set_cancel_requested(id);
+  store_->set_cancel_requested(id);
   invalidate(id);
   {
     std::lock_guard lock(live_mutex_);
@@ -477,7 +478,7 @@ void JobService::start_auto_print(const std::string& id, const std::string& prin
 
 std::optional<std::string> JobService::auto_print(const std::string& id,
                                                   const std::string& printer) {
-  const auto job = store_.find(id);
+  const auto job = store_->find(id);
   if (!job) return std::nullopt;  // removed: nothing is left to print
   try {
     // An entry may exist already: a crash came between the spool's commit and ours.
@@ -487,7 +488,7 @@ std::optional<std::string> JobService::auto_print(const std::string& id,
       log_job_event("info", id, "spooled",
                     {{"printer", printer}, {"entry", std::to_string(entry->id)}, {"auto", "yes"}});
     }
-    store_.set_print_entry(id, entry->id);
+    store_->set_print_entry(id, entry->id);
   } catch (const std::exception& e) {
     return hide_server_paths(e.what(), {config_.data_dir, id, job->filename});
   }
@@ -517,7 +518,7 @@ std::optional<api::JobEvent> JobService::auto_print_wait_event(const std::string
 api::JobEvent JobService::auto_print_event(const std::string& id,
                                            const std::optional<api::AutoPrintRetry>& retry) {
   // After the job's last state event N (its "succeeded"), as "N.k" like progress: live only.
-  const auto history = store_.events_after(id, 0);
+  const auto history = store_->events_after(id, 0);
   api::JobEvent event;
   event.id = history.empty() ? 0 : history.back().id;
   event.progress_index = ++auto_print_events_;
@@ -539,7 +540,7 @@ std::filesystem::path JobService::result_file(const std::string& id, const std::
 
 Gauges JobService::gauges() {
   // A walk of the data dir per scrape: a few files per job, cheap next to a scrape interval.
-  return {store_.count_by_state(),
+  return {store_->count_by_state(),
           queue_.depth(),
           queue_.running(),
           hub_.listener_count(),
@@ -593,10 +594,10 @@ void JobService::on_progress(const std::string& id, Stage stage, double fraction
 }
 
 void JobService::run_job(const std::string& id, std::stop_token stop) {
-  const auto job = store_.find(id);
+  const auto job = store_->find(id);
   if (!job || job->state != JobState::queued) return;
   if (job->cancel_requested) {
-    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+    publish(store_->transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
     return;
   }
   const auto started_ms = start_run(*job);
@@ -640,7 +641,7 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
   std::optional<api::JobEvent> event;
   bool succeeded = false;
   try {
-    const auto report = engine_.run(input, store_.request_params(id), job_dir(id), control);
+    const auto report = engine_.run(input, store_->request_params(id), job_dir(id), control);
     event =
         transition_durably(id, {JobState::running},
                            {.to = JobState::succeeded, .report = to_json(report), .finish = true});
@@ -668,7 +669,7 @@ std::optional<api::JobEvent> JobService::transition_durably(const std::string& i
                                                             const Transition& change) {
   return commit_durably(
       id, change.to, [this] { return queue_.stopping(); },
-      [&] { return store_.transition(id, from, change); });
+      [&] { return store_->transition(id, from, change); });
 }
 
 std::optional<api::JobEvent> JobService::record_unsucceeded(const std::string& id,

@@ -117,13 +117,13 @@ class JobService final : public EventSource {
   PrintService& printing() { return printing_; }
   /// The job succeeded and asked for a print that is not spooled yet (being spooled, or
   /// waiting to be tried again): an auto_print event will say when it is.
-  bool auto_print_pending(const std::string& id) override { return store_.print_unspooled(id); }
+  bool auto_print_pending(const std::string& id) override { return store_->print_unspooled(id); }
   /// The wait of the job's auto-print as an auto_print event, when the spool could not take
   /// the print and it waits to be tried again.
   std::optional<api::JobEvent> auto_print_wait_event(const std::string& id) override;
 
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) override {
-    return store_.events_after(id, after);
+    return store_->events_after(id, after);
   }
   std::optional<bool> finished(const std::string& id) override {
     const auto job = get(id);
@@ -203,7 +203,7 @@ class JobService final : public EventSource {
   const ServerConfig& config_;
   JobEngine& engine_;
   Metrics& metrics_;
-  JobStore store_;
+  std::unique_ptr<JobStore> store_;  // SQLite or PostgreSQL, as config.store says
   EventHub hub_;
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;

@@ -1,0 +1,332 @@
+#include "server/jobs/pg_job_store.h"
+
+#include <array>
+#include <stdexcept>
+
+#include "server/storage/pg_migrations.h"
+
+namespace countershade::server {
+namespace {
+
+using api::JobState;
+
+constexpr std::string_view kJobColumns =
+    "id, state, filename, format, size_bytes, vertex_count, face_count, sha256, params, "
+    "report, error_code, error_message, cancel_requested, attempts, created_at_ms, "
+    "started_at_ms, finished_at_ms, seq";
+
+// The SQLite store's schema as it stands after its three steps, in one: PostgreSQL came later.
+// JSON stays text (as the client's params were sent, parsed once on read), times are ms since
+// the epoch like everywhere else.
+constexpr std::array<std::string_view, 1> kMigrations = {
+    "CREATE TABLE jobs ("
+    " seq BIGINT GENERATED ALWAYS AS IDENTITY PRIMARY KEY,"
+    " id TEXT NOT NULL UNIQUE,"
+    " state TEXT NOT NULL,"
+    " filename TEXT NOT NULL,"
+    " format TEXT NOT NULL,"
+    " size_bytes BIGINT NOT NULL,"
+    " vertex_count BIGINT,"
+    " face_count BIGINT,"
+    " sha256 TEXT NOT NULL,"
+    " params TEXT NOT NULL,"
+    " request_params TEXT NOT NULL,"
+    " report TEXT,"
+    " error_code TEXT,"
+    " error_message TEXT,"
+    " cancel_requested BOOLEAN NOT NULL DEFAULT false,"
+    " attempts INTEGER NOT NULL DEFAULT 0,"
+    " created_at_ms BIGINT NOT NULL,"
+    " started_at_ms BIGINT,"
+    " finished_at_ms BIGINT,"
+    " event_seq BIGINT NOT NULL DEFAULT 0,"
+    " print_printer TEXT,"
+    " print_entry_id BIGINT);"
+    "CREATE INDEX jobs_by_state ON jobs (state, seq);"
+    // No reference to jobs: a removed job's events stay.
+    "CREATE TABLE job_events ("
+    " job_id TEXT NOT NULL,"
+    " seq BIGINT NOT NULL,"
+    " state TEXT NOT NULL,"
+    " error_code TEXT,"
+    " error_message TEXT,"
+    " at_ms BIGINT NOT NULL,"
+    " PRIMARY KEY (job_id, seq));"
+    "CREATE TABLE job_tombstones ("
+    " id TEXT PRIMARY KEY,"
+    " state TEXT NOT NULL,"
+    " reason TEXT NOT NULL,"
+    " removed_at_ms BIGINT NOT NULL);"};
+
+pg::Connection open_migrated(const std::string& url) {
+  pg::Connection connection(url);
+  pg::apply_migrations(connection, "jobs", kMigrations);
+  return connection;
+}
+
+std::optional<std::uint64_t> optional_count(const pg::Result& rows, int row, int column) {
+  const auto value = rows.optional_int64(row, column);
+  if (!value) return std::nullopt;
+  return static_cast<std::uint64_t>(*value);
+}
+
+api::Job job_from_row(const pg::Result& rows, int row) {
+  api::Job job;
+  job.id = rows.text(row, 0);
+  job.state = api::job_state_from_string(rows.text_view(row, 1)).value_or(JobState::failed);
+  job.filename = rows.text(row, 2);
+  job.format = rows.text(row, 3);
+  job.size_bytes = static_cast<std::uint64_t>(rows.int64(row, 4));
+  job.vertex_count = optional_count(rows, row, 5);
+  job.face_count = optional_count(rows, row, 6);
+  job.sha256 = rows.text(row, 7);
+  job.params = nlohmann::json::parse(rows.text_view(row, 8));
+  if (!rows.is_null(row, 9)) job.report = nlohmann::json::parse(rows.text_view(row, 9));
+  if (!rows.is_null(row, 10)) job.error = api::JobError{rows.text(row, 10), rows.text(row, 11)};
+  job.cancel_requested = rows.boolean(row, 12);
+  job.attempts = static_cast<int>(rows.int64(row, 13));
+  job.created_at_ms = rows.int64(row, 14);
+  job.started_at_ms = rows.optional_int64(row, 15);
+  job.finished_at_ms = rows.optional_int64(row, 16);
+  return job;
+}
+
+// A PostgreSQL array literal of state names, for "state = ANY($n::text[])"; the names are
+// plain identifiers, so they need no quoting.
+std::string state_array(std::initializer_list<JobState> states) {
+  std::string text = "{";
+  for (const auto state : states) {
+    if (text.size() > 1) text += ',';
+    text += api::to_string(state);
+  }
+  return text + "}";
+}
+
+std::optional<std::string> error_code(const std::optional<api::JobError>& error) {
+  return error ? std::optional(error->code) : std::nullopt;
+}
+
+std::optional<std::string> error_message(const std::optional<api::JobError>& error) {
+  return error ? std::optional(error->message) : std::nullopt;
+}
+
+std::optional<std::int64_t> optional_signed(const std::optional<std::uint64_t>& count) {
+  return count ? std::optional(static_cast<std::int64_t>(*count)) : std::nullopt;
+}
+
+}  // namespace
+
+PgJobStore::PgJobStore(const std::string& url) : writer_(open_migrated(url)), reader_(url) {}
+
+api::JobEvent PgJobStore::insert(const api::Job& job, const nlohmann::json& request_params,
+                                 const std::optional<std::string>& print_printer) {
+  api::JobEvent event;
+  event.id = 1;
+  event.type = api::JobEventType::state;
+  event.job_id = job.id;
+  event.state = JobState::queued;
+  event.at_ms = job.created_at_ms;
+  std::lock_guard lock(write_mutex_);
+  // The row and its first event in one statement: both or neither.
+  writer_.exec(
+      "WITH created AS ("
+      " INSERT INTO jobs (id, state, filename, format, size_bytes, vertex_count, face_count,"
+      " sha256, params, request_params, created_at_ms, event_seq, print_printer)"
+      " VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, 1, $12) RETURNING id)"
+      " INSERT INTO job_events (job_id, seq, state, at_ms)"
+      " SELECT id, 1, $2, $11 FROM created",
+      {job.id, api::to_string(JobState::queued), job.filename, job.format,
+       static_cast<std::int64_t>(job.size_bytes), optional_signed(job.vertex_count),
+       optional_signed(job.face_count), job.sha256, job.params.dump(), request_params.dump(),
+       job.created_at_ms, print_printer});
+  return event;
+}
+
+std::optional<api::JobEvent> PgJobStore::transition(const std::string& id,
+                                                    std::initializer_list<JobState> from,
+                                                    const Transition& change) {
+  api::JobEvent event;
+  event.type = api::JobEventType::state;
+  event.job_id = id;
+  event.state = change.to;
+  event.error = change.error;
+  event.at_ms = now_ms();
+  std::lock_guard lock(write_mutex_);
+  const auto changed = writer_.exec(
+      "WITH changed AS ("
+      " UPDATE jobs SET state = $2, event_seq = event_seq + 1,"
+      " error_code = $4, error_message = $5,"
+      " report = COALESCE($6, report),"
+      " attempts = attempts + CASE WHEN $7::boolean THEN 1 ELSE 0 END,"
+      " started_at_ms = CASE WHEN $7::boolean THEN $8::bigint ELSE started_at_ms END,"
+      " finished_at_ms = CASE WHEN $9::boolean THEN $8::bigint ELSE NULL END"
+      " WHERE id = $1 AND state = ANY($3::text[]) RETURNING id, event_seq)"
+      " INSERT INTO job_events (job_id, seq, state, error_code, error_message, at_ms)"
+      " SELECT id, event_seq, $2, $4, $5, $8::bigint FROM changed RETURNING seq",
+      {id, api::to_string(change.to), state_array(from), error_code(change.error),
+       error_message(change.error),
+       change.report.is_null() ? std::nullopt : std::optional(change.report.dump()),
+       change.start_attempt, event.at_ms, change.finish});
+  if (changed.rows() == 0) return std::nullopt;
+  event.id = static_cast<std::uint64_t>(changed.int64(0, 0));
+  return event;
+}
+
+void PgJobStore::set_cancel_requested(const std::string& id) {
+  std::lock_guard lock(write_mutex_);
+  writer_.exec("UPDATE jobs SET cancel_requested = true WHERE id = $1", {id});
+}
+
+void PgJobStore::set_print_entry(const std::string& id, std::int64_t spool_entry_id) {
+  std::lock_guard lock(write_mutex_);
+  writer_.exec("UPDATE jobs SET print_entry_id = $2 WHERE id = $1", {id, spool_entry_id});
+}
+
+std::vector<std::pair<std::string, std::string>> PgJobStore::unspooled_prints() {
+  std::lock_guard lock(read_mutex_);
+  const auto rows = reader_.exec(
+      "SELECT id, print_printer FROM jobs WHERE state = 'succeeded'"
+      " AND print_printer IS NOT NULL AND print_entry_id IS NULL ORDER BY seq");
+  std::vector<std::pair<std::string, std::string>> prints;
+  for (int row = 0; row < rows.rows(); ++row)
+    prints.emplace_back(rows.text(row, 0), rows.text(row, 1));
+  return prints;
+}
+
+bool PgJobStore::print_unspooled(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  return reader_
+             .exec(
+                 "SELECT 1 FROM jobs WHERE id = $1 AND state = 'succeeded'"
+                 " AND print_printer IS NOT NULL AND print_entry_id IS NULL",
+                 {id})
+             .rows() == 1;
+}
+
+std::optional<api::Job> PgJobStore::find(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  const auto rows =
+      reader_.exec("SELECT " + std::string(kJobColumns) + " FROM jobs WHERE id = $1", {id});
+  if (rows.rows() == 0) return std::nullopt;
+  return job_from_row(rows, 0);
+}
+
+api::JobListPage PgJobStore::list(std::optional<JobState> state, std::optional<std::string> after,
+                                  int limit) {
+  std::int64_t before_seq = INT64_MAX;
+  if (after) {
+    try {
+      before_seq = std::stoll(*after);
+    } catch (const std::exception&) {
+      throw std::invalid_argument("cursor");
+    }
+  }
+  std::lock_guard lock(read_mutex_);
+  const auto rows = reader_.exec(
+      "SELECT " + std::string(kJobColumns) +
+          " FROM jobs WHERE seq < $1 AND ($2::text IS NULL OR state = $2::text)"
+          " ORDER BY seq DESC LIMIT $3",
+      {before_seq, state ? std::optional<std::string>(api::to_string(*state)) : std::nullopt,
+       limit + 1});
+  api::JobListPage page;
+  for (int row = 0; row < rows.rows(); ++row) {
+    if (static_cast<int>(page.jobs.size()) == limit) {
+      page.next_cursor = rows.text(row - 1, 17);
+      break;
+    }
+    page.jobs.push_back(job_from_row(rows, row));
+  }
+  return page;
+}
+
+nlohmann::json PgJobStore::request_params(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  const auto rows = reader_.exec("SELECT request_params FROM jobs WHERE id = $1", {id});
+  if (rows.rows() == 0) return nullptr;
+  return nlohmann::json::parse(rows.text_view(0, 0));
+}
+
+std::vector<std::string> PgJobStore::ids_in_state(JobState state) {
+  std::lock_guard lock(read_mutex_);
+  const auto rows =
+      reader_.exec("SELECT id FROM jobs WHERE state = $1 ORDER BY seq", {api::to_string(state)});
+  std::vector<std::string> ids;
+  for (int row = 0; row < rows.rows(); ++row) ids.push_back(rows.text(row, 0));
+  return ids;
+}
+
+std::vector<api::JobEvent> PgJobStore::events_after(const std::string& id, std::uint64_t after) {
+  std::lock_guard lock(read_mutex_);
+  const auto rows = reader_.exec(
+      "SELECT seq, state, error_code, error_message, at_ms FROM job_events"
+      " WHERE job_id = $1 AND seq > $2 ORDER BY seq",
+      {id, static_cast<std::int64_t>(after)});
+  std::vector<api::JobEvent> events;
+  for (int row = 0; row < rows.rows(); ++row) {
+    api::JobEvent event;
+    event.id = static_cast<std::uint64_t>(rows.int64(row, 0));
+    event.job_id = id;
+    event.state = api::job_state_from_string(rows.text_view(row, 1)).value_or(JobState::failed);
+    if (!rows.is_null(row, 2)) event.error = api::JobError{rows.text(row, 2), rows.text(row, 3)};
+    event.at_ms = rows.int64(row, 4);
+    events.push_back(std::move(event));
+  }
+  return events;
+}
+
+std::vector<FinishedJob> PgJobStore::finished_jobs() {
+  std::lock_guard lock(read_mutex_);
+  // NULLS FIRST: SQLite's order, which the retention sweep was written against.
+  const auto rows = reader_.exec(
+      "SELECT id, finished_at_ms,"
+      " state = 'succeeded' AND print_printer IS NOT NULL AND print_entry_id IS NULL FROM jobs"
+      " WHERE state IN ('succeeded', 'failed', 'canceled')"
+      " ORDER BY finished_at_ms NULLS FIRST, seq");
+  std::vector<FinishedJob> jobs;
+  for (int row = 0; row < rows.rows(); ++row) {
+    jobs.push_back(
+        {rows.text(row, 0), rows.optional_int64(row, 1).value_or(0), rows.boolean(row, 2)});
+  }
+  return jobs;
+}
+
+std::optional<Tombstone> PgJobStore::remove(const std::string& id, std::string_view reason) {
+  const auto removed_at_ms = now_ms();
+  std::lock_guard lock(write_mutex_);
+  // The row goes and its tombstone comes in one statement.
+  const auto rows = writer_.exec(
+      "WITH removed AS ("
+      " DELETE FROM jobs WHERE id = $1 AND state IN ('succeeded', 'failed', 'canceled')"
+      " RETURNING id, state)"
+      " INSERT INTO job_tombstones (id, state, reason, removed_at_ms)"
+      " SELECT id, state, $2, $3 FROM removed"
+      " ON CONFLICT (id) DO UPDATE SET state = excluded.state, reason = excluded.reason,"
+      " removed_at_ms = excluded.removed_at_ms RETURNING state",
+      {id, reason, removed_at_ms});
+  if (rows.rows() == 0) return std::nullopt;
+  return Tombstone{api::job_state_from_string(rows.text_view(0, 0)).value_or(JobState::failed),
+                   std::string(reason), removed_at_ms};
+}
+
+std::optional<Tombstone> PgJobStore::tombstone(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  const auto rows =
+      reader_.exec("SELECT state, reason, removed_at_ms FROM job_tombstones WHERE id = $1", {id});
+  if (rows.rows() == 0) return std::nullopt;
+  return Tombstone{api::job_state_from_string(rows.text_view(0, 0)).value_or(JobState::failed),
+                   rows.text(0, 1), rows.int64(0, 2)};
+}
+
+std::vector<std::pair<JobState, std::int64_t>> PgJobStore::count_by_state() {
+  std::lock_guard lock(read_mutex_);
+  const auto rows = reader_.exec("SELECT state, COUNT(*) FROM jobs GROUP BY state");
+  std::vector<std::pair<JobState, std::int64_t>> counts;
+  for (int row = 0; row < rows.rows(); ++row) {
+    if (const auto state = api::job_state_from_string(rows.text_view(row, 0))) {
+      counts.emplace_back(*state, rows.int64(row, 1));
+    }
+  }
+  return counts;
+}
+
+}  // namespace countershade::server

@@ -1,0 +1,115 @@
+#include "server/storage/pg_connection.h"
+
+#include <libpq-fe.h>
+
+#include <utility>
+#include <vector>
+
+namespace countershade::pg {
+namespace {
+
+// libpq's messages end with a newline (and may hold several lines); one line reads better in a
+// log and in an exception's what().
+std::string tidy(std::string message) {
+  while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
+    message.pop_back();
+  }
+  for (auto& c : message) {
+    if (c == '\n') c = ' ';
+  }
+  return message;
+}
+
+}  // namespace
+
+Connection::Connection(const std::string& conninfo) : conn_(PQconnectdb(conninfo.c_str())) {
+  if (conn_ == nullptr) throw PgError("08001", "out of memory while connecting", "");
+  if (PQstatus(conn_) != CONNECTION_OK) {
+    std::string message = tidy(PQerrorMessage(conn_));
+    PQfinish(conn_);
+    conn_ = nullptr;
+    throw PgError("08001", std::move(message), "");
+  }
+  // Times are stored as integers (ms since the epoch); UTC only matters to now() in SQL.
+  execute("SET TIME ZONE 'UTC'");
+}
+
+Connection::~Connection() {
+  PQfinish(conn_);
+}
+
+Connection::Connection(Connection&& other) noexcept
+    : conn_(std::exchange(other.conn_, nullptr)),
+      guarded_transaction_(std::exchange(other.guarded_transaction_, false)) {}
+
+Connection& Connection::operator=(Connection&& other) noexcept {
+  if (this != &other) {
+    PQfinish(conn_);
+    conn_ = std::exchange(other.conn_, nullptr);
+    guarded_transaction_ = std::exchange(other.guarded_transaction_, false);
+  }
+  return *this;
+}
+
+bool Connection::is_open() const {
+  return conn_ != nullptr && PQstatus(conn_) == CONNECTION_OK;
+}
+
+bool Connection::in_transaction() const {
+  const auto status = PQtransactionStatus(conn_);
+  return status == PQTRANS_INTRANS || status == PQTRANS_INERROR || status == PQTRANS_ACTIVE;
+}
+
+bool Connection::transaction_failed() const {
+  return PQtransactionStatus(conn_) == PQTRANS_INERROR;
+}
+
+void Connection::reconnect_if_lost() {
+  if (conn_ == nullptr) throw PgError("08003", "no connection (moved from)", "");
+  if (PQstatus(conn_) == CONNECTION_OK) return;
+  // The server rolled the transaction back when the connection went; running the rest of its
+  // statements on a new connection would commit half of it.
+  if (guarded_transaction_) {
+    throw PgError("08006", "connection lost inside a transaction: " + tidy(PQerrorMessage(conn_)),
+                  "");
+  }
+  PQreset(conn_);
+  if (PQstatus(conn_) != CONNECTION_OK) {
+    throw PgError("08006", "reconnect failed: " + tidy(PQerrorMessage(conn_)), "");
+  }
+}
+
+void Connection::fail(PGresult* result, std::string_view sql) {
+  const char* state = result != nullptr ? PQresultErrorField(result, PG_DIAG_SQLSTATE) : nullptr;
+  // No SQLSTATE: the statement never got an answer from the server, i.e. the connection.
+  std::string sqlstate = state != nullptr ? state : "08006";
+  std::string message =
+      tidy(result != nullptr ? PQresultErrorMessage(result) : PQerrorMessage(conn_));
+  if (message.empty()) message = tidy(PQerrorMessage(conn_));
+  PQclear(result);
+  throw PgError(std::move(sqlstate), std::move(message), std::string(sql));
+}
+
+Result Connection::exec(std::string_view sql, std::initializer_list<Param> params) {
+  reconnect_if_lost();
+  const std::string text(sql);
+  std::vector<const char*> values;
+  values.reserve(params.size());
+  for (const auto& param : params) values.push_back(param.c_str());
+  PGresult* result = PQexecParams(conn_, text.c_str(), static_cast<int>(values.size()), nullptr,
+                                  values.data(), nullptr, nullptr, 0);
+  const auto status = result != nullptr ? PQresultStatus(result) : PGRES_FATAL_ERROR;
+  if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) fail(result, sql);
+  return Result(result);
+}
+
+void Connection::execute(std::string_view sql) {
+  reconnect_if_lost();
+  const std::string text(sql);
+  PGresult* result = PQexec(conn_, text.c_str());
+  const auto status = result != nullptr ? PQresultStatus(result) : PGRES_FATAL_ERROR;
+  if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) fail(result, sql);
+  PQclear(result);
+}
+
+}  // namespace countershade::pg
