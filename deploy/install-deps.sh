@@ -9,6 +9,7 @@ packages=(
   libtbb-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libboost-dev libboost-system-dev libsqlite3-dev libssl-dev wrk
+  libpq-dev postgresql-15  # the PostgreSQL store (libpq); initdb and pg_ctl for its tests' cluster
   libusb-1.0-0-dev umockdev libumockdev-dev libpng-dev
   libjpeg62-turbo-dev libassimp-dev  # textured scans: JPEG images; OBJ+MTL, glTF/GLB, PLY with UVs
   assimp-testmodels  # real textured models for the tests (/usr/share/assimp/models)

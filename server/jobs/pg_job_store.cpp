@@ -18,7 +18,7 @@ constexpr std::string_view kJobColumns =
 // The SQLite store's schema as it stands after its three steps, in one: PostgreSQL came later.
 // JSON stays text (as the client's params were sent, parsed once on read), times are ms since
 // the epoch like everywhere else.
-constexpr std::array<std::string_view, 1> kMigrations = {
+constexpr std::array<std::string_view, 2> kMigrations = {
     "CREATE TABLE jobs ("
     " seq BIGINT GENERATED ALWAYS AS IDENTITY PRIMARY KEY,"
     " id TEXT NOT NULL UNIQUE,"
@@ -56,7 +56,12 @@ constexpr std::array<std::string_view, 1> kMigrations = {
     " id TEXT PRIMARY KEY,"
     " state TEXT NOT NULL,"
     " reason TEXT NOT NULL,"
-    " removed_at_ms BIGINT NOT NULL);"};
+    " removed_at_ms BIGINT NOT NULL);",
+    // 2: worker claims. A claimed job's lease: who holds it and until when; its attempt count
+    // is the attempt's fencing number.
+    "ALTER TABLE jobs ADD COLUMN lease_owner TEXT;"
+    "ALTER TABLE jobs ADD COLUMN lease_expires_at_ms BIGINT;"
+    "CREATE INDEX jobs_by_lease ON jobs (lease_expires_at_ms) WHERE state = 'running';"};
 
 pg::Connection open_migrated(const std::string& url) {
   pg::Connection connection(url);
@@ -145,6 +150,19 @@ api::JobEvent PgJobStore::insert(const api::Job& job, const nlohmann::json& requ
 std::optional<api::JobEvent> PgJobStore::transition(const std::string& id,
                                                     std::initializer_list<JobState> from,
                                                     const Transition& change) {
+  return apply_transition(id, from, change, std::nullopt);
+}
+
+std::optional<api::JobEvent> PgJobStore::transition_fenced(const std::string& id,
+                                                           std::int64_t attempt,
+                                                           const Transition& change) {
+  return apply_transition(id, {JobState::running}, change, attempt);
+}
+
+std::optional<api::JobEvent> PgJobStore::apply_transition(const std::string& id,
+                                                          std::initializer_list<JobState> from,
+                                                          const Transition& change,
+                                                          std::optional<std::int64_t> attempt) {
   api::JobEvent event;
   event.type = api::JobEventType::state;
   event.job_id = id;
@@ -152,6 +170,7 @@ std::optional<api::JobEvent> PgJobStore::transition(const std::string& id,
   event.error = change.error;
   event.at_ms = now_ms();
   std::lock_guard lock(write_mutex_);
+  // A job that leaves "running" leaves its lease too; $10, when given, is the fencing check.
   const auto changed = writer_.exec(
       "WITH changed AS ("
       " UPDATE jobs SET state = $2, event_seq = event_seq + 1,"
@@ -159,17 +178,80 @@ std::optional<api::JobEvent> PgJobStore::transition(const std::string& id,
       " report = COALESCE($6, report),"
       " attempts = attempts + CASE WHEN $7::boolean THEN 1 ELSE 0 END,"
       " started_at_ms = CASE WHEN $7::boolean THEN $8::bigint ELSE started_at_ms END,"
-      " finished_at_ms = CASE WHEN $9::boolean THEN $8::bigint ELSE NULL END"
-      " WHERE id = $1 AND state = ANY($3::text[]) RETURNING id, event_seq)"
+      " finished_at_ms = CASE WHEN $9::boolean THEN $8::bigint ELSE NULL END,"
+      " lease_owner = CASE WHEN $2 = 'running' THEN lease_owner END,"
+      " lease_expires_at_ms = CASE WHEN $2 = 'running' THEN lease_expires_at_ms END"
+      " WHERE id = $1 AND state = ANY($3::text[])"
+      " AND ($10::bigint IS NULL OR attempts = $10::bigint) RETURNING id, event_seq)"
       " INSERT INTO job_events (job_id, seq, state, error_code, error_message, at_ms)"
       " SELECT id, event_seq, $2, $4, $5, $8::bigint FROM changed RETURNING seq",
       {id, api::to_string(change.to), state_array(from), error_code(change.error),
        error_message(change.error),
        change.report.is_null() ? std::nullopt : std::optional(change.report.dump()),
-       change.start_attempt, event.at_ms, change.finish});
+       change.start_attempt, event.at_ms, change.finish, attempt});
   if (changed.rows() == 0) return std::nullopt;
   event.id = static_cast<std::uint64_t>(changed.int64(0, 0));
   return event;
+}
+
+std::optional<Claim> PgJobStore::claim(const std::string& worker, std::chrono::milliseconds lease) {
+  const auto at_ms = now_ms();
+  std::lock_guard lock(write_mutex_);
+  // One statement: pick the oldest queued row nobody else has locked, run it under a lease,
+  // and append its "running" event. A claim racing this one skips the locked row and takes
+  // the next, instead of waiting for it and then finding it gone.
+  const auto rows = writer_.exec(
+      "WITH next AS ("
+      " SELECT seq FROM jobs WHERE state = 'queued' ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED),"
+      " claimed AS ("
+      " UPDATE jobs SET state = 'running', event_seq = event_seq + 1, attempts = attempts + 1,"
+      " started_at_ms = $2, finished_at_ms = NULL, error_code = NULL, error_message = NULL,"
+      " lease_owner = $1, lease_expires_at_ms = $2::bigint + $3::bigint"
+      " FROM next WHERE jobs.seq = next.seq"
+      " RETURNING jobs.id, jobs.event_seq, jobs.attempts, jobs.lease_expires_at_ms),"
+      " event AS ("
+      " INSERT INTO job_events (job_id, seq, state, at_ms)"
+      " SELECT id, event_seq, 'running', $2 FROM claimed)"
+      " SELECT id, event_seq, attempts, lease_expires_at_ms FROM claimed",
+      {worker, at_ms, static_cast<std::int64_t>(lease.count())});
+  if (rows.rows() == 0) return std::nullopt;
+  Claim claimed;
+  claimed.job_id = rows.text(0, 0);
+  claimed.attempt = rows.int64(0, 2);
+  claimed.lease_expires_at_ms = rows.int64(0, 3);
+  claimed.event.id = static_cast<std::uint64_t>(rows.int64(0, 1));
+  claimed.event.type = api::JobEventType::state;
+  claimed.event.job_id = claimed.job_id;
+  claimed.event.state = JobState::running;
+  claimed.event.at_ms = at_ms;
+  return claimed;
+}
+
+bool PgJobStore::renew(const std::string& id, std::int64_t attempt,
+                       std::chrono::milliseconds lease) {
+  std::lock_guard lock(write_mutex_);
+  return writer_
+             .exec(
+                 "UPDATE jobs SET lease_expires_at_ms = $3::bigint + $4::bigint"
+                 " WHERE id = $1 AND attempts = $2 AND state = 'running'"
+                 " AND lease_expires_at_ms IS NOT NULL",
+                 {id, attempt, now_ms(), static_cast<std::int64_t>(lease.count())})
+             .affected_rows() == 1;
+}
+
+std::vector<std::string> PgJobStore::requeue_expired(std::int64_t at_ms) {
+  std::lock_guard lock(write_mutex_);
+  const auto rows = writer_.exec(
+      "WITH expired AS ("
+      " UPDATE jobs SET state = 'queued', event_seq = event_seq + 1,"
+      " lease_owner = NULL, lease_expires_at_ms = NULL"
+      " WHERE state = 'running' AND lease_expires_at_ms < $1 RETURNING id, event_seq)"
+      " INSERT INTO job_events (job_id, seq, state, at_ms)"
+      " SELECT id, event_seq, 'queued', $1 FROM expired RETURNING job_id",
+      {at_ms});
+  std::vector<std::string> ids;
+  for (int row = 0; row < rows.rows(); ++row) ids.push_back(rows.text(row, 0));
+  return ids;
 }
 
 void PgJobStore::set_cancel_requested(const std::string& id) {

@@ -7,6 +7,7 @@
 // One writer connection and one reader connection, each behind its own mutex (a libpq
 // connection serves one thread at a time).
 
+#include <chrono>
 #include <mutex>
 #include <string>
 
@@ -14,6 +15,15 @@
 #include "server/storage/pg_connection.h"
 
 namespace countershade::server {
+
+/// A job a worker claimed: it runs under a lease until lease_expires_at_ms, and only commits
+/// made with its attempt (the fencing number: 1 for the first run, 2 for the next ...) apply.
+struct Claim {
+  std::string job_id;
+  std::int64_t attempt = 0;
+  std::int64_t lease_expires_at_ms = 0;
+  api::JobEvent event;  // its "running" event
+};
 
 class PgJobStore final : public JobStore {
  public:
@@ -40,7 +50,29 @@ class PgJobStore final : public JobStore {
   std::optional<Tombstone> remove(const std::string& id, std::string_view reason) override;
   std::optional<Tombstone> tombstone(const std::string& id) override;
 
+  // Worker nodes (issue 17): claims under a lease, with a fencing number per attempt. Not yet
+  // used by JobService, which still runs its own queue on one node.
+
+  /// The oldest queued job, now running for `worker` until now + lease, attempts + 1; nullopt
+  /// when none is queued. Concurrent claims (any connection, any node) never get the same job.
+  std::optional<Claim> claim(const std::string& worker, std::chrono::milliseconds lease);
+  /// Extends the attempt's lease to now + lease; false when the attempt no longer holds the
+  /// job (its lease expired and the job was queued or claimed again).
+  bool renew(const std::string& id, std::int64_t attempt, std::chrono::milliseconds lease);
+  /// The transition of a running job, applied only while `attempt` is its current attempt:
+  /// a worker that comes back after its lease expired cannot commit over a newer attempt.
+  std::optional<api::JobEvent> transition_fenced(const std::string& id, std::int64_t attempt,
+                                                 const Transition& change);
+  /// Running jobs whose lease ended before `at_ms` go back to queued (an event each), keeping
+  /// their attempt count; returns their ids.
+  std::vector<std::string> requeue_expired(std::int64_t at_ms);
+
  private:
+  std::optional<api::JobEvent> apply_transition(const std::string& id,
+                                                std::initializer_list<api::JobState> from,
+                                                const Transition& change,
+                                                std::optional<std::int64_t> attempt);
+
   std::mutex write_mutex_;
   pg::Connection writer_;
   std::mutex read_mutex_;

@@ -31,7 +31,8 @@ Connection::Connection(const std::string& conninfo) : conn_(PQconnectdb(conninfo
     throw PgError("08001", std::move(message), "");
   }
   // Times are stored as integers (ms since the epoch); UTC only matters to now() in SQL.
-  execute("SET TIME ZONE 'UTC'");
+  // NOTICEs ("relation already exists, skipping") would go to stderr: only warnings up.
+  execute("SET TIME ZONE 'UTC'; SET client_min_messages TO WARNING");
 }
 
 Connection::~Connection() {

@@ -25,7 +25,6 @@ add_executable(server_tests
   jobs/recovery_test.cpp
   jobs/retention_test.cpp
   jobs/spool_json_test.cpp
-  jobs/store_queue_test.cpp
   jobs/task_pool_test.cpp
   support/http_client.cpp
   support/raw_connection.cpp
@@ -40,3 +39,18 @@ target_compile_definitions(server_tests PRIVATE
   COUNTERSHADE_SERVER="$<TARGET_FILE:countershade-server>")
 add_dependencies(server_tests countershade-server)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS server)
+
+# The job store on both stores (SQLite, and PostgreSQL on a throwaway cluster that
+# support/pg_cluster.h starts with initdb and pg_ctl) and the libpq wrapper. One ctest entry
+# for the whole binary rather than one per test: every process starts its own cluster (about
+# 1.5 s), so one run of all the tests pays for one cluster.
+add_executable(store_tests
+  jobs/pg_claims_test.cpp
+  jobs/store_queue_test.cpp
+  storage/pg_connection_test.cpp
+  support/pg_cluster.cpp)
+target_include_directories(store_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(store_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
+target_link_libraries(store_tests PRIVATE countershade::server test_support GTest::gtest_main)
+add_test(NAME store_tests COMMAND store_tests)
+set_tests_properties(store_tests PROPERTIES TIMEOUT 300 LABELS server)
