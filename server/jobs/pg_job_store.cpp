@@ -250,6 +250,7 @@ std::vector<std::string> PgJobStore::requeue_expired(std::int64_t at_ms) {
       " SELECT id, event_seq, 'queued', $1 FROM expired RETURNING job_id",
       {at_ms});
   std::vector<std::string> ids;
+  ids.reserve(static_cast<std::size_t>(rows.rows()));
   for (int row = 0; row < rows.rows(); ++row) ids.push_back(rows.text(row, 0));
   return ids;
 }
@@ -270,6 +271,7 @@ std::vector<std::pair<std::string, std::string>> PgJobStore::unspooled_prints() 
       "SELECT id, print_printer FROM jobs WHERE state = 'succeeded'"
       " AND print_printer IS NOT NULL AND print_entry_id IS NULL ORDER BY seq");
   std::vector<std::pair<std::string, std::string>> prints;
+  prints.reserve(static_cast<std::size_t>(rows.rows()));
   for (int row = 0; row < rows.rows(); ++row)
     prints.emplace_back(rows.text(row, 0), rows.text(row, 1));
   return prints;
@@ -333,6 +335,7 @@ std::vector<std::string> PgJobStore::ids_in_state(JobState state) {
   const auto rows =
       reader_.exec("SELECT id FROM jobs WHERE state = $1 ORDER BY seq", {api::to_string(state)});
   std::vector<std::string> ids;
+  ids.reserve(static_cast<std::size_t>(rows.rows()));
   for (int row = 0; row < rows.rows(); ++row) ids.push_back(rows.text(row, 0));
   return ids;
 }
@@ -344,6 +347,7 @@ std::vector<api::JobEvent> PgJobStore::events_after(const std::string& id, std::
       " WHERE job_id = $1 AND seq > $2 ORDER BY seq",
       {id, static_cast<std::int64_t>(after)});
   std::vector<api::JobEvent> events;
+  events.reserve(static_cast<std::size_t>(rows.rows()));
   for (int row = 0; row < rows.rows(); ++row) {
     api::JobEvent event;
     event.id = static_cast<std::uint64_t>(rows.int64(row, 0));
@@ -365,6 +369,7 @@ std::vector<FinishedJob> PgJobStore::finished_jobs() {
       " WHERE state IN ('succeeded', 'failed', 'canceled')"
       " ORDER BY finished_at_ms NULLS FIRST, seq");
   std::vector<FinishedJob> jobs;
+  jobs.reserve(static_cast<std::size_t>(rows.rows()));
   for (int row = 0; row < rows.rows(); ++row) {
     jobs.push_back(
         {rows.text(row, 0), rows.optional_int64(row, 1).value_or(0), rows.boolean(row, 2)});
@@ -403,6 +408,7 @@ std::vector<std::pair<JobState, std::int64_t>> PgJobStore::count_by_state() {
   std::lock_guard lock(read_mutex_);
   const auto rows = reader_.exec("SELECT state, COUNT(*) FROM jobs GROUP BY state");
   std::vector<std::pair<JobState, std::int64_t>> counts;
+  counts.reserve(static_cast<std::size_t>(rows.rows()));
   for (int row = 0; row < rows.rows(); ++row) {
     if (const auto state = api::job_state_from_string(rows.text_view(row, 0))) {
       counts.emplace_back(*state, rows.int64(row, 1));

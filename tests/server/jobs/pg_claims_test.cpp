@@ -73,6 +73,7 @@ TEST_F(PgClaimsTest, ConcurrentClaimersNeverGetTheSameJob) {
   std::map<std::string, int> claims;
   {
     std::vector<std::jthread> workers;
+    workers.reserve(4);
     for (int w = 0; w < 4; ++w) {
       workers.emplace_back([&, w] {
         // An exception must not escape the thread (it would end the test binary).

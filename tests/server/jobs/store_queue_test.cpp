@@ -80,7 +80,7 @@ class JobStoreTest : public ::testing::Test {
   JobStore& store() { return *store_; }
 
   api::Job insert_job() {
-    const auto job = sample_job();
+    auto job = sample_job();
     store().insert(job, nlohmann::json::object());
     return job;
   }
@@ -94,7 +94,7 @@ using StoreKinds = ::testing::Types<SqliteStore, PostgresqlStore>;
 class StoreNames {
  public:
   template <typename T>
-  static std::string GetName(int) {
+  static std::string GetName(int) {  // NOLINT(readability-identifier-naming): GoogleTest's name
     return std::is_same_v<T, SqliteStore> ? "sqlite" : "postgresql";
   }
 };
@@ -172,6 +172,7 @@ TYPED_TEST(JobStoreTest, EventIdsCountUpPerJob) {
 TYPED_TEST(JobStoreTest, ListsNewestFirstWithACursor) {
   auto& store = this->store();
   std::vector<std::string> ids;
+  ids.reserve(5);
   for (int i = 0; i < 5; ++i) ids.push_back(this->insert_job().id);
   const auto first = store.list(std::nullopt, std::nullopt, 3);
   ASSERT_EQ(first.jobs.size(), 3u);
@@ -266,10 +267,12 @@ TYPED_TEST(JobStoreTest, RacingTransitionsFromOneStateLetExactlyOneWin) {
   const auto job = this->insert_job();
   // Four connections (as four nodes would have) all try queued -> running at once.
   std::vector<std::unique_ptr<JobStore>> stores;
+  stores.reserve(4);
   for (int i = 0; i < 4; ++i) stores.push_back(this->open_again());
   std::atomic<int> won{0};
   {
     std::vector<std::jthread> racers;
+    racers.reserve(stores.size());
     for (auto& store : stores) {
       racers.emplace_back([&] {
         if (store->transition(job.id, {JobState::queued},
@@ -286,7 +289,7 @@ TYPED_TEST(JobStoreTest, RacingTransitionsFromOneStateLetExactlyOneWin) {
 
 TEST(JobQueue, BoundedReservationsAndStopWaits) {
   std::atomic<int> started{0};
-  JobQueue queue(2, 1, [&](const std::string&, std::stop_token stop) {
+  JobQueue queue(2, 1, [&](const std::string&, const std::stop_token& stop) {
     ++started;
     while (!stop.stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   });
@@ -315,7 +318,7 @@ TEST(JobQueue, BoundedReservationsAndStopWaits) {
 
 TEST(JobQueue, AThrowingJobDoesNotKillTheWorker) {
   std::atomic<int> runs{0};
-  JobQueue queue(4, 1, [&](const std::string& id, std::stop_token) {
+  JobQueue queue(4, 1, [&](const std::string& id, const std::stop_token&) {
     ++runs;
     if (id == "bad") throw std::runtime_error("boom");
   });
