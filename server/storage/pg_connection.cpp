@@ -15,7 +15,7 @@ std::string tidy(std::string message) {
     message.pop_back();
   }
   for (auto& c : message) {
-    if (c == '\n') c = ' ';
+    if (c == '\n' || c == '\t') c = ' ';
   }
   return message;
 }
