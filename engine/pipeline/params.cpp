@@ -221,11 +221,10 @@ double occlusion_share(const Params& params) {
 
 Params params_from_json(const json& j) {
   if (!j.is_object()) throw ParamError("params", "must be a JSON object");
-  reject_unknown_keys(
-      j, "",
-      {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering", "strength",
-       "amplitude", "occlusion_share", "base_color", "printer_model", "layer_mm", "texture",
-       "seed"});
+  reject_unknown_keys(j, "",
+                      {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering",
+                       "strength", "amplitude", "occlusion_share", "base_color", "printer_model",
+                       "layer_mm", "texture", "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
