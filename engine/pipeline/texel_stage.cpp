@@ -94,8 +94,8 @@ TexelShading texel_shading(const TexelShadingInputs& in, const RunControl& contr
         in.thin.empty() ? std::vector<float>{} : interpolate(out.refined.blend, in.thin);
     seen = print_shading(out.blurred, glow, thin);
   }
-  out.gain = shading_gain(restored_occlusion(out.ao, out.blurred, in.occlusion_share), seen,
-                          in.shading);
+  out.gain =
+      shading_gain(restored_occlusion(out.ao, out.blurred, in.occlusion_share), seen, in.shading);
   return out;
 }
 

@@ -52,7 +52,7 @@ struct TexelShadingInputs {
   bool print_with_glow = false;       // the amplitude compares with blurred x (1 + glow) + thin
   /// The share of the occlusion difference the gain restores (params.h, occlusion_share).
   double occlusion_share = 1.0;
-  ShadingOptions shading;             // base colours play no part
+  ShadingOptions shading;  // base colours play no part
   double texel_mm = 0.1;
   std::size_t max_vertices = 2000000;
 };

@@ -101,8 +101,7 @@ TEST(Params, TextureResolutionAndTexelSizeRoundTrip) {
   const Params defaults = params_from_json(json::object());
   EXPECT_EQ(defaults.texture.resolution, TextureResolution::texel);
   EXPECT_DOUBLE_EQ(defaults.texture.texel_mm, 0.1);
-  const Params p =
-      params_from_json({{"texture", {{"resolution", "vertex"}, {"texel_mm", 0.25}}}});
+  const Params p = params_from_json({{"texture", {{"resolution", "vertex"}, {"texel_mm", 0.25}}}});
   EXPECT_EQ(p.texture.resolution, TextureResolution::vertex);
   EXPECT_DOUBLE_EQ(p.texture.texel_mm, 0.25);
   const Params again = params_from_json(params_to_json(p));
