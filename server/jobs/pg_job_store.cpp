@@ -3,17 +3,13 @@
 #include <array>
 #include <stdexcept>
 
+#include "server/jobs/job_columns.h"
 #include "server/storage/pg_migrations.h"
 
 namespace countershade::server {
 namespace {
 
 using api::JobState;
-
-constexpr std::string_view kJobColumns =
-    "id, state, filename, format, size_bytes, vertex_count, face_count, sha256, params, "
-    "report, error_code, error_message, cancel_requested, attempts, created_at_ms, "
-    "started_at_ms, finished_at_ms, seq";
 
 // The SQLite store's schema as it stands after its three steps, in one: PostgreSQL came later.
 // JSON stays text (as the client's params were sent, parsed once on read), times are ms since
@@ -69,31 +65,20 @@ pg::Connection open_migrated(const std::string& url) {
   return connection;
 }
 
-std::optional<std::uint64_t> optional_count(const pg::Result& rows, int row, int column) {
-  const auto value = rows.optional_int64(row, column);
-  if (!value) return std::nullopt;
-  return static_cast<std::uint64_t>(*value);
-}
+/// Row r of a result, as job_from_columns reads it.
+struct PgRow {
+  const pg::Result& rows;
+  int r;
+  std::string text(int c) const { return rows.text(r, c); }
+  std::string_view text_view(int c) const { return rows.text_view(r, c); }
+  std::int64_t int64(int c) const { return rows.int64(r, c); }
+  std::optional<std::int64_t> optional_int64(int c) const { return rows.optional_int64(r, c); }
+  bool is_null(int c) const { return rows.is_null(r, c); }
+  bool boolean(int c) const { return rows.boolean(r, c); }
+};
 
 api::Job job_from_row(const pg::Result& rows, int row) {
-  api::Job job;
-  job.id = rows.text(row, 0);
-  job.state = api::job_state_from_string(rows.text_view(row, 1)).value_or(JobState::failed);
-  job.filename = rows.text(row, 2);
-  job.format = rows.text(row, 3);
-  job.size_bytes = static_cast<std::uint64_t>(rows.int64(row, 4));
-  job.vertex_count = optional_count(rows, row, 5);
-  job.face_count = optional_count(rows, row, 6);
-  job.sha256 = rows.text(row, 7);
-  job.params = nlohmann::json::parse(rows.text_view(row, 8));
-  if (!rows.is_null(row, 9)) job.report = nlohmann::json::parse(rows.text_view(row, 9));
-  if (!rows.is_null(row, 10)) job.error = api::JobError{rows.text(row, 10), rows.text(row, 11)};
-  job.cancel_requested = rows.boolean(row, 12);
-  job.attempts = static_cast<int>(rows.int64(row, 13));
-  job.created_at_ms = rows.int64(row, 14);
-  job.started_at_ms = rows.optional_int64(row, 15);
-  job.finished_at_ms = rows.optional_int64(row, 16);
-  return job;
+  return job_from_columns(PgRow{rows, row});
 }
 
 // A PostgreSQL array literal of state names, for "state = ANY($n::text[])"; the names are

@@ -3,17 +3,13 @@
 #include <array>
 #include <stdexcept>
 
+#include "server/jobs/job_columns.h"
 #include "server/jobs/state_events.h"
 
 namespace countershade::server {
 namespace {
 
 using api::JobState;
-
-constexpr std::string_view kJobColumns =
-    "id, state, filename, format, size_bytes, vertex_count, face_count, sha256, params, "
-    "report, error_code, error_message, cancel_requested, attempts, created_at_ms, "
-    "started_at_ms, finished_at_ms, seq";
 
 constexpr std::array<std::string_view, 3> kMigrations = {
     "CREATE TABLE jobs ("
@@ -75,31 +71,19 @@ sqlite::Database open_database(const std::filesystem::path& file) {
   return db;
 }
 
-std::optional<std::uint64_t> optional_count(const sqlite::Statement& row, int column) {
-  const auto value = row.column_optional_int64(column);
-  if (!value) return std::nullopt;
-  return static_cast<std::uint64_t>(*value);
-}
+/// The statement's current row, as job_from_columns reads it.
+struct SqliteRow {
+  const sqlite::Statement& row;
+  std::string text(int c) const { return row.column_text(c); }
+  std::string_view text_view(int c) const { return row.column_text_view(c); }
+  std::int64_t int64(int c) const { return row.column_int64(c); }
+  std::optional<std::int64_t> optional_int64(int c) const { return row.column_optional_int64(c); }
+  bool is_null(int c) const { return row.is_null(c); }
+  bool boolean(int c) const { return row.column_int(c) != 0; }
+};
 
 api::Job job_from_row(const sqlite::Statement& row) {
-  api::Job job;
-  job.id = row.column_text(0);
-  job.state = api::job_state_from_string(row.column_text_view(1)).value_or(JobState::failed);
-  job.filename = row.column_text(2);
-  job.format = row.column_text(3);
-  job.size_bytes = static_cast<std::uint64_t>(row.column_int64(4));
-  job.vertex_count = optional_count(row, 5);
-  job.face_count = optional_count(row, 6);
-  job.sha256 = row.column_text(7);
-  job.params = nlohmann::json::parse(row.column_text_view(8));
-  if (!row.is_null(9)) job.report = nlohmann::json::parse(row.column_text_view(9));
-  if (!row.is_null(10)) job.error = api::JobError{row.column_text(10), row.column_text(11)};
-  job.cancel_requested = row.column_int(12) != 0;
-  job.attempts = row.column_int(13);
-  job.created_at_ms = row.column_int64(14);
-  job.started_at_ms = row.column_optional_int64(15);
-  job.finished_at_ms = row.column_optional_int64(16);
-  return job;
+  return job_from_columns(SqliteRow{row});
 }
 
 const StateEventTable kEvents{"job_events", "job_id"};
