@@ -48,7 +48,8 @@ add_executable(store_tests
   jobs/pg_claims_test.cpp
   jobs/store_queue_test.cpp
   storage/pg_connection_test.cpp
-  support/pg_cluster.cpp)
+  support/pg_cluster.cpp
+  support/sample_job.cpp)
 target_include_directories(store_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(store_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(store_tests PRIVATE countershade::server test_support GTest::gtest_main)

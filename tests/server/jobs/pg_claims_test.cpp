@@ -10,9 +10,9 @@
 #include <mutex>
 #include <thread>
 
-#include "server/jobs/job_id.h"
 #include "server/jobs/pg_job_store.h"
 #include "support/pg_cluster.h"
+#include "support/sample_job.h"
 
 namespace countershade::server {
 namespace {
@@ -33,13 +33,7 @@ class PgClaimsTest : public ::testing::Test {
   }
 
   std::string insert_job() {
-    api::Job job;
-    job.id = new_job_id();
-    job.filename = "a.ply";
-    job.format = "ply";
-    job.size_bytes = 10;
-    job.sha256 = std::string(64, '0');
-    job.created_at_ms = now_ms();
+    const api::Job job = testing::sample_job();
     store_->insert(job, nlohmann::json::object(), std::nullopt);
     return job.id;
   }

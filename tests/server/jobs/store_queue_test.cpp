@@ -9,11 +9,11 @@
 #include <thread>
 #include <type_traits>
 
-#include "server/jobs/job_id.h"
 #include "server/jobs/job_queue.h"
 #include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
 #include "support/pg_cluster.h"
+#include "support/sample_job.h"
 
 namespace countershade::server {
 namespace {
@@ -26,16 +26,7 @@ std::filesystem::path fresh_dir() {
   return pattern;
 }
 
-api::Job sample_job() {
-  api::Job job;
-  job.id = new_job_id();
-  job.filename = "a.ply";
-  job.format = "ply";
-  job.size_bytes = 10;
-  job.sha256 = std::string(64, '0');
-  job.created_at_ms = now_ms();
-  return job;
-}
+using testing::sample_job;
 
 // The two stores behind one fixture: every test below runs on SQLite (a file in a fresh
 // folder) and on PostgreSQL (a fresh schema of the test run's throwaway cluster).
