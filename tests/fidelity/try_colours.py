@@ -75,11 +75,24 @@ def joint(fu, ft, w_uniform=1.0, w_top=1.0, glow_uniform=1.0, glow_top=1.0, dark
     return np.clip(C * (num + mu) / (den + mu), 0, 1)
 
 
-def mixed_sky(fu, ft, top_share, glow=1.0, dark=0.25, thin=0.0, sky_glow=None):
+def restored(f, share):
+    """The occlusion a colour restores with `share` of the difference: blurred + share (ao -
+    blurred), ao itself at 1 (engine/shading/counter_shading.h, restored_occlusion)."""
+    if share == 1.0:
+        return f.fields["ao"]
+    return f.fields["blurred"] + share * (f.fields["ao"] - f.fields["blurred"])
+
+
+def mixed_sky(fu, ft, top_share, glow=1.0, dark=0.25, thin=0.0, sky_glow=None,
+              occlusion_share=(1.0, 1.0)):
     """One sky of both kinds: accessibility (1 - s) ao_uniform + s ao_top (each 1 for an open
     surface facing up), then the optimised amplitude for that one light. sky_glow: the glow's
-    gain for the uniform sky's share alone (glow for the share from above)."""
-    ao = (1 - top_share) * fu.fields["ao"] + top_share * ft.fields["ao"]
+    gain for the uniform sky's share alone (glow for the share from above). occlusion_share
+    (sky, top): the share of each light's occlusion difference the target keeps, the glow
+    corrected in full (model_terms.py: the renders ask for about 0.5 under the sky and 0.7
+    to 1 from above, on the bunny and the relief)."""
+    ao = (1 - top_share) * restored(fu, occlusion_share[0]) + \
+        top_share * restored(ft, occlusion_share[1])
     sky_glow = glow if sky_glow is None else sky_glow
     p = np.maximum((1 - top_share) * shown(fu, sky_glow, thin) + top_share * shown(ft, glow, thin),
                    0)
@@ -87,27 +100,15 @@ def mixed_sky(fu, ft, top_share, glow=1.0, dark=0.25, thin=0.0, sky_glow=None):
     return np.clip(C * (p * ao + mu) / (p * p + mu), 0, 1)
 
 
-def scaled_occlusion(fu, ft, top_share, k_uniform, k_top, dark=0.25):
-    """mixed_sky's colour with the target's occlusion detail scaled per light and the glow
-    corrected in full: target_L = blurred_L + k_L (ao_L - blurred_L) where mixed_sky has ao_L
-    (model_terms.py: the renders ask for k about 0.5 under the sky and 0.7 to 1 from above,
-    and for the glow's correction at about 1, on the bunny and the relief)."""
-    target = sum(share * (f.fields["blurred"] + k * (f.fields["ao"] - f.fields["blurred"]))
-                 for f, share, k in ((fu, 1 - top_share, k_uniform), (ft, top_share, k_top)))
-    p = np.maximum((1 - top_share) * shown(fu) + top_share * shown(ft), 0)
-    mu = (dark * np.mean(p)) ** 2
-    return np.clip(C * (p * target + mu) / (p * p + mu), 0, 1)
-
-
 VARIANTS = {
-    "k1top": lambda fu, ft: scaled_occlusion(fu, ft, 1.0, 1.0, 1.0),
-    "k1uniform": lambda fu, ft: scaled_occlusion(fu, ft, 0.0, 1.0, 1.0),
-    "k1mix50": lambda fu, ft: scaled_occlusion(fu, ft, 0.5, 1.0, 1.0),
-    "k08top": lambda fu, ft: scaled_occlusion(fu, ft, 1.0, 0.5, 0.8),
-    "k05uniform": lambda fu, ft: scaled_occlusion(fu, ft, 0.0, 0.5, 0.8),
-    "kmix50": lambda fu, ft: scaled_occlusion(fu, ft, 0.5, 0.5, 0.8),
-    "kmix33": lambda fu, ft: scaled_occlusion(fu, ft, 1 / 3, 0.5, 0.8),
-    "kmix67": lambda fu, ft: scaled_occlusion(fu, ft, 2 / 3, 0.5, 0.8),
+    "k1top": lambda fu, ft: mixed_sky(fu, ft, 1.0, occlusion_share=(1.0, 1.0)),
+    "k1uniform": lambda fu, ft: mixed_sky(fu, ft, 0.0, occlusion_share=(1.0, 1.0)),
+    "k1mix50": lambda fu, ft: mixed_sky(fu, ft, 0.5, occlusion_share=(1.0, 1.0)),
+    "k08top": lambda fu, ft: mixed_sky(fu, ft, 1.0, occlusion_share=(0.5, 0.8)),
+    "k05uniform": lambda fu, ft: mixed_sky(fu, ft, 0.0, occlusion_share=(0.5, 0.8)),
+    "kmix50": lambda fu, ft: mixed_sky(fu, ft, 0.5, occlusion_share=(0.5, 0.8)),
+    "kmix33": lambda fu, ft: mixed_sky(fu, ft, 1 / 3, occlusion_share=(0.5, 0.8)),
+    "kmix67": lambda fu, ft: mixed_sky(fu, ft, 2 / 3, occlusion_share=(0.5, 0.8)),
     "mix33": lambda fu, ft: mixed_sky(fu, ft, 1 / 3),
     "mix50": lambda fu, ft: mixed_sky(fu, ft, 0.5),
     "mix67": lambda fu, ft: mixed_sky(fu, ft, 2 / 3),
