@@ -136,6 +136,17 @@ VARIANTS = {
 }
 
 
+def variant(name):
+    """A named rule of VARIANTS, or a point of the mixed family written
+    `mix:S:KSKY:KTOP`: mixed_sky with top share S and occlusion shares (KSKY, KTOP), e.g.
+    `mix:0.5:0.5:2` restores half the sky's occlusion difference and all of the top's (each
+    enters the mixed light at its share, so KTOP = 1 / S restores it in full)."""
+    if name.startswith("mix:"):
+        top, sky_share, top_share = (float(x) for x in name.split(":")[1:])
+        return lambda fu, ft: mixed_sky(fu, ft, top, occlusion_share=(sky_share, top_share))
+    return VARIANTS[name]
+
+
 def judge(work, row_by_light, colour_ply):
     out = {}
     for light, rows in row_by_light.items():
@@ -173,8 +184,9 @@ def main():
         fu = fields(args.work, args.engine, mesh, size, er, "uniform")
         ft = fields(args.work, args.engine, mesh, size, er, "top")
         for v in tally:
-            colours = VARIANTS[v](fu, ft)
-            ply = os.path.join(args.work, "lab", f"{mesh}-{size:g}mm-r{er:.4g}-{v}.ply")
+            colours = variant(v)(fu, ft)
+            ply = os.path.join(args.work, "lab",
+                               f"{mesh}-{size:g}mm-r{er:.4g}-{v.replace(':', '_')}.ply")
             if not os.path.exists(ply):
                 write_ply(ply, PlyMesh(fu.positions, fu.faces, np.repeat(colours[:, None], 3, 1)))
             for (light, band), (e, amp, r) in sorted(judge(args.work, by_light, ply).items()):
