@@ -2,14 +2,18 @@
 // Packing finished parts into as few and as low printer builds as possible (issue 14).
 //
 // A powder printer spends the same time on a layer whatever it holds, so a build's print time
-// is its height. The packer places larger parts first (by solid volume), each at the position
-// and quarter turn that keeps the build lowest, then uses the least bed area (the bounding
-// rectangle of all footprints), then lies deepest, nearest the bed's origin corner.
+// is its height. The packer places taller parts first (then larger, by solid volume), each at
+// the position and quarter turn where its top is lowest, then closes off the least empty
+// space under it (the voxels between what is already there and the part's underside, lost for
+// good since nothing goes under a part), then uses the least bed area (the bounding rectangle
+// of all footprints), then lies deepest, nearest the bed's origin corner. Lowest top first
+// fills the bed before anything stacks, and a part that must raise the build raises it least.
 //
 // How a part is placed: on voxel grids (voxel_mm, 1 mm by default). Each build keeps a
 // heightmap, the top of everything placed in every column of the bed; a new part is lowered
-// from above until its margin (its solid grown by gap_mm plus a voxel's diagonal, so that parts
-// end up at least gap_mm apart however the voxels fall) meets the heightmap or the bed.
+// from above until its margin (gap_margin: the voxels whose boxes come closer than gap_mm to
+// its solid's, so that parts end up at least gap_mm apart wherever their surfaces lie in their
+// voxels) meets the heightmap or the bed.
 //
 // The rule against interlocking: a part only ever goes where nothing is above it in any column
 // its margin covers. Taking the parts out in the reverse order of placement, each one can then
@@ -63,7 +67,7 @@ struct PackedBuild {
 struct PackResult {
   std::vector<PackedBuild> builds;
   double voxel_mm = 0;
-  double margin_mm = 0;  // how far each part's solid was grown for the search
+  double margin_mm = 0;  // how far each part's margin reaches beyond its solid, along an axis
 };
 
 /// A part that fits the build volume in no allowed turn.

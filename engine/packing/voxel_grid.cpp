@@ -208,22 +208,34 @@ VoxelGrid voxelize_solid(const TriangleMesh& mesh_mm, double voxel_mm) {
   return solid;
 }
 
-VoxelGrid grown_by(const VoxelGrid& grid, int radius_voxels) {
-  if (radius_voxels < 0) throw ParamError("gap_mm", "must not be negative");
-  if (radius_voxels == 0 || grid.empty()) return grid;
-  const int r = radius_voxels;
+int gap_margin_extent(double gap_voxels) {
+  // Offsets e with (|e| - 1)^2 < g^2 along an axis: |e| < g + 1.
+  return gap_voxels > 0 ? static_cast<int>(std::ceil(gap_voxels + 1) - 1) : 0;
+}
+
+VoxelGrid gap_margin(const VoxelGrid& grid, double gap_voxels) {
+  if (!(gap_voxels >= 0) || !std::isfinite(gap_voxels))
+    throw ParamError("gap_mm", "must not be negative");
+  const int r = gap_margin_extent(gap_voxels);
+  if (r == 0 || grid.empty()) return grid;
   VoxelGrid out;
   out.voxel_mm = grid.voxel_mm;
   out.nx = grid.nx + 2 * r;
   out.ny = grid.ny + 2 * r;
   out.nz = grid.nz + 2 * r;
+  // The box distance between voxels whose centres are e apart is |max(|e| - 1, 0)|, per axis,
+  // which is the centre distance from the solid grown by one voxel in every axis (a 3^3 cube,
+  // whose offsets take up the - 1): so the squared distance transform of that cube-grown solid.
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<double> d(static_cast<std::size_t>(out.nx) * out.ny * out.nz, kInf);
   for (int z = 0; z < grid.nz; ++z)
     for (int y = 0; y < grid.ny; ++y)
-      for (int x = 0; x < grid.nx; ++x)
-        if (grid.at(x, y, z)) d[out.index(x + r, y + r, z + r)] = 0;
-  // Squared distance to the nearest solid voxel centre, one axis after another.
+      for (int x = 0; x < grid.nx; ++x) {
+        if (!grid.at(x, y, z)) continue;
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) d[out.index(x + r + dx, y + r + dy, z + r + dz)] = 0;
+      }
   const int longest = std::max({out.nx, out.ny, out.nz});
   std::vector<double> f, line(longest), bounds(longest + 1);
   std::vector<int> hull(longest);
@@ -243,8 +255,8 @@ VoxelGrid grown_by(const VoxelGrid& grid, int radius_voxels) {
       }
   }
   out.filled.resize(d.size());
-  const double r2 = double(r) * r;
-  for (std::size_t i = 0; i < d.size(); ++i) out.filled[i] = d[i] <= r2 ? 1 : 0;
+  const double g2 = gap_voxels * gap_voxels;
+  for (std::size_t i = 0; i < d.size(); ++i) out.filled[i] = d[i] < g2 ? 1 : 0;
   return out;
 }
 

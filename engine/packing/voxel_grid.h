@@ -8,7 +8,7 @@
 // the surface along five of the six axis directions counts as inside too (open pockets, such
 // as a cup's inside, then count as solid: larger, never smaller, the safe side for packing).
 //
-// Grown grids (grown_by) keep the part's own grid inside them at an offset, so a placement of
+// Margins (gap_margin) keep the part's own grid inside them at an offset, so a placement of
 // the part is also a placement of its margin.
 
 #include <cstdint>
@@ -40,10 +40,18 @@ struct VoxelGrid {
 /// the memory budget (2^31 voxels).
 VoxelGrid voxelize_solid(const TriangleMesh& mesh_mm, double voxel_mm);
 
-/// The grid dilated by a ball of radius_voxels (Euclidean, voxel centres within the radius of a
-/// solid one), grown by radius_voxels on every side so nothing is cut: the input's voxel
-/// (x, y, z) is the result's (x + r, y + r, z + r).
-VoxelGrid grown_by(const VoxelGrid& grid, int radius_voxels);
+/// The voxels a second solid must stay out of for the two to be at least gap_voxels voxels
+/// apart: every voxel whose box lies closer than gap_voxels to the box of one of the grid's
+/// solid voxels (and the solid itself). A surface lies inside the boxes of its voxels
+/// (voxelize_solid marks every voxel a triangle touches), so two solids kept out of each
+/// other's margins have surfaces at least the gap apart, and not a voxel more than the boxes
+/// need: along an axis, solid voxels end up exactly ceil(gap) voxels of space apart. The grid
+/// grows by gap_margin_extent on every side so nothing is cut: the input's voxel (x, y, z) is
+/// the result's (x + r, y + r, z + r). Throws ParamError("gap_mm") for a negative gap.
+VoxelGrid gap_margin(const VoxelGrid& grid, double gap_voxels);
+/// How far gap_margin reaches beyond the solid, in voxels along an axis: 0 for no gap, else the
+/// largest integer below gap_voxels + 1.
+int gap_margin_extent(double gap_voxels);
 
 /// The mesh turned by quarter_turns x 90 degrees counter-clockwise about +Z and moved so its
 /// bounding box starts at the origin. (The packer voxelises each turn of a part afresh rather

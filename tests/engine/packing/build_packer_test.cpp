@@ -79,37 +79,50 @@ void expect_valid(const std::vector<cs::PackPart>& parts, const cs::PackResult& 
   for (std::size_t p = 0; p < parts.size(); ++p) EXPECT_EQ(seen[p], 1) << "part " << p;
 }
 
-// The margin for the default 2 mm gap on 1 mm voxels: ceil(2 + sqrt 3) = 4 voxels.
-TEST(PackBuilds, TheMarginIsTheGapPlusAVoxelDiagonal) {
+// The margin for the default 2 mm gap on 1 mm voxels reaches 2 voxels: boxes 2 mm apart are
+// the gap apart, wherever the surfaces lie in them.
+TEST(PackBuilds, TheMarginReachesTheGapInWholeVoxels) {
   const std::vector<cs::PackPart> parts = cubes(1, 10);
   const cs::PackResult r = cs::pack_builds(parts, {});
-  EXPECT_DOUBLE_EQ(r.margin_mm, 4.0);
+  EXPECT_DOUBLE_EQ(r.margin_mm, 2.0);
   EXPECT_DOUBLE_EQ(r.voxel_mm, 1.0);
   ASSERT_EQ(r.builds.size(), 1u);
   EXPECT_DOUBLE_EQ(r.builds[0].parts_volume_mm3, 1000.0);
+  cs::PackOptions options;
+  options.voxel_mm = 0.8;  // 2.5 voxels: the margin reaches 3, 2.4 mm
+  EXPECT_NEAR(cs::pack_builds(parts, options).margin_mm, 2.4, 1e-12);
 }
 
-// Nine 60 mm cubes go side by side (3 x 3 on the 203 x 254 bed: 2 + 60 + 4 + 60 + 4 + 60 =
-// 190 mm), so the build is one cube high. A tenth finds no room on the bed (58 mm are left
-// along Y): it goes up, at most onto a cube (60 + 4 + 60 = 124 mm); here it ends 2 mm above and
-// 2 mm beside the last row, at the far wall (2.8 mm from it): 122 mm.
+// Twelve 60 mm cubes go side by side (3 x 4 on the 203 x 254 bed: 2 + 60 + 2 + 60 + 2 + 60 =
+// 186 mm along X, 2 + 4 x 60 + 3 x 2 = 248 mm along Y, each within 2 mm of the walls), so the
+// build is one cube high. A thirteenth finds no room on the bed (6 mm are left along Y): it
+// goes onto the cubes, the gap above them, 60 + 2 + 60 = 122 mm. Of the places up there, it
+// takes the one closing off the least space under its margin (64 mm square): squarely on the
+// corner cube, at (2, 2), the margin's 2 mm strips over the wall's strip and over the gaps
+// to the next cubes lie over empty bed on all four sides of the square; moved 2 mm along X and
+// Y, to (4, 4), the far strips lie over the next cubes' tops and close nothing off, so it
+// closes off half as many columns.
 TEST(PackBuilds, PartsGoSideBySideBeforeTheyStack) {
   const cs::PackOptions options;
-  std::vector<cs::PackPart> parts = cubes(9, 60);
+  std::vector<cs::PackPart> parts = cubes(12, 60);
   cs::PackResult r = cs::pack_builds(parts, options);
   ASSERT_EQ(r.builds.size(), 1u);
   EXPECT_NEAR(r.builds[0].height_mm, 60, 1e-4);
   expect_valid(parts, r, options);
 
-  parts = cubes(10, 60);
+  parts = cubes(13, 60);
   r = cs::pack_builds(parts, options);
   ASSERT_EQ(r.builds.size(), 1u);
   EXPECT_NEAR(r.builds[0].height_mm, 122, 1e-4);
+  const cs::PartPlacement& last = r.builds[0].placements.back();
+  EXPECT_NEAR(last.offset_mm.z, 62, 1e-4);
+  EXPECT_NEAR(last.offset_mm.x, 4, 1e-4);
+  EXPECT_NEAR(last.offset_mm.y, 4, 1e-4);
   expect_valid(parts, r, options);
 }
 
-// Three 150 mm cubes: one fits the bed, two do not fit side by side (150 + 4 + 150 > 203 and
-// > 254) nor on top of each other (150 + 4 + 150 > 204): three builds.
+// Three 150 mm cubes: one fits the bed, two do not fit side by side (150 + 2 + 150 > 203 and
+// > 254) nor on top of each other (150 + 2 + 150 > 204): three builds.
 TEST(PackBuilds, PartsThatDoNotFitTogetherMakeMoreBuilds) {
   const std::vector<cs::PackPart> parts = cubes(3, 150);
   const cs::PackResult r = cs::pack_builds(parts, {});
@@ -313,9 +326,10 @@ TEST(PackBuilds, RealScansEndUpAtLeastTheGapApartTriangleAgainstTriangle) {
           << parts[placements[i].part].name << " and " << parts[placements[j].part].name;
     }
   }
-  // The check must have had something to judge: parts near each other, closer than the
-  // packer's margin (gap + a voxel diagonal) somewhere.
-  EXPECT_LT(closest, result.margin_mm + 1.0) << "closest pair " << closest << " mm";
+  // The check must have had something to judge: parts near each other, within two voxels of
+  // the gap somewhere (the margin keeps voxel boxes the gap apart, and a surface lies anywhere
+  // in its boundary voxels, so the closest surfaces are the gap plus up to two voxels apart).
+  EXPECT_LT(closest, options.gap_mm + 2 * options.voxel_mm) << "closest pair " << closest << " mm";
   RecordProperty("closest_mm", std::to_string(closest));
   RecordProperty("overlapping_boxes", std::to_string(nested_boxes));
 }

@@ -95,31 +95,45 @@ TEST(VoxelizeSolid, RefusesABadVoxelAndAnEnormousGrid) {
   EXPECT_THROW(cs::voxelize_solid(make_box({0, 0, 0}, {2000, 2000, 2000}), 0.01), cs::ParamError);
 }
 
-// A single voxel grown by 2: the integer points within distance 2 of the centre,
-// 1 + 6 + 12 + 8 + 6 = 33 (squared norms 0 to 4), in a 5^3 grid with the voxel at its middle.
-TEST(GrownBy, OneVoxelGrowsIntoTheBallOfItsRadius) {
+// One voxel's margin for a gap of 2 voxels: the voxels whose boxes are less than 2 from its
+// box, i.e. offsets e with sum max(|e_i| - 1, 0)^2 < 4. Along an axis |e| <= 2 (3 is exactly 2
+// away: allowed); every offset with all |e_i| <= 2 has each term at most 1, so a sum of at most
+// 3 < 4: the whole 5^3 cube, and nothing beyond it.
+TEST(GapMargin, OneVoxelsMarginIsEveryBoxCloserThanTheGap) {
   cs::VoxelGrid one{.nx = 1, .ny = 1, .nz = 1, .voxel_mm = 1, .filled = {1}};
-  const cs::VoxelGrid g = cs::grown_by(one, 2);
+  EXPECT_EQ(cs::gap_margin_extent(2.0), 2);
+  const cs::VoxelGrid g = cs::gap_margin(one, 2.0);
   EXPECT_EQ(g.nx, 5);
   EXPECT_EQ(g.nz, 5);
-  EXPECT_EQ(g.count(), 33u);
-  EXPECT_TRUE(g.at(2, 2, 2));
-  EXPECT_TRUE(g.at(0, 2, 2));
-  EXPECT_FALSE(g.at(0, 0, 2));  // squared distance 8
-  EXPECT_TRUE(g.at(1, 1, 1));   // squared distance 3
+  EXPECT_EQ(g.count(), 125u);
 }
 
-// A 3 x 2 x 1 box grown by 1: the digital ball of radius 1 is the voxel and its six face
-// neighbours, so the box gains one layer on each face and nothing at edges or corners (squared
-// distance 2 or more): 6 + 2 * (2*1) + 2 * (3*1) + 2 * (3*2) = 28.
-TEST(GrownBy, ABoxKeepsItsVoxelsAndGainsExactlyTheBallAroundIt) {
+// A gap of 1.5 voxels: along an axis |e| - 1 < 1.5, so |e| <= 2 (extent 2); with two offsets
+// of 2, 1 + 1 = 2 < 2.25 is inside, with three, 3 > 2.25 is not: the 5^3 cube without its 8
+// corners.
+TEST(GapMargin, AFractionalGapLeavesOutTheCornersBeyondIt) {
+  cs::VoxelGrid one{.nx = 1, .ny = 1, .nz = 1, .voxel_mm = 1, .filled = {1}};
+  EXPECT_EQ(cs::gap_margin_extent(1.5), 2);
+  const cs::VoxelGrid g = cs::gap_margin(one, 1.5);
+  EXPECT_EQ(g.count(), 125u - 8u);
+  EXPECT_TRUE(g.at(0, 0, 2));   // two offsets of 2
+  EXPECT_FALSE(g.at(0, 0, 0));  // a corner: box distance sqrt 3
+}
+
+// A 3 x 2 x 1 box with a gap of 1 voxel: boxes closer than 1 are those that touch it, faces,
+// edges and corners: the box grown by one voxel on every side, 5 x 4 x 3 = 60; a gap of 0 is
+// the solid itself.
+TEST(GapMargin, ABoxsMarginTouchesItOnEverySide) {
   cs::VoxelGrid box{
       .nx = 3, .ny = 2, .nz = 1, .voxel_mm = 1, .filled = std::vector<std::uint8_t>(6, 1)};
-  const cs::VoxelGrid g = cs::grown_by(box, 1);
-  EXPECT_EQ(g.count(), 28u);
+  EXPECT_EQ(cs::gap_margin_extent(1.0), 1);
+  const cs::VoxelGrid g = cs::gap_margin(box, 1.0);
+  EXPECT_EQ(g.count(), 60u);
   for (int y = 0; y < 2; ++y)
     for (int x = 0; x < 3; ++x) EXPECT_TRUE(g.at(x + 1, y + 1, 1));
-  EXPECT_EQ(cs::grown_by(box, 0).count(), 6u);
+  EXPECT_EQ(cs::gap_margin_extent(0.0), 0);
+  EXPECT_EQ(cs::gap_margin(box, 0.0).count(), 6u);
+  EXPECT_THROW(cs::gap_margin(box, -1.0), cs::ParamError);
 }
 
 TEST(QuarterTurn, TurnsCounterClockwiseAboutZAndStartsAtTheOrigin) {
