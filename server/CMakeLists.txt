@@ -37,11 +37,13 @@ add_library(server STATIC
   jobs/service_error.cpp
   jobs/sqlite_job_store.cpp
   jobs/state_events.cpp
+  jobs/store_worker.cpp
   jobs/task_pool.cpp
   jobs/tombstones.cpp
   jobs/upload_file.cpp
   storage/pg_connection.cpp
   storage/pg_error.cpp
+  storage/pg_listener.cpp
   storage/pg_migrations.cpp
   storage/pg_result.cpp
   storage/pg_transaction.cpp

@@ -84,6 +84,10 @@ class JobStore {
   /// events stay. nullopt when the job is unknown or not finished.
   virtual std::optional<Tombstone> remove(const std::string& id, std::string_view reason) = 0;
   virtual std::optional<Tombstone> tombstone(const std::string& id) = 0;
+
+  /// Why the store cannot be reached now (for /healthz), nullopt when it can. An embedded
+  /// store always can.
+  virtual std::optional<std::string> unreachable_reason() { return std::nullopt; }
 };
 
 std::int64_t now_ms();

@@ -60,6 +60,12 @@ std::string Metrics::render(const Gauges& gauges) const {
          upload_bytes_.load());
   single(out, "countershade_ao_rays_per_second", "gauge",
          "Ambient occlusion rays per second of the last job.", rays_per_second_.load());
+  single(out, "countershade_store_claims_total", "counter",
+         "Jobs this node claimed from the shared store.", claims_.load());
+  single(out, "countershade_store_lease_renewals_total", "counter",
+         "Lease renewals of this node's running jobs.", lease_renewals_.load());
+  single(out, "countershade_store_lease_expiries_total", "counter",
+         "Jobs whose lease ran out that this node put back to queued.", leases_expired_.load());
   std::lock_guard lock(mutex_);
   out << "# HELP countershade_queue_seconds Time jobs waited in the queue.\n"
          "# TYPE countershade_queue_seconds summary\n"

@@ -16,7 +16,7 @@ namespace countershade::server {
 
 struct Gauges {
   std::vector<std::pair<api::JobState, std::int64_t>> jobs_by_state;
-  std::size_t queue_depth = 0;
+  std::size_t queue_depth = 0;  // the store's queued jobs when it is shared by nodes
   std::size_t jobs_running = 0;
   std::size_t event_streams = 0;
   std::uint64_t data_bytes = 0;     // files under the data dir: database, jobs, uploads
@@ -31,6 +31,10 @@ class Metrics {
   void observe_queue_seconds(double seconds);
   void observe_stage_seconds(const std::string& stage, double seconds);
   void observe_rays_per_second(double rays_per_second) { rays_per_second_ = rays_per_second; }
+  // This node's work on a shared PostgreSQL store (store_worker.h).
+  void count_claim() { ++claims_; }
+  void count_lease_renewal() { ++lease_renewals_; }
+  void count_leases_expired(std::size_t jobs) { leases_expired_ += jobs; }
 
   std::string render(const Gauges& gauges) const;
 
@@ -41,6 +45,9 @@ class Metrics {
   };
   std::atomic<std::uint64_t> upload_bytes_{0};
   std::atomic<double> rays_per_second_{0};
+  std::atomic<std::uint64_t> claims_{0};
+  std::atomic<std::uint64_t> lease_renewals_{0};
+  std::atomic<std::uint64_t> leases_expired_{0};
   mutable std::mutex mutex_;
   std::map<unsigned, std::uint64_t> responses_;
   Sum queue_;

@@ -5,6 +5,7 @@
 
 #include "server/jobs/job_columns.h"
 #include "server/storage/pg_migrations.h"
+#include "server/storage/pg_transaction.h"
 
 namespace countershade::server {
 namespace {
@@ -14,7 +15,7 @@ using api::JobState;
 // The SQLite store's schema as it stands after its three steps, in one: PostgreSQL came later.
 // JSON stays text (as the client's params were sent, parsed once on read), times are ms since
 // the epoch like everywhere else.
-constexpr std::array<std::string_view, 2> kMigrations = {
+constexpr std::array<std::string_view, 3> kMigrations = {
     "CREATE TABLE jobs ("
     " seq BIGINT GENERATED ALWAYS AS IDENTITY PRIMARY KEY,"
     " id TEXT NOT NULL UNIQUE,"
@@ -57,7 +58,18 @@ constexpr std::array<std::string_view, 2> kMigrations = {
     // is the attempt's fencing number.
     "ALTER TABLE jobs ADD COLUMN lease_owner TEXT;"
     "ALTER TABLE jobs ADD COLUMN lease_expires_at_ms BIGINT;"
-    "CREATE INDEX jobs_by_lease ON jobs (lease_expires_at_ms) WHERE state = 'running';"};
+    "CREATE INDEX jobs_by_lease ON jobs (lease_expires_at_ms) WHERE state = 'running';",
+    // 3: wake-ups (pg_job_store.h's channels). Every state change appends an event, so one
+    // trigger on the events covers them all, whatever statement made the change; NOTIFY is
+    // delivered at commit, and not at all on a rollback.
+    "CREATE FUNCTION countershade_notify_job_event() RETURNS trigger LANGUAGE plpgsql AS $$"
+    " BEGIN"
+    " PERFORM pg_notify('countershade_job_events', NEW.job_id);"
+    " IF NEW.state = 'queued' THEN PERFORM pg_notify('countershade_queued', NEW.job_id); END IF;"
+    " RETURN NULL;"
+    " END $$;"
+    "CREATE TRIGGER job_events_notify AFTER INSERT ON job_events"
+    " FOR EACH ROW EXECUTE FUNCTION countershade_notify_job_event();"};
 
 pg::Connection open_migrated(const std::string& url) {
   pg::Connection connection(url);
@@ -106,7 +118,8 @@ std::optional<std::int64_t> optional_signed(const std::optional<std::uint64_t>& 
 
 }  // namespace
 
-PgJobStore::PgJobStore(const std::string& url) : writer_(open_migrated(url)), reader_(url) {}
+PgJobStore::PgJobStore(const std::string& url)
+    : url_(url), writer_(open_migrated(url)), reader_(url) {}
 
 api::JobEvent PgJobStore::insert(const api::Job& job, const nlohmann::json& request_params,
                                  const std::optional<std::string>& print_printer) {
@@ -135,13 +148,26 @@ api::JobEvent PgJobStore::insert(const api::Job& job, const nlohmann::json& requ
 std::optional<api::JobEvent> PgJobStore::transition(const std::string& id,
                                                     std::initializer_list<JobState> from,
                                                     const Transition& change) {
+  std::lock_guard lock(write_mutex_);
   return apply_transition(id, from, change, std::nullopt);
 }
 
-std::optional<api::JobEvent> PgJobStore::transition_fenced(const std::string& id,
-                                                           std::int64_t attempt,
-                                                           const Transition& change) {
-  return apply_transition(id, {JobState::running}, change, attempt);
+std::optional<api::JobEvent> PgJobStore::transition_fenced(
+    const std::string& id, std::int64_t attempt, const Transition& change,
+    const std::function<void()>& while_locked) {
+  std::lock_guard lock(write_mutex_);
+  if (!while_locked) return apply_transition(id, {JobState::running}, change, attempt);
+  pg::Transaction transaction(writer_);
+  // The row lock makes a requeue (an UPDATE) or a claim (which skips locked rows) wait for, or
+  // pass by, this commit; so nothing another attempt does can fall between the check and it.
+  const auto current = writer_.exec(
+      "SELECT 1 FROM jobs WHERE id = $1 AND attempts = $2 AND state = 'running' FOR UPDATE",
+      {id, attempt});
+  if (current.rows() == 0) return std::nullopt;
+  while_locked();
+  auto event = apply_transition(id, {JobState::running}, change, attempt);
+  transaction.commit();
+  return event;
 }
 
 std::optional<api::JobEvent> PgJobStore::apply_transition(const std::string& id,
@@ -154,7 +180,6 @@ std::optional<api::JobEvent> PgJobStore::apply_transition(const std::string& id,
   event.state = change.to;
   event.error = change.error;
   event.at_ms = now_ms();
-  std::lock_guard lock(write_mutex_);
   // A job that leaves "running" leaves its lease too; $10, when given, is the fencing check.
   const auto changed = writer_.exec(
       "WITH changed AS ("
@@ -212,16 +237,28 @@ std::optional<Claim> PgJobStore::claim(const std::string& worker, std::chrono::m
   return claimed;
 }
 
-bool PgJobStore::renew(const std::string& id, std::int64_t attempt,
-                       std::chrono::milliseconds lease) {
+LeaseRenewal PgJobStore::renew(const std::string& id, std::int64_t attempt,
+                               std::chrono::milliseconds lease) {
   std::lock_guard lock(write_mutex_);
-  return writer_
-             .exec(
-                 "UPDATE jobs SET lease_expires_at_ms = $3::bigint + $4::bigint"
-                 " WHERE id = $1 AND attempts = $2 AND state = 'running'"
-                 " AND lease_expires_at_ms IS NOT NULL",
-                 {id, attempt, now_ms(), static_cast<std::int64_t>(lease.count())})
-             .affected_rows() == 1;
+  // The cancel flag comes back with the renewal: a cancel asked on any node reaches the worker
+  // at its next heartbeat, at no extra statement.
+  const auto rows = writer_.exec(
+      "UPDATE jobs SET lease_expires_at_ms = $3::bigint + $4::bigint"
+      " WHERE id = $1 AND attempts = $2 AND state = 'running'"
+      " AND lease_expires_at_ms IS NOT NULL RETURNING cancel_requested",
+      {id, attempt, now_ms(), static_cast<std::int64_t>(lease.count())});
+  if (rows.rows() == 0) return {};
+  return {true, rows.boolean(0, 0)};
+}
+
+std::optional<std::string> PgJobStore::unreachable_reason() {
+  std::lock_guard lock(read_mutex_);
+  try {
+    reader_.exec("SELECT 1");
+    return std::nullopt;
+  } catch (const pg::PgError& e) {
+    return e.message();
+  }
 }
 
 std::vector<std::string> PgJobStore::requeue_expired(std::int64_t at_ms) {

@@ -8,13 +8,29 @@
 // connection serves one thread at a time).
 
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <string>
+#include <string_view>
 
 #include "server/jobs/job_store.h"
 #include "server/storage/pg_connection.h"
 
 namespace countershade::server {
+
+/// NOTIFY channels, sent by the store's triggers in the transaction that makes the change (so a
+/// listener never hears of a row it cannot read yet). Payload: the job's id.
+/// - a job became queued (new, or its lease expired): a worker may claim it;
+/// - a job's state event was appended: API nodes feed it to their event streams.
+inline constexpr std::string_view kQueuedChannel = "countershade_queued";
+inline constexpr std::string_view kEventsChannel = "countershade_job_events";
+
+/// What a heartbeat learns: whether the attempt still holds its job, and whether a cancel was
+/// asked for it since (on any node).
+struct LeaseRenewal {
+  bool held = false;
+  bool cancel_requested = false;
+};
 
 /// A job a worker claimed: it runs under a lease until lease_expires_at_ms, and only commits
 /// made with its attempt (the fencing number: 1 for the first run, 2 for the next ...) apply.
@@ -56,23 +72,35 @@ class PgJobStore final : public JobStore {
   /// The oldest queued job, now running for `worker` until now + lease, attempts + 1; nullopt
   /// when none is queued. Concurrent claims (any connection, any node) never get the same job.
   std::optional<Claim> claim(const std::string& worker, std::chrono::milliseconds lease);
-  /// Extends the attempt's lease to now + lease; false when the attempt no longer holds the
-  /// job (its lease expired and the job was queued or claimed again).
-  bool renew(const std::string& id, std::int64_t attempt, std::chrono::milliseconds lease);
+  /// Extends the attempt's lease to now + lease; held is false when the attempt no longer
+  /// holds the job (its lease expired and the job was queued or claimed again).
+  LeaseRenewal renew(const std::string& id, std::int64_t attempt, std::chrono::milliseconds lease);
   /// The transition of a running job, applied only while `attempt` is its current attempt:
   /// a worker that comes back after its lease expired cannot commit over a newer attempt.
+  /// `while_locked`, when given, runs after the check with the job's row locked (FOR UPDATE)
+  /// and before the change commits, in the same transaction: no other attempt can be
+  /// claimed or commit meanwhile, which is where a worker renames its results into place.
+  /// An exception from it rolls back and passes through.
   std::optional<api::JobEvent> transition_fenced(const std::string& id, std::int64_t attempt,
-                                                 const Transition& change);
+                                                 const Transition& change,
+                                                 const std::function<void()>& while_locked = {});
   /// Running jobs whose lease ended before `at_ms` go back to queued (an event each), keeping
   /// their attempt count; returns their ids.
   std::vector<std::string> requeue_expired(std::int64_t at_ms);
 
+  /// A reader's `SELECT 1`: the message of the error when it fails.
+  std::optional<std::string> unreachable_reason() override;
+  /// The URL it was opened with, for the connections a node adds (listeners).
+  const std::string& url() const { return url_; }
+
  private:
+  /// The change as one statement on the writer; the caller holds write_mutex_.
   std::optional<api::JobEvent> apply_transition(const std::string& id,
                                                 std::initializer_list<api::JobState> from,
                                                 const Transition& change,
                                                 std::optional<std::int64_t> attempt);
 
+  const std::string url_;
   std::mutex write_mutex_;
   pg::Connection writer_;
   std::mutex read_mutex_;

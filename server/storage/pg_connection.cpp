@@ -65,6 +65,25 @@ bool Connection::transaction_failed() const {
   return PQtransactionStatus(conn_) == PQTRANS_INERROR;
 }
 
+int Connection::socket() const {
+  return conn_ != nullptr ? PQsocket(conn_) : -1;
+}
+
+std::vector<Notification> Connection::take_notifications() {
+  if (conn_ == nullptr) throw PgError("08003", "no connection (moved from)", "");
+  // libpq's asynchronous notification interface: consume whatever input is waiting, then
+  // drain the list PQnotifies keeps (each entry freed with PQfreemem, one allocation).
+  if (PQconsumeInput(conn_) == 0) {
+    throw PgError("08006", "connection lost while waiting: " + tidy(PQerrorMessage(conn_)), "");
+  }
+  std::vector<Notification> received;
+  while (PGnotify* notify = PQnotifies(conn_)) {
+    received.push_back({notify->relname, notify->extra != nullptr ? notify->extra : ""});
+    PQfreemem(notify);
+  }
+  return received;
+}
+
 void Connection::reconnect_if_lost() {
   if (conn_ == nullptr) throw PgError("08003", "no connection (moved from)", "");
   if (PQstatus(conn_) == CONNECTION_OK) return;

@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "server/storage/pg_error.h"
 #include "server/storage/pg_result.h"
@@ -44,6 +45,12 @@ class Param {
   std::optional<std::string> text_;
 };
 
+/// A NOTIFY this connection received, after it ran LISTEN on the channel.
+struct Notification {
+  std::string channel;
+  std::string payload;
+};
+
 class Connection {
  public:
   /// Connects to a URI ("postgresql://user@host:5432/db?connect_timeout=5") or key=value
@@ -67,6 +74,13 @@ class Connection {
   bool transaction_failed() const;
   /// The connection is up, as far as libpq knows.
   bool is_open() const;
+
+  /// The socket to wait on for input (poll for POLLIN), -1 when there is no connection.
+  int socket() const;
+  /// Reads what the server sent (PQconsumeInput) and returns the notifications received so
+  /// far, oldest first, without blocking; throws PgError (class 08) when the connection is
+  /// lost. The next exec() reconnects; LISTEN must then be sent again.
+  std::vector<Notification> take_notifications();
 
  private:
   friend class Transaction;

@@ -47,6 +47,7 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LA
 add_executable(store_tests
   jobs/pg_claims_test.cpp
   jobs/store_queue_test.cpp
+  jobs/store_worker_test.cpp
   storage/pg_connection_test.cpp
   support/pg_cluster.cpp
   support/sample_job.cpp)

@@ -96,7 +96,7 @@ TEST_F(PgClaimsTest, AnExpiredLeaseRequeuesAndTheStaleAttemptCannotCommit) {
   ASSERT_TRUE(first);
   // A live lease is not expired.
   EXPECT_TRUE(store_->requeue_expired(now_ms()).empty());
-  EXPECT_TRUE(store_->renew(id, 1, kLease));
+  EXPECT_TRUE(store_->renew(id, 1, kLease).held);
   // Past its end (node-1 died, or lost the network): back to queued, attempts kept.
   EXPECT_EQ(store_->requeue_expired(now_ms() + 2 * kLease.count()), std::vector<std::string>{id});
   EXPECT_EQ(store_->find(id)->state, JobState::queued);
@@ -106,7 +106,7 @@ TEST_F(PgClaimsTest, AnExpiredLeaseRequeuesAndTheStaleAttemptCannotCommit) {
   EXPECT_EQ(second->job_id, id);
   EXPECT_EQ(second->attempt, 2);
   // node-1 comes back: it can neither renew nor commit its result.
-  EXPECT_FALSE(store_->renew(id, 1, kLease));
+  EXPECT_FALSE(store_->renew(id, 1, kLease).held);
   EXPECT_FALSE(store_->transition_fenced(id, 1, {.to = JobState::succeeded, .finish = true}));
   EXPECT_EQ(store_->find(id)->state, JobState::running);
   const auto done = store_->transition_fenced(id, 2, {.to = JobState::succeeded, .finish = true});
@@ -114,7 +114,7 @@ TEST_F(PgClaimsTest, AnExpiredLeaseRequeuesAndTheStaleAttemptCannotCommit) {
   EXPECT_EQ(store_->find(id)->state, JobState::succeeded);
   // A finished job's lease is gone: it is never requeued, and its attempt cannot renew.
   EXPECT_TRUE(store_->requeue_expired(now_ms() + 10 * kLease.count()).empty());
-  EXPECT_FALSE(store_->renew(id, 2, kLease));
+  EXPECT_FALSE(store_->renew(id, 2, kLease).held);
   std::vector<JobState> states;
   for (const auto& event : store_->events_after(id, 0)) states.push_back(event.state);
   EXPECT_EQ(states, (std::vector<JobState>{JobState::queued, JobState::running, JobState::queued,
