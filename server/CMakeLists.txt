@@ -37,6 +37,7 @@ add_library(server STATIC
   jobs/service_error.cpp
   jobs/sqlite_job_store.cpp
   jobs/state_events.cpp
+  jobs/store_event_relay.cpp
   jobs/store_worker.cpp
   jobs/task_pool.cpp
   jobs/tombstones.cpp

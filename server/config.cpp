@@ -91,6 +91,12 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.data_dir = get_string(value, key);
     } else if (key == "store") {
       config.store = get_string(value, key);
+    } else if (key == "role") {
+      config.role = role_from_string(get_string(value, key));
+    } else if (key == "lease_seconds") {
+      config.lease = get_seconds(value, key);
+    } else if (key == "heartbeat_seconds") {
+      config.heartbeat = get_seconds(value, key);
     } else if (key == "www_dir") {
       config.www_dir = get_string(value, key);
     } else if (key == "workers") {
@@ -202,6 +208,8 @@ ServerConfig config_from_command_line(int argc, const char* const argv[]) {
       config.data_dir = value;
     } else if (flag == "--store") {
       config.store = value;
+    } else if (flag == "--role") {
+      config.role = role_from_string(value);
     } else if (flag == "--www-dir") {
       config.www_dir = value;
     } else if (flag == "--workers") {
@@ -218,11 +226,30 @@ ServerConfig config_from_command_line(int argc, const char* const argv[]) {
     } else {
       throw ConfigError("unknown flag " + flag +
                         " (use --config FILE --listen HOST:PORT --data-dir DIR --workers N "
-                        "--www-dir DIR --store sqlite|URL)");
+                        "--www-dir DIR --store sqlite|URL --role all|api|worker)");
     }
   }
   validate(config);
   return config;
+}
+
+std::string_view to_string(ServerRole role) {
+  switch (role) {
+    case ServerRole::api:
+      return "api";
+    case ServerRole::worker:
+      return "worker";
+    case ServerRole::all:
+      break;
+  }
+  return "all";
+}
+
+ServerRole role_from_string(const std::string& text) {
+  for (const auto role : {ServerRole::all, ServerRole::api, ServerRole::worker}) {
+    if (text == to_string(role)) return role;
+  }
+  throw ConfigError("role: expected all, api or worker, not \"" + text + "\"");
 }
 
 void check_store(const std::string& store) {
@@ -246,6 +273,16 @@ void validate(const ServerConfig& config) {
     if (token.size() < 16) throw ConfigError("tokens: each token needs 16 characters or more");
   }
   check_store(config.store);
+  if (config.role != ServerRole::all && config.store == "sqlite") {
+    throw ConfigError("role: " + std::string(to_string(config.role)) +
+                      " needs a store shared by nodes (store: a postgresql:// URL); the SQLite "
+                      "store is one machine's, so only role all runs with it");
+  }
+  if (config.heartbeat >= config.lease) {
+    throw ConfigError(
+        "heartbeat_seconds: less than lease_seconds (a lease must outlive a few "
+        "heartbeats)");
+  }
   if (config.auto_print_retry_max < config.auto_print_retry_initial) {
     throw ConfigError("auto_print_retry_max_seconds: at least auto_print_retry_initial_seconds");
   }

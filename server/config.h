@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +22,14 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// What a node of the service does (issue 17). With a store shared by nodes (PostgreSQL) the
+/// roles may be split: api nodes take uploads and serve everything but run no job, worker
+/// nodes run jobs only (and answer /healthz and /metrics, to be monitored). The SQLite store
+/// is one machine's: only `all` runs with it.
+enum class ServerRole { all, api, worker };
+
+std::string_view to_string(ServerRole role);
+
 struct ServerConfig {
   std::string listen_host = "127.0.0.1";
   std::uint16_t listen_port = 8080;  // 0 = any free port (tests)
@@ -29,6 +38,12 @@ struct ServerConfig {
   // Where jobs are kept (server/jobs/open_job_store.h): "sqlite", countershade.db in data_dir,
   // or a postgresql:// URL of a database that several nodes share.
   std::string store = "sqlite";
+  ServerRole role = ServerRole::all;
+  // A worker's hold on a job of a shared store (store_worker.h): a run that has not renewed
+  // its lease for `lease` loses the job to another node; it renews every `heartbeat`, which is
+  // also how soon a cancel asked on another node reaches it.
+  std::chrono::seconds lease{30};
+  std::chrono::seconds heartbeat{5};
   int workers = 1;                  // jobs run at once
   int engine_threads = 0;           // threads per job; 0 = all hardware threads
   int io_threads = 2;               // Beast sessions
@@ -80,12 +95,14 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json);
 /// Reads and applies a config file; throws ConfigError naming the file and the key.
 void apply_config_file(ServerConfig& config, const std::filesystem::path& file);
 /// Defaults, then --config FILE, then the other flags (--listen HOST:PORT, --data-dir DIR,
-/// --workers N, --token T, --www-dir DIR, --store sqlite|URL); then checks: a non-loopback listen
-/// address requires tokens.
+/// --workers N, --token T, --www-dir DIR, --store sqlite|URL, --role all|api|worker); then checks:
+/// a non-loopback listen address requires tokens.
 ServerConfig config_from_command_line(int argc, const char* const argv[]);
 /// Throws ConfigError naming `store` unless it is "sqlite" or a postgresql:// URL that libpq
 /// can parse (nothing is connected).
 void check_store(const std::string& store);
+/// Throws ConfigError naming `role` unless it is all, api or worker.
+ServerRole role_from_string(const std::string& text);
 /// Throws ConfigError when the settings cannot work together.
 void validate(const ServerConfig& config);
 

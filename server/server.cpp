@@ -27,7 +27,8 @@ Server::~Server() {
 
 void Server::start() {
   service_->start();
-  builds_->start();  // after the spooler has started
+  // Builds stay one node's (their store is in the data dir): not a worker node's.
+  if (config_.role != ServerRole::worker) builds_->start();  // after the spooler has started
   const net::ip::tcp::endpoint endpoint(
       net::ip::make_address(config_.listen_host == "localhost" ? "127.0.0.1" : config_.listen_host),
       config_.listen_port);
@@ -36,7 +37,8 @@ void Server::start() {
   listener_->run();
   for (int i = 0; i < config_.io_threads; ++i) threads_.emplace_back([this] { ioc_.run(); });
   log_line("info", "listening on " + url() + ", data dir " + config_.data_dir.string() + ", " +
-                       std::to_string(config_.workers) + " worker(s), auth " +
+                       std::to_string(config_.workers) + " worker(s), role " +
+                       std::string(to_string(config_.role)) + ", auth " +
                        (config_.auth_required() ? "on" : "off"));
 }
 

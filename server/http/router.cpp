@@ -84,6 +84,14 @@ RouteResult page_file(const Call& call) {
 }
 
 RouteResult healthz(const Call& call) {
+  // The store is part of being healthy: a node that cannot reach it can neither take a job
+  // nor say how one is doing.
+  if (const auto reason = call.jobs.store_unreachable_reason()) {
+    return call.json(http::status::service_unavailable,
+                     {{"status", "unavailable"},
+                      {"store", "unreachable"},
+                      {"reason", hide_server_paths(*reason, {call.config.data_dir, "", ""})}});
+  }
   return call.json(http::status::ok, {{"status", "ok"}});
 }
 
@@ -354,6 +362,12 @@ Match find_route(http::verb method, std::string_view path) {
   return match;
 }
 
+/// A worker node runs jobs only: of the routes it answers just those that monitor it.
+bool serves(const ServerConfig& config, const RouteInfo& route) {
+  return config.role != ServerRole::worker || route.pattern == "/healthz" ||
+         route.pattern == "/metrics";
+}
+
 Target parse_target_or_400(std::string_view target) {
   try {
     return parse_target(target);
@@ -384,7 +398,9 @@ Router::Router(const ServerConfig& config, JobService& service, BuildService& bu
 std::optional<RouteKind> Router::match(const http::request_header<>& header) const {
   try {
     const auto match = find_route(header.method(), parse_target(header.target()).path);
-    if (match.route) return match.route->info.kind;
+    // An upload to a worker node is read as a small body and refused by handle().
+    if (match.route)
+      return serves(config_, match.route->info) ? match.route->info.kind : RouteKind::plain;
   } catch (const std::invalid_argument&) {
   }
   return std::nullopt;
@@ -435,6 +451,11 @@ RouteResult Router::dispatch(const http::request<http::string_body>& request,
     throw ApiError(http::status::not_found, "not_found", "no route " + target.path);
   }
   const auto& route = *match.route;
+  if (!serves(config_, route.info)) {
+    throw ApiError(http::status::not_found, "not_served",
+                   "this node's role is worker: it answers /healthz and /metrics only; send "
+                   "API requests to an api node");
+  }
   if (route.info.needs_auth) require_auth(request);
   if (!route.handler) {
     // An upload route reached with its body read whole: the session streams these instead.

@@ -61,4 +61,10 @@ std::size_t EventHub::listener_count() const {
   return count;
 }
 
+bool EventHub::has_listeners(const std::string& job_id) const {
+  std::lock_guard lock(mutex_);
+  const auto it = listeners_.find(job_id);
+  return it != listeners_.end() && !it->second.empty();
+}
+
 }  // namespace countershade::server

@@ -42,6 +42,8 @@ class EventHub {
   /// Calls every subscription's on_stop, and from now on a new subscription's at once.
   void stop();
   std::size_t listener_count() const;
+  /// Some stream follows the job now.
+  bool has_listeners(const std::string& job_id) const;
 
  private:
   mutable std::mutex mutex_;

@@ -1,5 +1,8 @@
 #include "server/jobs/job_service.h"
 
+#include <unistd.h>
+
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <system_error>
@@ -59,6 +62,24 @@ void remove_outputs(const std::filesystem::path& dir, const std::filesystem::pat
   }
 }
 
+/// This machine's name: a shared data dir's uploads/<host>/, and the lease owner (host:pid).
+std::string host_name() {
+  std::array<char, 256> name{};
+  if (gethostname(name.data(), name.size() - 1) != 0 || name[0] == '\0') return "localhost";
+  return name.data();
+}
+
+StoreWorkerOptions worker_options(const ServerConfig& config) {
+  StoreWorkerOptions options;
+  options.node = host_name() + ":" + std::to_string(getpid());
+  options.threads = config.workers;
+  options.lease = config.lease;
+  options.heartbeat = config.heartbeat;
+  options.jobs_dir = config.data_dir / "jobs";
+  options.nice = config.worker_nice;
+  return options;
+}
+
 }  // namespace
 
 JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& metrics)
@@ -66,6 +87,10 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
       engine_(engine),
       metrics_(metrics),
       store_(open_job_store(config.store, config.data_dir)),
+      shared_store_(dynamic_cast<PgJobStore*>(store_.get())),
+      // Each node of a shared data dir receives into its own folder, which it empties at start.
+      uploads_dir_(shared_store_ != nullptr ? config.data_dir / "uploads" / host_name()
+                                            : config.data_dir / "uploads"),
       printing_(config.printers, config.data_dir / "countershade.db", config.spool_capacity,
                 [this](const std::string& job_id) { invalidate(job_id); }),
       auto_print_retries_(
@@ -78,7 +103,7 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
           },
           [] { return now_ms(); }),
       queue_(
-          config.queue_capacity, config.workers,
+          config.queue_capacity, shared_store_ != nullptr ? 0 : config.workers,
           [this](const std::string& id, std::stop_token stop) { run_job(id, std::move(stop)); },
           config.worker_nice) {}
 
@@ -94,11 +119,20 @@ ServiceError JobService::missing(const std::string& id) {
 }
 
 void JobService::start() {
-  printing_.start();
-  // Bodies of uploads a previous run was receiving were never answered 201: drop them.
-  std::filesystem::remove_all(config_.data_dir / "uploads");
-  std::filesystem::create_directories(config_.data_dir / "uploads");
+  // Printers are driven by the nodes that take requests: a worker node runs no spooler (the
+  // spool is one node's, in the data dir).
+  if (config_.role != ServerRole::worker) printing_.start();
+  // Bodies of uploads a previous run was receiving were never answered 201: drop them. A worker
+  // node receives none, and leaves the folder to the api node of its host.
+  if (config_.role != ServerRole::worker) {
+    std::filesystem::remove_all(uploads_dir_);
+    std::filesystem::create_directories(uploads_dir_);
+  }
   std::filesystem::create_directories(config_.data_dir / "jobs");
+  if (shared_store_ != nullptr) {
+    start_shared_store();
+    return;
+  }
   // A kill -9 while a result (or preview) was written leaves its temporary; no writer runs yet.
   // Results sit in the job's folder, previews in a folder within it: both levels are cleaned.
   for (const auto& dir : std::filesystem::recursive_directory_iterator(config_.data_dir / "jobs")) {
@@ -137,6 +171,8 @@ void JobService::stop() {
   }
   // Before the spooler: a retry meeting a stopping spool would only count a failure.
   auto_print_retries_.stop();
+  if (store_worker_) store_worker_->stop();
+  if (relay_) relay_->stop();
   queue_.stop();
   printing_.stop();
 }
@@ -244,7 +280,19 @@ std::filesystem::path JobService::job_dir(const std::string& id) const {
 }
 
 std::filesystem::path JobService::upload_path(const std::string& job_id) const {
-  return config_.data_dir / "uploads" / (job_id + ".part");
+  return uploads_dir_ / (job_id + ".part");
+}
+
+std::optional<JobQueue::Reservation> JobService::reserve() {
+  if (shared_store_ != nullptr) {
+    // The queue is the store's, shared: the in-process one only counts uploads in progress.
+    for (const auto& [state, count] : store_->count_by_state()) {
+      if (state == JobState::queued && count >= static_cast<std::int64_t>(config_.queue_capacity)) {
+        return std::nullopt;
+      }
+    }
+  }
+  return queue_.try_reserve();
 }
 
 std::vector<PrinterProfile> JobService::printer_profiles() const {
@@ -307,7 +355,8 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
                    {"format", job.format},
                    {"bytes", std::to_string(job.size_bytes)},
                    {"vertices", std::to_string(job.vertex_count.value_or(0))}});
-    queue_.submit(std::move(reservation), job.id);
+    // A shared store's workers hear of it by NOTIFY; the reservation goes with this scope.
+    if (shared_store_ == nullptr) queue_.submit(std::move(reservation), job.id);
     publish(event);
     return get(job.id).value_or(job);
   } catch (...) {
@@ -429,6 +478,7 @@ api::Job JobService::cancel(const std::string& id) {
                        "job " + id + " is already " + std::string(api::to_string(job->state)) +
                            "; nothing to cancel");
   }
+  if (shared_store_ != nullptr) return cancel_shared(id);
   if (queue_.remove_queued(id)) {
     publish(store_->transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
     log_job_event("info", id, "canceled", {{"while", "queued"}});
@@ -540,9 +590,17 @@ std::filesystem::path JobService::result_file(const std::string& id, const std::
 
 Gauges JobService::gauges() {
   // A walk of the data dir per scrape: a few files per job, cheap next to a scrape interval.
-  return {store_->count_by_state(),
-          queue_.depth(),
-          queue_.running(),
+  auto by_state = store_->count_by_state();
+  std::size_t queued = queue_.depth();
+  if (shared_store_ != nullptr) {
+    queued = 0;
+    for (const auto& [state, count] : by_state) {
+      if (state == JobState::queued) queued = static_cast<std::size_t>(count);
+    }
+  }
+  return {std::move(by_state),
+          queued,
+          store_worker_ ? store_worker_->running() : queue_.running(),
           hub_.listener_count(),
           folder_bytes(config_.data_dir),
           free_bytes(config_.data_dir),
@@ -631,12 +689,7 @@ std::int64_t JobService::start_run(const api::Job& job) {
 std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::stop_token stop,
                                                     std::int64_t started_ms) {
   const std::string& id = job.id;
-  RunControl control;
-  control.stop = std::move(stop);
-  control.threads = config_.engine_threads;
-  control.on_progress = [this, &id](Stage stage, double fraction) {
-    on_progress(id, stage, fraction);
-  };
+  const auto control = run_control(id, std::move(stop));
   const auto input = job_dir(id) / ("input." + job.format);
   std::optional<api::JobEvent> event;
   bool succeeded = false;
@@ -706,6 +759,106 @@ void JobService::end_run(const std::string& id) {
     live_.erase(it);
   }
   user_canceled_.erase(id);
+}
+
+RunControl JobService::run_control(const std::string& id, std::stop_token stop) {
+  RunControl control;
+  control.stop = std::move(stop);
+  control.threads = config_.engine_threads;
+  control.on_progress = [this, id](Stage stage, double fraction) {
+    on_progress(id, stage, fraction);
+  };
+  return control;
+}
+
+void JobService::start_shared_store() {
+  // Every role follows the events other nodes write; only worker nodes run jobs.
+  relay_ = std::make_unique<StoreEventRelay>(shared_store_->url(),
+                                             [this](const std::string& id) { on_store_event(id); });
+  if (config_.role != ServerRole::api) {
+    StoreWorkerHooks hooks;
+    hooks.run = [this](const Claim& claim, const std::filesystem::path& out_dir,
+                       std::stop_token stop) {
+      return run_attempt(claim, out_dir, std::move(stop));
+    };
+    hooks.on_event = [this](const api::JobEvent& event) { on_worker_event(event); };
+    store_worker_ = std::make_unique<StoreWorker>(*shared_store_, worker_options(config_),
+                                                  std::move(hooks), metrics_);
+    store_worker_->start();
+  }
+  if (config_.role != ServerRole::worker) {
+    for (const auto& [id, printer] : store_->unspooled_prints()) start_auto_print(id, printer);
+    auto_print_retries_.start();
+  }
+  if (config_.role != ServerRole::worker &&
+      (config_.retention_age.count() > 0 || config_.retention_budget_bytes > 0)) {
+    retention_thread_ = std::jthread([this](const std::stop_token& stop) { retention_loop(stop); });
+  }
+}
+
+AttemptResult JobService::run_attempt(const Claim& claim, const std::filesystem::path& out_dir,
+                                      std::stop_token stop) {
+  const auto& id = claim.job_id;
+  const auto job = store_->find(id);
+  if (!job) return {{}, JobFailure{FailureCode::internal, "job " + id + " is not in the store"}};
+  {
+    std::lock_guard lock(live_mutex_);
+    live_[id] = Live{};
+    live_[id].state_event = claim.event.id;
+  }
+  if (claim.attempt == 1) {
+    metrics_.observe_queue_seconds(static_cast<double>(now_ms() - job->created_at_ms) / 1000.0);
+  }
+  AttemptResult result;
+  try {
+    const auto report =
+        engine_.run(job_dir(id) / ("input." + job->format), store_->request_params(id), out_dir,
+                    run_control(id, std::move(stop)));
+    if (report.ambient_occlusion.rays_per_second > 0) {
+      metrics_.observe_rays_per_second(report.ambient_occlusion.rays_per_second);
+    }
+    result.report = to_json(report);
+  } catch (...) {
+    auto failure = job_failure_from(std::current_exception());
+    failure.message =
+        hide_server_paths(std::move(failure.message), {config_.data_dir, id, job->filename});
+    result.failure = std::move(failure);
+  }
+  end_run(id);
+  return result;
+}
+
+void JobService::on_worker_event(const api::JobEvent& event) {
+  publish(event);
+  if (event.state != JobState::succeeded || config_.role == ServerRole::worker) return;
+  // After "succeeded" is out, as on one node. A worker-only node leaves the print to an API
+  // node's next start (its unspooled prints): it runs no spooler of its own.
+  if (const auto job = store_->find(event.job_id); job && job->params.contains("print")) {
+    start_auto_print(event.job_id, job->params["print"].value("printer", std::string()));
+  }
+}
+
+void JobService::on_store_event(const std::string& id) {
+  invalidate(id);
+  // Streams skip the ids they have sent, so the job's whole history is safe to hand over; it
+  // is only read when a stream here follows the job.
+  if (!hub_.has_listeners(id)) return;
+  for (const auto& event : store_->events_after(id, 0)) hub_.publish(event);
+}
+
+api::Job JobService::cancel_shared(const std::string& id) {
+  // A claim racing this waits for the row, so exactly one of them wins it.
+  if (const auto event =
+          store_->transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true})) {
+    publish(event);
+    log_job_event("info", id, "canceled", {{"while", "queued"}});
+    return get(id).value();
+  }
+  store_->set_cancel_requested(id);
+  invalidate(id);
+  if (store_worker_) store_worker_->cancel(id);  // runs here: stop now, not at the heartbeat
+  log_job_event("info", id, "cancel_requested");
+  return get(id).value();
 }
 
 }  // namespace countershade::server

@@ -11,6 +11,13 @@
 // report.json once the job succeeded; builds/<id>/ belongs to the build service (build_service.h).
 // A removed job's folder goes after its row, so a folder whose job has a tombstone is a removal a
 // crash cut short, finished at the next start.
+//
+// With a store shared by nodes (PostgreSQL, issue 17) jobs do not go through the in-process
+// queue: a worker node (role worker or all) claims them from the store (store_worker.h), every
+// node follows the events other nodes write (store_event_relay.h), and the data dir is shared
+// (each node receives uploads in uploads/<host>/; a job's folder is written by the attempt
+// that holds it). A node's start then recovers nothing itself: a job left running by a node
+// that died goes back to queued when its lease runs out.
 
 #include <atomic>
 #include <condition_variable>
@@ -37,9 +44,12 @@
 #include "server/jobs/job_queue.h"
 #include "server/jobs/job_store.h"
 #include "server/jobs/metrics.h"
+#include "server/jobs/pg_job_store.h"
 #include "server/jobs/print_service.h"
 #include "server/jobs/retention.h"
 #include "server/jobs/service_error.h"
+#include "server/jobs/store_event_relay.h"
+#include "server/jobs/store_worker.h"
 
 namespace countershade::server {
 
@@ -69,8 +79,9 @@ class JobService final : public EventSource {
   /// Throws ServiceError insufficient_space when an upload of this size would leave less than
   /// free_space_reserve_bytes free on the data dir's file system (never when that is 0).
   void require_space(std::uint64_t upload_bytes) const;
-  /// A queue slot for an upload about to be read; nullopt when full.
-  std::optional<JobQueue::Reservation> reserve() { return queue_.try_reserve(); }
+  /// A queue slot for an upload about to be read; nullopt when full (with a shared store, also
+  /// when the store holds queue_capacity queued jobs).
+  std::optional<JobQueue::Reservation> reserve();
   /// The params as applied, with the print request if any; throws ServiceError bad_params or
   /// unknown_printer naming the field ("print.printer" for a printer that is not configured).
   nlohmann::json check_params(const nlohmann::json& request);
@@ -132,6 +143,8 @@ class JobService final : public EventSource {
   }
   EventHub& events() override { return hub_; }
   Gauges gauges();
+  /// Why the job store cannot be reached now (GET /healthz answers 503), nullopt when it can.
+  std::optional<std::string> store_unreachable_reason() { return store_->unreachable_reason(); }
 
   /// Every printer profile this server knows (printer_profiles.h), and the one a job that
   /// names neither a printer_model nor a printer is prepared for.
@@ -164,6 +177,20 @@ class JobService final : public EventSource {
   /// A print the job requested is not spooled yet, or a spool entry of the job is not final.
   bool waiting_to_print(const std::string& id, bool print_unspooled) const;
   void retention_loop(const std::stop_token& stop);
+  /// This node's worker loop and event relay on a shared store, as its role says.
+  void start_shared_store();
+  /// Runs a job this node's store worker claimed, writing into out_dir.
+  AttemptResult run_attempt(const Claim& claim, const std::filesystem::path& out_dir,
+                            std::stop_token stop);
+  /// A state event this node's store worker committed; a success may start the job's print.
+  void on_worker_event(const api::JobEvent& event);
+  /// Another node (or this one) appended a state event of the job: streams here get it.
+  void on_store_event(const std::string& id);
+  /// The engine's run control for a job's run: its stop, threads and progress events.
+  RunControl run_control(const std::string& id, std::stop_token stop);
+  /// Cancels a job of a shared store: at once when still queued, else by the row's flag,
+  /// which the running worker sees at its next heartbeat.
+  api::Job cancel_shared(const std::string& id);
   /// A queued job's run, in steps: start_run marks it running, run_engine runs the pipeline
   /// and records how it ended, end_run drops its live state.
   void run_job(const std::string& id, std::stop_token stop);
@@ -204,6 +231,8 @@ class JobService final : public EventSource {
   JobEngine& engine_;
   Metrics& metrics_;
   std::unique_ptr<JobStore> store_;  // SQLite or PostgreSQL, as config.store says
+  PgJobStore* shared_store_;         // the same store when it is PostgreSQL's, else null
+  std::filesystem::path uploads_dir_;
   EventHub hub_;
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;
@@ -219,7 +248,9 @@ class JobService final : public EventSource {
   std::atomic<std::uint32_t> auto_print_events_ = 0;  // k of the auto_print events' "N.k"
   // One removal at a time: a DELETE and a retention sweep never race on a job's folder.
   std::mutex removal_mutex_;
-  JobQueue queue_;  // its workers use everything above
+  JobQueue queue_;  // its workers use everything above; none with a shared store
+  std::unique_ptr<StoreWorker> store_worker_;  // a shared store's worker node
+  std::unique_ptr<StoreEventRelay> relay_;     // a shared store's events from other nodes
   std::mutex retention_mutex_;
   std::condition_variable_any retention_wake_;
   std::jthread retention_thread_;  // last: it uses everything above

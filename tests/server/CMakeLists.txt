@@ -46,13 +46,20 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LA
 # 1.5 s), so one run of all the tests pays for one cluster.
 add_executable(store_tests
   jobs/pg_claims_test.cpp
+  jobs/store_nodes_test.cpp
   jobs/store_queue_test.cpp
   jobs/store_worker_test.cpp
   storage/pg_connection_test.cpp
+  support/http_client.cpp
   support/pg_cluster.cpp
-  support/sample_job.cpp)
+  support/sample_job.cpp
+  support/test_server.cpp)
 target_include_directories(store_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(store_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
 target_link_libraries(store_tests PRIVATE countershade::server test_support GTest::gtest_main)
+# The nodes test runs the server binary, as several processes.
+target_compile_definitions(store_tests PRIVATE
+  COUNTERSHADE_SERVER="$<TARGET_FILE:countershade-server>")
+add_dependencies(store_tests countershade-server)
 add_test(NAME store_tests COMMAND store_tests)
 set_tests_properties(store_tests PROPERTIES TIMEOUT 300 LABELS server)

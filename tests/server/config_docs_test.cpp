@@ -81,7 +81,9 @@ std::vector<DocumentedKey> documented_keys(const std::string& docs) {
 std::string describe(const ServerConfig& c) {
   std::ostringstream out;
   out << c.listen_host << ":" << c.listen_port << " data_dir=" << c.data_dir
-      << " www_dir=" << c.www_dir << " store=" << c.store << " workers=" << c.workers
+      << " www_dir=" << c.www_dir << " store=" << c.store
+      << " role=" << countershade::server::to_string(c.role) << " lease=" << c.lease.count()
+      << " heartbeat=" << c.heartbeat.count() << " workers=" << c.workers
       << " engine_threads=" << c.engine_threads << " io_threads=" << c.io_threads
       << " worker_nice=" << c.worker_nice << " queue_capacity=" << c.queue_capacity
       << " upload_limit_bytes=" << c.upload_limit_bytes

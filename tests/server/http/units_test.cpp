@@ -101,6 +101,28 @@ TEST(Config, FlagsOverrideTheFileAndNonLoopbackNeedsTokens) {
   EXPECT_TRUE(from_json.auth_required());
 }
 
+TEST(Config, ARoleOtherThanAllNeedsASharedStore) {
+  const char* worker[] = {"countershade-server", "--role", "worker"};
+  try {
+    config_from_command_line(3, worker);
+    FAIL() << "a worker on the SQLite store was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("role: worker needs a store shared by nodes"),
+              std::string::npos)
+        << e.what();
+  }
+  const char* api[] = {"countershade-server", "--role=api"};
+  EXPECT_THROW(config_from_command_line(2, api), ConfigError);
+  const char* typo[] = {"countershade-server", "--role", "workers"};
+  EXPECT_THROW(config_from_command_line(3, typo), ConfigError);
+  const char* shared[] = {"countershade-server", "--role", "worker", "--store",
+                          "postgresql://db.example/jobs"};
+  EXPECT_EQ(config_from_command_line(5, shared).role, countershade::server::ServerRole::worker);
+  ServerConfig heartbeat_too_slow;
+  apply_config_json(heartbeat_too_slow, {{"lease_seconds", 10}, {"heartbeat_seconds", 10}});
+  EXPECT_THROW(validate(heartbeat_too_slow), ConfigError);
+}
+
 TEST(Config, TheExampleConfigLoads) {
   ServerConfig config;
   apply_config_file(config, COUNTERSHADE_EXAMPLE_CONFIG);

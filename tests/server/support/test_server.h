@@ -96,6 +96,7 @@ class ChildServer {
   ChildServer(const ChildServer&) = delete;
   ChildServer& operator=(const ChildServer&) = delete;
   std::uint16_t port() const { return port_; }
+  int pid() const { return pid_; }
   void kill_now();
   /// SIGTERM, then waits; returns the wait status.
   int terminate();

@@ -1,0 +1,41 @@
+#pragma once
+// Job events written by other nodes of a shared PostgreSQL store, brought to this node's
+// event streams: every appended state event is NOTIFYed on kEventsChannel with its job's id
+// (pg_job_store.h), and this relay calls `on_job_event(id)` for each, on its own thread, so
+// that the job service can read the new rows and publish them. A stream opened on an API node
+// therefore follows a job whatever node runs it.
+//
+// Limit: NOTIFY is not a queue. While the listener's connection is down, notifications are
+// lost; after it is back, the next event of a job brings its stream up to date (a stream
+// resends nothing twice: it skips ids it has sent).
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "server/storage/pg_listener.h"
+
+namespace countershade::server {
+
+class StoreEventRelay {
+ public:
+  /// Connects and listens (throws pg::PgError when the store cannot be reached), then calls
+  /// `on_job_event` on its thread until stopped. The callback's exceptions are logged.
+  StoreEventRelay(const std::string& url,
+                  std::function<void(const std::string& job_id)> on_job_event);
+  ~StoreEventRelay();
+  StoreEventRelay(const StoreEventRelay&) = delete;
+  StoreEventRelay& operator=(const StoreEventRelay&) = delete;
+
+  void stop();
+
+ private:
+  void loop(const std::stop_token& stop);
+
+  std::function<void(const std::string&)> on_job_event_;
+  pg::Listener listener_;
+  std::jthread thread_;  // last: it uses the listener
+};
+
+}  // namespace countershade::server
