@@ -24,3 +24,11 @@ add_executable(texel_bench texel_bench.cpp)
 target_compile_options(texel_bench PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(texel_bench PRIVATE test_support)
 target_compile_definitions(texel_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
+
+# The PostgreSQL store's worker loop (issue 17): claim latency after a NOTIFY and jobs per
+# second with several workers, on a throwaway cluster (the store tests' fixture).
+add_executable(store_bench store_bench.cpp ../server/support/pg_cluster.cpp
+  ../server/support/sample_job.cpp)
+target_compile_options(store_bench PRIVATE ${COUNTERSHADE_WARNINGS})
+target_include_directories(store_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
+target_link_libraries(store_bench PRIVATE countershade::server test_support)
