@@ -49,7 +49,7 @@ void claim_latency(const std::string& url, const std::filesystem::path& jobs_dir
   std::mutex mutex;
   std::promise<Clock::time_point>* started = nullptr;
   server::StoreWorkerHooks hooks;
-  hooks.run = [&](const server::Claim&, const std::filesystem::path&, std::stop_token) {
+  hooks.run = [&](const server::Claim&, const std::filesystem::path&, const std::stop_token&) {
     const auto now = Clock::now();
     const std::lock_guard lock(mutex);
     started->set_value(now);
@@ -91,7 +91,7 @@ void throughput(const std::string& url, const std::filesystem::path& jobs_dir, i
   std::vector<std::unique_ptr<server::PgJobStore>> stores;
   std::vector<std::unique_ptr<server::StoreWorker>> nodes;
   server::StoreWorkerHooks hooks;
-  hooks.run = [](const server::Claim&, const std::filesystem::path&, std::stop_token) {
+  hooks.run = [](const server::Claim&, const std::filesystem::path&, const std::stop_token&) {
     return server::AttemptResult{};
   };
   for (int i = 0; i < jobs; ++i) {

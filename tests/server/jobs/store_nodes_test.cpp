@@ -55,6 +55,7 @@ TEST_F(StoreNodesTest, ThreeWorkersAndAnApiNodeWithAWorkerKilledMidJob) {
   std::ofstream(dir_ / "lease.json") << R"({"lease_seconds": 2, "heartbeat_seconds": 1})";
   const auto api = node("api");
   std::vector<std::unique_ptr<ChildServer>> workers;
+  workers.reserve(3);
   for (int i = 0; i < 3; ++i) workers.push_back(node("worker"));
 
   // A worker node runs jobs only; it is monitored all the same.
@@ -64,6 +65,7 @@ TEST_F(StoreNodesTest, ThreeWorkersAndAnApiNodeWithAWorkerKilledMidJob) {
 
   const auto mesh = sphere_ply(4);  // 2562 vertices: long enough to be killed while running
   std::vector<std::string> ids;
+  ids.reserve(10);
   for (int i = 0; i < 9; ++i) ids.push_back(upload(api->port(), mesh));
   // Followed at the API node from before it runs; the stream ends at its final state.
   const auto followed = upload(api->port(), mesh);

@@ -126,7 +126,7 @@ TEST_F(StoreWorkerTest, TwoWorkersRunEachOfTenJobsExactlyOnce) {
   const auto hooks = [&](const std::string& worker) {
     StoreWorkerHooks hooks;
     hooks.run = [&, worker](const Claim& claim, const std::filesystem::path& out_dir,
-                            std::stop_token) {
+                            const std::stop_token&) {
       {
         const std::lock_guard lock(mutex);
         ++runs[claim.job_id];
@@ -143,6 +143,7 @@ TEST_F(StoreWorkerTest, TwoWorkersRunEachOfTenJobsExactlyOnce) {
   a.start();
   b.start();
   std::vector<std::string> ids;
+  ids.reserve(10);
   for (int i = 0; i < 10; ++i) ids.push_back(insert_job());
   ASSERT_TRUE(wait_until([&] { return api_->ids_in_state(JobState::succeeded).size() == 10; }));
   a.stop();
@@ -168,7 +169,8 @@ TEST_F(StoreWorkerTest, AStalledWorkerLosesItsJobAndCannotCommitOverTheNewerAtte
   std::promise<void> release_a;
   auto released = release_a.get_future().share();
   StoreWorkerHooks stalled;
-  stalled.run = [&](const Claim& claim, const std::filesystem::path& out_dir, std::stop_token) {
+  stalled.run = [&](const Claim& claim, const std::filesystem::path& out_dir,
+                    const std::stop_token&) {
     a_started.set_value();
     released.wait();
     return write_result("a", claim, out_dir);
@@ -183,9 +185,8 @@ TEST_F(StoreWorkerTest, AStalledWorkerLosesItsJobAndCannotCommitOverTheNewerAtte
 
   Metrics b_metrics;
   StoreWorkerHooks healthy;
-  healthy.run = [](const Claim& claim, const std::filesystem::path& out_dir, std::stop_token) {
-    return write_result("b", claim, out_dir);
-  };
+  healthy.run = [](const Claim& claim, const std::filesystem::path& out_dir,
+                   const std::stop_token&) { return write_result("b", claim, out_dir); };
   PgJobStore store_b(url_);
   StoreWorker b(store_b, options("b"), healthy, b_metrics);
   b.start();
@@ -213,7 +214,8 @@ TEST_F(StoreWorkerTest, AStalledWorkerLosesItsJobAndCannotCommitOverTheNewerAtte
 TEST_F(StoreWorkerTest, ANotifyStartsAQueuedJobLongBeforeThePollWould) {
   std::promise<Clock::time_point> started;
   StoreWorkerHooks hooks;
-  hooks.run = [&](const Claim& claim, const std::filesystem::path& out_dir, std::stop_token) {
+  hooks.run = [&](const Claim& claim, const std::filesystem::path& out_dir,
+                  const std::stop_token&) {
     started.set_value(Clock::now());
     return write_result("a", claim, out_dir);
   };
