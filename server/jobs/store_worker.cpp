@@ -14,6 +14,8 @@ using api::JobState;
 namespace fs = std::filesystem;
 
 constexpr std::string_view kAttemptPrefix = "attempt-";
+// Between tries of a commit whose connection was lost.
+constexpr std::chrono::milliseconds kCommitRetry{200};
 
 /// Attempt folders of earlier attempts: a worker that died (or lost its lease) left them. One
 /// still being written by a late worker fails it, which cannot commit anyway.
@@ -32,6 +34,8 @@ void remove_earlier_attempts(const fs::path& job_dir, const fs::path& keep) {
 /// previews/ replaces the one there), then removes the empty attempt folder. Called with the
 /// job's row locked by the fenced commit.
 void promote(const fs::path& attempt_dir) {
+  // Gone: promoted by an earlier try of this commit, whose answer the connection lost.
+  if (!fs::exists(attempt_dir)) return;
   const auto job_dir = attempt_dir.parent_path();
   std::vector<fs::path> results;
   for (const auto& entry : fs::directory_iterator(attempt_dir)) results.push_back(entry.path());
@@ -183,8 +187,11 @@ void StoreWorker::heartbeat_loop(const std::stop_token& stop) {
       for (const auto& id : requeued) {
         log_job_event("warning", id, "requeued", {{"reason", "lease_expired"}});
       }
+      heartbeat_failures_ = 0;
     } catch (const std::exception& e) {
-      log_line("warning", std::string("store worker: sweep: ") + e.what());
+      if (heartbeat_failures_++ % 30 == 0) {
+        log_line("warning", std::string("store worker: sweep: ") + e.what());
+      }
     }
   }
 }
@@ -210,7 +217,10 @@ void StoreWorker::renew_all() {
     } catch (const std::exception& e) {
       // Unreachable store: the run goes on while its lease lasts, since the store may come back
       // in time; past it another node may have the job, so this run is of no use any more.
-      log_job_event("warning", id, "lease_renewal_failed", {{"error", e.what()}});
+      // One line per outage and job, then every 30th heartbeat: the store's own log says more.
+      if (heartbeat_failures_++ % 30 == 0) {
+        log_job_event("warning", id, "lease_renewal_failed", {{"error", e.what()}});
+      }
       std::lock_guard lock(mutex_);
       if (now_ms() >= attempt->lease_expires_at_ms) stop_for = StopReason::lease_lost;
     }
@@ -250,7 +260,7 @@ void StoreWorker::run_attempt(const Claim& claim) {
     reason = attempt->reason;
   }
   if (const auto change = ending(result, reason)) {
-    commit(claim, *change, dir);
+    commit(claim, *change, dir, *attempt);
   } else {
     log_job_event("warning", claim.job_id, "lease_lost",
                   {{"attempt", std::to_string(claim.attempt)}, {"node", options_.node}});
@@ -281,26 +291,50 @@ std::optional<Transition> StoreWorker::ending(const AttemptResult& result,
   return Transition{.to = JobState::queued};  // given back: another node may run it now
 }
 
-void StoreWorker::commit(const Claim& claim, const Transition& change, const fs::path& dir) {
+std::optional<api::JobEvent> StoreWorker::commit_once(const Claim& claim, const Transition& change,
+                                                      const fs::path& dir) {
   const bool succeeded = change.to == JobState::succeeded;
+  return commit_durably(
+      claim.job_id, change.to,
+      [this] {
+        std::lock_guard lock(mutex_);
+        return stopping_;
+      },
+      [&] {
+        return store_.transition_fenced(
+            claim.job_id, claim.attempt, change,
+            succeeded ? std::function<void()>([&] { promote(dir); }) : std::function<void()>());
+      });
+}
+
+void StoreWorker::commit(const Claim& claim, const Transition& change, const fs::path& dir,
+                         const Attempt& attempt) {
   std::optional<api::JobEvent> event;
-  try {
-    event = commit_durably(
-        claim.job_id, change.to,
-        [this] {
-          std::lock_guard lock(mutex_);
-          return stopping_;
-        },
-        [&] {
-          return store_.transition_fenced(
-              claim.job_id, claim.attempt, change,
-              succeeded ? std::function<void()>([&] { promote(dir); }) : std::function<void()>());
-        });
-  } catch (const std::exception& e) {
-    // Left running: its lease runs out and another attempt runs it.
-    log_job_event("error", claim.job_id, "commit_failed",
-                  {{"attempt", std::to_string(claim.attempt)}, {"error", e.what()}});
-    return;
+  for (int failed = 1;; ++failed) {
+    try {
+      event = commit_once(claim, change, dir);
+      break;
+    } catch (const std::exception& e) {
+      // A lost connection is tried again while the lease lasts: the store may be back in time,
+      // and until the lease ends no other attempt can have the job. Past it, or on any other
+      // error, the job is left running: its lease runs out and another attempt runs it.
+      const auto* pg_error = dynamic_cast<const pg::PgError*>(&e);
+      bool retry = pg_error != nullptr && pg_error->is_connection_error();
+      {
+        std::lock_guard lock(mutex_);
+        retry = retry && !stopping_ && now_ms() < attempt.lease_expires_at_ms;
+      }
+      if (!retry) {
+        log_job_event("error", claim.job_id, "commit_failed",
+                      {{"attempt", std::to_string(claim.attempt)}, {"error", e.what()}});
+        return;
+      }
+      if (failed == 1) {
+        log_job_event("warning", claim.job_id, "commit_retry",
+                      {{"attempt", std::to_string(claim.attempt)}, {"error", e.what()}});
+      }
+      pause(kCommitRetry);
+    }
   }
   if (!event) {
     log_job_event(

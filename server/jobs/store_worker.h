@@ -16,6 +16,10 @@
 // - Results: a run writes into jobs/<id>/attempt-<n>/; they are renamed into jobs/<id>/ inside
 //   the fenced commit's transaction, with the job's row locked, so only the attempt that still
 //   holds the job moves files into place, and two attempts never interleave their renames.
+// - Store outage: a run goes on while its lease lasts (renewals fail meanwhile), and its commit
+//   is tried again until the store is back; once the lease has run out the run stops and leaves
+//   the job to the sweep, which requeues it when the store is back. A commit whose answer was
+//   lost but which did commit is then logged as refused: its state and files are right.
 // - stop(): running attempts stop and give their jobs back (queued) at once, not at the end of
 //   their lease.
 // Every thread catches everything: no exception escapes a thread.
@@ -108,7 +112,11 @@ class StoreWorker {
   void run_attempt(const Claim& claim);
   /// The transition that ends the attempt, nullopt when the job is no longer its to end.
   std::optional<Transition> ending(const AttemptResult& result, StopReason reason) const;
-  void commit(const Claim& claim, const Transition& change, const std::filesystem::path& dir);
+  /// Commits the ending, fenced; a lost connection is tried again while the lease lasts.
+  void commit(const Claim& claim, const Transition& change, const std::filesystem::path& dir,
+              const Attempt& attempt);
+  std::optional<api::JobEvent> commit_once(const Claim& claim, const Transition& change,
+                                           const std::filesystem::path& dir);
   void renew_all();
   void stop_attempt(Attempt& attempt, StopReason reason);
   /// Sleeps until `delay` passed or stop() was called.
@@ -123,6 +131,7 @@ class StoreWorker {
   std::uint64_t wake_generation_ = 0;  // +1 per notification: a claim is worth trying
   bool stopping_ = false;
   std::map<std::string, std::shared_ptr<Attempt>> running_;
+  int heartbeat_failures_ = 0;  // the heartbeat thread's store errors in a row, for the log
   std::unique_ptr<pg::Listener> listener_;
   std::vector<std::thread> runners_;
   std::jthread listen_thread_;

@@ -254,5 +254,76 @@ TEST_F(StoreWorkerTest, StopGivesTheRunningJobBack) {
   EXPECT_EQ(api_->find(a->id)->attempts, 1);
 }
 
+// The store goes away under a running job (the cluster stopped, as a network cut would): a
+// short outage only delays the commit, a longer one than the lease gives the job back, and it
+// runs again once the store is back. Either way it ends succeeded once, its results from the
+// attempt that committed. Checks read through a store opened after the outage.
+TEST_F(StoreWorkerTest, AStoreOutageShorterThanTheLeaseOnlyDelaysTheCommit) {
+  const auto id = insert_job();
+  std::promise<void> running;
+  std::promise<void> release;
+  auto released = release.get_future().share();
+  StoreWorkerHooks hooks;
+  hooks.run = [&](const Claim& claim, const std::filesystem::path& out_dir,
+                  const std::stop_token&) {
+    running.set_value();
+    released.wait();
+    return write_result("a", claim, out_dir);
+  };
+  auto long_lease = options("a");
+  long_lease.lease = milliseconds(30'000);
+  long_lease.poll = milliseconds(200);
+  PgJobStore store_a(url_);
+  StoreWorker a(store_a, long_lease, hooks, metrics_);
+  a.start();
+  running.get_future().wait();
+  testing::PgCluster::shared()->stop();
+  release.set_value();  // finishes while the store is down: its commit fails, and is tried again
+  std::this_thread::sleep_for(milliseconds(1'000));
+  testing::PgCluster::shared()->start();
+  PgJobStore after(url_);
+  ASSERT_TRUE(wait_until([&] { return after.find(id)->state == JobState::succeeded; }));
+  a.stop();
+  EXPECT_EQ(after.find(id)->attempts, 1);
+  EXPECT_EQ(read_text(dir_ / "jobs" / id / "result.txt"), "a attempt 1");
+}
+
+TEST_F(StoreWorkerTest, AStoreOutageLongerThanTheLeaseGivesTheJobBackToRunAgain) {
+  const auto id = insert_job();
+  std::promise<void> running;
+  std::promise<void> stopped;
+  StoreWorkerHooks hooks;
+  hooks.run = [&](const Claim& claim, const std::filesystem::path& out_dir,
+                  const std::stop_token& stop) {
+    if (claim.attempt > 1) return write_result("a", claim, out_dir);
+    running.set_value();
+    // Stopped by the worker itself once its lease has run out with the store unreachable.
+    const bool stopped_in_time = wait_until([&] { return stop.stop_requested(); });
+    stopped.set_value();
+    return AttemptResult{
+        {}, JobFailure{stopped_in_time ? FailureCode::canceled : FailureCode::internal, "stopped"}};
+  };
+  auto short_lease = options("a");
+  short_lease.lease = milliseconds(1'000);
+  short_lease.heartbeat = milliseconds(200);
+  short_lease.poll = milliseconds(200);
+  PgJobStore store_a(url_);
+  StoreWorker a(store_a, short_lease, hooks, metrics_);
+  a.start();
+  running.get_future().wait();
+  testing::PgCluster::shared()->stop();
+  ASSERT_EQ(stopped.get_future().wait_for(std::chrono::seconds(20)), std::future_status::ready);
+  testing::PgCluster::shared()->start();
+  PgJobStore after(url_);
+  ASSERT_TRUE(wait_until([&] { return after.find(id)->state == JobState::succeeded; }));
+  a.stop();
+  EXPECT_EQ(after.find(id)->attempts, 2);
+  EXPECT_EQ(read_text(dir_ / "jobs" / id / "result.txt"), "a attempt 2");
+  std::vector<JobState> states;
+  for (const auto& event : after.events_after(id, 0)) states.push_back(event.state);
+  EXPECT_EQ(states, (std::vector<JobState>{JobState::queued, JobState::running, JobState::queued,
+                                           JobState::running, JobState::succeeded}));
+}
+
 }  // namespace
 }  // namespace countershade::server

@@ -118,12 +118,21 @@ PgCluster::PgCluster(const fs::path& bin) : bin_(bin) {
   run((bin_ / "initdb").string() + " -D " + (dir_ / "data").string() +
           " -U postgres --auth=trust -E UTF8 --no-sync --no-instructions",
       log);
+  start();
+}
+
+void PgCluster::start() {
   run((bin_ / "pg_ctl").string() + " -D " + (dir_ / "data").string() + " -l " +
           (dir_ / "server.log").string() + " -w -t 60 -o \"-p " + std::to_string(port_) + " -k " +
           dir_.string() +
           " -c listen_addresses=127.0.0.1 -c fsync=off -c synchronous_commit=off"
           " -c full_page_writes=off\" start",
-      log);
+      dir_ / "setup.log");
+}
+
+void PgCluster::stop() {
+  run((bin_ / "pg_ctl").string() + " -D " + (dir_ / "data").string() + " -m fast -w stop",
+      dir_ / "setup.log");
 }
 
 PgCluster::~PgCluster() {

@@ -26,6 +26,10 @@ class PgCluster {
   /// The cluster's own database, no schema chosen.
   std::string url() const;
   std::uint16_t port() const { return port_; }
+  /// Stops the server (fast: connections are cut) and starts it again on the same port and
+  /// data, for outage tests. Connections open before fail their next statement, then reconnect.
+  void stop();
+  void start();
 
   ~PgCluster();
   PgCluster(const PgCluster&) = delete;
