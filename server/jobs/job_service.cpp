@@ -414,7 +414,11 @@ std::optional<api::Job> JobService::get(const std::string& id) {
     job = store_->find(id);
     if (!job) return job;
     std::lock_guard lock(cache_mutex_);
-    if (generation == cache_generation_) {
+    // With a shared store other nodes change rows, and this node hears of it by a NOTIFY that
+    // a lost connection can drop: only a finished job's row, which no node changes any more,
+    // is kept.
+    const bool cacheable = shared_store_ == nullptr || api::is_terminal(job->state);
+    if (generation == cache_generation_ && cacheable) {
       // Bounded: a full cache starts again (rows are cheap to read back).
       if (job_cache_.size() >= kCacheEntries) job_cache_.clear();
       job_cache_.emplace(id, *job);
@@ -427,6 +431,9 @@ std::optional<api::Job> JobService::get(const std::string& id) {
     if (const auto it = live_.find(id); it != live_.end()) {
       if (it->second.stage) job->stage = stage_name(*it->second.stage);
       job->progress = it->second.progress;
+    } else if (const auto remote = remote_progress_.find(id); remote != remote_progress_.end()) {
+      job->stage = remote->second.first;
+      job->progress = remote->second.second;
     }
     job->cancel_requested |= user_canceled_.contains(id);
   } else if (job->state == JobState::succeeded) {
@@ -647,8 +654,17 @@ void JobService::on_progress(const std::string& id, Stage stage, double fraction
     state_event = live.state_event;
     k = ++live.progress_index;
   }
-  hub_.publish(
-      api::progress_event(id, state_event, k, std::string(stage_name(stage)), fraction, now_ms()));
+  const auto event =
+      api::progress_event(id, state_event, k, std::string(stage_name(stage)), fraction, now_ms());
+  hub_.publish(event);
+  if (shared_store_ != nullptr) {
+    // Progress is worth a stream's while, never a run's: a store that cannot take it now
+    // loses it, and the run goes on.
+    try {
+      shared_store_->notify_progress(event);
+    } catch (const std::exception&) {
+    }
+  }
 }
 
 void JobService::run_job(const std::string& id, std::stop_token stop) {
@@ -773,8 +789,9 @@ RunControl JobService::run_control(const std::string& id, std::stop_token stop) 
 
 void JobService::start_shared_store() {
   // Every role follows the events other nodes write; only worker nodes run jobs.
-  relay_ = std::make_unique<StoreEventRelay>(shared_store_->url(),
-                                             [this](const std::string& id) { on_store_event(id); });
+  relay_ = std::make_unique<StoreEventRelay>(
+      shared_store_->url(),
+      [this](const pg::Notification& notification) { on_store_notification(notification); });
   if (config_.role != ServerRole::api) {
     StoreWorkerHooks hooks;
     hooks.run = [this](const Claim& claim, const std::filesystem::path& out_dir,
@@ -838,8 +855,31 @@ void JobService::on_worker_event(const api::JobEvent& event) {
   }
 }
 
+void JobService::on_store_notification(const pg::Notification& notification) {
+  if (notification.channel == kEventsChannel) {
+    on_store_event(notification.payload);
+  } else if (notification.channel == kProgressChannel) {
+    on_remote_progress(nlohmann::json::parse(notification.payload).get<api::JobEvent>());
+  }
+}
+
+void JobService::on_remote_progress(const api::JobEvent& event) {
+  {
+    std::lock_guard lock(live_mutex_);
+    // Run here: published already, by on_progress.
+    if (live_.contains(event.job_id)) return;
+    remote_progress_[event.job_id] = {event.stage, event.progress};
+  }
+  hub_.publish(event);
+}
+
 void JobService::on_store_event(const std::string& id) {
   invalidate(id);
+  {
+    // A new state ends the progress of the one before.
+    std::lock_guard lock(live_mutex_);
+    remote_progress_.erase(id);
+  }
   // Streams skip the ids they have sent, so the job's whole history is safe to hand over; it
   // is only read when a stream here follows the job.
   if (!hub_.has_listeners(id)) return;

@@ -184,8 +184,11 @@ class JobService final : public EventSource {
                             std::stop_token stop);
   /// A state event this node's store worker committed; a success may start the job's print.
   void on_worker_event(const api::JobEvent& event);
-  /// Another node (or this one) appended a state event of the job: streams here get it.
+  /// A notification of the shared store: a state event another node (or this one) appended,
+  /// or a progress event of a job another node runs. Streams here get it.
+  void on_store_notification(const pg::Notification& notification);
   void on_store_event(const std::string& id);
+  void on_remote_progress(const api::JobEvent& event);
   /// The engine's run control for a job's run: its stop, threads and progress events.
   RunControl run_control(const std::string& id, std::stop_token stop);
   /// Cancels a job of a shared store: at once when still queued, else by the row's flag,
@@ -236,6 +239,8 @@ class JobService final : public EventSource {
   EventHub hub_;
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;
+  // Jobs other nodes run, as their last progress event says (shared store): stage, fraction.
+  std::map<std::string, std::pair<std::string, double>> remote_progress_;
   std::set<std::string> user_canceled_;
   // Rows as last read, and finished jobs' documents. All changes go through this service, so
   // invalidate() keeps them exact; the generation keeps a read racing a change out.

@@ -251,6 +251,12 @@ LeaseRenewal PgJobStore::renew(const std::string& id, std::int64_t attempt,
   return {true, rows.boolean(0, 0)};
 }
 
+void PgJobStore::notify_progress(const api::JobEvent& event) {
+  const std::string payload = nlohmann::json(event).dump();
+  std::lock_guard lock(write_mutex_);
+  writer_.exec("SELECT pg_notify($1, $2)", {kProgressChannel, payload});
+}
+
 std::optional<std::string> PgJobStore::unreachable_reason() {
   std::lock_guard lock(read_mutex_);
   try {

@@ -24,6 +24,9 @@ namespace countershade::server {
 /// - a job's state event was appended: API nodes feed it to their event streams.
 inline constexpr std::string_view kQueuedChannel = "countershade_queued";
 inline constexpr std::string_view kEventsChannel = "countershade_job_events";
+/// Progress events, which are live only (never rows): the worker running the job sends each
+/// one, as its JSON, so that other nodes' streams and documents show it too.
+inline constexpr std::string_view kProgressChannel = "countershade_job_progress";
 
 /// What a heartbeat learns: whether the attempt still holds its job, and whether a cancel was
 /// asked for it since (on any node).
@@ -87,6 +90,9 @@ class PgJobStore final : public JobStore {
   /// Running jobs whose lease ended before `at_ms` go back to queued (an event each), keeping
   /// their attempt count; returns their ids.
   std::vector<std::string> requeue_expired(std::int64_t at_ms);
+
+  /// Sends a progress event on kProgressChannel; throws pg::PgError.
+  void notify_progress(const api::JobEvent& event);
 
   /// A reader's `SELECT 1`: the message of the error when it fails.
   std::optional<std::string> unreachable_reason() override;

@@ -15,9 +15,9 @@ constexpr std::chrono::milliseconds kWait{2'000};
 }  // namespace
 
 StoreEventRelay::StoreEventRelay(const std::string& url,
-                                 std::function<void(const std::string&)> on_job_event)
-    : on_job_event_(std::move(on_job_event)),
-      listener_(url, {std::string(kEventsChannel)}),
+                                 std::function<void(const pg::Notification&)> on_notification)
+    : on_notification_(std::move(on_notification)),
+      listener_(url, {std::string(kEventsChannel), std::string(kProgressChannel)}),
       thread_([this](const std::stop_token& stop) { loop(stop); }) {}
 
 StoreEventRelay::~StoreEventRelay() {
@@ -35,7 +35,7 @@ void StoreEventRelay::loop(const std::stop_token& stop) {
   int failures = 0;
   while (!stop.stop_requested()) {
     try {
-      for (const auto& notification : listener_.wait(kWait)) on_job_event_(notification.payload);
+      for (const auto& notification : listener_.wait(kWait)) on_notification_(notification);
       failures = 0;
     } catch (const std::exception& e) {
       if (failures++ % 30 == 0) log_line("warning", std::string("event relay: ") + e.what());

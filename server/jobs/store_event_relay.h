@@ -1,9 +1,10 @@
 #pragma once
 // Job events written by other nodes of a shared PostgreSQL store, brought to this node's
-// event streams: every appended state event is NOTIFYed on kEventsChannel with its job's id
-// (pg_job_store.h), and this relay calls `on_job_event(id)` for each, on its own thread, so
-// that the job service can read the new rows and publish them. A stream opened on an API node
-// therefore follows a job whatever node runs it.
+// event streams: every appended state event is NOTIFYed on kEventsChannel with its job's id,
+// and the running worker sends its progress events on kProgressChannel (pg_job_store.h). This
+// relay hands each notification to `on_notification`, on its own thread, so that the job
+// service can read the new rows and publish them. A stream opened on an API node therefore
+// follows a job whatever node runs it.
 //
 // Limit: NOTIFY is not a queue. While the listener's connection is down, notifications are
 // lost; after it is back, the next event of a job brings its stream up to date (a stream
@@ -21,9 +22,9 @@ namespace countershade::server {
 class StoreEventRelay {
  public:
   /// Connects and listens (throws pg::PgError when the store cannot be reached), then calls
-  /// `on_job_event` on its thread until stopped. The callback's exceptions are logged.
+  /// `on_notification` on its thread until stopped. The callback's exceptions are logged.
   StoreEventRelay(const std::string& url,
-                  std::function<void(const std::string& job_id)> on_job_event);
+                  std::function<void(const pg::Notification& notification)> on_notification);
   ~StoreEventRelay();
   StoreEventRelay(const StoreEventRelay&) = delete;
   StoreEventRelay& operator=(const StoreEventRelay&) = delete;
@@ -33,7 +34,7 @@ class StoreEventRelay {
  private:
   void loop(const std::stop_token& stop);
 
-  std::function<void(const std::string&)> on_job_event_;
+  std::function<void(const pg::Notification&)> on_notification_;
   pg::Listener listener_;
   std::jthread thread_;  // last: it uses the listener
 };

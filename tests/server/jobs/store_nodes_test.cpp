@@ -128,9 +128,12 @@ TEST_F(StoreNodesTest, ThreeWorkersAndAnApiNodeWithAWorkerKilledMidJob) {
 
   // The stream at the API node saw the worker's events, in order, to the end.
   std::vector<std::string> streamed;
+  int progress_events = 0;
   for (const auto& event : stream.get()) {
     if (event.event == "state") streamed.push_back(event.data["state"]);
+    progress_events += event.event == "progress" ? 1 : 0;
   }
+  EXPECT_GT(progress_events, 0) << "the worker's progress did not reach the API node";
   ASSERT_FALSE(streamed.empty());
   EXPECT_EQ(streamed.front(), "queued");
   EXPECT_EQ(streamed.back(), "succeeded");
