@@ -19,8 +19,8 @@
 
 #include "server/jobs/store_worker.h"
 #include "server/log.h"
-#include "support/pg_cluster.h"
-#include "support/sample_job.h"
+#include "server/support/pg_cluster.h"
+#include "server/support/sample_job.h"
 
 namespace {
 
