@@ -90,17 +90,29 @@ paths:
   /healthz:
     get:
       operationId: getHealth
-      summary: Liveness
+      summary: Liveness, and the job store's reachability
       security: []
       responses:
         "200":
-          description: The server is up.
+          description: The server is up and reaches its job store.
           content:
             application/json:
               schema:
                 type: object
                 properties:
                   status: {type: string, const: ok}
+        "503":
+          description: |
+            The job store (a PostgreSQL database shared by nodes) cannot be reached; the
+            reason is PostgreSQL's message. The SQLite store is always reachable.
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  status: {type: string, const: unavailable}
+                  store: {type: string, const: unreachable}
+                  reason: {type: string}
   /metrics:
     get:
       operationId: getMetrics
@@ -110,7 +122,10 @@ paths:
         countershade_jobs_running, countershade_queue_seconds (summary),
         countershade_stage_seconds{stage} (summary), countershade_ao_rays_per_second,
         countershade_upload_bytes_total, countershade_http_responses_total{status},
-        countershade_event_streams.
+        countershade_event_streams; with a PostgreSQL store shared by nodes, per node,
+        countershade_store_claims_total, countershade_store_lease_renewals_total and
+        countershade_store_lease_expiries_total, and countershade_queue_depth is the store's
+        queued jobs.
       responses:
         "200":
           description: Metrics.
