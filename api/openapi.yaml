@@ -23,7 +23,7 @@ paths:
       operationId: getPage
       summary: The lab's web page (HTML)
       description: |
-        The page and its assets (/app.js, /api.js, /results.js, /style.css) are static files
+        The page and its assets (/app.js, /api.js, /results.js, /builds.js, /style.css) are static files
         from the server's www_dir, sent with Cache-Control no-cache and an ETag (304 on
         If-None-Match). They need no token; the page asks for one when the API answers 401.
       security: []
@@ -64,6 +64,19 @@ paths:
   /results.js:
     get:
       operationId: getResultsScript
+      summary: An asset of the web page
+      security: []
+      responses:
+        "200":
+          description: The file.
+          content:
+            text/javascript:
+              schema: {type: string}
+        "304": {description: Not modified.}
+        "404": {$ref: "#/components/responses/NotFound"}
+  /builds.js:
+    get:
+      operationId: getBuildsScript
       summary: An asset of the web page
       security: []
       responses:

@@ -22,6 +22,7 @@ constexpr std::array kPageFiles = {
     PageFile{"/app.js", "app.js", "text/javascript; charset=utf-8"},
     PageFile{"/api.js", "api.js", "text/javascript; charset=utf-8"},
     PageFile{"/results.js", "results.js", "text/javascript; charset=utf-8"},
+    PageFile{"/builds.js", "builds.js", "text/javascript; charset=utf-8"},
     PageFile{"/style.css", "style.css", "text/css; charset=utf-8"},
 };
 

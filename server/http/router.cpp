@@ -290,6 +290,7 @@ const std::vector<Route>& table() {
       {{get, "/app.js", plain, false}, page_file},
       {{get, "/api.js", plain, false}, page_file},
       {{get, "/results.js", plain, false}, page_file},
+      {{get, "/builds.js", plain, false}, page_file},
       {{get, "/style.css", plain, false}, page_file},
       {{get, "/healthz", plain, false}, healthz},
       {{get, "/metrics", plain, true}, metrics},

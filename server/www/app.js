@@ -1,5 +1,6 @@
 // The page's main script: the form in words turned into job parameters, checked before the
-// upload; the upload and job progress; errors next to what caused them; the recent jobs.
+// upload; the upload and job progress; errors next to what caused them; the recent jobs
+// (ticked ones planned as one build in builds.js).
 
 import {
   ApiError, apiFetch, followJobEvents, getJson, setTokenPrompt, uploadMesh,
@@ -7,6 +8,7 @@ import {
 import {
   hideResult, initResults, printerLabel, showAutoPrint, showPrinters, showResult,
 } from "./results.js";
+import { buildCheckbox, initBuilds, keepTicksOf, showBuildPrinters } from "./builds.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -351,6 +353,7 @@ function jobRow(job) {
     row.append(cell);
   }
   row.dataset.state = job.state;
+  row.prepend(buildCheckbox(job));
   const action = document.createElement("td");
   if (job.state !== "canceled") {
     const button = document.createElement("button");
@@ -368,6 +371,7 @@ async function refreshJobs() {
   try {
     const page = await getJson("/api/v1/jobs?limit=10");
     $("jobs-table").tBodies[0].replaceChildren(...page.jobs.map(jobRow));
+    keepTicksOf(page.jobs);
     $("jobs-error").textContent = page.jobs.length ? "" : "No jobs yet.";
   } catch (error) {
     $("jobs-error").textContent = `The list of jobs could not be loaded: ${error.message}`;
@@ -382,6 +386,7 @@ async function loadPrinters() {
     // A server without the spooler: no printing from the page.
   }
   showPrinters(printers);
+  showBuildPrinters(printers, printerLabel);
   printerModelOf = new Map(printers.map((p) => [p.name, p.model]));
   const select = $("auto-printer-input");
   select.replaceChildren(new Option("no, I will send it myself", ""),
@@ -442,6 +447,7 @@ function initDropZone() {
 function init() {
   setTokenPrompt(promptForToken);
   initResults();
+  initBuilds();
   initDropZone();
   $("file-input").addEventListener("change", (event) => chooseFile(event.target.files[0]));
   $("height-input").addEventListener("input", () => {

@@ -13,7 +13,8 @@ function formatMm(value) {
   return `${value.toFixed(value < 10 ? 1 : 0)}`;
 }
 
-function formatMinutes(minutes) {
+/// "45 min", "2 h 05 min".
+export function formatMinutes(minutes) {
   const rounded = Math.round(minutes);
   if (rounded < 60) return `${rounded} min`;
   const hours = Math.floor(rounded / 60);
@@ -46,16 +47,20 @@ export function estimateRows(report) {
   return rows;
 }
 
-function renderEstimates(report) {
-  const list = $("estimates");
+/// Fills a <dl> with [term, description] pairs.
+export function fillDefinitions(list, rows) {
   list.replaceChildren();
-  for (const [term, text] of estimateRows(report)) {
+  for (const [term, text] of rows) {
     const dt = document.createElement("dt");
     dt.textContent = term;
     const dd = document.createElement("dd");
     dd.textContent = text;
     list.append(dt, dd);
   }
+}
+
+function renderEstimates(report) {
+  fillDefinitions($("estimates"), estimateRows(report));
 }
 
 async function loadPreviews() {

@@ -123,6 +123,18 @@ function countUploads(page) {
   return uploads;
 }
 
+// The one VRML file a hot-folder printer received, once it is there (up to 30 s).
+async function printedVrml(hotFolder) {
+  const deadline = Date.now() + 30_000;
+  let printed = [];
+  while (printed.length === 0 && Date.now() < deadline) {
+    printed = readdirSync(hotFolder).filter((name) => name.endsWith(".wrl"));
+    await new Promise((resolve) => setTimeout(resolve, 200));
+  }
+  assert.equal(printed.length, 1, "one print file in the hot folder");
+  return readFileSync(join(hotFolder, printed[0]), "utf8");
+}
+
 let baseUrl;
 let cubePath;
 
@@ -407,14 +419,7 @@ test("with tokens required the page asks for one and sends it as a Bearer header
   await page.click("#print-form button");
   await page.locator("#print-status", { hasText: "Queued for lab-z450" }).waitFor();
   await screenshot(page, "token-job-done");
-  const deadline = Date.now() + 30_000;
-  let printed = [];
-  while (printed.length === 0 && Date.now() < deadline) {
-    printed = readdirSync(hotFolder).filter((name) => name.endsWith(".wrl"));
-    await new Promise((resolve) => setTimeout(resolve, 200));
-  }
-  assert.equal(printed.length, 1, "one print file in the hot folder");
-  assert.ok(readFileSync(join(hotFolder, printed[0]), "utf8").startsWith("#VRML V2.0 utf8"));
+  assert.ok((await printedVrml(hotFolder)).startsWith("#VRML V2.0 utf8"));
   await page.close();
 });
 
@@ -488,6 +493,24 @@ test("Cancel asks for a cancel (POST .../cancel), never a DELETE, and the job st
   }
 });
 
+// Uploads the cube through the API as NAME (16 rays, 30 mm) and waits for it to succeed.
+async function finishedCubeJob(url, name) {
+  const upload = await fetch(`${url}/api/v1/jobs?filename=${name}`, {
+    method: "POST",
+    headers: { "Content-Type": "application/octet-stream",
+      "X-Countershade-Params": JSON.stringify({ rays: 16, height_mm: 30 }) },
+    body: readFileSync(cubePath),
+  });
+  assert.equal(upload.status, 201);
+  const id = (await upload.json()).id;
+  for (let state = ""; state !== "succeeded";) {
+    state = (await (await fetch(`${url}/api/v1/jobs/${id}`)).json()).state;
+    assert.ok(state !== "failed" && state !== "canceled", state);
+    await new Promise((resolve) => setTimeout(resolve, 100));
+  }
+  return id;
+}
+
 test("an automatic print the print queue cannot take yet is said in words, then sent",
   async () => {
     const missingFolder = join(temp, "annex-not-mounted");  // offline: spool entries stay pending
@@ -501,19 +524,7 @@ test("an automatic print the print queue cannot take yet is said in words, then 
     await page.click("summary");
 
     // A print by hand fills the one-entry spool.
-    const upload = await fetch(`${url}/api/v1/jobs?filename=cube.obj`, {
-      method: "POST",
-      headers: { "Content-Type": "application/octet-stream",
-        "X-Countershade-Params": JSON.stringify({ rays: 16, height_mm: 30 }) },
-      body: readFileSync(cubePath),
-    });
-    assert.equal(upload.status, 201);
-    const first = (await upload.json()).id;
-    for (let state = ""; state !== "succeeded";) {
-      state = (await (await fetch(`${url}/api/v1/jobs/${first}`)).json()).state;
-      assert.ok(state !== "failed" && state !== "canceled", state);
-      await new Promise((resolve) => setTimeout(resolve, 100));
-    }
+    const first = await finishedCubeJob(url, "cube.obj");
     const spooled = await fetch(`${url}/api/v1/jobs/${first}/print`, {
       method: "POST", headers: { "Content-Type": "application/json" },
       body: JSON.stringify({ printer: "annex" }),
@@ -540,3 +551,66 @@ test("an automatic print the print queue cannot take yet is said in words, then 
       { hasText: "Sent to the print queue of annex." }).waitFor({ timeout: 10_000 });
     await page.close();
   });
+
+test("Plan one build: ticked done jobs become one build, shown from above and the front, "
+  + "timed against one by one, and sent to the printer as one print", async () => {
+  const hotFolder = join(temp, "build-hot-folder");
+  mkdirSync(hotFolder);
+  const url = await startServer("builds", ["--printer", `lab-z450=hotfolder:${hotFolder}`]);
+  const ids = [await finishedCubeJob(url, "first-cube.obj"), await finishedCubeJob(url, "second-cube.obj"),
+    await finishedCubeJob(url, "third-cube.obj")];
+  const page = await context.newPage();
+  await page.goto(url);
+  await page.locator("#jobs-table tbody tr").nth(2).waitFor();
+
+  // One tick is not a build; two are.
+  const plan = page.locator("#plan-build");
+  assert.equal(await plan.isDisabled(), true);
+  await page.check(`input[data-job-id="${ids[0]}"]`);
+  assert.equal(await plan.isDisabled(), true);
+  await page.check(`input[data-job-id="${ids[2]}"]`);
+  assert.equal(await plan.isDisabled(), false);
+  assert.equal(await plan.textContent(), "Plan one build of 2 jobs");
+  await plan.click();
+  await page.locator("#build-status[data-state=succeeded]").waitFor({ timeout: 60_000 });
+
+  // The words are the server's report: parts, height, and the time of one build (print and
+  // drying at the nominal speed) against the parts one by one.
+  const builds = (await (await fetch(`${url}/api/v1/builds`)).json()).builds;
+  assert.equal(builds.length, 1);
+  const build = builds[0];
+  assert.deepEqual([...build.jobs].sort(), [ids[0], ids[2]].sort());
+  const r = build.report;
+  assert.equal(r.parts.length, 2);
+  const words = (minutes) => {
+    const m = Math.round(minutes);
+    return m < 60 ? `${m} min` : `${Math.floor(m / 60)} h ${String(m % 60).padStart(2, "0")} min`;
+  };
+  const together = words(r.print_minutes.nominal + r.drying_minutes);
+  const alone = words(r.one_by_one.print_minutes + r.one_by_one.drying_minutes);
+  assert.equal(await page.textContent("#build-status"),
+    `2 parts in 1 build of ${Math.round(r.height_mm)} mm: ${together} instead of ${alone}`);
+  assert.ok(r.print_minutes.nominal + r.drying_minutes < r.one_by_one.print_minutes + r.one_by_one.drying_minutes,
+    "two cubes side by side print faster together than one after the other");
+  const details = await page.textContent("#build-details");
+  assert.ok(details.includes(`${r.layers} layers of ${r.layer_mm} mm`), details);
+  assert.ok(details.includes(`${r.one_by_one.layers} layers`), details);
+
+  // Both pictures load and show something (not a flat image).
+  for (const view of ["top", "front"]) {
+    await page.waitForFunction((v) => document.getElementById(`build-${v}`).dataset.loaded === v, view);
+    const stats = await imageStatistics(page, `#build-${view}`);
+    assert.ok(stats.width > 0 && stats.variance > 1, `${view}: ${JSON.stringify(stats)}`);
+  }
+  await screenshot(page, "build-planned");
+
+  // Send build to printer: one file in the hot folder, holding both parts.
+  await page.locator("#build-print-form").waitFor({ state: "visible" });
+  await page.click("#build-print-form button");
+  await page.locator("#build-print-status", { hasText: "The build is queued for lab-z450" }).waitFor();
+  const vrml = await printedVrml(hotFolder);
+  assert.ok(vrml.startsWith("#VRML V2.0 utf8"));
+  assert.equal((vrml.match(/\bShape\s*\{/g) || []).length, 2, "one Shape per part");
+
+  await page.close();
+});

@@ -27,6 +27,7 @@ class PageFiles : public ::testing::Test {
     write_text(www_ / "app.js", "console.log('app');");
     write_text(www_ / "api.js", "export const api = 1;");
     write_text(www_ / "results.js", "export const results = 1;");
+    write_text(www_ / "builds.js", "export const builds = 1;");
     write_text(www_ / "style.css", "body { color: black; }");
     // Beside the www dir, where a traversal would land.
     write_text(dir_ / "secret.txt", "SECRET-BESIDE-WWW");
@@ -63,6 +64,7 @@ TEST_F(PageFiles, ServesEachFileWithItsTypeAndCacheHeaders) {
       {"/app.js", "text/javascript; charset=utf-8"},
       {"/api.js", "text/javascript; charset=utf-8"},
       {"/results.js", "text/javascript; charset=utf-8"},
+      {"/builds.js", "text/javascript; charset=utf-8"},
       {"/style.css", "text/css; charset=utf-8"}};
   for (const auto& [path, type] : assets) {
     const auto response = http_get(port(), path);
