@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "engine/base/mesh.h"
+#include "engine/base/run_control.h"
 #include "engine/base/textured_mesh.h"
 
 namespace countershade {
@@ -43,13 +44,21 @@ struct RefineOptions {
 };
 
 /// mesh with one corner_uv and face_material per triangle. Throws Error on mismatched sizes or
-/// a non-positive max_edge.
+/// a non-positive max_edge, Canceled between the steps of a pass. Parallel; the result (the
+/// order of vertices and faces included) does not depend on the thread count: each pass adds
+/// its midpoints in the order of their edges' keys.
 RefinedMesh refine_edges(const TriangleMesh& mesh,
                          std::span<const std::array<TexCoord, 3>> corner_uv,
-                         std::span<const std::uint32_t> face_material,
-                         const RefineOptions& options);
+                         std::span<const std::uint32_t> face_material, const RefineOptions& options,
+                         const RunControl& control = {});
 
 /// The field (one value per input vertex) at each refined vertex.
 std::vector<float> interpolate(std::span<const VertexBlend> blend, std::span<const float> field);
+
+/// Blends of a mesh refined twice: outer over the vertices of the first refinement, inner
+/// (that refinement's blends) over the input's. interpolate(compose(outer, inner), f) equals
+/// interpolate(outer, interpolate(inner, f)) up to float rounding.
+std::vector<VertexBlend> compose(std::span<const VertexBlend> outer,
+                                 std::span<const VertexBlend> inner);
 
 }  // namespace countershade
