@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
 #include "engine/base/errors.h"
 #include "engine/shading/texture_sampling.h"
 
@@ -25,43 +29,98 @@ int wrap(int i, int n) {
   return r < 0 ? r + n : r;
 }
 
-/// Adds the gain interpolated over one triangle to every texel whose centre its UV image
-/// covers. Returns false when the triangle was skipped.
-bool rasterise(const std::array<TexCoord, 3>& uv, const std::array<float, 3>& gain, int width,
-               int height, GainAccumulator& acc) {
-  // Texel centres at integer positions: x = u w - 1/2, y = (1 - v) h - 1/2.
-  double px[3], py[3];
+/// One triangle's UV image in texel coordinates (centres at integers: x = u w - 1/2,
+/// y = (1 - v) h - 1/2), the rows and columns whose centres its box holds, and whether it is
+/// drawn (false: zero UV area, or a box over four times the image).
+struct UvTriangle {
+  double px[3], py[3], area;
+  int x_lo, x_hi, y_lo, y_hi;
+  bool drawn;
+};
+
+UvTriangle uv_triangle(const std::array<TexCoord, 3>& uv, int width, int height) {
+  UvTriangle t{};
   for (int k = 0; k < 3; ++k) {
-    px[k] = static_cast<double>(uv[static_cast<std::size_t>(k)].u) * width - 0.5;
-    py[k] = (1.0 - static_cast<double>(uv[static_cast<std::size_t>(k)].v)) * height - 0.5;
+    t.px[k] = static_cast<double>(uv[static_cast<std::size_t>(k)].u) * width - 0.5;
+    t.py[k] = (1.0 - static_cast<double>(uv[static_cast<std::size_t>(k)].v)) * height - 0.5;
   }
-  const double area = (px[1] - px[0]) * (py[2] - py[0]) - (px[2] - px[0]) * (py[1] - py[0]);
-  if (!std::isfinite(area) || std::abs(area) < 1e-12) return false;
-  const double x_lo = std::ceil(std::min({px[0], px[1], px[2]}));
-  const double x_hi = std::floor(std::max({px[0], px[1], px[2]}));
-  const double y_lo = std::ceil(std::min({py[0], py[1], py[2]}));
-  const double y_hi = std::floor(std::max({py[0], py[1], py[2]}));
+  t.area = (t.px[1] - t.px[0]) * (t.py[2] - t.py[0]) - (t.px[2] - t.px[0]) * (t.py[1] - t.py[0]);
+  if (!std::isfinite(t.area) || std::abs(t.area) < 1e-12) return t;
+  const double x_lo = std::ceil(std::min({t.px[0], t.px[1], t.px[2]}));
+  const double x_hi = std::floor(std::max({t.px[0], t.px[1], t.px[2]}));
+  const double y_lo = std::ceil(std::min({t.py[0], t.py[1], t.py[2]}));
+  const double y_hi = std::floor(std::max({t.py[0], t.py[1], t.py[2]}));
   const double box = (x_hi - x_lo + 1) * (y_hi - y_lo + 1);
-  if (box > 4.0 * width * height + 16.0) return false;
+  if (box > 4.0 * width * height + 16.0) return t;
+  t.x_lo = static_cast<int>(x_lo);
+  t.x_hi = static_cast<int>(x_hi);
+  t.y_lo = static_cast<int>(y_lo);
+  t.y_hi = static_cast<int>(y_hi);
+  t.drawn = true;
+  return t;
+}
+
+/// Adds the gain interpolated over one triangle to every texel whose centre its UV image
+/// covers, in the image rows [row_lo, row_hi) (after wrapping) only.
+void rasterise(const UvTriangle& t, const std::array<float, 3>& gain, int width, int height,
+               int row_lo, int row_hi, GainAccumulator& acc) {
   constexpr double kInside = -1e-9;  // centres on a shared edge count for both triangles
-  for (auto y = static_cast<int>(y_lo); y <= static_cast<int>(y_hi); ++y)
-    for (auto x = static_cast<int>(x_lo); x <= static_cast<int>(x_hi); ++x) {
-      const double b1 = ((x - px[0]) * (py[2] - py[0]) - (px[2] - px[0]) * (y - py[0])) / area;
-      const double b2 = ((px[1] - px[0]) * (y - py[0]) - (x - px[0]) * (py[1] - py[0])) / area;
+  for (int y = t.y_lo; y <= t.y_hi; ++y) {
+    const int row = wrap(y, height);
+    if (row < row_lo || row >= row_hi) continue;
+    for (int x = t.x_lo; x <= t.x_hi; ++x) {
+      const double b1 =
+          ((x - t.px[0]) * (t.py[2] - t.py[0]) - (t.px[2] - t.px[0]) * (y - t.py[0])) / t.area;
+      const double b2 =
+          ((t.px[1] - t.px[0]) * (y - t.py[0]) - (x - t.px[0]) * (t.py[1] - t.py[0])) / t.area;
       const double b0 = 1.0 - b1 - b2;
       if (b0 < kInside || b1 < kInside || b2 < kInside) continue;
-      const std::size_t at = static_cast<std::size_t>(wrap(y, height)) * width + wrap(x, width);
+      const std::size_t at = static_cast<std::size_t>(row) * width + wrap(x, width);
       acc.sum[at] += static_cast<float>(b0 * gain[0] + b1 * gain[1] + b2 * gain[2]);
       acc.weight[at] += 1.0f;
     }
-  return true;
+  }
+}
+
+/// Rows of the image per band that one thread rasterises. Each texel is summed over its
+/// triangles in triangle order within its band whatever the thread count, so the result is
+/// the same for any.
+constexpr int kBandRows = 32;
+
+/// Per band of kBandRows image rows, the triangles (of those listed) whose rows reach into it,
+/// in their order.
+std::vector<std::vector<std::uint32_t>> band_lists(std::span<const UvTriangle> uv,
+                                                   std::span<const std::uint32_t> triangles,
+                                                   int height) {
+  const int bands = (height + kBandRows - 1) / kBandRows;
+  std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(bands));
+  std::vector<int> last(static_cast<std::size_t>(bands), -1);
+  for (const std::uint32_t t : triangles) {
+    const UvTriangle& u = uv[t];
+    if (!u.drawn) continue;
+    if (u.y_hi - u.y_lo + 1 >= height) {
+      for (auto& list : lists) list.push_back(t);
+      continue;
+    }
+    // Step through the rows band by band; wrapped rows may come back to a band already seen.
+    for (int y = u.y_lo; y <= u.y_hi;) {
+      const int band = wrap(y, height) / kBandRows;  // the band of y's row
+      if (last[static_cast<std::size_t>(band)] != static_cast<int>(t)) {
+        lists[static_cast<std::size_t>(band)].push_back(t);
+        last[static_cast<std::size_t>(band)] = static_cast<int>(t);
+      }
+      const int row = wrap(y, height);
+      y += std::min(kBandRows - row % kBandRows, height - row);
+    }
+  }
+  return lists;
 }
 
 /// Gives uncovered texels next to covered ones the mean gain of those neighbours, `rings` times.
 void pad(GainAccumulator& acc, int width, int height, int rings) {
   for (int ring = 0; ring < rings; ++ring) {
     GainAccumulator next = acc;
-    for (int y = 0; y < height; ++y)
+    tbb::parallel_for(0, height, [&](int y) {
       for (int x = 0; x < width; ++x) {
         const std::size_t at = static_cast<std::size_t>(y) * width + x;
         if (acc.weight[at] > 0) continue;
@@ -80,6 +139,7 @@ void pad(GainAccumulator& acc, int width, int height, int rings) {
           next.weight[at] = 1;
         }
       }
+    });
     acc = std::move(next);
   }
 }
@@ -97,16 +157,54 @@ std::vector<float> shading_gain(std::span<const float> ao, std::span<const float
   return gain;
 }
 
-TextureShading shade_textures(const TexturedMesh& textured, std::span<const float> vertex_gain) {
+namespace {
+
+/// The images' counts of what shade_textures did, summed over rows.
+struct TexelCounts {
+  std::size_t shaded = 0, clamped = 0;
+};
+
+/// image multiplied by the factor f and the accumulated gains; what it counted.
+TexelCounts apply_gains(const TextureImage& source, const GainAccumulator& gains, Color3f f,
+                        Image& shaded) {
+  const int width = source.pixels.width(), height = source.pixels.height();
+  const bool unit_factor = f == Color3f{1, 1, 1};
+  std::span<Rgb8> texels = shaded.pixels();
+  return tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, height, 16), TexelCounts{},
+      [&](const tbb::blocked_range<int>& rows, TexelCounts counts) {
+        const auto begin = static_cast<std::size_t>(rows.begin()) * width;
+        const auto end = static_cast<std::size_t>(rows.end()) * width;
+        for (std::size_t at = begin; at < end; ++at) {
+          const bool covered = gains.weight[at] > 0;
+          const float g = covered ? gains.sum[at] / gains.weight[at] : 1.0f;
+          counts.shaded += covered;
+          if (g == 1.0f && unit_factor) continue;
+          bool clamped = false;
+          auto channel = [&](std::uint8_t value, float channel_factor) {
+            const float v = decode_channel(value, source.encoding) * channel_factor * g;
+            clamped = clamped || v < 0.0f || v > 1.0f;
+            return encode_channel(v, source.encoding);
+          };
+          Rgb8& t = texels[at];
+          t = {channel(t.r, f.r), channel(t.g, f.g), channel(t.b, f.b)};
+          counts.clamped += clamped;
+        }
+        return counts;
+      },
+      [](TexelCounts a, TexelCounts b) {
+        return TexelCounts{a.shaded + b.shaded, a.clamped + b.clamped};
+      });
+}
+
+}  // namespace
+
+TextureShading shade_textures(const TexturedMesh& textured, std::span<const float> vertex_gain,
+                              const RunControl& control) {
   if (vertex_gain.size() != textured.mesh.vertex_count())
     throw Error("shade_textures: " + std::to_string(vertex_gain.size()) + " gains for " +
                 std::to_string(textured.mesh.vertex_count()) + " vertices");
   TextureShading out;
-  std::vector<GainAccumulator> gains(textured.images.size());
-  for (std::size_t i = 0; i < textured.images.size(); ++i) {
-    const std::size_t texels = textured.images[i].pixels.pixels().size();
-    gains[i] = {std::vector<float>(texels, 0.0f), std::vector<float>(texels, 0.0f)};
-  }
   // Which factor each image is multiplied by: its first material's (one image shared by
   // materials of different factors keeps the first).
   std::vector<Color3f> factor(textured.images.size(), Color3f{1, 1, 1});
@@ -116,38 +214,49 @@ TextureShading shade_textures(const TexturedMesh& textured, std::span<const floa
       factor[*m.image] = m.factor;
       factor_set[*m.image] = true;
     }
-  for (std::size_t t = 0; t < textured.mesh.triangle_count(); ++t) {
+  // Each triangle's UV image in the texels of its material's image.
+  const std::size_t triangles = textured.mesh.triangle_count();
+  std::vector<UvTriangle> uv(triangles);
+  std::vector<std::vector<std::uint32_t>> of_image(textured.images.size());
+  for (std::size_t t = 0; t < triangles; ++t) {
     const TextureMaterial& material = textured.materials.at(textured.face_material[t]);
-    if (!material.image) continue;
-    const Image& image = textured.images[*material.image].pixels;
-    const Triangle& tri = textured.mesh.triangles[t];
-    const std::array<float, 3> g{vertex_gain[tri[0]], vertex_gain[tri[1]], vertex_gain[tri[2]]};
-    if (!rasterise(textured.corner_uv[t], g, image.width(), image.height(), gains[*material.image]))
-      ++out.triangles_skipped;
+    if (material.image) of_image[*material.image].push_back(static_cast<std::uint32_t>(t));
   }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, triangles, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t t = r.begin(); t < r.end(); ++t) {
+                        const auto& image = textured.materials[textured.face_material[t]].image;
+                        if (!image) continue;
+                        const Image& pixels = textured.images[*image].pixels;
+                        uv[t] = uv_triangle(textured.corner_uv[t], pixels.width(), pixels.height());
+                      }
+                    });
+  for (std::size_t t = 0; t < triangles; ++t)
+    if (textured.materials[textured.face_material[t]].image && !uv[t].drawn)
+      ++out.triangles_skipped;
+  control.checkpoint();
   for (std::size_t i = 0; i < textured.images.size(); ++i) {
     const TextureImage& source = textured.images[i];
     const int width = source.pixels.width(), height = source.pixels.height();
-    pad(gains[i], width, height, kTexturePaddingTexels);
+    const std::size_t texels = source.pixels.pixels().size();
+    GainAccumulator gains{std::vector<float>(texels, 0.0f), std::vector<float>(texels, 0.0f)};
+    const std::vector<std::vector<std::uint32_t>> bands = band_lists(uv, of_image[i], height);
+    tbb::parallel_for(std::size_t{0}, bands.size(), [&](std::size_t band) {
+      control.checkpoint();
+      const int row_lo = static_cast<int>(band) * kBandRows;
+      const int row_hi = std::min(height, row_lo + kBandRows);
+      for (const std::uint32_t t : bands[band]) {
+        const Triangle& tri = textured.mesh.triangles[t];
+        const std::array<float, 3> g{vertex_gain[tri[0]], vertex_gain[tri[1]], vertex_gain[tri[2]]};
+        rasterise(uv[t], g, width, height, row_lo, row_hi, gains);
+      }
+    });
+    control.checkpoint();
+    pad(gains, width, height, kTexturePaddingTexels);
     Image shaded = source.pixels;
-    const Color3f f = factor[i];
-    const bool unit_factor = f == Color3f{1, 1, 1};
-    std::span<Rgb8> texels = shaded.pixels();
-    for (std::size_t at = 0; at < texels.size(); ++at) {
-      const bool covered = gains[i].weight[at] > 0;
-      const float g = covered ? gains[i].sum[at] / gains[i].weight[at] : 1.0f;
-      out.texels_shaded += covered;
-      if (g == 1.0f && unit_factor) continue;
-      bool clamped = false;
-      auto channel = [&](std::uint8_t value, float channel_factor) {
-        const float v = decode_channel(value, source.encoding) * channel_factor * g;
-        clamped = clamped || v < 0.0f || v > 1.0f;
-        return encode_channel(v, source.encoding);
-      };
-      Rgb8& t = texels[at];
-      t = {channel(t.r, f.r), channel(t.g, f.g), channel(t.b, f.b)};
-      out.texels_clamped += clamped;
-    }
+    const TexelCounts counts = apply_gains(source, gains, factor[i], shaded);
+    out.texels_shaded += counts.shaded;
+    out.texels_clamped += counts.clamped;
     out.images.push_back(std::move(shaded));
   }
   return out;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "engine/base/image.h"
+#include "engine/base/run_control.h"
 #include "engine/base/textured_mesh.h"
 #include "engine/shading/counter_shading.h"
 
@@ -40,7 +41,9 @@ inline constexpr int kTexturePaddingTexels = 2;
 
 /// The images of `textured`, each texel multiplied by its material's factor and by the gain
 /// interpolated from vertex_gain (one per vertex of textured.mesh). Texels that no triangle
-/// covers keep their colour times the factor.
-TextureShading shade_textures(const TexturedMesh& textured, std::span<const float> vertex_gain);
+/// covers keep their colour times the factor. Parallel over bands of image rows, the same
+/// result for any thread count; throws Canceled between bands.
+TextureShading shade_textures(const TexturedMesh& textured, std::span<const float> vertex_gain,
+                              const RunControl& control = {});
 
 }  // namespace countershade
