@@ -88,28 +88,32 @@ void rasterise(const UvTriangle& t, const std::array<float, 3>& gain, int width,
 constexpr int kBandRows = 32;
 
 /// Per band of kBandRows image rows, the triangles (of those listed) whose rows reach into it,
-/// in their order.
-std::vector<std::vector<std::uint32_t>> band_lists(std::span<const UvTriangle> uv,
+/// in their order; `skipped` counts those not drawn. Each band's rasteriser works their UV
+/// images out again: keeping them for every triangle would cost 80 bytes a triangle.
+std::vector<std::vector<std::uint32_t>> band_lists(const TexturedMesh& textured,
                                                    std::span<const std::uint32_t> triangles,
-                                                   int height) {
+                                                   int width, int height, std::size_t& skipped) {
   const int bands = (height + kBandRows - 1) / kBandRows;
   std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(bands));
-  std::vector<int> last(static_cast<std::size_t>(bands), -1);
+  std::vector<std::int64_t> last(static_cast<std::size_t>(bands), -1);
   for (const std::uint32_t t : triangles) {
-    const UvTriangle& u = uv[t];
-    if (!u.drawn) continue;
+    const UvTriangle u = uv_triangle(textured.corner_uv[t], width, height);
+    if (!u.drawn) {
+      ++skipped;
+      continue;
+    }
     if (u.y_hi - u.y_lo + 1 >= height) {
       for (auto& list : lists) list.push_back(t);
       continue;
     }
     // Step through the rows band by band; wrapped rows may come back to a band already seen.
     for (int y = u.y_lo; y <= u.y_hi;) {
-      const int band = wrap(y, height) / kBandRows;  // the band of y's row
-      if (last[static_cast<std::size_t>(band)] != static_cast<int>(t)) {
-        lists[static_cast<std::size_t>(band)].push_back(t);
-        last[static_cast<std::size_t>(band)] = static_cast<int>(t);
-      }
       const int row = wrap(y, height);
+      const auto band = static_cast<std::size_t>(row / kBandRows);
+      if (last[band] != t) {
+        lists[band].push_back(t);
+        last[band] = t;
+      }
       y += std::min(kBandRows - row % kBandRows, height - row);
     }
   }
@@ -214,33 +218,20 @@ TextureShading shade_textures(const TexturedMesh& textured, std::span<const floa
       factor[*m.image] = m.factor;
       factor_set[*m.image] = true;
     }
-  // Each triangle's UV image in the texels of its material's image.
-  const std::size_t triangles = textured.mesh.triangle_count();
-  std::vector<UvTriangle> uv(triangles);
+  // Each image's triangles, in their order.
   std::vector<std::vector<std::uint32_t>> of_image(textured.images.size());
-  for (std::size_t t = 0; t < triangles; ++t) {
+  for (std::size_t t = 0; t < textured.mesh.triangle_count(); ++t) {
     const TextureMaterial& material = textured.materials.at(textured.face_material[t]);
     if (material.image) of_image[*material.image].push_back(static_cast<std::uint32_t>(t));
   }
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, triangles, 4096),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t t = r.begin(); t < r.end(); ++t) {
-                        const auto& image = textured.materials[textured.face_material[t]].image;
-                        if (!image) continue;
-                        const Image& pixels = textured.images[*image].pixels;
-                        uv[t] = uv_triangle(textured.corner_uv[t], pixels.width(), pixels.height());
-                      }
-                    });
-  for (std::size_t t = 0; t < triangles; ++t)
-    if (textured.materials[textured.face_material[t]].image && !uv[t].drawn)
-      ++out.triangles_skipped;
   control.checkpoint();
   for (std::size_t i = 0; i < textured.images.size(); ++i) {
     const TextureImage& source = textured.images[i];
     const int width = source.pixels.width(), height = source.pixels.height();
     const std::size_t texels = source.pixels.pixels().size();
     GainAccumulator gains{std::vector<float>(texels, 0.0f), std::vector<float>(texels, 0.0f)};
-    const std::vector<std::vector<std::uint32_t>> bands = band_lists(uv, of_image[i], height);
+    const std::vector<std::vector<std::uint32_t>> bands =
+        band_lists(textured, of_image[i], width, height, out.triangles_skipped);
     tbb::parallel_for(std::size_t{0}, bands.size(), [&](std::size_t band) {
       control.checkpoint();
       const int row_lo = static_cast<int>(band) * kBandRows;
@@ -248,7 +239,8 @@ TextureShading shade_textures(const TexturedMesh& textured, std::span<const floa
       for (const std::uint32_t t : bands[band]) {
         const Triangle& tri = textured.mesh.triangles[t];
         const std::array<float, 3> g{vertex_gain[tri[0]], vertex_gain[tri[1]], vertex_gain[tri[2]]};
-        rasterise(uv[t], g, width, height, row_lo, row_hi, gains);
+        rasterise(uv_triangle(textured.corner_uv[t], width, height), g, width, height, row_lo,
+                  row_hi, gains);
       }
     });
     control.checkpoint();
