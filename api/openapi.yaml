@@ -962,7 +962,7 @@ components:
         state: {$ref: "#/components/schemas/JobState"}
         stage:
           type: string
-          description: read, prepare, size, ambient_occlusion, scattering, shading, write; "" unless running
+          description: read, prepare, size, ambient_occlusion, scattering, shading, texture (a textured scan), write; "" unless running
         progress: {type: number, minimum: 0, maximum: 1, description: of the current stage}
         queue_position: {type: [integer, "null"], description: 0 = next; only while queued}
         filename: {type: string}

@@ -20,6 +20,8 @@ std::string_view stage_name(Stage stage) {
       return "scattering";
     case Stage::shading:
       return "shading";
+    case Stage::texture:
+      return "texture";
     case Stage::write:
       return "write";
     case Stage::packing:
@@ -30,6 +32,17 @@ std::string_view stage_name(Stage stage) {
 
 void RunControl::checkpoint() const {
   if (stop_requested()) throw Canceled();
+}
+
+RunControl progress_within(const RunControl& control, Stage stage, double from, double to) {
+  RunControl inner;
+  inner.stop = control.stop;
+  inner.threads = control.threads;
+  if (control.on_progress)
+    inner.on_progress = [outer = control.on_progress, stage, from, to](Stage, double fraction) {
+      outer(stage, from + (to - from) * fraction);
+    };
+  return inner;
 }
 
 StageProgress::StageProgress(const RunControl& control, Stage stage, std::size_t total_work)

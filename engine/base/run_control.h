@@ -12,7 +12,19 @@
 
 namespace countershade {
 
-enum class Stage { read, prepare, size, ambient_occlusion, scattering, shading, write, packing };
+/// texture: a textured run's texture counter-shaded (at the texel resolution, its own occlusion,
+/// blur and rasterisation: engine/pipeline/texel_stage.h).
+enum class Stage {
+  read,
+  prepare,
+  size,
+  ambient_occlusion,
+  scattering,
+  shading,
+  texture,
+  write,
+  packing
+};
 
 /// Stable lower-case name of a stage ("ambient_occlusion"), used in reports, logs and the API.
 std::string_view stage_name(Stage stage);
@@ -31,6 +43,12 @@ struct RunControl {
   /// Throws Canceled when a stop was requested.
   void checkpoint() const;
 };
+
+/// control with its progress reported as `stage`, a step's fraction f mapped to
+/// from + (to - from) f: for a step that runs inside a larger stage (the texel stage's
+/// occlusion reports Stage::ambient_occlusion from 0 to 1, and shows as 5 to 90 % of
+/// Stage::texture). The stop and the thread count are control's.
+RunControl progress_within(const RunControl& control, Stage stage, double from, double to);
 
 /// Progress of one stage with a known amount of work, safe to advance from many threads.
 /// Reports at most about every 1 % and checks for cancellation as work advances.

@@ -140,11 +140,17 @@ TextureStage texture_step(const TexturedMesh& input, const PreparedMesh& prepare
                           const RunControl& control, const std::optional<HeatDiffusion>& heat) {
   TexturedMesh placed = place_texture(input, prepared.mesh, prepared.source_vertex);
   const ShadingOptions options = shading_options(prepared, params);
-  if (params.texture.resolution == TextureResolution::vertex)
-    return shade_texture(std::move(placed), shading_gain(occlusion_restored(result, params),
-                                                         print_seen(result, params), options));
-  // The texel stage's occlusion and blur are a second pass of stages the run has reported
-  // already: they keep the stop and the thread count, not the progress.
+  if (params.texture.resolution == TextureResolution::vertex) {
+    if (control.on_progress) control.on_progress(Stage::texture, 0.0);
+    TextureStage stage = shade_texture(
+        std::move(placed),
+        shading_gain(occlusion_restored(result, params), print_seen(result, params), options),
+        control);
+    if (control.on_progress) control.on_progress(Stage::texture, 1.0);
+    return stage;
+  }
+  // The texel stage reports Stage::texture itself; the vertex path's blur it calls is a second
+  // pass of a stage the run has reported already: it keeps the stop and the thread count.
   const RunControl quiet = without_progress(control);
   TexelShadingInputs in;
   in.mesh_mm = &placed;
@@ -156,13 +162,17 @@ TextureStage texture_step(const TexturedMesh& input, const PreparedMesh& prepare
     if (heat) return heat->blur(field, params.scattering.radius_mm, quiet);
     return simulate_scattering(prepared.mesh, prepared.adjacency, field, params.scattering, quiet);
   };
+  in.blur_radius_mm = heat ? params.scattering.radius_mm : 0.0;
   in.glow = result.glow;
   in.thin = result.thin;
   in.print_with_glow = params.amplitude == ShadingAmplitude::optimised;
   in.occlusion_share = in.print_with_glow ? occlusion_share(params) : 1.0;
   in.shading = options;
   in.texel_mm = std::max(params.texture.texel_mm, finest_texel_mm(mm_per_texel(placed)));
-  return shade_texture(std::move(placed), texel_shading(in, quiet));
+  TexelShading texels = texel_shading(in, control);
+  TextureStage stage = shade_texture(std::move(placed), std::move(texels), control);
+  if (control.on_progress) control.on_progress(Stage::texture, 1.0);
+  return stage;
 }
 
 /// The predicted detail score of a result's colours on `mesh` (the result's placed mesh).

@@ -2,9 +2,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
+#include <optional>
 #include <string>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "engine/base/errors.h"
+#include "engine/numerical/scattering.h"
 #include "engine/shading/convexity_glow.h"
 #include "engine/shading/counter_shading.h"
 #include "engine/shading/texture_shading.h"
@@ -12,18 +18,24 @@
 namespace countershade {
 namespace {
 
+/// The normals at the refined vertices, interpolated from the input's.
 std::vector<Vec3f> interpolate_normals(std::span<const VertexBlend> blend,
                                        std::span<const Vec3f> normals) {
   std::vector<Vec3f> out(blend.size());
-  for (std::size_t v = 0; v < blend.size(); ++v) {
-    const VertexBlend& b = blend[v];
-    const Vec3f n = normals[b.vertex[0]] * b.weight[0] + normals[b.vertex[1]] * b.weight[1] +
-                    normals[b.vertex[2]] * b.weight[2];
-    // Opposite normals (a sheet's two sides meeting at one vertex) cancel: such a point has
-    // no outside to trace from, and stays lit as an isolated vertex does.
-    const float length = norm(n);
-    out[v] = length > 1e-6f ? n * (1.0f / length) : Vec3f{};
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blend.size(), 8192),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t v = r.begin(); v < r.end(); ++v) {
+                        const VertexBlend& b = blend[v];
+                        const Vec3f n = normals[b.vertex[0]] * b.weight[0] +
+                                        normals[b.vertex[1]] * b.weight[1] +
+                                        normals[b.vertex[2]] * b.weight[2];
+                        // Opposite normals (a sheet's two sides meeting at one vertex)
+                        // cancel: such a point has no outside to trace from, and stays lit
+                        // as an isolated vertex does.
+                        const float length = norm(n);
+                        out[v] = length > 1e-6f ? n * (1.0f / length) : Vec3f{};
+                      }
+                    });
   return out;
 }
 
@@ -38,8 +50,8 @@ std::vector<double> lumped_areas(const TriangleMesh& mesh) {
   return area;
 }
 
-/// The fine field's mean over each input vertex's hat function (area-weighted), so that the
-/// blur on the input mesh sees the detail between its vertices; a vertex no shading vertex
+/// The fine field's mean over each coarse vertex's hat function (area-weighted), so that the
+/// blur on the coarse mesh sees the detail between its vertices; a vertex no shading vertex
 /// touches keeps its fallback.
 std::vector<float> project(const RefinedMesh& refined, std::span<const float> fine,
                            std::span<const float> fallback) {
@@ -66,6 +78,46 @@ double finest_texel_mm(std::span<const double> mm_per_texel) {
   return finest;
 }
 
+TexelMeshes texel_meshes(const TexturedMesh& mesh_mm, double texel_mm, double blur_edge_mm,
+                         std::size_t max_vertices, const RunControl& control) {
+  TexelMeshes out;
+  // An edge limit longer than every edge leaves mesh_mm as it is.
+  const double blur_edge = blur_edge_mm > 0 ? blur_edge_mm : std::numeric_limits<double>::max();
+  out.blur = refine_edges(mesh_mm.mesh, mesh_mm.corner_uv, mesh_mm.face_material,
+                          {.max_edge = blur_edge, .max_vertices = max_vertices}, control);
+  out.shading = refine_edges(out.blur.mesh, out.blur.corner_uv, out.blur.face_material,
+                             {.max_edge = texel_mm, .max_vertices = max_vertices}, control);
+  return out;
+}
+
+std::vector<float> blur_at_shading_points(
+    const TexelMeshes& meshes, std::span<const float> fine, std::span<const float> fallback,
+    const std::function<std::vector<float>(std::span<const float>)>& blur) {
+  return interpolate(meshes.shading.blend, blur(project(meshes.shading, fine, fallback)));
+}
+
+namespace {
+
+/// Occlusion at every shading vertex: the vertex path's at the input vertices (the shading
+/// mesh's first vertices, at the same points with the same normals), traced at the others
+/// with a seed of their own, so that their directions are not the input vertices' again.
+std::vector<float> shading_point_occlusion(const TexelShadingInputs& in,
+                                           const TriangleMesh& shading,
+                                           std::span<const Vec3f> normals,
+                                           const RunControl& control) {
+  const std::size_t first = in.vertex_ao.size();
+  AoOptions options = in.ao;
+  options.seed = options.seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull;
+  const std::vector<float> traced =
+      ambient_occlusion(*in.scene, std::span(shading.positions).subspan(first),
+                        normals.subspan(first), options, control);
+  std::vector<float> ao(in.vertex_ao.begin(), in.vertex_ao.end());
+  ao.insert(ao.end(), traced.begin(), traced.end());
+  return ao;
+}
+
+}  // namespace
+
 TexelShading texel_shading(const TexelShadingInputs& in, const RunControl& control) {
   if (!in.mesh_mm || !in.scene || !in.blur)
     throw Error("texel_shading: the mesh, its ray scene and the blur are required");
@@ -74,28 +126,57 @@ TexelShading texel_shading(const TexelShadingInputs& in, const RunControl& contr
     throw Error("texel_shading: " + std::to_string(in.normals.size()) + " normals and " +
                 std::to_string(in.vertex_ao.size()) + " AO values for " +
                 std::to_string(m.mesh.vertex_count()) + " vertices");
+  const auto report = [&](double fraction) {
+    if (control.on_progress) control.on_progress(Stage::texture, fraction);
+  };
+  report(0.0);
   TexelShading out;
   out.texel_mm = in.texel_mm;
-  out.refined = refine_edges(m.mesh, m.corner_uv, m.face_material,
-                             {.max_edge = in.texel_mm, .max_vertices = in.max_vertices});
-  control.checkpoint();
-  const std::vector<Vec3f> normals = interpolate_normals(out.refined.blend, in.normals);
-  const auto start = std::chrono::steady_clock::now();
-  out.ao = ambient_occlusion(*in.scene, out.refined.mesh.positions, normals, in.ao, control);
-  out.ao_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out.rays = out.ao.size() * static_cast<std::size_t>(in.ao.rays);
+  // The blur mesh is never finer than the shading points: the fine field is only known there.
+  const double blur_edge =
+      in.blur_radius_mm > 0 ? std::max(in.blur_radius_mm * kBlurEdgePerRadius, in.texel_mm) : 0.0;
+  TexelMeshes meshes = texel_meshes(m, in.texel_mm, blur_edge, in.max_vertices, control);
+  out.blur_vertices = meshes.blur.mesh.vertex_count();
+  // The shading mesh's blends over mesh_mm's vertices, for the fields the vertex path gives.
+  const std::vector<VertexBlend> on_input = compose(meshes.shading.blend, meshes.blur.blend);
+  const std::vector<Vec3f> normals = interpolate_normals(on_input, in.normals);
+  report(0.05);
 
-  out.blurred = interpolate(out.refined.blend, in.blur(project(out.refined, out.ao, in.vertex_ao)));
+  const auto start = std::chrono::steady_clock::now();
+  out.ao = shading_point_occlusion(in, meshes.shading.mesh, normals,
+                                   progress_within(control, Stage::texture, 0.05, 0.9));
+  out.ao_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.rays = (out.ao.size() - in.vertex_ao.size()) * static_cast<std::size_t>(in.ao.rays);
+
+  // The blur's own progress would report a second scattering stage: it keeps only the stop.
+  RunControl quiet;
+  quiet.stop = control.stop;
+  quiet.threads = control.threads;
+  const bool own_blur_mesh = meshes.blur.mesh.vertex_count() != m.mesh.vertex_count();
+  std::optional<HeatDiffusion> heat;
+  if (own_blur_mesh) heat.emplace(meshes.blur.mesh);
+  const auto blur = [&](std::span<const float> field) {
+    if (heat) return heat->blur(field, in.blur_radius_mm, quiet);
+    return in.blur(field);
+  };
+  out.blurred =
+      blur_at_shading_points(meshes, out.ao, interpolate(meshes.blur.blend, in.vertex_ao), blur);
+  heat.reset();
+  control.checkpoint();
+  report(0.95);
+
   std::vector<float> seen = out.blurred;
   if (in.print_with_glow) {
     const std::vector<float> glow =
-        in.glow.empty() ? std::vector<float>{} : interpolate(out.refined.blend, in.glow);
+        in.glow.empty() ? std::vector<float>{} : interpolate(on_input, in.glow);
     const std::vector<float> thin =
-        in.thin.empty() ? std::vector<float>{} : interpolate(out.refined.blend, in.thin);
+        in.thin.empty() ? std::vector<float>{} : interpolate(on_input, in.thin);
     seen = print_shading(out.blurred, glow, thin);
   }
   out.gain =
       shading_gain(restored_occlusion(out.ao, out.blurred, in.occlusion_share), seen, in.shading);
+  out.refined = std::move(meshes.shading);
+  out.refined.blend = on_input;
   return out;
 }
 

@@ -14,14 +14,30 @@
 // two independent Monte-Carlo estimates that differ by the sampling noise (a few 8-bit steps).
 //
 // The blur: the scattering is a Gaussian of sigma = radius_mm, so its output is smooth at that
-// scale whatever detail the occlusion has. It is computed on the input mesh, from the fine
-// occlusion projected onto the input vertices (the mean over each vertex's hat function,
-// weighted by the shading vertices' areas: the same area-weighted mean as the fine field, so
-// grooves between vertices darken the blur as they should), and interpolated back to the
-// shading vertices. Blurring on the refined mesh would give the same field to within the
-// interpolation error, about (h / radius)^2 / 8 of its contrast for input edges h, for ten to a
-// hundred times the vertices. Where the input's edges are longer than the radius the
-// interpolated blur is too smooth; the report gives the input's mean edge so that it shows.
+// scale whatever detail the occlusion has. It is computed on a blur mesh, from the fine
+// occlusion projected onto its vertices (the mean over each vertex's hat function, weighted by
+// the shading vertices' areas: the same area-weighted mean as the fine field, so grooves
+// between vertices darken the blur as they should), and interpolated back to the shading
+// vertices. The blur mesh is the input refined until no edge is longer than the radius (the
+// input itself where it is that fine already), and the shading mesh is the blur mesh refined to
+// the texel size, so every shading vertex lies in one blur-mesh triangle.
+// Why: a mesh cannot carry a Gaussian much narrower than its edges, and projecting onto hat
+// functions and interpolating back blurs by their width too, so a blur on the input where its
+// edges are longer than the radius (a coarse scan, or parts of the bunny at 50 mm with
+// R = 0.5 mm: a quarter of its edges are over 0.56 mm) is too wide by up to h / R. Measured on
+// a step across a plate of two triangles 20 mm wide, R = 1 mm (texel_stage_test.cpp), the
+// largest difference from the analytic erf profile: 0.48 blurred on the plate's four vertices,
+// 0.18 with 2.5 mm edges, 0.06 with 1.25 mm, 0.036 with edges up to R and 0.037 on the shading
+// mesh itself (the heat scheme's own error, scattering.h, is the floor). The blur mesh is never
+// finer than the shading mesh (the fine field is only known at its vertices): where the texels
+// are coarser than the radius, the blur is as wide as they are.
+//
+// Occlusion at the shading vertices that are input vertices (the first ones) is the vertex
+// path's, already traced with the same options; only the others are traced.
+//
+// Progress: Stage::texture, the refinement to 5 %, the occlusion from 5 to 90 %, the blur to
+// 95 %; the rasterisation (texture_stage.h) ends it. Every step checks for cancellation, and
+// the result is only returned whole.
 //
 // The gain per shading vertex then comes out of the same amplitude code as the vertex path
 // (shading_gain), and is rasterised into the texels by shade_textures.
@@ -40,14 +56,23 @@
 
 namespace countershade {
 
+/// The blur mesh's longest edge over the scattering radius (above, "Why").
+inline constexpr double kBlurEdgePerRadius = 1.0;
+
 struct TexelShadingInputs {
   const TexturedMesh* mesh_mm = nullptr;  // placed, with UVs and materials (images unused)
   std::span<const Vec3f> normals;         // unit, per vertex of mesh_mm
   const RayScene* scene = nullptr;        // of mesh_mm
   AoOptions ao;
-  std::span<const float> vertex_ao;  // fallback for vertices on no face
+  /// The vertex path's occlusion, traced with the options `ao`: reused at the shading points
+  /// that are input vertices, and the value of vertices on no face.
+  std::span<const float> vertex_ao;
   /// The scattering blur of a field per vertex of mesh_mm, as the vertex path does it.
   std::function<std::vector<float>(std::span<const float>)> blur;
+  /// The heat model's radius (mm): where mesh_mm's edges are longer than it the blur
+  /// runs on a refined mesh with a heat solver of its own. 0 (the laplacian model, whose
+  /// iterations count mesh_mm's edges): always `blur` on mesh_mm.
+  double blur_radius_mm = 0;
   std::span<const float> glow, thin;  // per vertex of mesh_mm, or empty
   bool print_with_glow = false;       // the amplitude compares with blurred x (1 + glow) + thin
   /// The share of the occlusion difference the gain restores (params.h, occlusion_share).
@@ -57,10 +82,29 @@ struct TexelShadingInputs {
   std::size_t max_vertices = 2000000;
 };
 
+/// The stage's two meshes: the blur mesh (mesh_mm refined to blur_edge_mm, its blends over
+/// mesh_mm's vertices) and the shading mesh (the blur mesh refined to texel_mm, its blends over
+/// the blur mesh's vertices).
+struct TexelMeshes {
+  RefinedMesh blur, shading;
+};
+
+/// blur_edge_mm <= 0: the blur mesh is mesh_mm. max_vertices bounds the shading mesh.
+TexelMeshes texel_meshes(const TexturedMesh& mesh_mm, double texel_mm, double blur_edge_mm,
+                         std::size_t max_vertices, const RunControl& control = {});
+
+/// The blur of a field given per shading vertex: projected onto the blur mesh's vertices
+/// (`fallback`, per blur-mesh vertex, where no shading vertex touches one), blurred there by
+/// `blur`, and interpolated back to the shading vertices.
+std::vector<float> blur_at_shading_points(
+    const TexelMeshes& meshes, std::span<const float> fine, std::span<const float> fallback,
+    const std::function<std::vector<float>(std::span<const float>)>& blur);
+
 struct TexelShading {
-  RefinedMesh refined;
+  RefinedMesh refined;                   // the shading mesh, its blends over mesh_mm's vertices
   std::vector<float> ao, blurred, gain;  // per vertex of refined.mesh
   double texel_mm = 0;                   // the edge limit used
+  std::size_t blur_vertices = 0;         // of the blur mesh
   std::size_t rays = 0;                  // occlusion rays traced
   double ao_seconds = 0;
 };

@@ -84,8 +84,9 @@ TextureStage finish(TexturedMesh placed, TextureShading shaded) {
 
 }  // namespace
 
-TextureStage shade_texture(TexturedMesh placed, std::span<const float> gain) {
-  TextureShading shaded = shade_textures(placed, gain);
+TextureStage shade_texture(TexturedMesh placed, std::span<const float> gain,
+                           const RunControl& control) {
+  TextureShading shaded = shade_textures(placed, gain, control);
   return finish(std::move(placed), std::move(shaded));
 }
 
@@ -95,7 +96,7 @@ TextureStage shade_texture(const TexturedMesh& input, const TriangleMesh& mesh_m
   return shade_texture(place_texture(input, mesh_mm, source_vertex), gain);
 }
 
-TextureStage shade_texture(TexturedMesh placed, TexelShading texels) {
+TextureStage shade_texture(TexturedMesh placed, TexelShading texels, const RunControl& control) {
   // The refined mesh borrows placed's materials and images for the rasterisation.
   const std::size_t shading_vertices = texels.refined.mesh.vertex_count();
   TexturedMesh refined;
@@ -104,7 +105,7 @@ TextureStage shade_texture(TexturedMesh placed, TexelShading texels) {
   refined.face_material = std::move(texels.refined.face_material);
   refined.materials = placed.materials;
   refined.images = std::move(placed.images);
-  TextureShading shaded = shade_textures(refined, texels.gain);
+  TextureShading shaded = shade_textures(refined, texels.gain, control);
   placed.images = std::move(refined.images);
   TextureStage stage = finish(std::move(placed), std::move(shaded));
   TextureSummary& s = stage.summary;

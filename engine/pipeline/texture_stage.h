@@ -29,14 +29,16 @@ TexturedMesh place_texture(const TexturedMesh& input, const TriangleMesh& mesh_m
 
 /// At the vertices' resolution: placed's images counter-shaded with gain, the shading factor
 /// per vertex of placed (engine/shading/texture_shading.h), interpolated to the texels.
-TextureStage shade_texture(TexturedMesh placed, std::span<const float> gain);
+TextureStage shade_texture(TexturedMesh placed, std::span<const float> gain,
+                           const RunControl& control = {});
 /// The same from the input as read (place_texture, then the above).
 TextureStage shade_texture(const TexturedMesh& input, const TriangleMesh& mesh_mm,
                            std::span<const std::uint32_t> source_vertex,
                            std::span<const float> gain);
 /// At the texels' resolution: placed's images counter-shaded with the gain of its refined
 /// mesh (engine/pipeline/texel_stage.h), rasterised with the refined mesh's UVs.
-TextureStage shade_texture(TexturedMesh placed, TexelShading texels);
+TextureStage shade_texture(TexturedMesh placed, TexelShading texels,
+                           const RunControl& control = {});
 
 /// Per image of m, sqrt(surface area / UV area in texels) over the triangles that use it: the
 /// texel size in m's units.

@@ -2,13 +2,20 @@
 // groove that the vertices miss (against the analytic answer for a long slot), texels on both
 // sides of a UV seam that are the same surface point agree within one 8-bit step, strength 0
 // leaves a checkerboard unchanged texel for texel, and the report gives the texel size used.
+// The stage gives the same texture on one thread as on several, reports its progress rising
+// to 1 and stops inside its occlusion when cancelled, and its blur keeps its width in mm on a
+// mesh far coarser than the radius (a step on a two-triangle plate against the erf profile).
 #include "engine/pipeline/texel_stage.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stop_token>
 
+#include "engine/base/errors.h"
 #include "engine/geometry/vertex_normals.h"
+#include "engine/numerical/scattering.h"
 #include "engine/pipeline/enhance.h"
 #include "support/textured_fixtures.h"
 
@@ -64,7 +71,8 @@ TEST(TexelStage, OcclusionAtTheTexelsResolvesASlotBetweenTheVertices) {
   in.texel_mm = 0.25;
   const TexelShading t = texel_shading(in);
   EXPECT_LE(t.refined.longest_edge, 0.25);
-  EXPECT_EQ(t.rays, t.refined.mesh.vertex_count() * 256u);
+  EXPECT_EQ(t.rays, (t.refined.mesh.vertex_count() - plate.mesh.vertex_count()) * 256u)
+      << "the input vertices keep the vertex path's occlusion";
 
   // The floor's centre line in the middle half of the slot, away from its open ends.
   double texel_sum = 0, vertex_sum = 0;
@@ -127,7 +135,10 @@ Params texel_params(double strength) {
 }
 
 TEST(TexelStage, TexelsAtTheSameSurfacePointOnBothSidesOfASeamAgree) {
-  const Result r = enhance(seamed_square(), texel_params(1.0));
+  // A blur as wide as the ridge, so that the shading varies along the seam by several steps.
+  Params p = texel_params(1.0);
+  p.scattering.radius_mm = 4.0;
+  const Result r = enhance(seamed_square(), p);
   ASSERT_TRUE(r.textured_mm && r.report.texture);
   EXPECT_EQ(r.report.texture->resolution, TextureResolution::texel);
   const Image& out = r.textured_mm->images[0].pixels;
@@ -159,12 +170,114 @@ TEST(TexelStage, TheReportGivesTheTexelSizeAndTheShadingPoints) {
   EXPECT_NEAR(t.texel_mm, t.images.at(0).mm_per_texel, 1e-9);
   EXPECT_LE(t.longest_edge_mm, t.texel_mm);
   EXPECT_GT(t.shading_vertices, texel.mesh_mm.vertex_count());
-  EXPECT_EQ(t.ao_rays, t.shading_vertices * 64u);
+  EXPECT_EQ(t.ao_rays, (t.shading_vertices - texel.mesh_mm.vertex_count()) * 64u);
   EXPECT_EQ(t.texels_shaded, 32u * 32u);
   p.texture.resolution = TextureResolution::vertex;
   const Result vertex = enhance(fixture.model, p);
   EXPECT_EQ(vertex.report.texture->resolution, TextureResolution::vertex);
   EXPECT_EQ(vertex.report.texture->shading_vertices, 0u);
+}
+
+/// The bumpy square with a 128 x 128 checkerboard: 0.39 mm texels at 50 mm, about 30 000
+/// shading points in more faces than one thread's share of the refinement and more rows than
+/// one band of the rasterisation.
+TexturedMesh finely_textured_square() {
+  TexturedMesh m = testing::TexturedFixture::bumpy_square().model;
+  m.images[0].pixels = testing::checkerboard(128, 8, {200, 180, 160}, {120, 100, 90});
+  return m;
+}
+
+TEST(TexelStage, OneThreadGivesTheSameTextureAsSeveral) {
+  const TexturedMesh model = finely_textured_square();
+  RunControl one, several;
+  one.threads = 1;
+  several.threads = 4;
+  const Result a = enhance(model, texel_params(1.0), one);
+  const Result b = enhance(model, texel_params(1.0), several);
+  ASSERT_TRUE(a.textured_mm && b.textured_mm);
+  EXPECT_GT(a.report.texture->shading_vertices, 20000u);
+  EXPECT_EQ(a.report.texture->shading_vertices, b.report.texture->shading_vertices);
+  EXPECT_TRUE(a.textured_mm->images[0].pixels == b.textured_mm->images[0].pixels);
+}
+
+TEST(TexelStage, ProgressRisesFromZeroToOne) {
+  std::vector<double> seen;
+  RunControl control;
+  control.on_progress = [&](Stage stage, double fraction) {
+    if (stage == Stage::texture) seen.push_back(fraction);
+  };
+  enhance(finely_textured_square(), texel_params(1.0), control);
+  ASSERT_GT(seen.size(), 10u) << "the occlusion's own progress shows";
+  EXPECT_EQ(seen.front(), 0.0);
+  EXPECT_EQ(seen.back(), 1.0);
+  EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+}
+
+TEST(TexelStage, CancelStopsInsideTheOcclusion) {
+  std::stop_source stop;
+  RunControl control;
+  control.stop = stop.get_token();
+  double last = 0;
+  control.on_progress = [&](Stage stage, double fraction) {
+    if (stage != Stage::texture) return;
+    last = fraction;
+    if (fraction > 0.1) stop.request_stop();
+  };
+  EXPECT_THROW(enhance(finely_textured_square(), texel_params(1.0), control), Canceled);
+  // The occlusion runs from 5 to 90 %: it stopped before its end, so no later step ran.
+  EXPECT_LT(last, 0.5);
+}
+
+/// A plate 20 x 20 mm of two triangles: edges 20 mm, forty times a 0.5 mm blur radius.
+TexturedMesh coarse_plate() {
+  TexturedMesh m;
+  m.mesh.positions = {{0, 0, 0}, {20, 0, 0}, {20, 20, 0}, {0, 20, 0}};
+  m.mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+  for (const Triangle& t : m.mesh.triangles) {
+    std::array<TexCoord, 3> uv{};
+    for (std::size_t k = 0; k < 3; ++k)
+      uv[k] = {m.mesh.positions[t[k]].x / 20.0f, m.mesh.positions[t[k]].y / 20.0f};
+    m.corner_uv.push_back(uv);
+    m.face_material.push_back(0);
+  }
+  m.materials.push_back({"grey", {1, 1, 1}, std::nullopt});
+  return m;
+}
+
+/// The largest difference, over the shading points in the plate's middle, between the blur of
+/// a step (1 for x < 10 mm) and the analytic profile of a Gaussian of sigma = radius across a
+/// straight step: (1/2) erfc((x - 10) / (sqrt 2 sigma)).
+double step_profile_error(const TexelMeshes& meshes, double radius_mm) {
+  const TriangleMesh& fine = meshes.shading.mesh;
+  std::vector<float> step(fine.vertex_count());
+  for (std::size_t v = 0; v < step.size(); ++v) step[v] = fine.positions[v].x < 10.0f ? 1.0f : 0.0f;
+  const HeatDiffusion heat(meshes.blur.mesh);
+  const std::vector<float> blurred =
+      blur_at_shading_points(meshes, step, std::vector<float>(meshes.blur.mesh.vertex_count(), 0),
+                             [&](std::span<const float> f) { return heat.blur(f, radius_mm); });
+  double worst = 0;
+  for (std::size_t v = 0; v < step.size(); ++v) {
+    const Vec3f& p = fine.positions[v];
+    if (p.y < 5 || p.y > 15 || p.x < 6 || p.x > 14) continue;
+    const double want = 0.5 * std::erfc((p.x - 10.0) / (std::sqrt(2.0) * radius_mm));
+    worst = std::max(worst, std::abs(blurred[v] - want));
+  }
+  return worst;
+}
+
+TEST(TexelStage, TheBlurKeepsItsWidthInMmOnAMeshCoarserThanTheRadius) {
+  const TexturedMesh plate = coarse_plate();
+  constexpr double kRadius = 1.0;
+  // As the stage makes them: the blur mesh's edges at most the radius, shading points 0.25 mm
+  // apart. The floor is the heat scheme's own error (scattering.h): 0.037 blurred on the
+  // shading mesh itself; 0.036 here.
+  const TexelMeshes meshes = texel_meshes(plate, 0.25, kRadius * kBlurEdgePerRadius, 1000000);
+  EXPECT_LT(step_profile_error(meshes, kRadius), 0.045);
+  // Blurred on the plate's own four vertices instead, the step spreads over the whole plate
+  // (0.48).
+  const TexelMeshes on_input = texel_meshes(plate, 0.25, 0.0, 1000000);
+  EXPECT_EQ(on_input.blur.mesh.vertex_count(), 4u);
+  EXPECT_GT(step_profile_error(on_input, kRadius), 0.3);
 }
 
 }  // namespace
