@@ -169,6 +169,10 @@ TextureStage texture_step(const TexturedMesh& input, const PreparedMesh& prepare
   in.occlusion_share = in.print_with_glow ? occlusion_share(params) : 1.0;
   in.shading = options;
   in.texel_mm = std::max(params.texture.texel_mm, finest_texel_mm(mm_per_texel(placed)));
+  // Both outputs scored at the shading points, so that the report says what the texels add.
+  const std::vector<float> vertex_gain =
+      shading_gain(occlusion_restored(result, params), print_seen(result, params), options);
+  in.vertex_gain = vertex_gain;
   TexelShading texels = texel_shading(in, control);
   TextureStage stage = shade_texture(std::move(placed), std::move(texels), control);
   if (control.on_progress) control.on_progress(Stage::texture, 1.0);

@@ -86,6 +86,14 @@ json seconds_json(const StageSeconds& s) {
   return j;
 }
 
+json score_json(const DetailScore& s) {
+  return {{"plain", s.plain},
+          {"enhanced", s.enhanced},
+          {"plain_error", s.plain_error},
+          {"enhanced_error", s.enhanced_error},
+          {"band_mm", s.band_mm}};
+}
+
 json texture_json(const TextureSummary& t) {
   json images = json::array();
   for (const TextureImageSummary& i : t.images)
@@ -99,13 +107,19 @@ json texture_json(const TextureSummary& t) {
             {"triangles_skipped", t.triangles_skipped},
             {"shading_at", t.resolution == TextureResolution::texel ? "texels" : "vertices"},
             {"seconds", t.seconds}};
-  if (t.resolution == TextureResolution::texel)
+  if (t.resolution == TextureResolution::texel) {
     j["texels"] = {{"texel_mm", t.texel_mm},
                    {"longest_edge_mm", t.longest_edge_mm},
                    {"shading_vertices", t.shading_vertices},
                    {"budget_reached", t.budget_reached},
                    {"ao_rays", t.ao_rays},
-                   {"ao_rays_per_second", t.ao_rays_per_second}};
+                   {"ao_rays_per_second", t.ao_rays_per_second},
+                   {"blur_vertices", t.blur_vertices}};
+    if (t.detail_score) j["texels"]["detail_score"] = score_json(*t.detail_score);
+    if (t.vertex_detail_score)
+      j["texels"]["vertex_detail_score"] = score_json(*t.vertex_detail_score);
+    if (t.detail_score) j["texels"]["detail_score_seconds"] = t.detail_score_seconds;
+  }
   return j;
 }
 
@@ -297,6 +311,17 @@ StageSeconds seconds_from(const Members& m) {
   return s;
 }
 
+DetailScore score_from(const Members& score) {
+  DetailScore s;
+  s.plain = score.number("plain");
+  s.enhanced = score.number("enhanced");
+  // Reports of jobs finished before the predicted errors existed have only the two scores.
+  if (score.has("plain_error")) s.plain_error = score.number("plain_error");
+  if (score.has("enhanced_error")) s.enhanced_error = score.number("enhanced_error");
+  if (score.has("band_mm")) s.band_mm = score.number("band_mm");
+  return s;
+}
+
 TextureSummary texture_from(const Members& m) {
   TextureSummary t;
   const json& images = m.at("images");
@@ -319,6 +344,13 @@ TextureSummary texture_from(const Members& m) {
     t.budget_reached = texels.boolean("budget_reached");
     t.ao_rays = texels.count("ao_rays");
     t.ao_rays_per_second = texels.number("ao_rays_per_second");
+    // Reports from before the blur mesh and the texture's own score have neither.
+    if (texels.has("blur_vertices")) t.blur_vertices = texels.count("blur_vertices");
+    if (texels.has("detail_score")) t.detail_score = score_from(texels.object("detail_score"));
+    if (texels.has("vertex_detail_score"))
+      t.vertex_detail_score = score_from(texels.object("vertex_detail_score"));
+    if (texels.has("detail_score_seconds"))
+      t.detail_score_seconds = texels.number("detail_score_seconds");
   }
   return t;
 }
@@ -400,12 +432,7 @@ json to_json(const EnhanceReport& r) {
             {"estimate", estimate_json(r.estimate, r.part)},
             {"ambient_occlusion", occlusion_json(r.ambient_occlusion)},
             {"shading", shading_json(r.shading)},
-            {"detail_score",
-             {{"plain", r.detail_score.plain},
-              {"enhanced", r.detail_score.enhanced},
-              {"plain_error", r.detail_score.plain_error},
-              {"enhanced_error", r.detail_score.enhanced_error},
-              {"band_mm", r.detail_score.band_mm}}},
+            {"detail_score", score_json(r.detail_score)},
             {"seconds", seconds_json(r.seconds)}};
   if (r.texture) j["texture"] = texture_json(*r.texture);
   if (r.output) j["output"] = *r.output;
@@ -424,13 +451,7 @@ EnhanceReport report_from_json(const json& j) {
   estimate_from(m.object("estimate"), r.estimate, r.part);
   r.ambient_occlusion = occlusion_from(m.object("ambient_occlusion"));
   r.shading = shading_from(m.object("shading"));
-  const Members score = m.object("detail_score");
-  r.detail_score.plain = score.number("plain");
-  r.detail_score.enhanced = score.number("enhanced");
-  // Reports of jobs finished before the predicted errors existed have only the two scores.
-  if (score.has("plain_error")) r.detail_score.plain_error = score.number("plain_error");
-  if (score.has("enhanced_error")) r.detail_score.enhanced_error = score.number("enhanced_error");
-  if (score.has("band_mm")) r.detail_score.band_mm = score.number("band_mm");
+  r.detail_score = score_from(m.object("detail_score"));
   r.seconds = seconds_from(m.object("seconds"));
   if (m.has("texture")) r.texture = texture_from(m.object("texture"));
   if (m.has("output")) r.output = m.text("output");

@@ -105,6 +105,12 @@ struct TextureSummary {
   bool budget_reached = false;
   std::size_t ao_rays = 0;
   double ao_rays_per_second = 0;
+  std::size_t blur_vertices = 0;  // of the mesh the blur ran on (texel_stage.h)
+  // The detail score of this texture output and of the vertex output (the vertex path's gain
+  // interpolated), both at the shading points against the occlusion traced there
+  // (texture_detail_score), when the run scored them.
+  std::optional<DetailScore> detail_score, vertex_detail_score;
+  double detail_score_seconds = 0;
 };
 
 /// Wall-clock seconds per stage. read is absent for a mesh handed over in memory.

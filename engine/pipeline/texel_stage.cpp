@@ -13,6 +13,7 @@
 #include "engine/numerical/scattering.h"
 #include "engine/shading/convexity_glow.h"
 #include "engine/shading/counter_shading.h"
+#include "engine/shading/texture_sampling.h"
 #include "engine/shading/texture_shading.h"
 
 namespace countershade {
@@ -116,6 +117,49 @@ std::vector<float> shading_point_occlusion(const TexelShadingInputs& in,
   return ao;
 }
 
+/// The band's blur of each field given at the shading points, through a heat solver on the
+/// blur mesh (edges up to the scattering radius, shorter than the band), as the stage's blur.
+std::vector<std::vector<float>> band_blur(const TexelMeshes& meshes, const HeatDiffusion& heat,
+                                          std::span<const std::span<const float>> fields,
+                                          double band_mm, const RunControl& control) {
+  const std::vector<float> none(meshes.blur.mesh.vertex_count(), 0.0f);
+  std::vector<std::vector<float>> coarse;
+  for (const auto& f : fields) coarse.push_back(project(meshes.shading, f, none));
+  const std::vector<std::span<const float>> views(coarse.begin(), coarse.end());
+  const BlurTerm band{.radius_mm = band_mm, .weight = 1.0};
+  std::vector<std::vector<float>> out;
+  for (const auto& low : heat.blur_fields(views, std::span(&band, 1), control))
+    out.push_back(interpolate(meshes.shading.blend, low));
+  return out;
+}
+
+/// Both outputs' detail scores at the shading points (TexelShadingInputs::vertex_gain).
+void score_outputs(const TexelShadingInputs& in, const TexelMeshes& meshes,
+                   std::span<const VertexBlend> on_input, const HeatDiffusion& heat,
+                   const RunControl& control, TexelShading& out) {
+  const auto start = std::chrono::steady_clock::now();
+  // The scan's colours at the shading points: the shading mesh with mesh_mm's images.
+  TexturedMesh points;
+  points.mesh.positions = meshes.shading.mesh.positions;
+  points.mesh.triangles = meshes.shading.mesh.triangles;
+  points.corner_uv = meshes.shading.corner_uv;
+  points.face_material = meshes.shading.face_material;
+  points.materials = in.mesh_mm->materials;
+  points.images = in.mesh_mm->images;
+  const std::vector<Color3f> base = vertex_colors_from_texture(points);
+  const std::vector<double> area = lumped_areas(meshes.shading.mesh);
+  constexpr double kBandMm = DetailScoreInputs{}.band_mm;
+  const auto low_pass = [&](std::span<const std::span<const float>> fields) {
+    return band_blur(meshes, heat, fields, kBandMm, control);
+  };
+  out.detail_score =
+      texture_detail_score(area, out.ao, out.shading, base, out.gain, low_pass, kBandMm);
+  out.vertex_detail_score = texture_detail_score(
+      area, out.ao, out.shading, base, interpolate(on_input, in.vertex_gain), low_pass, kBandMm);
+  out.detail_score_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 }  // namespace
 
 TexelShading texel_shading(const TexelShadingInputs& in, const RunControl& control) {
@@ -161,20 +205,21 @@ TexelShading texel_shading(const TexelShadingInputs& in, const RunControl& contr
   };
   out.blurred =
       blur_at_shading_points(meshes, out.ao, interpolate(meshes.blur.blend, in.vertex_ao), blur);
-  heat.reset();
   control.checkpoint();
-  report(0.95);
+  report(0.93);
 
-  std::vector<float> seen = out.blurred;
-  if (in.print_with_glow) {
-    const std::vector<float> glow =
-        in.glow.empty() ? std::vector<float>{} : interpolate(on_input, in.glow);
-    const std::vector<float> thin =
-        in.thin.empty() ? std::vector<float>{} : interpolate(on_input, in.thin);
-    seen = print_shading(out.blurred, glow, thin);
+  const std::vector<float> glow =
+      in.glow.empty() ? std::vector<float>{} : interpolate(on_input, in.glow);
+  const std::vector<float> thin =
+      in.thin.empty() ? std::vector<float>{} : interpolate(on_input, in.thin);
+  out.shading = print_shading(out.blurred, glow, thin);
+  out.gain = shading_gain(restored_occlusion(out.ao, out.blurred, in.occlusion_share),
+                          in.print_with_glow ? out.shading : out.blurred, in.shading);
+  if (!in.vertex_gain.empty()) {
+    if (!heat) heat.emplace(meshes.blur.mesh);
+    score_outputs(in, meshes, on_input, *heat, quiet, out);
+    report(0.97);
   }
-  out.gain =
-      shading_gain(restored_occlusion(out.ao, out.blurred, in.occlusion_share), seen, in.shading);
   out.refined = std::move(meshes.shading);
   out.refined.blend = on_input;
   return out;

@@ -36,14 +36,15 @@
 // path's, already traced with the same options; only the others are traced.
 //
 // Progress: Stage::texture, the refinement to 5 %, the occlusion from 5 to 90 %, the blur to
-// 95 %; the rasterisation (texture_stage.h) ends it. Every step checks for cancellation, and
-// the result is only returned whole.
+// 93 %, the detail scores (when asked) to 97 %; the rasterisation (texture_stage.h) ends it.
+// Every step checks for cancellation, and the result is only returned whole.
 //
 // The gain per shading vertex then comes out of the same amplitude code as the vertex path
 // (shading_gain), and is rasterised into the texels by shade_textures.
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -53,6 +54,7 @@
 #include "engine/base/textured_mesh.h"
 #include "engine/geometry/edge_refinement.h"
 #include "engine/shading/counter_shading.h"
+#include "engine/shading/detail_score.h"
 
 namespace countershade {
 
@@ -80,6 +82,11 @@ struct TexelShadingInputs {
   ShadingOptions shading;  // base colours play no part
   double texel_mm = 0.1;
   std::size_t max_vertices = 2000000;
+  /// The vertex path's gain per vertex of mesh_mm, or empty. Given, the stage also scores
+  /// both outputs at the shading points (texture_detail_score): this texture's gain and
+  /// vertex_gain interpolated, against the occlusion traced there, the band's blur through a
+  /// heat solver on the blur mesh.
+  std::span<const float> vertex_gain;
 };
 
 /// The stage's two meshes: the blur mesh (mesh_mm refined to blur_edge_mm, its blends over
@@ -101,12 +108,17 @@ std::vector<float> blur_at_shading_points(
     const std::function<std::vector<float>(std::span<const float>)>& blur);
 
 struct TexelShading {
-  RefinedMesh refined;                   // the shading mesh, its blends over mesh_mm's vertices
-  std::vector<float> ao, blurred, gain;  // per vertex of refined.mesh
-  double texel_mm = 0;                   // the edge limit used
-  std::size_t blur_vertices = 0;         // of the blur mesh
-  std::size_t rays = 0;                  // occlusion rays traced
+  RefinedMesh refined;  // the shading mesh, its blends over mesh_mm's vertices
+  // Per vertex of refined.mesh: occlusion, its blur, what the print shows (the blur with the
+  // glow and thin light given, as the detail score predicts it) and the gain.
+  std::vector<float> ao, blurred, shading, gain;
+  double texel_mm = 0;            // the edge limit used
+  std::size_t blur_vertices = 0;  // of the blur mesh
+  std::size_t rays = 0;           // occlusion rays traced
   double ao_seconds = 0;
+  /// With TexelShadingInputs::vertex_gain: the scores of the texture and of the vertex output.
+  std::optional<DetailScore> detail_score, vertex_detail_score;
+  double detail_score_seconds = 0;
 };
 
 /// The finest mm per texel among the images (0 for none), as shade_texture reports them.

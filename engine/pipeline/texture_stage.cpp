@@ -117,6 +117,10 @@ TextureStage shade_texture(TexturedMesh placed, TexelShading texels, const RunCo
   s.ao_rays = texels.rays;
   s.ao_rays_per_second =
       texels.ao_seconds > 0 ? static_cast<double>(texels.rays) / texels.ao_seconds : 0.0;
+  s.blur_vertices = texels.blur_vertices;
+  s.detail_score = texels.detail_score;
+  s.vertex_detail_score = texels.vertex_detail_score;
+  s.detail_score_seconds = texels.detail_score_seconds;
   return stage;
 }
 

@@ -26,17 +26,12 @@ double weighted_square(std::span<const double> area, std::span<const float> f) {
 
 }  // namespace
 
-DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& in,
-                         const RunControl& control, const HeatDiffusion* heat) {
-  const std::size_t n = mesh_mm.vertex_count();
-  check_size(in.ao.size(), n, "ao");
-  check_size(in.shading.size(), n, "shading");
-  check_size(in.colors.size(), n, "colors");
-  if (!in.base_colors.empty()) check_size(in.base_colors.size(), n, "base_colors");
-  if (!(in.band_mm > 0)) throw Error("detail_score: the band must be positive");
+namespace {
 
-  std::optional<HeatDiffusion> own_heat;
-  const HeatDiffusion& solver = heat ? *heat : own_heat.emplace(mesh_mm);
+/// The score of inputs at points of these areas, the band's blurs from low_pass.
+DetailScore score(std::span<const double> area, const DetailScoreInputs& in,
+                  const DetailLowPass& low_pass) {
+  const std::size_t n = area.size();
   std::vector<float> opaque(n), plain_minus_opaque(n), enhanced_minus_opaque(n);
   bool enhanced_is_plain = true;
   for (std::size_t v = 0; v < n; ++v) {
@@ -51,14 +46,11 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& i
   // mesh once for all of them.
   std::vector<std::span<const float>> fields{opaque, plain_minus_opaque};
   if (!enhanced_is_plain) fields.emplace_back(enhanced_minus_opaque);
-  const BlurTerm band{.radius_mm = in.band_mm, .weight = 1.0};
-  const std::vector<std::vector<float>> low =
-      solver.blur_fields(fields, std::span(&band, 1), control);
+  const std::vector<std::vector<float>> low = low_pass(fields);
   std::vector<float>* highs[] = {&opaque, &plain_minus_opaque, &enhanced_minus_opaque};
   for (std::size_t f = 0; f < fields.size(); ++f)
     for (std::size_t v = 0; v < n; ++v) (*highs[f])[v] -= low[f][v];
 
-  const std::span<const double> area = solver.vertex_areas();
   DetailScore score;
   score.band_mm = in.band_mm;
   const double reference = weighted_square(area, opaque);
@@ -74,6 +66,50 @@ DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& i
   score.plain = std::max(0.0, 1.0 - score.plain_error);
   score.enhanced = std::max(0.0, 1.0 - score.enhanced_error);
   return score;
+}
+
+}  // namespace
+
+DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& in,
+                         const RunControl& control, const HeatDiffusion* heat) {
+  const std::size_t n = mesh_mm.vertex_count();
+  check_size(in.ao.size(), n, "ao");
+  check_size(in.shading.size(), n, "shading");
+  check_size(in.colors.size(), n, "colors");
+  if (!in.base_colors.empty()) check_size(in.base_colors.size(), n, "base_colors");
+  if (!(in.band_mm > 0)) throw Error("detail_score: the band must be positive");
+
+  std::optional<HeatDiffusion> own_heat;
+  const HeatDiffusion& solver = heat ? *heat : own_heat.emplace(mesh_mm);
+  const BlurTerm band{.radius_mm = in.band_mm, .weight = 1.0};
+  return score(solver.vertex_areas(), in, [&](std::span<const std::span<const float>> fields) {
+    return solver.blur_fields(fields, std::span(&band, 1), control);
+  });
+}
+
+DetailScore texture_detail_score(std::span<const double> area_mm2, std::span<const float> ao,
+                                 std::span<const float> shading,
+                                 std::span<const Color3f> base_colors, std::span<const float> gain,
+                                 const DetailLowPass& low_pass, double band_mm) {
+  const std::size_t n = area_mm2.size();
+  check_size(ao.size(), n, "ao");
+  check_size(shading.size(), n, "shading");
+  check_size(base_colors.size(), n, "base_colors");
+  check_size(gain.size(), n, "gain");
+  if (!(band_mm > 0)) throw Error("detail_score: the band must be positive");
+  std::vector<Color3f> printed(n);
+  const auto channel = [](float c, float g) { return std::clamp(c * g, 0.0f, 1.0f); };
+  for (std::size_t v = 0; v < n; ++v) {
+    const Color3f& c = base_colors[v];
+    printed[v] = {channel(c.r, gain[v]), channel(c.g, gain[v]), channel(c.b, gain[v])};
+  }
+  DetailScoreInputs inputs;
+  inputs.ao = ao;
+  inputs.shading = shading;
+  inputs.colors = printed;
+  inputs.base_colors = base_colors;
+  inputs.band_mm = band_mm;
+  return score(area_mm2, inputs, low_pass);
 }
 
 }  // namespace countershade

@@ -15,7 +15,9 @@
 // colour, P1 equals P0 and the two scores are equal exactly. Opaque shading without fine detail
 // (h(O) = 0) has nothing to show: errors and scores 0.
 
+#include <functional>
 #include <span>
+#include <vector>
 
 #include "engine/base/color.h"
 #include "engine/base/mesh.h"
@@ -46,6 +48,23 @@ struct DetailScoreInputs {
 /// built). Checks cancellation; reports no progress of its own.
 DetailScore detail_score(const TriangleMesh& mesh_mm, const DetailScoreInputs& inputs,
                          const RunControl& control = {}, const HeatDiffusion* heat = nullptr);
+
+/// The band's blur G of each field, per point (for texture_detail_score).
+using DetailLowPass =
+    std::function<std::vector<std::vector<float>>(std::span<const std::span<const float>>)>;
+
+/// The detail score of a texture output, at shading points finer than the mesh's vertices
+/// (engine/pipeline/texel_stage.h) rather than per vertex: the colour printed at a point is
+/// clamp(base x gain), as the texture shading multiplies each texel by the gain interpolated
+/// there (engine/shading/texture_shading.h), base the scan's colour at the point (linear). ao
+/// and shading are the fine occlusion and what the print shows there, area_mm2 the points'
+/// lumped areas, low_pass the band's blur at the points (for a million points, through a
+/// coarser mesh). Scoring the vertex output's gain, interpolated to the same points, against
+/// the same fine occlusion says whether the texture output shows more detail.
+DetailScore texture_detail_score(std::span<const double> area_mm2, std::span<const float> ao,
+                                 std::span<const float> shading,
+                                 std::span<const Color3f> base_colors, std::span<const float> gain,
+                                 const DetailLowPass& low_pass, double band_mm = 1.0);
 
 /// Rec. 709 luminance of a linear RGB colour.
 inline float luminance(const Color3f& c) {

@@ -172,6 +172,14 @@ TEST(TexelStage, TheReportGivesTheTexelSizeAndTheShadingPoints) {
   EXPECT_GT(t.shading_vertices, texel.mesh_mm.vertex_count());
   EXPECT_EQ(t.ao_rays, (t.shading_vertices - texel.mesh_mm.vertex_count()) * 64u);
   EXPECT_EQ(t.texels_shaded, 32u * 32u);
+  // Both outputs scored at the shading points; they print the same colours at strength 0 only.
+  ASSERT_TRUE(t.detail_score && t.vertex_detail_score);
+  EXPECT_GT(t.detail_score->enhanced, t.detail_score->plain);
+  EXPECT_EQ(t.detail_score->plain, t.vertex_detail_score->plain);
+  const Result flat = enhance(fixture.model, texel_params(0.0));
+  EXPECT_EQ(flat.report.texture->detail_score->enhanced,
+            flat.report.texture->vertex_detail_score->enhanced);
+  EXPECT_EQ(flat.report.texture->detail_score->enhanced, flat.report.texture->detail_score->plain);
   p.texture.resolution = TextureResolution::vertex;
   const Result vertex = enhance(fixture.model, p);
   EXPECT_EQ(vertex.report.texture->resolution, TextureResolution::vertex);

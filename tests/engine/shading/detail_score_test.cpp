@@ -131,6 +131,40 @@ TEST(DetailScore, ErrorIsTheHighPassDistanceOnAHandCheckedField) {
   EXPECT_NEAR(s.plain, 0.25, 0.01);
 }
 
+TEST(DetailScore, ATextureOutputIsScoredWithTheColoursItsGainPrints) {
+  // Four points of equal area, the band's blur their mean: the high-pass of f is f - mean(f).
+  // ao = 0.8 +- 0.1 against a print showing a flat 0.8: the plain print's detail is gone,
+  // error 1. A gain of ao / shading per point prints clamp(base x gain): the print is the
+  // opaque shading itself, error 0; a gain of 1 prints the plain colours; a gain that clamps
+  // the colour at 1 everywhere prints a flat colour again.
+  const std::vector<double> area(4, 0.25);
+  const std::vector<float> ao{0.7f, 0.9f, 0.7f, 0.9f}, shading(4, 0.8f);
+  const std::vector<Color3f> base(4, Color3f{0.5f, 0.5f, 0.5f});
+  const DetailLowPass mean = [](std::span<const std::span<const float>> fields) {
+    std::vector<std::vector<float>> out;
+    for (const auto& f : fields) {
+      float sum = 0;
+      for (const float v : f) sum += v;
+      out.emplace_back(f.size(), sum / static_cast<float>(f.size()));
+    }
+    return out;
+  };
+  std::vector<float> undo(4);
+  for (std::size_t v = 0; v < 4; ++v) undo[v] = ao[v] / shading[v];
+  const DetailScore exact = texture_detail_score(area, ao, shading, base, undo, mean);
+  EXPECT_NEAR(exact.plain_error, 1.0, 1e-6);
+  EXPECT_NEAR(exact.enhanced_error, 0.0, 1e-6);
+  EXPECT_NEAR(exact.enhanced, 1.0, 1e-6);
+  const DetailScore unit =
+      texture_detail_score(area, ao, shading, base, std::vector<float>(4, 1.0f), mean);
+  EXPECT_EQ(unit.enhanced_error, unit.plain_error);
+  const DetailScore clamped =
+      texture_detail_score(area, ao, shading, base, std::vector<float>(4, 10.0f), mean);
+  EXPECT_NEAR(clamped.enhanced_error, 1.0, 1e-6);
+  EXPECT_THROW(texture_detail_score(area, ao, shading, base, std::vector<float>(3, 1.0f), mean),
+               Error);
+}
+
 TEST(DetailScore, OptimisedComesClosestToTheOpaqueDetail) {
   // The default amplitude fits the predicted print to the opaque shading: it must beat the
   // paper's mappings on the score's own model, and the percentile mapping over-corrects.
