@@ -193,12 +193,15 @@ void split_long_edges(RefinedMesh& m, std::span<const std::uint64_t> keys,
   const std::size_t old_count = p.size();
   p.resize(old_count + keys.size());
   m.blend.resize(old_count + keys.size());
+  const std::size_t old_parents = m.parents.size();
+  m.parents.resize(old_parents + keys.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, keys.size(), 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i < r.end(); ++i) {
                         const auto a = static_cast<std::uint32_t>(keys[i] >> 32);
                         const auto b = static_cast<std::uint32_t>(keys[i] & 0xffffffffu);
                         p[old_count + i] = (p[a] + p[b]) * 0.5f;
+                        m.parents[old_parents + i] = {a, b};
                         m.blend[old_count + i] = halfway(m.blend[a], m.blend[b]);
                       }
                     });
@@ -249,6 +252,7 @@ void split_long_edges(RefinedMesh& m, std::span<const std::uint64_t> keys,
   m.mesh.triangles = std::move(triangles);
   m.corner_uv = std::move(corner_uv);
   m.face_material = std::move(face_material);
+  m.pass_end.push_back(p.size());
 }
 
 }  // namespace

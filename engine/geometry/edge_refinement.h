@@ -34,7 +34,11 @@ struct RefinedMesh {
   std::vector<std::array<TexCoord, 3>> corner_uv;  // one per triangle
   std::vector<std::uint32_t> face_material;        // one per triangle
   std::vector<VertexBlend> blend;                  // one per vertex of mesh
-  double longest_edge = 0;                         // after refinement, in the mesh's units
+  /// Per vertex after the input's, the two ends of the edge it split (both of lower index);
+  /// and the vertex count after each pass, so that pass k added [pass_end[k-1], pass_end[k]).
+  std::vector<std::array<std::uint32_t, 2>> parents;
+  std::vector<std::size_t> pass_end;
+  double longest_edge = 0;      // after refinement, in the mesh's units
   bool budget_reached = false;  // stopped by max_vertices with edges still over the limit
 };
 

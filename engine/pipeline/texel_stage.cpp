@@ -1,7 +1,9 @@
 #include "engine/pipeline/texel_stage.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -53,10 +55,9 @@ std::vector<double> lumped_areas(const TriangleMesh& mesh) {
 
 /// The fine field's mean over each coarse vertex's hat function (area-weighted), so that the
 /// blur on the coarse mesh sees the detail between its vertices; a vertex no shading vertex
-/// touches keeps its fallback.
-std::vector<float> project(const RefinedMesh& refined, std::span<const float> fine,
-                           std::span<const float> fallback) {
-  const std::vector<double> area = lumped_areas(refined.mesh);
+/// touches keeps its fallback. area: lumped_areas(refined.mesh).
+std::vector<float> project(const RefinedMesh& refined, std::span<const double> area,
+                           std::span<const float> fine, std::span<const float> fallback) {
   std::vector<double> sum(fallback.size(), 0.0), weight(fallback.size(), 0.0);
   for (std::size_t r = 0; r < refined.blend.size(); ++r)
     for (std::size_t k = 0; k < 3; ++k) {
@@ -94,37 +95,97 @@ TexelMeshes texel_meshes(const TexturedMesh& mesh_mm, double texel_mm, double bl
 std::vector<float> blur_at_shading_points(
     const TexelMeshes& meshes, std::span<const float> fine, std::span<const float> fallback,
     const std::function<std::vector<float>(std::span<const float>)>& blur) {
-  return interpolate(meshes.shading.blend, blur(project(meshes.shading, fine, fallback)));
+  const std::vector<double> area = lumped_areas(meshes.shading.mesh);
+  return interpolate(meshes.shading.blend, blur(project(meshes.shading, area, fine, fallback)));
 }
 
 namespace {
 
-/// Occlusion at every shading vertex: the vertex path's at the input vertices (the shading
-/// mesh's first vertices, at the same points with the same normals), traced at the others
-/// with a seed of their own, so that their directions are not the input vertices' again.
-std::vector<float> shading_point_occlusion(const TexelShadingInputs& in,
-                                           const TriangleMesh& shading,
-                                           std::span<const Vec3f> normals,
-                                           const RunControl& control) {
-  const std::size_t first = in.vertex_ao.size();
-  AoOptions options = in.ao;
-  options.seed = options.seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull;
-  const std::vector<float> traced =
-      ambient_occlusion(*in.scene, std::span(shading.positions).subspan(first),
-                        normals.subspan(first), options, control);
+/// The shading mesh's refinement passes, coarse to fine: the blur mesh's, then the shading
+/// mesh's own, each a range of vertices whose parents (the edge each split) come before it.
+struct Passes {
+  std::vector<std::pair<std::size_t, std::size_t>> ranges;
+  std::size_t blur_begin = 0, shading_begin = 0;
+  const TexelMeshes* meshes = nullptr;
+
+  std::array<std::uint32_t, 2> parents(std::size_t v) const {
+    return v < shading_begin ? meshes->blur.parents[v - blur_begin]
+                             : meshes->shading.parents[v - shading_begin];
+  }
+};
+
+Passes passes_of(const TexelMeshes& meshes, std::size_t inputs) {
+  Passes p;
+  p.meshes = &meshes;
+  p.blur_begin = inputs;
+  p.shading_begin = meshes.blur.mesh.vertex_count();
+  std::size_t begin = inputs;
+  for (const auto* mesh : {&meshes.blur, &meshes.shading})
+    for (const std::size_t end : mesh->pass_end) {
+      p.ranges.emplace_back(begin, end);
+      begin = end;
+    }
+  return p;
+}
+
+/// Occlusion at every shading vertex, coarse to fine. Input vertices keep the vertex path's
+/// (the same points, normals and options). A pass's vertex is traced when it splits an input
+/// edge, or when the edge it splits has an end whose traced value differed from the mean of
+/// its own edge's ends by more than `tolerance`; the others are that mean, the linear
+/// interpolation. So occlusion is traced finely only where it is not linear between the
+/// points one level up (tolerance 0: everywhere). Each pass's rays have a seed of their own,
+/// so that their directions do not repeat another pass's. The decisions depend on the traced
+/// values only, so the result does not depend on the thread count.
+std::vector<float> shading_point_occlusion(const TexelShadingInputs& in, const TexelMeshes& meshes,
+                                           std::span<const Vec3f> normals, double tolerance,
+                                           const RunControl& control, std::size_t& traced) {
+  const TriangleMesh& shading = meshes.shading.mesh;
+  const std::size_t inputs = in.vertex_ao.size(), total = shading.vertex_count();
+  const Passes passes = passes_of(meshes, inputs);
   std::vector<float> ao(in.vertex_ao.begin(), in.vertex_ao.end());
-  ao.insert(ao.end(), traced.begin(), traced.end());
+  ao.resize(total);
+  std::vector<std::uint8_t> rough(total, 0);  // traced, and off the interpolation
+  traced = 0;
+  for (std::size_t k = 0; k < passes.ranges.size(); ++k) {
+    const auto [begin, end] = passes.ranges[k];
+    std::vector<std::uint32_t> trace;
+    std::vector<Vec3f> positions, directions;
+    for (std::size_t v = begin; v < end; ++v) {
+      const auto [a, b] = passes.parents(v);
+      ao[v] = 0.5f * (ao[a] + ao[b]);
+      if (tolerance > 0 && (a >= inputs || b >= inputs) && !rough[a] && !rough[b]) continue;
+      trace.push_back(static_cast<std::uint32_t>(v));
+      positions.push_back(shading.positions[v]);
+      directions.push_back(normals[v]);
+    }
+    AoOptions options = in.ao;
+    options.seed = (options.seed + k + 1) * 0x9E3779B97F4A7C15ull;
+    const double from = 0.05 + 0.85 * static_cast<double>(begin - inputs) /
+                                   static_cast<double>(std::max<std::size_t>(total - inputs, 1));
+    const double to = 0.05 + 0.85 * static_cast<double>(end - inputs) /
+                                 static_cast<double>(std::max<std::size_t>(total - inputs, 1));
+    const std::vector<float> values =
+        ambient_occlusion(*in.scene, positions, directions, options,
+                          progress_within(control, Stage::texture, from, to));
+    for (std::size_t i = 0; i < trace.size(); ++i) {
+      const std::uint32_t v = trace[i];
+      rough[v] = std::abs(values[i] - ao[v]) > tolerance;
+      ao[v] = values[i];
+    }
+    traced += trace.size();
+  }
   return ao;
 }
 
 /// The band's blur of each field given at the shading points, through a heat solver on the
 /// blur mesh (edges up to the scattering radius, shorter than the band), as the stage's blur.
-std::vector<std::vector<float>> band_blur(const TexelMeshes& meshes, const HeatDiffusion& heat,
+std::vector<std::vector<float>> band_blur(const TexelMeshes& meshes, std::span<const double> area,
+                                          const HeatDiffusion& heat,
                                           std::span<const std::span<const float>> fields,
                                           double band_mm, const RunControl& control) {
   const std::vector<float> none(meshes.blur.mesh.vertex_count(), 0.0f);
   std::vector<std::vector<float>> coarse;
-  for (const auto& f : fields) coarse.push_back(project(meshes.shading, f, none));
+  for (const auto& f : fields) coarse.push_back(project(meshes.shading, area, f, none));
   const std::vector<std::span<const float>> views(coarse.begin(), coarse.end());
   const BlurTerm band{.radius_mm = band_mm, .weight = 1.0};
   std::vector<std::vector<float>> out;
@@ -150,7 +211,7 @@ void score_outputs(const TexelShadingInputs& in, const TexelMeshes& meshes,
   const std::vector<double> area = lumped_areas(meshes.shading.mesh);
   constexpr double kBandMm = DetailScoreInputs{}.band_mm;
   const auto low_pass = [&](std::span<const std::span<const float>> fields) {
-    return band_blur(meshes, heat, fields, kBandMm, control);
+    return band_blur(meshes, area, heat, fields, kBandMm, control);
   };
   out.detail_score =
       texture_detail_score(area, out.ao, out.shading, base, out.gain, low_pass, kBandMm);
@@ -187,10 +248,12 @@ TexelShading texel_shading(const TexelShadingInputs& in, const RunControl& contr
   report(0.05);
 
   const auto start = std::chrono::steady_clock::now();
-  out.ao = shading_point_occlusion(in, meshes.shading.mesh, normals,
-                                   progress_within(control, Stage::texture, 0.05, 0.9));
+  // Twice the sampling noise of one point's estimate (at most 1 / (2 sqrt(rays)), for an
+  // accessibility of 1/2): a point off the interpolation by more shows detail, not noise.
+  const double tolerance = in.adaptive ? 1.0 / std::sqrt(static_cast<double>(in.ao.rays)) : 0.0;
+  out.ao = shading_point_occlusion(in, meshes, normals, tolerance, control, out.traced_points);
   out.ao_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out.rays = (out.ao.size() - in.vertex_ao.size()) * static_cast<std::size_t>(in.ao.rays);
+  out.rays = out.traced_points * static_cast<std::size_t>(in.ao.rays);
 
   // The blur's own progress would report a second scattering stage: it keeps only the stop.
   RunControl quiet;

@@ -33,7 +33,14 @@
 // are coarser than the radius, the blur is as wide as they are.
 //
 // Occlusion at the shading vertices that are input vertices (the first ones) is the vertex
-// path's, already traced with the same options; only the others are traced.
+// path's, already traced with the same options. The others are traced coarse to fine, pass by
+// pass of the refinement, and only where the occlusion is not linear: a midpoint of an input
+// edge is always traced, a finer one only where a traced end of the edge it splits came out
+// off the mean of its own edge's ends by more than twice the sampling noise (1 / sqrt(rays));
+// elsewhere it is that mean. Detail finer than an input edge is traced where it shows at the
+// first split, and flat or evenly curved parts cost three points per input vertex instead of
+// tens. (Tracing everywhere, TexelShadingInputs::adaptive = false, also prints the estimate's
+// own noise at every shading point: speckle the vertex path does not have.)
 //
 // Progress: Stage::texture, the refinement to 5 %, the occlusion from 5 to 90 %, the blur to
 // 93 %, the detail scores (when asked) to 97 %; the rasterisation (texture_stage.h) ends it.
@@ -87,6 +94,9 @@ struct TexelShadingInputs {
   /// vertex_gain interpolated, against the occlusion traced there, the band's blur through a
   /// heat solver on the blur mesh.
   std::span<const float> vertex_gain;
+  /// Trace occlusion only where it is not linear between coarser points (above); false traces
+  /// every shading point.
+  bool adaptive = true;
 };
 
 /// The stage's two meshes: the blur mesh (mesh_mm refined to blur_edge_mm, its blends over
@@ -114,6 +124,7 @@ struct TexelShading {
   std::vector<float> ao, blurred, shading, gain;
   double texel_mm = 0;            // the edge limit used
   std::size_t blur_vertices = 0;  // of the blur mesh
+  std::size_t traced_points = 0;  // shading points whose occlusion was traced
   std::size_t rays = 0;           // occlusion rays traced
   double ao_seconds = 0;
   /// With TexelShadingInputs::vertex_gain: the scores of the texture and of the vertex output.

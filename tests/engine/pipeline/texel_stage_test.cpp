@@ -69,25 +69,36 @@ TEST(TexelStage, OcclusionAtTheTexelsResolvesASlotBetweenTheVertices) {
   in.vertex_ao = vertex_ao;
   in.blur = [](std::span<const float> f) { return std::vector<float>(f.begin(), f.end()); };
   in.texel_mm = 0.25;
-  const TexelShading t = texel_shading(in);
-  EXPECT_LE(t.refined.longest_edge, 0.25);
-  EXPECT_EQ(t.rays, (t.refined.mesh.vertex_count() - plate.mesh.vertex_count()) * 256u)
-      << "the input vertices keep the vertex path's occlusion";
+  std::size_t traced_everywhere = 0;
+  for (const bool adaptive : {false, true}) {
+    SCOPED_TRACE(adaptive ? "traced where not linear" : "traced everywhere");
+    in.adaptive = adaptive;
+    const TexelShading t = texel_shading(in);
+    EXPECT_LE(t.refined.longest_edge, 0.25);
+    EXPECT_EQ(t.rays, t.traced_points * 256u);
+    const std::size_t new_points = t.refined.mesh.vertex_count() - plate.mesh.vertex_count();
+    if (!adaptive) {
+      EXPECT_EQ(t.traced_points, new_points) << "the input vertices keep the vertex path's";
+      traced_everywhere = t.traced_points;
+    } else {
+      EXPECT_LT(t.traced_points, traced_everywhere / 3) << "the flat plate is interpolated";
+    }
 
-  // The floor's centre line in the middle half of the slot, away from its open ends.
-  double texel_sum = 0, vertex_sum = 0;
-  int count = 0;
-  for (std::size_t v = 0; v < t.refined.mesh.vertex_count(); ++v) {
-    const Vec3f& p = t.refined.mesh.positions[v];
-    if (std::abs(p.y) > 0.07f || p.z > -0.99f || p.x < 5.0f || p.x > 15.0f) continue;
-    texel_sum += t.ao[v];
-    vertex_sum += interpolate(std::span(&t.refined.blend[v], 1), vertex_ao)[0];
-    ++count;
+    // The floor's centre line in the middle half of the slot, away from its open ends.
+    double texel_sum = 0, vertex_sum = 0;
+    int count = 0;
+    for (std::size_t v = 0; v < t.refined.mesh.vertex_count(); ++v) {
+      const Vec3f& p = t.refined.mesh.positions[v];
+      if (std::abs(p.y) > 0.07f || p.z > -0.99f || p.x < 5.0f || p.x > 15.0f) continue;
+      texel_sum += t.ao[v];
+      vertex_sum += interpolate(std::span(&t.refined.blend[v], 1), vertex_ao)[0];
+      ++count;
+    }
+    ASSERT_GT(count, 20);
+    const double expected = slot_floor_centre_ao(1.0, 1.0);  // 0.447
+    EXPECT_NEAR(texel_sum / count, expected, 0.03) << "the slot's floor at the texels";
+    EXPECT_GT(vertex_sum / count, expected + 0.1) << "the vertices at the slot's open ends";
   }
-  ASSERT_GT(count, 20);
-  const double expected = slot_floor_centre_ao(1.0, 1.0);  // 0.447
-  EXPECT_NEAR(texel_sum / count, expected, 0.03) << "the slot's floor at the texels";
-  EXPECT_GT(vertex_sum / count, expected + 0.1) << "the vertices at the slot's open ends";
 }
 
 /// A square in two UV charts cut along x = 0.5, each chart 30 texels per unit of length, placed
@@ -170,7 +181,9 @@ TEST(TexelStage, TheReportGivesTheTexelSizeAndTheShadingPoints) {
   EXPECT_NEAR(t.texel_mm, t.images.at(0).mm_per_texel, 1e-9);
   EXPECT_LE(t.longest_edge_mm, t.texel_mm);
   EXPECT_GT(t.shading_vertices, texel.mesh_mm.vertex_count());
-  EXPECT_EQ(t.ao_rays, (t.shading_vertices - texel.mesh_mm.vertex_count()) * 64u);
+  EXPECT_GT(t.ao_rays, 0u);
+  EXPECT_LE(t.ao_rays, (t.shading_vertices - texel.mesh_mm.vertex_count()) * 64u);
+  EXPECT_EQ(t.ao_rays % 64u, 0u);
   EXPECT_EQ(t.texels_shaded, 32u * 32u);
   // Both outputs scored at the shading points; they print the same colours at strength 0 only.
   ASSERT_TRUE(t.detail_score && t.vertex_detail_score);
