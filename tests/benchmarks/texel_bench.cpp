@@ -3,7 +3,8 @@
 // path's in the same run, seconds (the texture step, of it the occlusion and the detail
 // scores, the whole run and the process's CPU seconds) and peak memory, for a 1024 and a 4096
 // texel texture; for a texel run, the detail score (enhanced) of the texture output and of the
-// vertex output at the same shading points (TextureSummary::detail_score). A plain program
+// vertex output at the same shading points (TextureSummary::detail_score), and the shading
+// points whose occlusion was traced (texel_stage.h: only where it is not linear). A plain program
 // that prints a table (one run of a case is the measurement); each case runs in its own
 // process so that its peak RSS (getrusage) is its own.
 //
@@ -92,6 +93,7 @@ void run_case(const std::filesystem::path& mesh_path, int texels, cs::TextureRes
       texel && vertex_rps > 0 ? t.ao_rays_per_second / vertex_rps : 0.0, t.seconds, ao_s,
       t.detail_score_seconds, r.report.seconds.total, cpu_s,
       static_cast<double>(usage.ru_maxrss) / 1024.0);
+  std::printf(" %8zu", texel ? t.ao_rays / static_cast<std::size_t>(rays) : 0);
   if (t.detail_score && t.vertex_detail_score)
     std::printf("  %6.3f %6.3f %6.3f", t.detail_score->plain, t.vertex_detail_score->enhanced,
                 t.detail_score->enhanced);
@@ -131,7 +133,7 @@ int main(int argc, char** argv) {
       mesh.filename().c_str(), height_mm, rays);
   std::printf(
       "texels res    shaded    points texel_mm edge_mm  vertexMr/s texelMr/s  ratio   tex_s    "
-      "ao_s score_s  total_s   cpu_s   rss_MB   plain vertex texture\n");
+      "ao_s score_s  total_s   cpu_s   rss_MB   traced   plain vertex texture\n");
   std::fflush(stdout);
   for (const int texels : sizes)
     for (const auto resolution : {cs::TextureResolution::vertex, cs::TextureResolution::texel}) {

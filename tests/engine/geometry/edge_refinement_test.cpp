@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+
+#include <tbb/task_arena.h>
 
 #include "engine/base/errors.h"
 
@@ -109,6 +112,39 @@ TEST(EdgeRefinement, InterpolateBlendsTheInputField) {
   const std::vector<float> x{0, 4, 4, 0};  // a linear field is reproduced exactly
   const std::vector<float> at = interpolate(r.blend, x);
   for (std::size_t v = 0; v < at.size(); ++v) EXPECT_NEAR(at[v], r.mesh.positions[v].x, 1e-5f);
+}
+
+TEST(EdgeRefinement, EachMidpointNamesTheEdgeItSplitAndPassesComeInOrder) {
+  const SeamedPair in;
+  const RefinedMesh r = refine_edges(in.mesh, in.uv, in.material, {.max_edge = 0.3});
+  const std::size_t inputs = in.mesh.vertex_count();
+  ASSERT_EQ(r.parents.size(), r.mesh.vertex_count() - inputs);
+  ASSERT_FALSE(r.pass_end.empty());
+  EXPECT_EQ(r.pass_end.back(), r.mesh.vertex_count());
+  EXPECT_TRUE(std::is_sorted(r.pass_end.begin(), r.pass_end.end()));
+  std::size_t pass_begin = inputs;
+  for (const std::size_t pass_end : r.pass_end) {
+    for (std::size_t v = pass_begin; v < pass_end; ++v) {
+      const auto [a, b] = r.parents[v - inputs];
+      EXPECT_LT(a, pass_begin) << "a parent comes from an earlier pass";
+      EXPECT_LT(b, pass_begin);
+      EXPECT_EQ(r.mesh.positions[v], (r.mesh.positions[a] + r.mesh.positions[b]) * 0.5f);
+    }
+    pass_begin = pass_end;
+  }
+}
+
+TEST(EdgeRefinement, OneThreadGivesTheSameMeshAsSeveral) {
+  const SeamedPair in;
+  const auto refine = [&](int threads) {
+    tbb::task_arena arena(threads);
+    return arena.execute(
+        [&] { return refine_edges(in.mesh, in.uv, in.material, {.max_edge = 0.02}); });
+  };
+  const RefinedMesh one = refine(1), several = refine(4);
+  EXPECT_GT(one.mesh.triangle_count(), 20000u) << "more faces than one thread's share";
+  EXPECT_EQ(one.mesh.positions, several.mesh.positions);
+  EXPECT_EQ(one.mesh.triangles, several.mesh.triangles);
 }
 
 TEST(EdgeRefinement, MismatchedSizesAndABadLimitAreRefused) {
