@@ -32,3 +32,10 @@ add_executable(store_bench store_bench.cpp ../server/support/pg_cluster.cpp
 target_compile_options(store_bench PRIVATE ${COUNTERSHADE_WARNINGS})
 target_include_directories(store_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
 target_link_libraries(store_bench PRIVATE countershade::server test_support)
+
+# Whether the texture output's score is detail or fitted noise: scored against an independent
+# occlusion (issue 13).
+add_executable(texel_noise_check texel_noise_check.cpp)
+target_compile_options(texel_noise_check PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(texel_noise_check PRIVATE test_support)
+target_compile_definitions(texel_noise_check PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")

@@ -8,8 +8,7 @@
 // that prints a table (one run of a case is the measurement); each case runs in its own
 // process so that its peak RSS (getrusage) is its own.
 //
-// The bunny has no texture: it gets a generated box atlas (each face projected along the axis
-// its normal is closest to, into one of six tiles of a 3 x 2 grid) and a checkerboard image.
+// The bunny has no texture: it gets a generated box atlas (testing::box_atlas).
 //
 //   texel_bench [--mesh PATH] [--rays K] [--height-mm H] [--texels N]
 #include <sys/resource.h>
@@ -32,41 +31,6 @@ namespace cs = countershade;
 
 namespace {
 
-/// The mesh with a box atlas: tile (axis, sign) at column axis, row sign, inset by 2 %.
-cs::TexturedMesh box_atlas(cs::TriangleMesh mesh, int texels) {
-  cs::TexturedMesh m;
-  cs::Vec3f lo = mesh.positions.front(), hi = lo;
-  for (const cs::Vec3f& p : mesh.positions) {
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-  }
-  const float extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-  for (const cs::Triangle& t : mesh.triangles) {
-    const cs::Vec3f& a = mesh.positions[t[0]];
-    const cs::Vec3f n = cross(mesh.positions[t[1]] - a, mesh.positions[t[2]] - a);
-    const float c[3] = {std::abs(n.x), std::abs(n.y), std::abs(n.z)};
-    const int axis = c[0] >= c[1] && c[0] >= c[2] ? 0 : (c[1] >= c[2] ? 1 : 2);
-    const float along[3] = {n.x, n.y, n.z};
-    const int row = along[axis] >= 0 ? 0 : 1;
-    std::array<cs::TexCoord, 3> uv{};
-    for (std::size_t k = 0; k < 3; ++k) {
-      const cs::Vec3f q = (mesh.positions[t[k]] - lo) * (1.0f / extent);
-      const float qs[3] = {q.x, q.y, q.z};
-      const float s = qs[(axis + 1) % 3], r = qs[(axis + 2) % 3];
-      uv[k] = {(static_cast<float>(axis) + 0.02f + 0.96f * s) / 3.0f,
-               (static_cast<float>(row) + 0.02f + 0.96f * r) / 2.0f};
-    }
-    m.corner_uv.push_back(uv);
-    m.face_material.push_back(0);
-  }
-  mesh.colors.clear();
-  m.mesh = std::move(mesh);
-  m.materials.push_back({"checker", {1, 1, 1}, 0});
-  m.images.push_back({"checker.png", cs::testing::checkerboard(texels, texels / 64, {200, 180, 160},
-                                                               {120, 100, 90})});
-  return m;
-}
-
 void run_case(const std::filesystem::path& mesh_path, int texels, cs::TextureResolution resolution,
               int rays, double height_mm) {
   cs::Params p;
@@ -74,7 +38,7 @@ void run_case(const std::filesystem::path& mesh_path, int texels, cs::TextureRes
   p.orient = cs::Orientation::y_up;
   p.rays = rays;
   p.texture.resolution = resolution;
-  const cs::TexturedMesh textured = box_atlas(cs::read_mesh(mesh_path).mesh, texels);
+  const cs::TexturedMesh textured = cs::testing::box_atlas(cs::read_mesh(mesh_path).mesh, texels);
   const cs::Result r = cs::enhance(textured, p);
   const cs::TextureSummary& t = *r.report.texture;
   rusage usage{};

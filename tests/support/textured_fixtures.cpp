@@ -1,5 +1,6 @@
 #include "support/textured_fixtures.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -270,6 +271,40 @@ fs::path TexturedFixture::write_glb(const fs::path& folder) const {
   std::ofstream(folder / "square.glb", std::ios::binary)
       .write(reinterpret_cast<const char*>(glb.data()), static_cast<std::streamsize>(glb.size()));
   return folder / "square.glb";
+}
+
+TexturedMesh box_atlas(TriangleMesh mesh, int texels) {
+  TexturedMesh m;
+  Vec3f lo = mesh.positions.front(), hi = lo;
+  for (const Vec3f& p : mesh.positions) {
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+  }
+  const float extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3f& a = mesh.positions[t[0]];
+    const Vec3f n = cross(mesh.positions[t[1]] - a, mesh.positions[t[2]] - a);
+    const float c[3] = {std::abs(n.x), std::abs(n.y), std::abs(n.z)};
+    const int axis = c[0] >= c[1] && c[0] >= c[2] ? 0 : (c[1] >= c[2] ? 1 : 2);
+    const float along[3] = {n.x, n.y, n.z};
+    const int row = along[axis] >= 0 ? 0 : 1;
+    std::array<TexCoord, 3> uv{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const Vec3f q = (mesh.positions[t[k]] - lo) * (1.0f / extent);
+      const float qs[3] = {q.x, q.y, q.z};
+      const float s = qs[(axis + 1) % 3], r = qs[(axis + 2) % 3];
+      uv[k] = {(static_cast<float>(axis) + 0.02f + 0.96f * s) / 3.0f,
+               (static_cast<float>(row) + 0.02f + 0.96f * r) / 2.0f};
+    }
+    m.corner_uv.push_back(uv);
+    m.face_material.push_back(0);
+  }
+  mesh.colors.clear();
+  m.mesh = std::move(mesh);
+  m.materials.push_back({"checker", {1, 1, 1}, 0});
+  m.images.push_back(
+      {"checker.png", checkerboard(texels, texels / 64, {200, 180, 160}, {120, 100, 90})});
+  return m;
 }
 
 }  // namespace countershade::testing

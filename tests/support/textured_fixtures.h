@@ -9,12 +9,18 @@
 #include <vector>
 
 #include "engine/base/image.h"
+#include "engine/base/mesh.h"
 #include "engine/base/textured_mesh.h"
 
 namespace countershade::testing {
 
 /// A size x size checkerboard of squares `square` texels wide, in colours a and b.
 Image checkerboard(int size, int square, Rgb8 a, Rgb8 b);
+
+/// mesh with a generated box atlas, for benchmarks on untextured scans (the bunny): each face
+/// projected along the axis its normal is closest to, into tile (axis, sign) of a 3 x 2 grid
+/// (inset by 2 %), and a texels x texels checkerboard image.
+TexturedMesh box_atlas(TriangleMesh mesh, int texels);
 
 struct TexturedFixture {
   TexturedMesh model;  // what every file holds (one image per material)
