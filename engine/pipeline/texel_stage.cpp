@@ -147,17 +147,28 @@ std::vector<float> shading_point_occlusion(const TexelShadingInputs& in, const T
   std::vector<std::uint8_t> rough(total, 0);  // traced, and off the interpolation
   traced = 0;
   for (std::size_t k = 0; k < passes.ranges.size(); ++k) {
-    const auto [begin, end] = passes.ranges[k];
+    // Not a structured binding: the lambdas below capture them.
+    const std::size_t begin = passes.ranges[k].first, end = passes.ranges[k].second;
+    // The interpolation everywhere, and which points to trace: parents come from earlier
+    // passes, so the pass's points are independent of each other.
+    std::vector<std::uint8_t> wanted(end - begin);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 8192),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t v = r.begin(); v < r.end(); ++v) {
+                          const auto [a, b] = passes.parents(v);
+                          ao[v] = 0.5f * (ao[a] + ao[b]);
+                          wanted[v - begin] =
+                              tolerance <= 0 || (a < inputs && b < inputs) || rough[a] || rough[b];
+                        }
+                      });
     std::vector<std::uint32_t> trace;
-    std::vector<Vec3f> positions, directions;
-    for (std::size_t v = begin; v < end; ++v) {
-      const auto [a, b] = passes.parents(v);
-      ao[v] = 0.5f * (ao[a] + ao[b]);
-      if (tolerance > 0 && (a >= inputs || b >= inputs) && !rough[a] && !rough[b]) continue;
-      trace.push_back(static_cast<std::uint32_t>(v));
-      positions.push_back(shading.positions[v]);
-      directions.push_back(normals[v]);
-    }
+    for (std::size_t v = begin; v < end; ++v)
+      if (wanted[v - begin]) trace.push_back(static_cast<std::uint32_t>(v));
+    std::vector<Vec3f> positions(trace.size()), directions(trace.size());
+    tbb::parallel_for(std::size_t{0}, trace.size(), [&](std::size_t i) {
+      positions[i] = shading.positions[trace[i]];
+      directions[i] = normals[trace[i]];
+    });
     AoOptions options = in.ao;
     options.seed = (options.seed + k + 1) * 0x9E3779B97F4A7C15ull;
     const double from = 0.05 + 0.85 * static_cast<double>(begin - inputs) /
@@ -167,11 +178,11 @@ std::vector<float> shading_point_occlusion(const TexelShadingInputs& in, const T
     const std::vector<float> values =
         ambient_occlusion(*in.scene, positions, directions, options,
                           progress_within(control, Stage::texture, from, to));
-    for (std::size_t i = 0; i < trace.size(); ++i) {
+    tbb::parallel_for(std::size_t{0}, trace.size(), [&](std::size_t i) {
       const std::uint32_t v = trace[i];
       rough[v] = std::abs(values[i] - ao[v]) > tolerance;
       ao[v] = values[i];
-    }
+    });
     traced += trace.size();
   }
   return ao;
