@@ -32,12 +32,14 @@ const LIGHTING_OF_LIGHT = {
   grazing: { model: "directional", direction: [0.94, 0, 0.34], spread_deg: 30 },
 };
 
-// The engine's stages in order, with their rough share of a job's time, for one bar.
+// The engine's stages in order, with their rough share of a job's time, for one bar (a scan
+// without a texture has no texture stage: its bar steps over that share).
 const STAGES = [
   ["read", "Reading the file", 0.05], ["prepare", "Cleaning the mesh", 0.05],
-  ["size", "Sizing for the printer", 0.02], ["ambient_occlusion", "Computing the shading", 0.68],
+  ["size", "Sizing for the printer", 0.02], ["ambient_occlusion", "Computing the shading", 0.63],
   ["scattering", "Simulating the powder", 0.1], ["shading", "Choosing the colours", 0.03],
-  ["detail_score", "Measuring the detail", 0.02], ["write", "Writing the print file", 0.05],
+  ["texture", "Shading the texture", 0.05], ["detail_score", "Measuring the detail", 0.02],
+  ["write", "Writing the print file", 0.05],
 ];
 
 const STATE_WORDS = {
