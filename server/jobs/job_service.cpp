@@ -526,7 +526,15 @@ JobService::PrintOutcome JobService::print(const std::string& id, const std::str
 }
 
 void JobService::start_auto_print(const std::string& id, const std::string& printer) {
-  if (auto error = auto_print(id, printer)) {
+  std::optional<std::string> error;
+  {
+    // Several paths may learn of one success (this node's worker, the event relay, a start's
+    // unspooled prints): the first spools, the others find the entry recorded or the wait.
+    std::lock_guard lock(auto_print_mutex_);
+    if (!store_->print_unspooled(id) || auto_print_retries_.find(id)) return;
+    error = auto_print_locked(id, printer);
+  }
+  if (error) {
     auto_print_retries_.failed(id, printer, *error);
   } else {
     on_auto_print_change(id, std::nullopt);  // ends the streams that waited for the print
@@ -535,6 +543,12 @@ void JobService::start_auto_print(const std::string& id, const std::string& prin
 
 std::optional<std::string> JobService::auto_print(const std::string& id,
                                                   const std::string& printer) {
+  std::lock_guard lock(auto_print_mutex_);
+  return auto_print_locked(id, printer);
+}
+
+std::optional<std::string> JobService::auto_print_locked(const std::string& id,
+                                                         const std::string& printer) {
   const auto job = store_->find(id);
   if (!job) return std::nullopt;  // removed: nothing is left to print
   try {
@@ -848,8 +862,8 @@ AttemptResult JobService::run_attempt(const Claim& claim, const std::filesystem:
 void JobService::on_worker_event(const api::JobEvent& event) {
   publish(event);
   if (event.state != JobState::succeeded || config_.role == ServerRole::worker) return;
-  // After "succeeded" is out, as on one node. A worker-only node leaves the print to an API
-  // node's next start (its unspooled prints): it runs no spooler of its own.
+  // After "succeeded" is out, as on one node. A worker-only node leaves the print to the
+  // node that runs the spooler, which learns of the success through its relay.
   if (const auto job = store_->find(event.job_id); job && job->params.contains("print")) {
     start_auto_print(event.job_id, job->params["print"].value("printer", std::string()));
   }
@@ -882,8 +896,15 @@ void JobService::on_store_event(const std::string& id) {
   }
   // Streams skip the ids they have sent, so the job's whole history is safe to hand over; it
   // is only read when a stream here follows the job.
-  if (!hub_.has_listeners(id)) return;
-  for (const auto& event : store_->events_after(id, 0)) hub_.publish(event);
+  if (hub_.has_listeners(id)) {
+    for (const auto& event : store_->events_after(id, 0)) hub_.publish(event);
+  }
+  // The node that runs the spooler prints a job that succeeded on a worker-only node as soon
+  // as it hears of it; start_auto_print spools it once however often it hears.
+  if (config_.role == ServerRole::worker || !store_->print_unspooled(id)) return;
+  if (const auto job = store_->find(id); job && job->params.contains("print")) {
+    start_auto_print(id, job->params["print"].value("printer", std::string()));
+  }
 }
 
 api::Job JobService::cancel_shared(const std::string& id) {

@@ -216,6 +216,8 @@ class JobService final : public EventSource {
   /// One attempt: spools the print and records the entry. Returns the reason it could not
   /// (for clients: no server paths), nullopt when spooled or when the job is gone.
   std::optional<std::string> auto_print(const std::string& id, const std::string& printer);
+  /// auto_print with auto_print_mutex_ held.
+  std::optional<std::string> auto_print_locked(const std::string& id, const std::string& printer);
   /// After an auto-print's wait changed: the job's documents are stale, its event streams get
   /// an auto_print event (the wait, or null once spooled), and the log a line.
   void on_auto_print_change(const std::string& id, const std::optional<api::AutoPrintRetry>& retry);
@@ -249,6 +251,8 @@ class JobService final : public EventSource {
   std::map<std::string, api::Job> job_cache_;
   std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
   PrintService printing_;
+  // One auto-print attempt at a time: its look for an entry, submit and record are one step.
+  std::mutex auto_print_mutex_;
   AutoPrintRetries auto_print_retries_;
   std::atomic<std::uint32_t> auto_print_events_ = 0;  // k of the auto_print events' "N.k"
   // One removal at a time: a DELETE and a retention sweep never race on a job's folder.

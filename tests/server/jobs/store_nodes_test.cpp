@@ -34,10 +34,12 @@ class StoreNodesTest : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  std::unique_ptr<ChildServer> node(const std::string& role) {
-    return std::make_unique<ChildServer>(
-        dir_, std::vector<std::string>{"--store", url_, "--role", role, "--config",
-                                       (dir_ / "lease.json").string()});
+  std::unique_ptr<ChildServer> node(const std::string& role,
+                                    const std::vector<std::string>& extra_args = {}) {
+    std::vector<std::string> args{"--store", url_,       "--role",
+                                  role,      "--config", (dir_ / "lease.json").string()};
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
+    return std::make_unique<ChildServer>(dir_, args);
   }
 
   std::string url_;
@@ -151,6 +153,49 @@ TEST_F(StoreNodesTest, ThreeWorkersAndAnApiNodeWithAWorkerKilledMidJob) {
   }
   // The two survivors claimed at least the jobs the killed one did not finish, and its rerun.
   EXPECT_GE(claims, 2);
+}
+
+// A job with a print request that a worker-only node runs: the API node, which runs the
+// spooler, spools it as soon as its relay hears of the success (it hears of the job's every
+// event), not at its next start; exactly one entry, and a restart of the API node adds none.
+TEST_F(StoreNodesTest, TheApiNodeSpoolsOnceAJobAWorkerNodeRan) {
+  std::filesystem::create_directories(dir_ / "hot");
+  std::ofstream(dir_ / "lease.json") << "{}";
+  const std::vector<std::string> printer{"--printer", "lab=hotfolder:" + (dir_ / "hot").string()};
+  auto api = node("api", printer);
+  const auto worker = node("worker");
+
+  // params {"rays": 32, "print": {"printer": "lab"}}
+  const auto created =
+      upload_raw(api->port(), sphere_ply(2),
+                 "?filename=ball.ply&params=%7B%22rays%22%3A32%2C%22print%22%3A%7B%22printer%22"
+                 "%3A%22lab%22%7D%7D");
+  ASSERT_EQ(created.status, 201u) << created.body;
+  const std::string id = created.json()["id"];
+  const auto done = wait_for_state(api->port(), id, {"succeeded", "failed", "canceled"});
+  ASSERT_EQ(done["state"], "succeeded") << done.dump();
+
+  const auto entries = [&] {
+    return http_get(api->port(), "/api/v1/spool?job_id=" + id).json()["entries"];
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (std::chrono::steady_clock::now() < deadline &&
+         (entries().empty() || entries()[0]["state"] != "completed")) {
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  ASSERT_EQ(entries().size(), 1u) << "the API node did not spool the worker's job";
+  const auto entry_id = entries()[0]["id"].get<std::int64_t>();
+  EXPECT_EQ(entries()[0]["state"], "completed");
+  EXPECT_EQ(http_get(api->port(), "/api/v1/jobs/" + id).json()["spool_entry"]["id"], entry_id);
+  EXPECT_TRUE(
+      std::filesystem::exists(dir_ / "hot" / (id + "." + std::to_string(entry_id) + ".wrl")));
+
+  // The start's unspooled prints find the request done.
+  api.reset();
+  api = node("api", printer);
+  std::this_thread::sleep_for(milliseconds(300));
+  ASSERT_EQ(entries().size(), 1u);
+  EXPECT_EQ(entries()[0]["id"], entry_id);
 }
 
 }  // namespace
