@@ -60,6 +60,22 @@ add_subdirectory(cli)
 # expects: bin/countershade-server (server/), bin/countershade, the web page under
 # share/countershade/www, and the deployment files to copy into /etc under share/countershade/deploy.
 include(GNUInstallDirs)
+# countershade@.service, one node of a shared PostgreSQL store with its role as the instance
+# (countershade@api, countershade@worker; README "Running on several machines"): the same
+# hardened unit with --role %i, made from deploy/countershade.service so the two never drift.
+file(READ deploy/countershade.service COUNTERSHADE_UNIT)
+string(REGEX REPLACE "\n(ExecStart=[^\n]*)" "\n\\1 --role %i" COUNTERSHADE_UNIT
+       "${COUNTERSHADE_UNIT}")
+string(REGEX REPLACE "\n(Description=[^\n]*)" "\n\\1, role %i" COUNTERSHADE_UNIT
+       "${COUNTERSHADE_UNIT}")
+string(PREPEND COUNTERSHADE_UNIT
+       "# Made by CMakeLists.txt from deploy/countershade.service (edit that one): the instance is\n"
+       "# the node's role, e.g. systemctl enable --now countershade@worker.\n")
+file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/deploy/countershade@.service
+     CONTENT "${COUNTERSHADE_UNIT}" @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS deploy/countershade.service)
+install(FILES ${PROJECT_BINARY_DIR}/deploy/countershade@.service
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/countershade/deploy)
 install(FILES deploy/countershade.service deploy/countershade.sysusers
               deploy/60-countershade-printer.rules deploy/countershade-server.example.json
               deploy/config.md

@@ -70,6 +70,14 @@ echo "== systemd-analyze verify"
 sed "s|^ExecStart=$exec_start|ExecStart=$root$exec_start|" "$unit" >"$work/countershade.service"
 verify "$work/countershade.service" || fail "systemd-analyze verify reported the problems above"
 echo "ok: no errors, no warnings"
+# The role template as installed, made from the same unit (CMakeLists.txt), as one instance.
+template="$root/usr/local/share/countershade/deploy/countershade@.service"
+[ -f "$template" ] || fail "countershade@.service is not installed"
+sed "s|^ExecStart=$exec_start|ExecStart=$root$exec_start|" "$template" >"$work/countershade@worker.service"
+grep -q "^ExecStart=.* --role %i$" "$work/countershade@worker.service" ||
+  fail "countershade@.service does not pass its instance as --role"
+verify "$work/countershade@worker.service" || fail "systemd-analyze verify: countershade@worker"
+echo "ok: countershade@worker, no errors, no warnings"
 
 echo "== systemd-analyze security --offline"
 systemd-analyze security --offline=yes "$work/countershade.service" 2>&1 | tail -1
