@@ -5,10 +5,16 @@
 //   run's start (insert, commit, NOTIFY, claim); p50, p99 and max over the jobs;
 // - throughput: W workers (each on its own connections, as separate nodes), N jobs queued at
 //   once; jobs finished per second.
-// Prints a table; no pass or fail. Usage: store_bench [latency_jobs=200] [throughput_jobs=1000]
+// - cost per job against SQLite: one thread, the same tiny jobs through the JobStore interface
+//   (insert, queued -> running, running -> succeeded with a report, find), on the PostgreSQL
+//   store and on the SQLite one (synchronous=FULL) in the temporary folder and in /dev/shm;
+//   the cluster runs with fsync off, so the /dev/shm figure (fsync nearly free) is the like one.
+// Prints a table; no pass or fail.
+// Usage: store_bench [latency_jobs=200] [throughput_jobs=1000] [cost_jobs=500]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <future>
 #include <memory>
@@ -17,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/jobs/sqlite_job_store.h"
 #include "server/jobs/store_worker.h"
 #include "server/log.h"
 #include "server/support/pg_cluster.h"
@@ -115,11 +122,46 @@ void throughput(const std::string& url, const std::filesystem::path& jobs_dir, i
               workers, jobs, static_cast<double>(jobs) / seconds, seconds);
 }
 
+/// Milliseconds per job of a tiny job's whole life in the store, as one node makes it.
+double ms_per_job(server::JobStore& store, int jobs) {
+  using enum api::JobState;
+  const nlohmann::json report = {{"vertices", 12}};
+  const auto start = Clock::now();
+  for (int i = 0; i < jobs; ++i) {
+    const auto job = testing::sample_job();
+    store.insert(job, nlohmann::json::object(), std::nullopt);
+    store.transition(job.id, {queued}, {.to = running, .start_attempt = true});
+    store.transition(job.id, {running}, {.to = succeeded, .report = report, .finish = true});
+    if (!store.find(job.id)) std::abort();
+  }
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count() / jobs;
+}
+
+void store_cost(const std::string& url, int jobs) {
+  server::PgJobStore pg(url);
+  const double pg_ms = ms_per_job(pg, jobs);
+  for (const std::filesystem::path& dir :
+       {std::filesystem::temp_directory_path(), std::filesystem::path("/dev/shm")}) {
+    if (!std::filesystem::is_directory(dir)) continue;
+    const auto file = dir / ("cs-store-bench-" + std::to_string(getpid()) + ".db");
+    double sqlite_ms = 0;
+    {
+      server::SqliteJobStore sqlite(file);
+      sqlite_ms = ms_per_job(sqlite, jobs);
+    }
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(file.string() + suffix);
+    std::printf(
+        "| cost per job, %d jobs: PostgreSQL %.3f ms, SQLite in %s %.3f ms | ratio %.2f | | |\n",
+        jobs, pg_ms, dir.c_str(), sqlite_ms, pg_ms / sqlite_ms);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int latency_jobs = argc > 1 ? std::stoi(argv[1]) : 200;
   const int throughput_jobs = argc > 2 ? std::stoi(argv[2]) : 1000;
+  const int cost_jobs = argc > 3 ? std::stoi(argv[3]) : 500;
   server::set_log_enabled(false);
   auto* cluster = testing::PgCluster::shared();
   if (cluster == nullptr) {
@@ -133,6 +175,7 @@ int main(int argc, char** argv) {
   for (const int workers : {1, 4}) {
     throughput(cluster->fresh_schema_url(), jobs_dir, workers, throughput_jobs);
   }
+  store_cost(cluster->fresh_schema_url(), cost_jobs);
   std::filesystem::remove_all(jobs_dir);
   return 0;
 }
