@@ -46,6 +46,7 @@ add_library(server STATIC
   storage/pg_error.cpp
   storage/pg_listener.cpp
   storage/pg_migrations.cpp
+  storage/pg_printer_locks.cpp
   storage/pg_result.cpp
   storage/pg_transaction.cpp
   storage/pg_url.cpp

@@ -50,6 +50,7 @@ add_executable(store_tests
   jobs/store_queue_test.cpp
   jobs/store_worker_test.cpp
   storage/pg_connection_test.cpp
+  storage/pg_printer_locks_test.cpp
   support/http_client.cpp
   support/pg_cluster.cpp
   support/sample_job.cpp
