@@ -6,6 +6,8 @@
 #include <cerrno>
 #include <chrono>
 #include <system_error>
+#include <thread>
+#include <utility>
 
 #include "engine/base/atomic_file.h"
 #include "engine/base/backoff.h"
@@ -121,7 +123,10 @@ ServiceError JobService::missing(const std::string& id) {
 void JobService::start() {
   // Printers are driven by the nodes that take requests: a worker node runs no spooler (the
   // spool is one node's, in the data dir).
-  if (config_.role != ServerRole::worker) printing_.start();
+  if (config_.role != ServerRole::worker) {
+    if (shared_store_ != nullptr) hold_printer_locks();
+    printing_.start();
+  }
   // Bodies of uploads a previous run was receiving were never answered 201: drop them. A worker
   // node receives none, and leaves the folder to the api node of its host.
   if (config_.role != ServerRole::worker) {
@@ -799,6 +804,21 @@ RunControl JobService::run_control(const std::string& id, std::stop_token stop) 
     on_progress(id, stage, fraction);
   };
   return control;
+}
+
+void JobService::hold_printer_locks() {
+  // One node of the store drives a printer: a second api node waits here, as a standby, until
+  // the holder's session ends (pg_printer_locks.h).
+  printer_locks_ = std::make_unique<pg::PrinterLocks>(shared_store_->url());
+  for (const auto& printer : printing_.printers()) {
+    bool logged = false;
+    while (!printer_locks_->try_lock(printer.name)) {
+      if (!std::exchange(logged, true)) {
+        log_line("info", "printer " + printer.name + " is driven by another node: waiting for it");
+      }
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+    }
+  }
 }
 
 void JobService::start_shared_store() {
