@@ -1029,7 +1029,27 @@ components:
         scale: {type: number, description: mm per input unit}
         fit: {type: boolean, description: the largest size inside the build volume}
         orient: {type: string, enum: [keep, y-up, min-height]}
-        rays: {type: integer, minimum: 16, maximum: 65536, default: 256}
+        rays: {type: integer, minimum: 16, maximum: 65536, default: 256, description: "AO directions per vertex; with sampling.mode adaptive the most a vertex gets"}
+        max_ray_mm:
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 10000
+          default: null
+          description: |
+            Occluders farther than this along a ray (mm at the printed size) are ignored; null:
+            no limit. The colour keeps only the occlusion's fine part (ao - blurred), which
+            far-away geometry changes little, and short rays cost less.
+        sampling:
+          type: object
+          additionalProperties: false
+          description: |
+            fixed (the default): every vertex gets rays. adaptive: first_rays per vertex, then,
+            where their estimated standard error is above standard_error, more (in doublings of
+            first_rays, up to rays); the report's ambient_occlusion.rays_cast says how many.
+          properties:
+            mode: {type: string, enum: [fixed, adaptive], default: fixed}
+            first_rays: {type: integer, minimum: 16, maximum: 65536, default: 64}
+            standard_error: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01}
         lighting:
           type: object
           properties:

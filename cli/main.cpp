@@ -20,6 +20,8 @@ constexpr const char* kUsage = R"(usage:
   countershade enhance INPUT -o OUTPUT.wrl|.ply|.3mf|.obj [--format vrml|ply|3mf|obj] [options]
       sizing:    --height-mm H | --scale S | --fit     [--orient keep|y-up|min-height]
       occlusion: --rays K  --lighting mixed|uniform|top|directional  --top-share S  --light-dir x,y,z  --spread-deg D
+                 --max-ray-mm L (occluders farther away ignored)  --sampling fixed|adaptive
+                 --first-rays K1 --ray-error E (adaptive: K1 rays, then up to --rays where needed)
       scatter:   --sss heat --radius-mm R [--thin-light on|off] | --sss laplacian --iterations N
       colour:    --strength S  --amplitude optimised|balanced|percentile  --occlusion-share K  --base-color r,g,b|scan
       print:     --printer-model z450|projet-cjp-660pro|projet-cjp-860pro|hp-jet-fusion-580|FILE.json

@@ -70,6 +70,12 @@ json params_json_from(Arguments& a) {
   if (!j.is_object()) throw ParamError("params", "the parameters file must hold a JSON object");
   sizing_json_from(a, j);
   if (auto v = a.value("--rays")) j["rays"] = Arguments::to_integer(*v, "--rays");
+  if (auto v = a.value("--max-ray-mm")) j["max_ray_mm"] = Arguments::to_number(*v, "--max-ray-mm");
+  if (auto v = a.value("--sampling")) j["sampling"]["mode"] = *v;
+  if (auto v = a.value("--first-rays"))
+    j["sampling"]["first_rays"] = Arguments::to_integer(*v, "--first-rays");
+  if (auto v = a.value("--ray-error"))
+    j["sampling"]["standard_error"] = Arguments::to_number(*v, "--ray-error");
   if (auto v = a.value("--lighting")) j["lighting"]["model"] = *v;
   if (auto v = a.value("--light-dir")) {
     const Vec3f d = Arguments::to_vector(*v, "--light-dir");

@@ -76,6 +76,7 @@ countershade_test(numerical_tests engine/numerical SOURCES
 countershade_test(ao_tests engine/ao SOURCES
   engine/ao/ambient_occlusion_test.cpp
   engine/ao/far_side_test.cpp
+  engine/ao/fewer_rays_test.cpp
   engine/ao/hemisphere_sampling_test.cpp
   engine/ao/ray_scene_test.cpp)
 countershade_test(shading_tests engine/shading SOURCES

@@ -26,6 +26,8 @@ constexpr std::size_t kRaysPerCheck = 4096;
 // Floor of the ray offset relative to a vertex's largest coordinate (2^-18, about 32 float
 // ulps), so that a part far from the origin still leaves its surface.
 constexpr float kOffsetPerMagnitude = 1.0f / 262144.0f;
+// Rays are unbounded by default; a longer max_distance than float holds is the same.
+constexpr auto kUnbounded = static_cast<double>(std::numeric_limits<float>::infinity());
 
 // What the estimator needs besides the geometry: where the samples' axis is, how each ray
 // is weighted, and what an unoccluded surface facing the light would collect.
@@ -39,7 +41,16 @@ struct Setup {
   float top_share;  // mixed: the share of the sky from above
   std::uint64_t seed;
   float offset;
+  float tfar;  // max_distance
   int rays;
+};
+
+// A vertex's estimate: the mean and mean square over its rays of the per-ray contribution
+// c = rays * w * V / normaliser, whose mean is the accessibility (before clamping).
+struct Estimate {
+  float mean = 1.0f;
+  float mean_square = 1.0f;
+  int rays_cast = 0;
 };
 
 // Local direction of ray j of a vertex: a table read for the shifted lattice, or a hashed
@@ -74,7 +85,7 @@ struct RandomSource {
 template <Lighting::Model M, typename Source>
 struct Bundle {
   Vec3f origin;
-  float tnear;
+  float tnear, tfar;
   Vec3f n;
   Frame frame;
   Source source;
@@ -110,7 +121,7 @@ struct Bundle {
       ray.dir_x[l] = d.x;
       ray.dir_y[l] = d.y;
       ray.dir_z[l] = d.z;
-      ray.tfar[l] = std::numeric_limits<float>::infinity();
+      ray.tfar[l] = tfar;
       valid[l] = w > 0.0f ? -1 : 0;
       weight[l] = w;
       active += w > 0.0f;
@@ -124,8 +135,7 @@ struct Bundle {
     for (int j = base; j < end; ++j) {
       Vec3f d;
       const float w = direction(j, d);
-      ray[n] = make_occlusion_ray(origin, d, tnear, std::numeric_limits<float>::infinity(),
-                                  static_cast<unsigned>(j));
+      ray[n] = make_occlusion_ray(origin, d, tnear, tfar, static_cast<unsigned>(j));
       weight[n] = w;
       n += w > 0.0f;
     }
@@ -172,8 +182,8 @@ bool with_bundle(const Setup& setup, std::size_t v, const Vec3f& p, const Vec3f&
   if (setup.random) {
     const float expected_cosines = 2.0f / 3.0f * rays;
     const float normaliser = M == Lighting::Model::top ? expected_cosines : rays;
-    visit(mixed(Bundle<M, RandomSource>{origin, offset, n, axis, RandomSource{hash, setup.max_sin},
-                                        setup.rays, normaliser},
+    visit(mixed(Bundle<M, RandomSource>{origin, offset, setup.tfar, n, axis,
+                                        RandomSource{hash, setup.max_sin}, setup.rays, normaliser},
                 expected_cosines));
     return true;
   }
@@ -183,31 +193,39 @@ bool with_bundle(const Setup& setup, std::size_t v, const Vec3f& p, const Vec3f&
       setup.lattice.azimuth_cos() + s.azimuth_base, setup.lattice.azimuth_sin() + s.azimuth_base};
   const float cosines = setup.lattice.height_sum(s.sub_stratum);
   const float normaliser = M == Lighting::Model::top ? cosines : rays;
-  visit(mixed(Bundle<M, LatticeSource>{origin, offset, n, rotated(axis, s.cos_turn, s.sin_turn),
-                                       source, setup.rays, normaliser},
-              cosines));
+  visit(mixed(
+      Bundle<M, LatticeSource>{origin, offset, setup.tfar, n, rotated(axis, s.cos_turn, s.sin_turn),
+                               source, setup.rays, normaliser},
+      cosines));
   return true;
 }
 
-// Accessibility of one vertex: the visible weight of its bundle divided by the normaliser
-// (see the header for the estimators). Rays go to Embree as one stream per block of the bundle
-// (rtcOccluded1M, which sorts them by octant into coherent groups) or as packets of 16.
+// One vertex's estimate: its accessibility is the visible weight of its bundle divided by the
+// normaliser (see the header for the estimators). Rays go to Embree as one stream per block of
+// the bundle (rtcOccluded1M, which sorts them by octant into coherent groups) or as packets of
+// 16. An isolated vertex is lit, with no spread.
 template <Lighting::Model M>
-float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3f& p,
-                   const Vec3f& normal) {
-  float value = 1.0f;
+Estimate vertex_estimate(RTCScene scene, const Setup& setup, std::size_t v, const Vec3f& p,
+                         const Vec3f& normal) {
+  Estimate estimate;
   with_bundle<M>(setup, v, p, normal, [&](const auto& bundle) {
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     float lit = 0.0f;
+    float lit_squares = 0.0f;  // of the weights
     if (setup.tracing == AoOptions::Tracing::stream) {
       alignas(64) RTCRay rays[kStreamBlock];
       float weight[kStreamBlock];
       for (int base = 0; base < bundle.rays; base += kStreamBlock) {
         const int n = bundle.fill(base, std::min(base + kStreamBlock, bundle.rays), rays, weight);
         rtcOccluded1M(scene, &context, rays, static_cast<unsigned>(n), sizeof(RTCRay));
+        estimate.rays_cast += n;
         // A hit sets tfar to -inf.
-        for (int i = 0; i < n; ++i) lit += rays[i].tfar >= 0.0f ? weight[i] : 0.0f;
+        for (int i = 0; i < n; ++i) {
+          const float w = rays[i].tfar >= 0.0f ? weight[i] : 0.0f;
+          lit += w;
+          lit_squares += w * w;
+        }
       }
     } else {
       alignas(64) RTCRay16 ray;
@@ -215,48 +233,84 @@ float vertex_value(RTCScene scene, const Setup& setup, std::size_t v, const Vec3
       float weight[kPacket];
       bundle.start(ray);
       for (int base = 0; base < bundle.rays; base += kPacket) {
-        if (bundle.fill(base, ray, valid, weight) == 0) continue;
+        const int active = bundle.fill(base, ray, valid, weight);
+        if (active == 0) continue;
         rtcOccluded16(valid, scene, &context, &ray);
+        estimate.rays_cast += active;
         // Inactive lanes keep tfar = +inf and weigh nothing.
-        for (int l = 0; l < kPacket; ++l) lit += ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+        for (int l = 0; l < kPacket; ++l) {
+          const float w = ray.tfar[l] >= 0.0f ? weight[l] : 0.0f;
+          lit += w;
+          lit_squares += w * w;
+        }
       }
     }
-    value = std::clamp(lit / bundle.normaliser, 0.0f, 1.0f);
+    const auto k = static_cast<float>(bundle.rays);
+    const float scale = k / bundle.normaliser;  // contribution per unit of weight
+    estimate.mean = lit / bundle.normaliser;
+    estimate.mean_square = lit_squares * scale * scale / k;
   });
-  return value;
+  return estimate;
 }
 
+// Estimates of the vertices listed in `subset` (every vertex when it is empty) into out, one
+// per listed vertex. Each ray counts units_per_ray of the stage's progress.
 template <Lighting::Model M>
-void run(RTCScene scene, const Setup& setup, std::span<const Vec3f> positions,
-         std::span<const Vec3f> normals, std::span<float> out, StageProgress& progress,
-         int threads) {
-  const auto rays = static_cast<std::size_t>(setup.rays);
+void trace(RTCScene scene, const Setup& setup, std::span<const Vec3f> positions,
+           std::span<const Vec3f> normals, std::span<const std::uint32_t> subset,
+           std::span<Estimate> out, StageProgress& progress, double units_per_ray, int threads) {
+  const std::size_t count = subset.empty() ? positions.size() : subset.size();
+  const double units_per_vertex = units_per_ray * setup.rays;
   // With no budget of its own the run stays in the caller's arena (and the caller's limit).
   with_thread_budget(threads, [&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 64),
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 64),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         const FlushDenormals flush;
-                        std::size_t pending = 0;
-                        for (std::size_t v = range.begin(); v != range.end(); ++v) {
-                          out[v] = vertex_value<M>(scene, setup, v, positions[v], normals[v]);
-                          pending += rays;
+                        double pending = 0;
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          const std::size_t v = subset.empty() ? i : subset[i];
+                          out[i] = vertex_estimate<M>(scene, setup, v, positions[v], normals[v]);
+                          pending += units_per_vertex;
                           if (pending >= kRaysPerCheck) {
-                            progress.advance(pending);
+                            progress.advance(static_cast<std::size_t>(pending));
                             pending = 0;
                           }
                         }
-                        if (pending > 0) progress.advance(pending);
+                        if (pending >= 1) progress.advance(static_cast<std::size_t>(pending));
                       });
   });
 }
 
+void trace(RTCScene scene, const Setup& setup, std::span<const Vec3f> positions,
+           std::span<const Vec3f> normals, std::span<const std::uint32_t> subset,
+           std::span<Estimate> out, StageProgress& progress, double units_per_ray, int threads) {
+  switch (setup.model) {
+    case Lighting::Model::uniform:
+      return trace<Lighting::Model::uniform>(scene, setup, positions, normals, subset, out,
+                                             progress, units_per_ray, threads);
+    case Lighting::Model::top:
+      return trace<Lighting::Model::top>(scene, setup, positions, normals, subset, out, progress,
+                                         units_per_ray, threads);
+    case Lighting::Model::mixed:
+      return trace<Lighting::Model::mixed>(scene, setup, positions, normals, subset, out, progress,
+                                           units_per_ray, threads);
+    case Lighting::Model::directional:
+      return trace<Lighting::Model::directional>(scene, setup, positions, normals, subset, out,
+                                                 progress, units_per_ray, threads);
+  }
+}
+
 // Checks the options and tabulates what every vertex of a run shares.
-Setup make_setup(const RayScene& scene, const AoOptions& options) {
-  if (options.rays < 1) {
-    throw Error("ambient_occlusion: rays must be at least 1, got " + std::to_string(options.rays));
+// rays and seed are the pass's, which adaptive sampling sets apart from the options'.
+Setup make_setup(const RayScene& scene, const AoOptions& options, int rays, std::uint64_t seed) {
+  if (rays < 1) {
+    throw Error("ambient_occlusion: rays must be at least 1, got " + std::to_string(rays));
   }
   if (!(options.offset_fraction >= 0.0)) {
     throw Error("ambient_occlusion: offset_fraction must be non-negative");
+  }
+  if (!(options.max_distance > 0.0)) {
+    throw Error("ambient_occlusion: max_distance must be positive");
   }
   const Lighting& light = options.lighting;
   const bool directional = light.model == Lighting::Model::directional;
@@ -273,13 +327,90 @@ Setup make_setup(const RayScene& scene, const AoOptions& options) {
   return Setup{light.model,
                options.tracing,
                options.sequence == SampleSequence::random,
-               LatticeDirections(options.rays, max_sin),
+               LatticeDirections(rays, max_sin),
                frame_around(light_dir),
                max_sin,
                static_cast<float>(light.top_share),
-               options.seed,
+               seed,
                static_cast<float>(options.offset_fraction * scene.extent()),
-               options.rays};
+               static_cast<float>(std::min(options.max_distance, kUnbounded)),
+               rays};
+}
+
+Setup make_setup(const RayScene& scene, const AoOptions& options) {
+  return make_setup(scene, options, options.rays, options.seed);
+}
+
+// The second pass's seed: unrelated to the first's, so its directions are independent.
+std::uint64_t second_pass_seed(std::uint64_t seed) {
+  return mix_bits(seed ^ 0x9e3779b97f4a7c15ull);
+}
+
+float clamped(float a) {
+  return std::clamp(a, 0.0f, 1.0f);
+}
+
+// Adaptive sampling (see the header): the first pass is half of the stage's progress, the
+// second pass the other half whatever its size.
+std::size_t adaptive_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
+                               std::span<const Vec3f> normals, const AoOptions& options,
+                               const RunControl& control, std::span<float> out) {
+  const AdaptiveSampling& adaptive = *options.adaptive;
+  const int first = adaptive.first_rays;
+  if (first < 1 || first > options.rays) {
+    throw Error("ambient_occlusion: adaptive first_rays must be in [1, rays], got " +
+                std::to_string(first));
+  }
+  if (!(adaptive.standard_error > 0.0)) {
+    throw Error("ambient_occlusion: adaptive standard_error must be positive");
+  }
+  const std::size_t half = std::max<std::size_t>(1, positions.size() * std::size_t(first));
+  StageProgress progress(control, Stage::ambient_occlusion, 2 * half);
+  const Setup setup = make_setup(scene, options, first, options.seed);
+  std::vector<Estimate> estimates(positions.size());
+  trace(scene.handle(), setup, positions, normals, {}, estimates, progress, 1.0, control.threads);
+  control.checkpoint();
+
+  // Totals first * 2^m for m >= 1, up to the cap; each vertex that needs more goes to the
+  // smallest total its variance asks for (the largest when none is enough).
+  std::size_t rays_cast = 0;
+  for (const Estimate& e : estimates) rays_cast += std::size_t(e.rays_cast);
+  std::vector<int> totals;
+  for (long total = 2L * first; total <= options.rays; total *= 2)
+    totals.push_back(static_cast<int>(total));
+  std::vector<std::vector<std::uint32_t>> members(totals.size());
+  const double target_variance = adaptive.standard_error * adaptive.standard_error;
+  std::size_t extra_rays = 0;
+  for (std::size_t v = 0; v < positions.size(); ++v) {
+    const Estimate& e = estimates[v];
+    out[v] = clamped(e.mean);
+    if (totals.empty()) continue;
+    const double spread = std::max(0.0, double(e.mean_square) - double(e.mean) * e.mean);
+    const double needed = spread / target_variance;  // rays for the standard error asked
+    if (needed <= first) continue;
+    std::size_t m = 0;
+    while (m + 1 < totals.size() && totals[m] < needed) ++m;
+    members[m].push_back(static_cast<std::uint32_t>(v));
+    extra_rays += std::size_t(totals[m] - first);
+  }
+  const double units_per_ray = extra_rays ? double(half) / double(extra_rays) : 0.0;
+  for (std::size_t m = 0; m < totals.size(); ++m) {
+    if (members[m].empty()) continue;
+    const int more = totals[m] - first;
+    const Setup second = make_setup(scene, options, more, second_pass_seed(options.seed));
+    std::vector<Estimate> added(members[m].size());
+    trace(scene.handle(), second, positions, normals, members[m], added, progress, units_per_ray,
+          control.threads);
+    for (std::size_t i = 0; i < members[m].size(); ++i) {
+      const std::uint32_t v = members[m][i];
+      rays_cast += std::size_t(added[i].rays_cast);
+      out[v] = clamped((float(first) * estimates[v].mean + float(more) * added[i].mean) /
+                       float(totals[m]));
+    }
+  }
+  control.checkpoint();
+  progress.finish();
+  return rays_cast;
 }
 
 }  // namespace
@@ -287,49 +418,54 @@ Setup make_setup(const RayScene& scene, const AoOptions& options) {
 std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
                                      std::span<const Vec3f> normals, const AoOptions& options,
                                      const RunControl& control) {
+  return trace_occlusion(scene, positions, normals, options, control).accessibility;
+}
+
+Occlusion trace_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
+                          std::span<const Vec3f> normals, const AoOptions& options,
+                          const RunControl& control) {
   if (normals.size() != positions.size()) {
     throw Error("ambient_occlusion: " + std::to_string(normals.size()) + " normals for " +
                 std::to_string(positions.size()) + " vertices");
   }
+  Occlusion result{std::vector<float>(positions.size(), 1.0f), 0};
+  std::vector<float>& out = result.accessibility;
+  if (options.adaptive) {
+    if (scene.handle() && !positions.empty()) {
+      result.rays_cast = adaptive_occlusion(scene, positions, normals, options, control, out);
+    } else {
+      make_setup(scene, options);  // the options' checks
+    }
+    return result;
+  }
   const Setup setup = make_setup(scene, options);
-  std::vector<float> out(positions.size(), 1.0f);
   StageProgress progress(control, Stage::ambient_occlusion,
                          positions.size() * static_cast<std::size_t>(options.rays));
   if (scene.handle() && !positions.empty()) {
-    switch (setup.model) {
-      case Lighting::Model::uniform:
-        run<Lighting::Model::uniform>(scene.handle(), setup, positions, normals, out, progress,
-                                      control.threads);
-        break;
-      case Lighting::Model::top:
-        run<Lighting::Model::top>(scene.handle(), setup, positions, normals, out, progress,
-                                  control.threads);
-        break;
-      case Lighting::Model::mixed:
-        run<Lighting::Model::mixed>(scene.handle(), setup, positions, normals, out, progress,
-                                    control.threads);
-        break;
-      case Lighting::Model::directional:
-        run<Lighting::Model::directional>(scene.handle(), setup, positions, normals, out, progress,
-                                          control.threads);
-        break;
+    std::vector<Estimate> estimates(positions.size());
+    trace(scene.handle(), setup, positions, normals, {}, estimates, progress, 1.0, control.threads);
+    for (std::size_t v = 0; v < out.size(); ++v) {
+      out[v] = clamped(estimates[v].mean);
+      result.rays_cast += std::size_t(estimates[v].rays_cast);
     }
   }
   control.checkpoint();
   progress.finish();
-  return out;
+  return result;
 }
 
 std::vector<AoRay> ambient_occlusion_rays(const RayScene& scene, const Vec3f& position,
                                           const Vec3f& normal, std::size_t index,
                                           const AoOptions& options) {
-  const Setup setup = make_setup(scene, options);
+  const int rays_listed = options.adaptive ? options.adaptive->first_rays : options.rays;
+  const Setup setup = make_setup(scene, options, rays_listed, options.seed);
   std::vector<AoRay> rays;
   const auto collect = [&](const auto& bundle) {
     for (int j = 0; j < bundle.rays; ++j) {
       Vec3f d;
       const float w = bundle.direction(j, d);
-      if (w > 0.0f) rays.push_back({bundle.origin, d, bundle.tnear, w / bundle.normaliser});
+      if (w > 0.0f)
+        rays.push_back({bundle.origin, d, bundle.tnear, bundle.tfar, w / bundle.normaliser});
     }
   };
   switch (setup.model) {

@@ -35,8 +35,22 @@
 // Each ray starts at p + offset n with tnear = offset, offset = offset_fraction * extent of the
 // scene (at least 2^-18 of the vertex's largest coordinate, so parts far from the origin still
 // leave their surface).
+//
+// Two ways to spend fewer rays for the same print (issue 12; both off by default):
+//  - max_distance: a ray that meets nothing within it counts as escaped. Counter-shading keeps
+//    only d = AO - blur(AO), and occlusion by far-away geometry varies slowly over the surface,
+//    so it changes d little; short rays stop early in the BVH.
+//  - adaptive: a first pass of first_rays per vertex estimates each vertex's standard error
+//    from its own rays (the sample variance of the per-ray contributions over the count, an
+//    upper bound for stratified directions); a vertex whose error is above standard_error gets
+//    a second, independent bundle (another seed) bringing its total to the smallest
+//    first_rays * 2^m that the estimate says is enough, at most `rays`. The two passes are
+//    averaged by ray count. A vertex whose first rays all agree gets no more: the regions
+//    that are open to the whole sky, or shut, cost first_rays only.
 
 #include <cstdint>
+#include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -60,7 +74,14 @@ struct Lighting {
 
 enum class SampleSequence { stratified, random };
 
+/// Spend rays where the first ones disagree (see the header's comment).
+struct AdaptiveSampling {
+  int first_rays = 64;
+  double standard_error = 0.01;  // accessibility units, per vertex
+};
+
 struct AoOptions {
+  /// Rays per vertex; with adaptive sampling, the most any vertex gets.
   int rays = 256;
   Lighting lighting;
   std::uint64_t seed = 1;
@@ -73,6 +94,9 @@ struct AoOptions {
   /// tests/benchmarks/ao_bench.cpp measured faster.
   enum class Tracing { stream, packets };
   Tracing tracing = Tracing::stream;
+  /// Farthest occluder that counts, in scene units (mm for a placed mesh); positive.
+  double max_distance = std::numeric_limits<double>::infinity();
+  std::optional<AdaptiveSampling> adaptive;
 };
 
 /// Accessibility per vertex in [0, 1]. normals must be unit and one per position. Reports
@@ -81,16 +105,28 @@ std::vector<float> ambient_occlusion(const RayScene& scene, std::span<const Vec3
                                      std::span<const Vec3f> normals, const AoOptions& options,
                                      const RunControl& control = {});
 
+/// The accessibility and how many rays went to Embree for it (fewer than vertices x rays with
+/// adaptive sampling, light from above, or isolated vertices).
+struct Occlusion {
+  std::vector<float> accessibility;
+  std::size_t rays_cast = 0;
+};
+/// ambient_occlusion(), counted.
+Occlusion trace_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
+                          std::span<const Vec3f> normals, const AoOptions& options,
+                          const RunControl& control = {});
+
 /// One ray as ambient_occlusion() casts it.
 struct AoRay {
   Vec3f origin, direction;
-  float tnear;   // tfar is infinite
-  float weight;  // what the ray adds to the vertex's accessibility when it escapes
+  float tnear, tfar;  // tfar: options.max_distance
+  float weight;       // what the ray adds to the vertex's accessibility when it escapes
 };
 
 /// The rays ambient_occlusion() casts for a vertex at `index` of its positions, in the order it
 /// casts them; rays of zero weight are neither cast nor listed, an isolated vertex has none.
-/// For benchmarks and tests that trace exactly the engine's rays by other means.
+/// For benchmarks and tests that trace exactly the engine's rays by other means. Adaptive
+/// sampling's rays depend on what the first ones met, so only its first pass is listed.
 std::vector<AoRay> ambient_occlusion_rays(const RayScene& scene, const Vec3f& position,
                                           const Vec3f& normal, std::size_t index,
                                           const AoOptions& options);

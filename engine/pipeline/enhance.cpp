@@ -217,10 +217,12 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   const RayScene scene = timed(seconds.ray_scene, [&] {
     return RayScene(shared_ray_device(), prepared.mesh.positions, prepared.mesh.triangles);
   });
-  result.ao = timed(seconds.ambient_occlusion, [&] {
-    return ambient_occlusion(scene, prepared.mesh.positions, prepared.normals, params.ao_options(),
-                             control);
+  Occlusion occlusion = timed(seconds.ambient_occlusion, [&] {
+    return trace_occlusion(scene, prepared.mesh.positions, prepared.normals, params.ao_options(),
+                           control);
   });
+  result.ao = std::move(occlusion.accessibility);
+  result.ao_rays_cast = occlusion.rays_cast;
   std::optional<HeatDiffusion> heat;
   result.blurred = timed(seconds.scattering,
                          [&] { return scatter(prepared, result.ao, params, control, heat); });

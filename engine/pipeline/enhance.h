@@ -25,6 +25,7 @@ struct Result {
   TriangleMesh mesh_mm;  // cleaned and placed for printing, in mm; input vertex order
   std::vector<std::uint32_t> source_vertex;  // input index of each vertex
   std::vector<float> ao;                     // accessibility, 1 = fully lit
+  std::size_t ao_rays_cast = 0;              // the rays traced for it
   std::vector<float> blurred;                // ao after the scattering simulation
   std::vector<float> glow;        // convexity glow (optimised amplitude, heat model), else empty
   std::vector<float> thin;        // thin light (scattering.thin_light, heat model), else empty

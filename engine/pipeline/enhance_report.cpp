@@ -394,7 +394,7 @@ EnhanceReport make_report(const Result& result, InputSummary input, const Counte
   r.params = result.params;
   r.estimate = summarize_print(result.placement, result.estimate);
   r.part = result.measures;
-  const double rays_cast = static_cast<double>(result.ao.size()) * result.params.rays;
+  const auto rays_cast = static_cast<double>(result.ao_rays_cast);
   r.ambient_occlusion = {
       field_statistics(result.ao), rays_cast,
       seconds.ambient_occlusion > 0 ? rays_cast / seconds.ambient_occlusion : 0.0};

@@ -24,6 +24,7 @@ constexpr double kMaxSpreadDeg = 90.0;
 constexpr double kMaxRadiusMm = 50.0;
 constexpr int kMaxIterations = 100000;
 constexpr double kMaxStrength = 10.0;
+constexpr double kMaxRayMm = 10000.0;
 
 std::string path_of(const std::string& parent, const std::string& key) {
   return parent.empty() ? key : parent + "." + key;
@@ -149,6 +150,27 @@ void parse_texture(const json& j, TextureOptions& texture) {
     texture.texel_mm = number_in(j["texel_mm"], "texture.texel_mm", kMinTexelMm, kMaxTexelMm);
 }
 
+void parse_sampling(const json& j, std::optional<AdaptiveSampling>& adaptive) {
+  object(j, "sampling");
+  reject_unknown_keys(j, "sampling", {"mode", "first_rays", "standard_error"});
+  const bool is_adaptive =
+      j.contains("mode") && choice(j["mode"], "sampling.mode", {"fixed", "adaptive"}) == "adaptive";
+  if (!is_adaptive) {
+    for (const char* key : {"first_rays", "standard_error"})
+      if (j.contains(key))
+        throw ParamError(std::string("sampling.") + key, "only with sampling.mode adaptive");
+    adaptive.reset();
+    return;
+  }
+  AdaptiveSampling a;
+  if (j.contains("first_rays"))
+    a.first_rays =
+        static_cast<int>(integer_in(j["first_rays"], "sampling.first_rays", kMinRays, kMaxRays));
+  if (j.contains("standard_error"))
+    a.standard_error = number_in(j["standard_error"], "sampling.standard_error", 0, 1, false);
+  adaptive = a;
+}
+
 // "must be 0.102 or 0.089 (the ZCorp ZPrinter 450's layer thicknesses)"
 std::string layer_choices_message(const PrinterProfile& printer) {
   return "must be " + printer.layer_choices_text() + " (the " +
@@ -179,6 +201,8 @@ AoOptions Params::ao_options() const {
   o.rays = rays;
   o.lighting = lighting;
   o.seed = seed;
+  if (max_ray_mm) o.max_distance = *max_ray_mm;
+  o.adaptive = adaptive;
   return o;
 }
 
@@ -195,6 +219,13 @@ void validate(const Params& p) {
   if (p.rays < kMinRays || p.rays > kMaxRays)
     throw ParamError(
         "rays", "must be in [" + std::to_string(kMinRays) + ", " + std::to_string(kMaxRays) + "]");
+  if (p.max_ray_mm && !(*p.max_ray_mm > 0 && *p.max_ray_mm <= kMaxRayMm))
+    throw ParamError("max_ray_mm", "must be in (0, 10000] mm");
+  if (p.adaptive && p.adaptive->first_rays > p.rays)
+    throw ParamError("sampling.first_rays", "must be at most rays (" + std::to_string(p.rays) +
+                                                "), the most a vertex gets");
+  if (p.adaptive && !(p.adaptive->standard_error > 0 && p.adaptive->standard_error <= 1))
+    throw ParamError("sampling.standard_error", "must be in (0, 1]");
   if (!(p.lighting.spread_deg > 0 && p.lighting.spread_deg <= kMaxSpreadDeg))
     throw ParamError("lighting.spread_deg", "must be in (0, 90] degrees");
   if (!is_finite(p.lighting.direction) || norm(p.lighting.direction) < 1e-12f)
@@ -222,9 +253,9 @@ double occlusion_share(const Params& params) {
 Params params_from_json(const json& j) {
   if (!j.is_object()) throw ParamError("params", "must be a JSON object");
   reject_unknown_keys(j, "",
-                      {"height_mm", "scale", "fit", "orient", "rays", "lighting", "scattering",
-                       "strength", "amplitude", "occlusion_share", "base_color", "printer_model",
-                       "layer_mm", "texture", "seed"});
+                      {"height_mm", "scale", "fit", "orient", "rays", "max_ray_mm", "sampling",
+                       "lighting", "scattering", "strength", "amplitude", "occlusion_share",
+                       "base_color", "printer_model", "layer_mm", "texture", "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
@@ -242,6 +273,9 @@ Params params_from_json(const json& j) {
   }
   if (j.contains("rays"))
     p.rays = static_cast<int>(integer_in(j["rays"], "rays", kMinRays, kMaxRays));
+  if (j.contains("max_ray_mm") && !j["max_ray_mm"].is_null())
+    p.max_ray_mm = number_in(j["max_ray_mm"], "max_ray_mm", 0, kMaxRayMm, false);
+  if (j.contains("sampling")) parse_sampling(j["sampling"], p.adaptive);
   if (j.contains("lighting")) parse_lighting(j["lighting"], p.lighting);
   if (j.contains("scattering")) parse_scattering(j["scattering"], p.scattering);
   if (j.contains("strength")) p.strength = number_in(j["strength"], "strength", 0, kMaxStrength);
@@ -278,6 +312,11 @@ json params_to_json(const Params& p) {
                 : p.orient == Orientation::y_up ? "y-up"
                                                 : "min-height";
   j["rays"] = p.rays;
+  j["max_ray_mm"] = p.max_ray_mm ? json(*p.max_ray_mm) : json(nullptr);
+  j["sampling"] = p.adaptive ? json{{"mode", "adaptive"},
+                                    {"first_rays", p.adaptive->first_rays},
+                                    {"standard_error", p.adaptive->standard_error}}
+                             : json{{"mode", "fixed"}};
   const char* model = p.lighting.model == Lighting::Model::uniform ? "uniform"
                       : p.lighting.model == Lighting::Model::top   ? "top"
                       : p.lighting.model == Lighting::Model::mixed ? "mixed"

@@ -9,7 +9,12 @@
 //   "fit": false,              the largest size inside the build volume
 //   "orient": "keep",          Z up; "y-up": the file's Y is up; "min-height": turn so the
 //                              Z height is smallest
-//   "rays": 256,               AO directions per vertex, 16 .. 65536
+//   "rays": 256,               AO directions per vertex, 16 .. 65536 (adaptive: the most)
+//   "max_ray_mm": null,        occluders farther than this (mm, printed size) are ignored;
+//                              null: no limit
+//   "sampling": {"mode": "fixed" | "adaptive", "first_rays": 64, "standard_error": 0.01},
+//                              adaptive: first_rays per vertex, then up to rays where their
+//                              estimated error is above standard_error (ambient_occlusion.h)
 //   "lighting": {"model": "mixed" | "uniform" | "top" | "directional",
 //                "direction": [x, y, z], "spread_deg": 30, "top_share": 0.5},
 //   "scattering": {"model": "heat" | "laplacian", "radius_mm": 0.5, "iterations": 10,
@@ -65,6 +70,9 @@ struct Params {
   bool fit = false;
   Orientation orient = Orientation::keep;
   int rays = 256;
+  std::optional<double> max_ray_mm;
+  /// Absent: every vertex gets `rays`.
+  std::optional<AdaptiveSampling> adaptive;
   // Mixed: a print's colour cannot know the light it will be seen in, and colours made for
   // both a uniform sky and light from above serve both (tests/fidelity/README.md).
   Lighting lighting{.model = Lighting::Model::mixed};

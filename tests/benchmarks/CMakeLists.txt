@@ -18,6 +18,13 @@ target_compile_options(pack_bench PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(pack_bench PRIVATE test_support)
 target_compile_definitions(pack_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
 
+# Fewer rays for the same print (issue 12): shortened rays and adaptive sampling against a
+# 4096-ray reference; a plain program that prints a table.
+add_executable(rays_bench rays_bench.cpp)
+target_compile_options(rays_bench PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(rays_bench PRIVATE test_support TBB::tbb)
+target_compile_definitions(rays_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
+
 # Texel-resolution shading of a texture (issue 13): a plain program that prints a table, one
 # process per case so that each peak RSS is its own.
 add_executable(texel_bench texel_bench.cpp)

@@ -130,7 +130,7 @@ void store_packets(const std::vector<AoRay>& rays, std::vector<Packet>& packets,
       const AoRay& r = rays[std::min(base + l, rays.size() - 1)];
       p.org_x[l] = r.origin.x, p.org_y[l] = r.origin.y, p.org_z[l] = r.origin.z;
       p.dir_x[l] = r.direction.x, p.dir_y[l] = r.direction.y, p.dir_z[l] = r.direction.z;
-      p.tnear[l] = r.tnear, p.tfar[l] = kInf, p.mask[l] = ~0u;
+      p.tnear[l] = r.tnear, p.tfar[l] = r.tfar, p.mask[l] = ~0u;
     }
   }
 }
@@ -147,7 +147,7 @@ StoredRays store_rays(const BenchMesh& m, const RayScene& scene) {
     s.first_packet8.push_back(s.packets8.size());
     store_packets(rays, s.packets8, s.valid8);
     for (const AoRay& r : rays) {
-      s.single.push_back(make_occlusion_ray(r.origin, r.direction, r.tnear, kInf));
+      s.single.push_back(make_occlusion_ray(r.origin, r.direction, r.tnear, r.tfar));
     }
     s.count += rays.size();
   }

@@ -284,8 +284,10 @@ TEST(AmbientOcclusion, ListedRaysReproduceTheEstimate) {
   AoOptions mixed = ao_options(80, 6);
   mixed.lighting.model = Lighting::Model::mixed;
   mixed.lighting.top_share = 0.7;
-  for (const AoOptions& o :
-       {ao_options(64, 3), ao_options(64, 3, SampleSequence::random), top, cone, mixed}) {
+  AoOptions short_rays = ao_options(64, 3);
+  short_rays.max_distance = 0.05;
+  for (const AoOptions& o : {ao_options(64, 3), ao_options(64, 3, SampleSequence::random), top,
+                             cone, mixed, short_rays}) {
     const auto ao = bumpy.ao(o);
     for (std::size_t v = 0; v < bumpy.mesh.vertex_count(); v += 7) {
       const auto rays =
@@ -294,9 +296,8 @@ TEST(AmbientOcclusion, ListedRaysReproduceTheEstimate) {
       float lit = 0.0f;
       for (const AoRay& r : rays) {
         EXPECT_GT(r.weight, 0.0f);
-        if (!bumpy.scene.occluded(r.origin, r.direction, r.tnear,
-                                  std::numeric_limits<float>::infinity()))
-          lit += r.weight;
+        EXPECT_EQ(r.tfar, static_cast<float>(o.max_distance));
+        if (!bumpy.scene.occluded(r.origin, r.direction, r.tnear, r.tfar)) lit += r.weight;
       }
       EXPECT_NEAR(std::min(lit, 1.0f), ao[v], 1e-5f) << "vertex " << v;
     }

@@ -1,6 +1,8 @@
 // The job parameter schema: defaults, round trip, and errors that name the key.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <nlohmann/json.hpp>
 
 #include "engine/base/errors.h"
@@ -110,6 +112,44 @@ TEST(Params, TextureResolutionAndTexelSizeRoundTrip) {
   EXPECT_EQ(rejected_key({{"texture", {{"resolution", "pixel"}}}}), "texture.resolution");
   EXPECT_EQ(rejected_key({{"texture", {{"texel_mm", 0.001}}}}), "texture.texel_mm");
   EXPECT_EQ(rejected_key({{"texture", {{"size", 1}}}}), "texture.size");
+}
+
+TEST(Params, ShortRaysAndAdaptiveSamplingRoundTrip) {
+  const Params defaults = params_from_json(json::object());
+  EXPECT_FALSE(defaults.max_ray_mm);
+  EXPECT_FALSE(defaults.adaptive);
+  EXPECT_EQ(defaults.ao_options().max_distance, std::numeric_limits<double>::infinity());
+  const Params p = params_from_json(
+      {{"rays", 1024},
+       {"max_ray_mm", 5},
+       {"sampling", {{"mode", "adaptive"}, {"first_rays", 32}, {"standard_error", 0.02}}}});
+  ASSERT_TRUE(p.max_ray_mm && p.adaptive);
+  EXPECT_DOUBLE_EQ(*p.max_ray_mm, 5.0);
+  EXPECT_EQ(p.adaptive->first_rays, 32);
+  EXPECT_DOUBLE_EQ(p.adaptive->standard_error, 0.02);
+  const AoOptions o = p.ao_options();
+  EXPECT_DOUBLE_EQ(o.max_distance, 5.0);
+  ASSERT_TRUE(o.adaptive);
+  EXPECT_EQ(o.adaptive->first_rays, 32);
+  EXPECT_EQ(o.rays, 1024);
+  const Params again = params_from_json(params_to_json(p));
+  EXPECT_EQ(params_to_json(again), params_to_json(p));
+  // Adaptive by itself takes the defaults; fixed says so.
+  const Params plain = params_from_json({{"sampling", {{"mode", "adaptive"}}}});
+  EXPECT_EQ(plain.adaptive->first_rays, 64);
+  EXPECT_DOUBLE_EQ(plain.adaptive->standard_error, 0.01);
+  EXPECT_EQ(params_to_json(defaults)["sampling"], json({{"mode", "fixed"}}));
+  EXPECT_TRUE(params_to_json(defaults)["max_ray_mm"].is_null());
+
+  EXPECT_EQ(rejected_key({{"max_ray_mm", 0}}), "max_ray_mm");
+  EXPECT_EQ(rejected_key({{"max_ray_mm", "far"}}), "max_ray_mm");
+  EXPECT_EQ(rejected_key({{"sampling", {{"mode", "clever"}}}}), "sampling.mode");
+  EXPECT_EQ(rejected_key({{"sampling", {{"first_rays", 32}}}}), "sampling.first_rays");
+  EXPECT_EQ(rejected_key({{"sampling", {{"mode", "adaptive"}, {"first_rays", 512}}}}),
+            "sampling.first_rays");  // above rays (256)
+  EXPECT_EQ(rejected_key({{"sampling", {{"mode", "adaptive"}, {"standard_error", 0}}}}),
+            "sampling.standard_error");
+  EXPECT_EQ(rejected_key({{"sampling", {{"mode", "adaptive"}, {"guess", 1}}}}), "sampling.guess");
 }
 
 TEST(Params, ErrorsNameTheKey) {
