@@ -51,10 +51,12 @@ cmake --build build-asan -j "$jobs" --target base_tests io_tests geometry_tests 
 # Left out: the million-vertex timing, and the calibration fits (16 to 25 s each optimised,
 # 90 s under the sanitizers: hundreds of heat blurs of the plate, code that the numerical and
 # shading suites run under the sanitizers too); the plate, its photo's registration and the
-# plate model stay in.
+# plate model stay in. Also left out: the packer's two searches of whole beds (39 and 22 s
+# under the sanitizers, 5 s optimised: the same placement code as the packing suite's smaller
+# cases, which stay in).
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions="$(pwd)/tests/lsan.supp" ctest --test-dir build-asan --output-on-failure -j "$jobs" -L '^engine/' \
-  -E 'Million|Timing|RadiusFitTest|FitGivesBackTheRadius'
+  -E 'Million|Timing|RadiusFitTest|FitGivesBackTheRadius|PartsGoSideBySideBeforeTheyStack|RealScansEndUpAtLeastTheGapApart'
 
 stage "libFuzzer smoke: every parser of untrusted bytes for 10 s (tests/fuzz, clang)"
 FUZZ_BUILD_DIR=build-fuzz FUZZ_BUILD_JOBS="$jobs" tests/fuzz/run.sh all 10
