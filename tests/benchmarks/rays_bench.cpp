@@ -15,6 +15,7 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -96,6 +97,50 @@ std::vector<Case> cases() {
   return list;
 }
 
+// Per-vertex squared colour error (8-bit levels, summed over the channels).
+std::vector<double> vertex_errors(const std::vector<cs::Color3f>& a,
+                                  const std::vector<cs::Color3f>& b) {
+  std::vector<double> e(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    double sum = 0;
+    for (const auto d : {a[i].r - b[i].r, a[i].g - b[i].g, a[i].b - b[i].b})
+      sum += 255.0 * 255.0 * double(d) * d;
+    e[i] = sum;
+  }
+  return e;
+}
+
+// Where plain 256 rays' error lies: the share of the squared error held by the worst 5, 10 and
+// 25 % of the vertices, and whether a vertex that is hard for one seed is hard for another
+// (correlation of the two seeds' squared errors): what any adaptive sampling could exploit.
+void error_concentration(const cs::TriangleMesh& mesh, double height_mm, const Outcome& reference) {
+  const Case plain{"plain 256", 256, std::nullopt, std::nullopt};
+  const auto e1 = vertex_errors(run(mesh, height_mm, plain, 1).colors, reference.colors);
+  const auto e2 = vertex_errors(run(mesh, height_mm, plain, 2).colors, reference.colors);
+  std::vector<double> sorted = e1;
+  std::sort(sorted.rbegin(), sorted.rend());
+  double total = 0;
+  for (const double e : sorted) total += e;
+  std::printf("  where plain 256's error lies: worst");
+  for (const double share : {0.05, 0.10, 0.25}) {
+    double sum = 0;
+    const auto n = static_cast<std::size_t>(share * double(sorted.size()));
+    for (std::size_t i = 0; i < n; ++i) sum += sorted[i];
+    std::printf(" %.0f %% of vertices: %.0f %%;", 100 * share, 100 * sum / total);
+  }
+  double m1 = 0, m2 = 0;
+  for (std::size_t i = 0; i < e1.size(); ++i) m1 += e1[i], m2 += e2[i];
+  m1 /= double(e1.size());
+  m2 /= double(e2.size());
+  double c = 0, v1 = 0, v2 = 0;
+  for (std::size_t i = 0; i < e1.size(); ++i) {
+    c += (e1[i] - m1) * (e2[i] - m2);
+    v1 += (e1[i] - m1) * (e1[i] - m1);
+    v2 += (e2[i] - m2) * (e2[i] - m2);
+  }
+  std::printf(" seeds 1 and 2 correlate at %.2f\n", c / std::sqrt(v1 * v2));
+}
+
 void bench(const std::string& name, const cs::TriangleMesh& mesh, double height_mm,
            const Options& options) {
   const Outcome reference =
@@ -117,6 +162,7 @@ void bench(const std::string& name, const cs::TriangleMesh& mesh, double height_
     std::printf("  %-46s %12zu %8.2f %8.2f %9.3f %8.2f\n", c.name.c_str(), o.rays_cast,
                 o.ao_seconds, o.ao_seconds / base_seconds, rms, rms / base_rms);
   }
+  error_concentration(mesh, height_mm, reference);
   std::fflush(stdout);
 }
 
