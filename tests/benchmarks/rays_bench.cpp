@@ -3,7 +3,8 @@
 // meshes. Prints, per mesh and case: rays cast (exact, whatever the machine's load), the
 // ambient occlusion stage's seconds and their ratio to plain 256 rays in the same run, and the
 // RMS of the final colour against the reference in 8-bit levels (all three channels), with its
-// ratio to plain 256's.
+// ratio to plain 256's, both at the vertices and as printed (the difference seen through the
+// print's scattering, the engine's heat blur at the default 0.5 mm).
 //
 //   build/tests/benchmarks/rays_bench [--threads=2] [--reference-rays=4096] [--mesh=NAME]
 //
@@ -25,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/numerical/scattering.h"
 #include "engine/pipeline/enhance.h"
 #include "support/geometry_meshes.h"
 #include "support/test_meshes.h"
@@ -48,6 +50,7 @@ struct Case {
 
 struct Outcome {
   std::vector<cs::Color3f> colors;
+  cs::TriangleMesh mesh_mm;  // the same for every case of a mesh
   double ao_seconds = 0;
   std::size_t rays_cast = 0;
 };
@@ -60,7 +63,27 @@ Outcome run(const cs::TriangleMesh& mesh, double height_mm, const Case& c, std::
   p.adaptive = c.adaptive;
   p.seed = seed;
   cs::Result r = cs::enhance(mesh, p);
-  return {std::move(r.colors), r.report.seconds.ambient_occlusion, r.ao_rays_cast};
+  return {std::move(r.colors), std::move(r.mesh_mm), r.report.seconds.ambient_occlusion,
+          r.ao_rays_cast};
+}
+
+// The same error as the print shows it: the colour difference seen through the print's own
+// scattering (the engine's heat blur at the default radius), which hides noise finer than it.
+double printed_rms_levels(const cs::HeatDiffusion& print, const std::vector<cs::Color3f>& a,
+                          const std::vector<cs::Color3f>& b) {
+  const double radius_mm = cs::ScatteringOptions{}.radius_mm;
+  double sum = 0;
+  for (int channel = 0; channel < 3; ++channel) {
+    std::vector<float> d(a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const auto pick = [&](const cs::Color3f& c) {
+        return channel == 0 ? c.r : channel == 1 ? c.g : c.b;
+      };
+      d[i] = pick(a[i]) - pick(b[i]);
+    }
+    for (const float x : print.blur(d, radius_mm)) sum += double(x) * x;
+  }
+  return 255.0 * std::sqrt(sum / (3.0 * double(a.size())));
 }
 
 double rms_levels(const std::vector<cs::Color3f>& a, const std::vector<cs::Color3f>& b) {
@@ -148,8 +171,8 @@ void bench(const std::string& name, const cs::TriangleMesh& mesh, double height_
           /*seed=*/12345);
   std::printf("\n%s at %g mm: %zu vertices; reference %d rays (%.1f s of AO)\n", name.c_str(),
               height_mm, reference.colors.size(), options.reference_rays, reference.ao_seconds);
-  std::printf("  %-46s %12s %8s %8s %9s %8s\n", "case", "rays cast", "AO s", "x 256", "RMS 8-bit",
-              "x 256");
+  std::printf("  %-46s %12s %8s %8s %9s %8s %9s %8s\n", "case", "rays cast", "AO s", "x 256",
+              "RMS 8-bit", "x 256", "printed", "x 256");
   std::vector<std::pair<Case, Outcome>> outcomes;
   for (const Case& c : cases()) outcomes.emplace_back(c, run(mesh, height_mm, c, /*seed=*/1));
   const Outcome* plain256 = nullptr;
@@ -157,10 +180,14 @@ void bench(const std::string& name, const cs::TriangleMesh& mesh, double height_
     if (c.name == "plain 256") plain256 = &o;
   const double base_seconds = plain256->ao_seconds;
   const double base_rms = rms_levels(plain256->colors, reference.colors);
+  const cs::HeatDiffusion print(reference.mesh_mm);
+  const double base_printed = printed_rms_levels(print, plain256->colors, reference.colors);
   for (const auto& [c, o] : outcomes) {
     const double rms = rms_levels(o.colors, reference.colors);
-    std::printf("  %-46s %12zu %8.2f %8.2f %9.3f %8.2f\n", c.name.c_str(), o.rays_cast,
-                o.ao_seconds, o.ao_seconds / base_seconds, rms, rms / base_rms);
+    const double printed = printed_rms_levels(print, o.colors, reference.colors);
+    std::printf("  %-46s %12zu %8.2f %8.2f %9.3f %8.2f %9.3f %8.2f\n", c.name.c_str(), o.rays_cast,
+                o.ao_seconds, o.ao_seconds / base_seconds, rms, rms / base_rms, printed,
+                printed / base_printed);
   }
   error_concentration(mesh, height_mm, reference);
   std::fflush(stdout);
