@@ -34,15 +34,15 @@ constexpr const char* kUsage = R"(usage:
   countershade preview INPUT -o FILE.png --kind plain|enhanced|opaque|color [--view front|back|left|right|top|x,y,z] [--size 512] [--score] [enhance options]
   countershade printers [--config FILE] [--printer NAME=URI]
   countershade print RESULT.wrl --printer NAME [--config FILE]
-  countershade pack PART.ply ... -o BUILD.wrl|.3mf [--gap-mm 2] [--rotate quarter|none] [--voxel-mm 1]
-                    [--printer-model NAME|FILE.json] [--layer-mm L] [--report BUILD.json] [--preview TOP.png]
+  countershade pack PART.ply|PART.wrl ... -o BUILD.wrl|.3mf [--gap-mm 2] [--rotate quarter|none]
+                    [--voxel-mm 1] [--printer-model NAME|FILE.json] [--layer-mm L] [--report BUILD.json] [--preview TOP.png]
                     [--preview-side SIDE.png] [--quiet]
   countershade calibrate make -o PLATE.wrl|.ply [--size-mm 70]
   countershade calibrate fit PHOTO.png [--light uniform|top] [--size-mm 70] [--json FILE.json]
                     [--no-glow] [--fixed-amplitude] [--rays K] [--min-radius-mm 0.02] [--max-radius-mm 3]
                     [--threads N] [--quiet]
 
-INPUT: .ply (ascii/binary, tristrips), .obj, .off, .stl, .drc. Sizes are in millimetres.
+INPUT: .ply (ascii/binary, tristrips), .obj, .off, .stl, .drc, .wrl (VRML 2.0). Sizes are in millimetres.
 exit codes: 0 done, 2 usage, 3 unreadable input, 4 does not fit the build volume, 5 canceled.
 )";
 

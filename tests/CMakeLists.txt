@@ -57,7 +57,8 @@ countershade_test(io_tests engine/io LIBS draco::draco PNG::PNG lib3mf::lib3mf Z
   engine/io/stl_reader_test.cpp
   engine/io/text_formats_test.cpp
   engine/io/textured_reader_test.cpp
-  engine/io/threemf_writer_test.cpp)
+  engine/io/threemf_writer_test.cpp
+  engine/io/vrml_reader_test.cpp)
 countershade_test(printers_tests engine/printers SOURCES
   engine/printers/builtin_profiles_test.cpp
   engine/printers/printer_profile_test.cpp)

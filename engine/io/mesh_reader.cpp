@@ -23,6 +23,7 @@
 #include "engine/io/detail/ply_reader.h"
 #include "engine/io/detail/stl_reader.h"
 #include "engine/io/detail/text_scanner.h"
+#include "engine/io/detail/vrml_reader.h"
 
 namespace countershade {
 namespace {
@@ -134,8 +135,9 @@ MeshFormat detect_format(std::span<const std::byte> head, std::uint64_t file_siz
   if (const auto by_name = format_from_extension(std::filesystem::path(source_name))) {
     return *by_name;
   }
-  throw MeshFormatError({std::string(source_name), std::nullopt, 0},
-                        "not a mesh format this engine reads (PLY, OBJ, OFF, STL, Draco .drc)");
+  throw MeshFormatError(
+      {std::string(source_name), std::nullopt, 0},
+      "not a mesh format this engine reads (PLY, OBJ, OFF, STL, Draco .drc, VRML 2.0 .wrl)");
 }
 
 [[noreturn]] void fail_empty(std::string_view source_name) {
@@ -154,6 +156,8 @@ ReadResult parse(const detail::ParseInput& input, MeshFormat format) {
       return detail::read_stl(input);
     case MeshFormat::drc:
       return detail::read_drc(input);
+    case MeshFormat::wrl:
+      return detail::read_wrl(input);
   }
   throw std::invalid_argument("unknown mesh format");
 }
@@ -168,6 +172,8 @@ MeshHeader probe(const detail::ParseInput& input, MeshFormat format) {
       return detail::probe_stl(input);
     case MeshFormat::drc:
       return detail::probe_drc(input);
+    case MeshFormat::wrl:
+      return detail::probe_wrl(input);
     case MeshFormat::obj:
       // OBJ has no header: its first statements must look like OBJ.
       if (sniff_text(input.text().substr(0, kSniffBytes)) != MeshFormat::obj) {
@@ -193,6 +199,8 @@ std::string_view format_name(MeshFormat format) {
       return "stl";
     case MeshFormat::drc:
       return "drc";
+    case MeshFormat::wrl:
+      return "wrl";
   }
   return "unknown";
 }
@@ -201,8 +209,8 @@ std::optional<MeshFormat> format_from_extension(const std::filesystem::path& pat
   std::string extension = path.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  for (MeshFormat format :
-       {MeshFormat::ply, MeshFormat::obj, MeshFormat::off, MeshFormat::stl, MeshFormat::drc}) {
+  for (MeshFormat format : {MeshFormat::ply, MeshFormat::obj, MeshFormat::off, MeshFormat::stl,
+                            MeshFormat::drc, MeshFormat::wrl}) {
     if (extension.size() > 1 && extension.substr(1) == format_name(format)) return format;
   }
   return std::nullopt;
@@ -212,6 +220,8 @@ std::optional<MeshFormat> sniff_format(std::span<const std::byte> head) {
   const std::string_view text = as_text(head);
   if (text.starts_with("ply\n") || text.starts_with("ply\r\n")) return MeshFormat::ply;
   if (text.starts_with("DRACO")) return MeshFormat::drc;
+  // Before the text formats: to OBJ's sniffing a VRML header is a comment.
+  if (detail::is_vrml_header(text)) return MeshFormat::wrl;
   std::string_view rest = text;
   while (!rest.empty() && (detail::is_blank(rest.front()) || rest.front() == '\n')) {
     rest.remove_prefix(1);

@@ -2,6 +2,7 @@
 // more builds when needed, and the errors.
 #include <gtest/gtest.h>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -82,6 +83,51 @@ TEST_F(PackCli, TwoPartsMakeOneVrmlBuildAndAReport) {
   EXPECT_EQ(build["parts"][0]["file"], path("b.ply"));  // larger first
   EXPECT_EQ(build["parts"][1]["file"], path("a.ply"));
   EXPECT_TRUE(out_.empty()) << out_;
+}
+
+// VRML parts (the format pack itself writes) pack exactly as the same parts in PLY: the same
+// placements and report, the same build file byte for byte (with colours PLY's 8 bits hold).
+TEST_F(PackCli, VrmlPartsPackLikeTheSamePartsInPly) {
+  std::vector<TriangleMesh> meshes = {testing::make_box({0, 0, 0}, {40, 30, 20}),
+                                      testing::make_icosphere(17.5, 3),
+                                      testing::make_box({5, 5, 5}, {15, 75, 12.5f})};
+  std::string ply_args, wrl_args;
+  for (std::size_t m = 0; m < meshes.size(); ++m) {
+    // 8-bit exact colours: PLY keeps 8 bits a channel, VRML every float.
+    std::vector<Color3f> colors;
+    for (std::size_t v = 0; v < meshes[m].vertex_count(); ++v)
+      colors.push_back({static_cast<float>(v % 7 * 36) / 255.0f,
+                        static_cast<float>(m * 85) / 255.0f, 64 / 255.0f});
+    const std::string name = "part" + std::to_string(m);
+    write_ply(dir_ / (name + ".ply"), meshes[m], colors);
+    write_vrml(dir_ / (name + ".wrl"), meshes[m], colors);
+    ply_args += path((name + ".ply").c_str()) + " ";
+    wrl_args += path((name + ".wrl").c_str()) + " ";
+  }
+  ASSERT_EQ(run("pack " + ply_args + "-o " + path("from-ply.wrl") + " --report " +
+                path("from-ply.json") + " --quiet"),
+            0)
+      << err_;
+  ASSERT_EQ(run("pack " + wrl_args + "-o " + path("from-wrl.wrl") + " --report " +
+                path("from-wrl.json") + " --quiet"),
+            0)
+      << err_;
+  EXPECT_TRUE(read_text_file(dir_ / "from-wrl.wrl") == read_text_file(dir_ / "from-ply.wrl"));
+  const nlohmann::json from_ply = nlohmann::json::parse(read_text_file(dir_ / "from-ply.json"));
+  const nlohmann::json from_wrl = nlohmann::json::parse(read_text_file(dir_ / "from-wrl.json"));
+  ASSERT_EQ(from_wrl["builds"].size(), 1u);
+  const nlohmann::json& a = from_ply["builds"][0];
+  const nlohmann::json& b = from_wrl["builds"][0];
+  EXPECT_EQ(b["height_mm"], a["height_mm"]);
+  EXPECT_EQ(b["packing_density"], a["packing_density"]);
+  ASSERT_EQ(b["parts"].size(), 3u);
+  for (std::size_t p = 0; p < 3; ++p) {
+    EXPECT_EQ(b["parts"][p]["rotation_deg"], a["parts"][p]["rotation_deg"]) << p;
+    EXPECT_EQ(b["parts"][p]["offset_mm"], a["parts"][p]["offset_mm"]) << p;
+    std::string name = a["parts"][p]["file"].get<std::string>();
+    name.replace(name.size() - 3, 3, "wrl");
+    EXPECT_EQ(b["parts"][p]["file"], name) << p;
+  }
 }
 
 TEST_F(PackCli, ABuildAs3mf) {

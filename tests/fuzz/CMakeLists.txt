@@ -11,6 +11,7 @@ add_library(fuzz_engine_io STATIC
   ${ENGINE}/io/mesh_reader.cpp ${ENGINE}/io/ply_header.cpp ${ENGINE}/io/ply_reader.cpp
   ${ENGINE}/io/obj_reader.cpp
   ${ENGINE}/io/off_reader.cpp ${ENGINE}/io/stl_reader.cpp ${ENGINE}/io/draco_reader.cpp
+  ${ENGINE}/io/vrml_reader.cpp
   ${ENGINE}/base/errors.cpp ${ENGINE}/base/run_control.cpp ${ENGINE}/pipeline/params.cpp
   ${ENGINE}/geometry/print_estimate.cpp ${ENGINE}/geometry/vertex_adjacency.cpp
   ${ENGINE}/shading/counter_shading.cpp ${ENGINE}/printers/printer_profile.cpp
@@ -30,12 +31,12 @@ function(countershade_fuzzer name)
   target_link_libraries(${name} PRIVATE ${F_LIBS})
 endfunction()
 
-foreach(format ply obj off stl drc)
+foreach(format ply obj off stl drc wrl)
   countershade_fuzzer(fuzz_${format} LIBS fuzz_engine_io)
 endforeach()
 countershade_fuzzer(fuzz_params LIBS fuzz_engine_io)
 countershade_fuzzer(fuzz_multipart SOURCES ${PROJECT_SOURCE_DIR}/server/http/multipart_parser.cpp)
 countershade_fuzzer(fuzz_device_id SOURCES ${PROJECT_SOURCE_DIR}/printer/backends/device_id.cpp)
 
-add_custom_target(fuzzers DEPENDS fuzz_ply fuzz_obj fuzz_off fuzz_stl fuzz_drc fuzz_params
+add_custom_target(fuzzers DEPENDS fuzz_ply fuzz_obj fuzz_off fuzz_stl fuzz_drc fuzz_wrl fuzz_params
                                   fuzz_multipart fuzz_device_id)

@@ -197,6 +197,24 @@ def device_reply(text, little=False):
     return prefix + text.encode()
 
 
+def write_wrl():
+    points = "".join("%g %g %g,\n" % v for v in V)
+    colours = "".join("%g %g %g,\n" % tuple(c / 255 for c in RGB[i]) for i in range(4))
+    faces = "".join("%d, %d, %d, -1,\n" % f for f in F)
+    put("wrl", "tetra_writer.wrl", "#VRML V2.0 utf8\nShape {\n  appearance Appearance { material "
+        "Material { } }\n  geometry IndexedFaceSet {\n    solid TRUE\n    colorPerVertex TRUE\n"
+        "    coord Coordinate { point [\n" + points + "] }\n    color Color { color [\n" + colours +
+        "] }\n    coordIndex [\n" + faces + "]\n  }\n}\n")
+    put("wrl", "transform_use.wrl", "#VRML V2.0 utf8\n# nested\nDEF T Transform { translation 1 2 3 "
+        "rotation 0 0 1 1.5708 scale 2 2 2 center 0.5 0 0 children [\n  DEF S Shape { appearance "
+        "Appearance { material Material { diffuseColor 1 0 0 } }\n  geometry IndexedFaceSet { ccw "
+        "FALSE coord DEF C Coordinate { point [" + points + "] } coordIndex [0 1 2 3 -1 0 2 1]\n"
+        "  color Color { color [1 0 0, 0 1 0] } colorPerVertex FALSE colorIndex [1 0] } } ] }\n"
+        "Group { children [ USE S Shape { geometry IndexedFaceSet { coord USE C coordIndex [0 1 3] "
+        "color Color { color [0 0 1 1 1 0] } colorIndex [0 1 0] } } ] }\nROUTE a.b TO c.d\n"
+        "Viewpoint { description \"a { b\" }\n")
+
+
 def write_device_id():
     put("device_id", "z450", device_reply("MFG:Z Corporation;MDL:ZPrinter 450;CMD:ZPL;SN:Z450-0001;"))
     put("device_id", "long_keys_little_endian",
@@ -211,6 +229,7 @@ def main():
     write_off()
     write_stl()
     write_drc()
+    write_wrl()
     write_params()
     write_multipart()
     write_device_id()

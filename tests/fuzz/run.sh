@@ -4,7 +4,7 @@
 #
 #   tests/fuzz/run.sh TARGET|all SECONDS      e.g. tests/fuzz/run.sh ply 300, run.sh all 20
 #
-# TARGET is ply, obj, off, stl, drc, params, multipart or device_id (or fuzz_<name>). The
+# TARGET is ply, obj, off, stl, drc, wrl, params, multipart or device_id (or fuzz_<name>). The
 # instrumented build lives in $FUZZ_BUILD_DIR (default build-fuzz, configured with clang on first
 # use; only the fuzz targets are built). The committed seeds in tests/fuzz/corpus/<target> are
 # read, never written; what a run discovers goes to $FUZZ_BUILD_DIR/fuzz-corpus/<target>, and
@@ -13,7 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-all_targets=(ply obj off stl drc params multipart device_id)
+all_targets=(ply obj off stl drc wrl params multipart device_id)
 if [ $# -ne 2 ] || ! [[ "$2" =~ ^[0-9]+$ ]]; then
   echo "usage: $0 TARGET|all SECONDS   (targets: ${all_targets[*]})" >&2
   exit 2
