@@ -483,9 +483,10 @@ class MeshBuilder {
     const Node* geometry = node.node("geometry");
     if (!geometry) return;
     if (geometry->type != "IndexedFaceSet") {
-      lex_.fail(geometry->line, geometry->type +
-                                    " geometry is not read (only IndexedFaceSet); convert it "
-                                    "to a mesh first");
+      // Quoted: a node type skipped whole is whatever bytes the file holds (found by fuzz_wrl).
+      lex_.fail(geometry->line, "geometry " + detail::quoted(geometry->type) +
+                                    " is not read (only IndexedFaceSet); convert it to a mesh "
+                                    "first");
     }
     Color3f diffuse = kVrmlDefaultDiffuse;
     if (const Node* appearance = node.node("appearance")) {

@@ -193,8 +193,10 @@ TEST(VrmlReader, MalformedFilesNameTheFileAndTheLine) {
        "expected a number, found 'x'", 4},
       {shape_start + "coord Coordinate { point [ 0 0 0, 1 0 0,\n0 1e 0 ] } } }\n",
        "expected a number, found '1e'", 4},
-      {"#VRML V2.0 utf8\n\nShape { geometry\n  Box { size 1 1 1 } }\n", "Box geometry is not read",
-       4},
+      {"#VRML V2.0 utf8\n\nShape { geometry\n  Box { size 1 1 1 } }\n",
+       "geometry 'Box' is not read", 4},
+      // A node type of any bytes is named in printable ASCII (found by fuzz_wrl).
+      {"#VRML V2.0 utf8\nShape { geometry \xff\xfeSet { } }\n", "geometry '\\xff\\xfeSet'", 2},
       {"#VRML V2.0 utf8\nGroup { children [\n PROTO Thing [ ] { } ] }\n", "PROTO is not read", 3},
       {"#VRML V2.0 utf8\nGroup { children [\n Switch { choice [ ] } ] }\n", "Switch is not read",
        3},
