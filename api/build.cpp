@@ -3,12 +3,21 @@
 namespace countershade::api {
 
 std::string_view to_string(BuildRotation rotation) {
-  return rotation == BuildRotation::quarter ? "quarter" : "none";
+  switch (rotation) {
+    case BuildRotation::quarter:
+      return "quarter";
+    case BuildRotation::free:
+      return "free";
+    case BuildRotation::none:
+      break;
+  }
+  return "none";
 }
 
 std::optional<BuildRotation> build_rotation_from_string(std::string_view name) {
   if (name == "quarter") return BuildRotation::quarter;
   if (name == "none") return BuildRotation::none;
+  if (name == "free") return BuildRotation::free;
   return std::nullopt;
 }
 

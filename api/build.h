@@ -19,7 +19,7 @@
 
 namespace countershade::api {
 
-enum class BuildRotation { none, quarter };
+enum class BuildRotation { none, quarter, free };  // free: 15-degree steps
 
 std::string_view to_string(BuildRotation rotation);
 std::optional<BuildRotation> build_rotation_from_string(std::string_view name);

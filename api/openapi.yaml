@@ -529,7 +529,8 @@ paths:
       description: |
         The parts are the jobs' result.ply files (placed, in mm, with their colours). Each is
         voxelised and grown by gap_mm (also the least distance to the bed's walls), then placed
-        lowest first, turning about Z by quarter turns when rotate is "quarter"; a part only
+        lowest first, turning about Z by quarter turns when rotate is "quarter", every 15
+        degrees when it is "free" (24 turns: slower, for parts that nest at a slant); a part only
         goes where nothing is above it, so the parts come out in reverse order, lifted straight
         up. 201 means the build is committed (never lost) and queued; follow it with GET
         /api/v1/builds/{id} or its events.
@@ -565,7 +566,7 @@ paths:
           description: |
             error.field names what is wrong: "body" (not a JSON object), an unknown member
             (unknown_field), "jobs" (missing, not an array, empty), "jobs[i]" (not a string, or
-            listed twice), "gap_mm" (not a number from 0 to 20), "rotate" (not quarter or none),
+            listed twice), "gap_mm" (not a number from 0 to 20), "rotate" (not quarter, none or free),
             "printer" (not a string; unknown_printer for a name no printer has).
           content:
             application/json:
@@ -1314,7 +1315,7 @@ components:
           items: {type: string}
         printer: {type: [string, "null"], description: the printer the build is for; its print goes there by default}
         gap_mm: {type: number, minimum: 0, maximum: 20, default: 2, description: least distance between parts and to the bed's walls}
-        rotate: {type: string, enum: [quarter, none], default: quarter, description: turns about Z the packer may use}
+        rotate: {type: string, enum: [quarter, none, free], default: quarter, description: "turns about Z the packer may use: quarter turns, none, or free (every 15 degrees)"}
     Build:
       type: object
       required: [id, state, stage, progress, jobs, printer, gap_mm, rotate, report,
@@ -1330,7 +1331,7 @@ components:
           items: {type: string}
         printer: {type: [string, "null"]}
         gap_mm: {type: number}
-        rotate: {type: string, enum: [quarter, none]}
+        rotate: {type: string, enum: [quarter, none, free]}
         report:
           description: null until succeeded
           oneOf:
@@ -1368,7 +1369,7 @@ components:
             required: [job_id, rotation_deg, offset_mm, size_mm]
             properties:
               job_id: {type: string}
-              rotation_deg: {type: integer, enum: [0, 90, 180, 270], description: "counter-clockwise about +Z, before the offset"}
+              rotation_deg: {type: integer, minimum: 0, maximum: 345, multipleOf: 15, description: "counter-clockwise about +Z, before the offset: 0 with rotate none, a multiple of 90 with quarter, of 15 with free"}
               offset_mm:
                 type: array
                 description: where the turned part's bounding-box minimum sits in the build
@@ -1411,6 +1412,7 @@ components:
         voxel_mm: {type: number}
         margin_mm: {type: number}
         rotate: {type: string}
+        rotate_step_deg: {type: [integer, "null"], description: "the step between allowed turns: 90 (quarter), 15 (free), null (none)"}
     SpoolConflict:
       allOf:
         - {$ref: "#/components/schemas/Error"}

@@ -2,6 +2,7 @@
 // packed into as few builds of the printer (--printer-model, the Z450 by default) as possible,
 // each written as one VRML file that the printer's software reads as one job, with a build
 // report.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -56,11 +57,18 @@ PackCommand pack_command(Args args) {
   c.options.printer = printer_model_from(a);
   if (!c.layer_mm) c.layer_mm = c.options.printer.layer_choices_mm.front();
   if (const auto rotate = a.value("--rotate")) {
-    if (*rotate == "none") {
-      c.options.rotation = PackOptions::Rotation::none;
-    } else if (*rotate != "quarter") {
-      throw UsageError("--rotate " + *rotate + ": must be none or quarter");
-    }
+    const auto rotation = rotation_from_name(*rotate);
+    if (!rotation) throw UsageError("--rotate " + *rotate + ": must be none, quarter or free");
+    c.options.rotation = *rotation;
+  }
+  if (const auto step = a.value("--rotate-step-deg")) {
+    if (c.options.rotation != PackOptions::Rotation::free)
+      throw UsageError("--rotate-step-deg " + *step + ": only with --rotate free");
+    const double deg = Arguments::to_number(*step, "--rotate-step-deg");
+    // The range (a divisor of 90) is the packer's to check; a fraction is not even a step.
+    if (deg != std::floor(deg) || std::abs(deg) > 360)
+      throw UsageError("--rotate-step-deg " + *step + ": must be a whole number of degrees");
+    c.options.free_step_deg = static_cast<int>(deg);
   }
   c.threads = a.value("--threads");
   c.quiet = a.flag("--quiet");

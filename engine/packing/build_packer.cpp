@@ -16,7 +16,7 @@ namespace {
 
 // One turn of one part, as the search needs it.
 struct PartShape {
-  int quarter_turns = 0;
+  int rotation_deg = 0;
   Vec3d size_mm;
   int nx = 0, ny = 0;                // footprint of the solid, in voxels
   int margin_nx = 0, margin_ny = 0;  // and of its margin (2 r more)
@@ -33,12 +33,12 @@ struct PartShape {
   }
 };
 
-PartShape shape_of(const TriangleMesh& turned_mesh, int quarter_turns, double voxel_mm,
+PartShape shape_of(const TriangleMesh& turned_mesh, int rotation_deg, double voxel_mm,
                    double gap_voxels, double* volume_mm3) {
   const VoxelGrid solid = voxelize_solid(turned_mesh, voxel_mm);
   const VoxelGrid margin = gap_margin(solid, gap_voxels);
   PartShape shape;
-  shape.quarter_turns = quarter_turns;
+  shape.rotation_deg = rotation_deg;
   shape.size_mm = bounding_box(turned_mesh.positions).size();
   shape.nx = solid.nx;
   shape.ny = solid.ny;
@@ -118,7 +118,7 @@ class BuildState {
       h = std::max(h, c.z + col.z);
     }
     build_.placements.push_back({.part = part,
-                                 .quarter_turns = shape.quarter_turns,
+                                 .rotation_deg = shape.rotation_deg,
                                  .offset_mm = {c.x * voxel_mm_, c.y * voxel_mm_, c.z * voxel_mm_},
                                  .size_mm = shape.size_mm});
     build_.height_mm = std::max(build_.height_mm, c.top_mm);
@@ -231,12 +231,50 @@ void check_options(const PackOptions& options) {
     throw ParamError("gap_mm", "must be between 0 and 20 mm");
   if (!(options.voxel_mm > 0 && options.voxel_mm <= 1))
     throw ParamError("voxel_mm", "must be more than 0 and at most 1 mm");
+  const int step = options.free_step_deg;
+  if (options.rotation == PackOptions::Rotation::free &&
+      !(step >= 1 && step <= 45 && 90 % step == 0))
+    throw ParamError("rotate_step_deg", "must divide 90 degrees, from 1 to 45 (" +
+                                            std::to_string(step) + " does not)");
   const BuildVolume& v = options.printer.volume;
   if (!(v.x_mm > 0 && v.y_mm > 0 && v.z_mm > 0))
     throw ParamError("volume", "every side of the build volume must be positive");
 }
 
 }  // namespace
+
+std::string_view rotation_name(PackOptions::Rotation rotation) {
+  switch (rotation) {
+    case PackOptions::Rotation::none:
+      return "none";
+    case PackOptions::Rotation::quarter:
+      return "quarter";
+    case PackOptions::Rotation::free:
+      return "free";
+  }
+  return "none";
+}
+
+std::optional<PackOptions::Rotation> rotation_from_name(std::string_view name) {
+  for (const auto r :
+       {PackOptions::Rotation::none, PackOptions::Rotation::quarter, PackOptions::Rotation::free})
+    if (name == rotation_name(r)) return r;
+  return std::nullopt;
+}
+
+std::vector<int> allowed_turns_deg(const PackOptions& options) {
+  switch (options.rotation) {
+    case PackOptions::Rotation::none:
+      return {0};
+    case PackOptions::Rotation::quarter:
+      return {0, 90, 180, 270};
+    case PackOptions::Rotation::free:
+      break;
+  }
+  std::vector<int> turns;
+  for (int deg = 0; deg < 360; deg += std::max(options.free_step_deg, 1)) turns.push_back(deg);
+  return turns;
+}
 
 PartDoesNotFitError::PartDoesNotFitError(std::size_t part, const std::string& name,
                                          const Vec3d& size_mm, const BuildVolume& volume)
@@ -255,7 +293,7 @@ void require_box_fits(std::size_t part, const std::string& name, const Vec3d& si
   const BuildVolume& v = options.printer.volume;
   const double wall_mm = 2 * options.gap_mm;
   const bool straight = size_mm.x + wall_mm <= v.x_mm && size_mm.y + wall_mm <= v.y_mm;
-  const bool turned = options.rotation == PackOptions::Rotation::quarter &&
+  const bool turned = options.rotation != PackOptions::Rotation::none &&
                       size_mm.y + wall_mm <= v.x_mm && size_mm.x + wall_mm <= v.y_mm;
   if ((straight || turned) && size_mm.z <= v.z_mm) return;
   throw PartDoesNotFitError(part, name, size_mm, v);
@@ -275,11 +313,11 @@ PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& optio
   StageProgress progress(control, Stage::packing, parts.size() * 2);
   std::vector<std::vector<PartShape>> shapes(parts.size());
   std::vector<double> volume_mm3(parts.size(), 0);
-  const int turns = options.rotation == PackOptions::Rotation::quarter ? 4 : 1;
+  const std::vector<int> turns = allowed_turns_deg(options);
   for (std::size_t p = 0; p < parts.size(); ++p) {
-    for (int k = 0; k < turns; ++k) {
-      PartShape shape = shape_of(quarter_turn(parts[p].mesh_mm, k), k, options.voxel_mm, gap_voxels,
-                                 k == 0 ? &volume_mm3[p] : nullptr);
+    for (const int deg : turns) {
+      PartShape shape = shape_of(turn_about_z(parts[p].mesh_mm, deg), deg, options.voxel_mm,
+                                 gap_voxels, deg == 0 ? &volume_mm3[p] : nullptr);
       // A turn that gives a shape already tried (a cube's four, a box's two) is tried once.
       const bool seen = std::any_of(shapes[p].begin(), shapes[p].end(),
                                     [&](const PartShape& s) { return s.same_solid(shape); });
@@ -326,7 +364,7 @@ PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& optio
 }
 
 TriangleMesh placed_part(const TriangleMesh& mesh_mm, const PartPlacement& placement) {
-  TriangleMesh out = quarter_turn(mesh_mm, placement.quarter_turns);
+  TriangleMesh out = turn_about_z(mesh_mm, placement.rotation_deg);
   for (Vec3f& p : out.positions) p = Vec3f(Vec3d(p) + placement.offset_mm);
   return out;
 }

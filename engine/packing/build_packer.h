@@ -3,7 +3,7 @@
 //
 // A powder printer spends the same time on a layer whatever it holds, so a build's print time
 // is its height. The packer places taller parts first (then larger, by solid volume), each at
-// the position and quarter turn where its top is lowest, then closes off the least empty
+// the position and allowed turn where its top is lowest, then closes off the least empty
 // space under it (the voxels between what is already there and the part's underside, lost for
 // good since nothing goes under a part), then uses the least bed area (the bounding rectangle
 // of all footprints), then lies deepest, nearest the bed's origin corner. Lowest top first
@@ -22,8 +22,10 @@
 // which stays empty.
 
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/base/errors.h"
@@ -40,9 +42,18 @@ struct PackOptions {
   PrinterProfile printer = default_profile();  // its volume is the bed and the height limit
   double gap_mm = 2.0;    // least distance between parts, and from the bed's walls; 0 to 20
   double voxel_mm = 1.0;  // grid of the search; (0, 1]
-  enum class Rotation { none, quarter };
-  Rotation rotation = Rotation::quarter;  // quarter: 0, 90, 180 and 270 degrees about Z
+  /// The turns about Z a part may take: none; quarter (0, 90, 180 and 270 degrees); free,
+  /// every multiple of free_step_deg (15 degrees by default: 24 turns, six times the quarter
+  /// turns' search, for parts whose footprints nest better at a slant).
+  enum class Rotation { none, quarter, free };
+  Rotation rotation = Rotation::quarter;
+  int free_step_deg = 15;  // a divisor of 90 from 1 to 45, so that free includes the quarters
 };
+
+std::string_view rotation_name(PackOptions::Rotation rotation);
+std::optional<PackOptions::Rotation> rotation_from_name(std::string_view name);
+/// The turns, in degrees counter-clockwise about +Z, that the options allow (0 first).
+std::vector<int> allowed_turns_deg(const PackOptions& options);
 
 /// One finished part, placed and sized in mm (as the enhance job wrote it).
 struct PackPart {
@@ -51,10 +62,10 @@ struct PackPart {
 };
 
 struct PartPlacement {
-  std::size_t part = 0;   // index into the parts given
-  int quarter_turns = 0;  // counter-clockwise about +Z, before the offset
-  Vec3d offset_mm;        // where the turned part's bounding-box minimum goes in the build
-  Vec3d size_mm;          // of the turned part
+  std::size_t part = 0;  // index into the parts given
+  int rotation_deg = 0;  // counter-clockwise about +Z, before the offset; one of the allowed
+  Vec3d offset_mm;       // where the turned part's bounding-box minimum goes in the build
+  Vec3d size_mm;         // of the turned part
 };
 
 struct PackedBuild {
@@ -82,15 +93,16 @@ class PartDoesNotFitError : public Error {
 };
 
 /// The packer's rule on a bounding box instead of voxels, for refusing a part before packing:
-/// the box must fit the bed with the gap to every wall, in an allowed turn, and be no taller
-/// than the volume. Throws PartDoesNotFitError (part, name) when it does not. (The packer rounds
-/// sizes up to whole voxels, so a part within a voxel of the limit may pass this and still not
-/// fit: pack_builds then throws.)
+/// the box must fit the bed with the gap to every wall, straight or (when any turn is allowed)
+/// turned a quarter, and be no taller than the volume. (A slanted turn that only free allows
+/// is not tried here: such a part is refused early though the packer might have fitted it.) Throws
+/// PartDoesNotFitError (part, name) when it does not. (The packer rounds sizes up to whole voxels,
+/// so a part within a voxel of the limit may pass this and still not fit: pack_builds then throws.)
 void require_box_fits(std::size_t part, const std::string& name, const Vec3d& size_mm,
                       const PackOptions& options);
 
-/// Checks the options (ParamError naming "gap_mm" or "voxel_mm") and packs every part into as
-/// many builds as needed. Reports Stage::packing; cancellable between parts.
+/// Checks the options (ParamError naming "gap_mm", "voxel_mm" or "rotate_step_deg") and packs every
+/// part into as many builds as needed. Reports Stage::packing; cancellable between parts.
 PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,
                        const RunControl& control = {});
 

@@ -21,7 +21,7 @@ nlohmann::json build_report_json(const PackResult& result, const PackOptions& op
       alone_minutes += alone.minutes_nominal;
       alone_drying += alone.drying_minutes;
       parts.push_back({{"file", files.part_files.at(p.part)},
-                       {"rotation_deg", 90 * p.quarter_turns},
+                       {"rotation_deg", p.rotation_deg},
                        {"offset_mm", {p.offset_mm.x, p.offset_mm.y, p.offset_mm.z}},
                        {"size_mm", {p.size_mm.x, p.size_mm.y, p.size_mm.z}}});
     }
@@ -38,13 +38,14 @@ nlohmann::json build_report_json(const PackResult& result, const PackOptions& op
                            {"drying_minutes", alone_drying}};
     builds.push_back(std::move(entry));
   }
-  return {{"printer", printer.name},
-          {"build_volume_mm", {volume.x_mm, volume.y_mm, volume.z_mm}},
-          {"gap_mm", options.gap_mm},
-          {"voxel_mm", result.voxel_mm},
-          {"margin_mm", result.margin_mm},
-          {"rotate", options.rotation == PackOptions::Rotation::quarter ? "quarter" : "none"},
-          {"builds", builds}};
+  // The step between the turns allowed (none: no step, no turn).
+  const std::vector<int> turns = allowed_turns_deg(options);
+  const nlohmann::json step_deg = turns.size() > 1 ? nlohmann::json(turns[1]) : nullptr;
+  return {
+      {"printer", printer.name},       {"build_volume_mm", {volume.x_mm, volume.y_mm, volume.z_mm}},
+      {"gap_mm", options.gap_mm},      {"voxel_mm", result.voxel_mm},
+      {"margin_mm", result.margin_mm}, {"rotate", rotation_name(options.rotation)},
+      {"rotate_step_deg", step_deg},   {"builds", builds}};
 }
 
 }  // namespace countershade

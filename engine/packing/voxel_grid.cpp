@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <numbers>
 
 #include "engine/base/errors.h"
 #include "engine/geometry/print_size.h"
@@ -269,6 +270,25 @@ TriangleMesh quarter_turn(const TriangleMesh& mesh_mm, int quarter_turns) {
   if (out.positions.empty()) return out;
   const BoundingBox box = bounding_box(out.positions);
   for (Vec3f& p : out.positions) p = Vec3f(Vec3d(p) - box.min);
+  return out;
+}
+
+TriangleMesh turn_about_z(const TriangleMesh& mesh_mm, int degrees) {
+  if (degrees % 90 == 0) return quarter_turn(mesh_mm, degrees / 90);
+  TriangleMesh out = mesh_mm;
+  const double angle = degrees * std::numbers::pi / 180.0;
+  const double c = std::cos(angle), s = std::sin(angle);
+  // Turned and moved in double precision in one step, so that the bounding box's minimum is
+  // taken from the turned values before they are rounded to float.
+  std::vector<Vec3d> turned;
+  turned.reserve(out.positions.size());
+  Vec3d lo{INFINITY, INFINITY, INFINITY};
+  for (const Vec3f& p : out.positions) {
+    turned.emplace_back(c * p.x - s * p.y, s * p.x + c * p.y, double{p.z});
+    lo = {std::min(lo.x, turned.back().x), std::min(lo.y, turned.back().y),
+          std::min(lo.z, turned.back().z)};
+  }
+  for (std::size_t i = 0; i < turned.size(); ++i) out.positions[i] = Vec3f(turned[i] - lo);
   return out;
 }
 

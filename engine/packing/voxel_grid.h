@@ -57,5 +57,8 @@ int gap_margin_extent(double gap_voxels);
 /// bounding box starts at the origin. (The packer voxelises each turn of a part afresh rather
 /// than turning a grid, so the grid and the mesh it places agree to the last voxel.)
 TriangleMesh quarter_turn(const TriangleMesh& mesh_mm, int quarter_turns);
+/// The same for any whole number of degrees: multiples of 90 exactly as quarter_turn, others
+/// through cos and sin in double precision (to a few 1e-6 mm on a part of the bed's size).
+TriangleMesh turn_about_z(const TriangleMesh& mesh_mm, int degrees);
 
 }  // namespace countershade

@@ -73,7 +73,7 @@ api::BuildRequest parse_build_request(const std::string& body) {
   if (const auto it = json.find("rotate"); it != json.end()) {
     const auto rotate =
         it->is_string() ? api::build_rotation_from_string(it->get<std::string>()) : std::nullopt;
-    if (!rotate) throw bad_request("rotate", "rotate must be \"quarter\" or \"none\"");
+    if (!rotate) throw bad_request("rotate", "rotate must be \"quarter\", \"none\" or \"free\"");
     request.rotate = *rotate;
   }
   return request;

@@ -26,6 +26,19 @@ ServiceError for_field(const ServiceError& error, const std::string& field) {
   return ServiceError(error.code(), error.what(), field);
 }
 
+/// The API's turns as the packer's (free: the packer's default step, 15 degrees).
+PackOptions::Rotation pack_rotation(api::BuildRotation rotation) {
+  switch (rotation) {
+    case api::BuildRotation::quarter:
+      return PackOptions::Rotation::quarter;
+    case api::BuildRotation::free:
+      return PackOptions::Rotation::free;
+    case api::BuildRotation::none:
+      break;
+  }
+  return PackOptions::Rotation::none;
+}
+
 }  // namespace
 
 BuildService::BuildService(const ServerConfig& config, JobEngine& engine, JobService& jobs)
@@ -104,8 +117,8 @@ std::vector<BuildPlanRequest::Part> BuildService::parts_of(const api::BuildReque
       const auto& size = job->report.at("estimate").at("size_mm");
       try {
         check_build_part(id, size.at("x").get<double>(), size.at("y").get<double>(),
-                         size.at("z").get<double>(), request.gap_mm,
-                         request.rotate == api::BuildRotation::quarter, printer_of(request));
+                         size.at("z").get<double>(), request.gap_mm, pack_rotation(request.rotate),
+                         printer_of(request));
       } catch (const PartTooLarge& e) {
         throw ServiceError(ServiceErrorCode::part_too_large, e.what(), field);
       }
@@ -276,7 +289,7 @@ std::optional<api::JobEvent> BuildService::plan(const api::Build& build, std::st
     BuildPlanRequest request;
     request.parts = parts_of(build.request, false);  // a job removed meanwhile fails the build
     request.gap_mm = build.request.gap_mm;
-    request.quarter_turns = build.request.rotate == api::BuildRotation::quarter;
+    request.rotation = pack_rotation(build.request.rotate);
     request.out_dir = build_dir(id);
     request.printer = printer_of(build.request);
     remove_outputs(request.out_dir);  // what an earlier attempt left

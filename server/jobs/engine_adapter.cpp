@@ -87,8 +87,8 @@ nlohmann::json build_document_report(const nlohmann::json& packing) {
     part["job_id"] = part["file"];
     part.erase("file");
   }
-  for (const char* key :
-       {"printer", "build_volume_mm", "gap_mm", "voxel_mm", "margin_mm", "rotate"})
+  for (const char* key : {"printer", "build_volume_mm", "gap_mm", "voxel_mm", "margin_mm", "rotate",
+                          "rotate_step_deg"})
     report[key] = packing[key];
   return report;
 }
@@ -96,12 +96,12 @@ nlohmann::json build_document_report(const nlohmann::json& packing) {
 }  // namespace
 
 void check_build_part(const std::string& job_id, double size_x_mm, double size_y_mm,
-                      double size_z_mm, double gap_mm, bool quarter_turns,
+                      double size_z_mm, double gap_mm, PackOptions::Rotation rotation,
                       const PrinterProfile& printer) {
   PackOptions options;
   options.printer = printer;
   options.gap_mm = gap_mm;
-  options.rotation = quarter_turns ? PackOptions::Rotation::quarter : PackOptions::Rotation::none;
+  options.rotation = rotation;
   try {
     require_box_fits(0, job_id, {size_x_mm, size_y_mm, size_z_mm}, options);
   } catch (const PartDoesNotFitError& e) {
@@ -116,8 +116,7 @@ BuildPlan plan_build_with_engine(const BuildPlanRequest& request, const RunContr
   PackOptions options;
   options.printer = request.printer;
   options.gap_mm = request.gap_mm;
-  options.rotation =
-      request.quarter_turns ? PackOptions::Rotation::quarter : PackOptions::Rotation::none;
+  options.rotation = request.rotation;
   PackOutputs outputs;
   outputs.build = request.out_dir / "result.wrl";
   outputs.top_picture = request.out_dir / "top.png";

@@ -13,6 +13,7 @@
 
 #include "engine/base/run_control.h"
 #include "engine/io/mesh_reader.h"
+#include "engine/packing/build_packer.h"
 #include "engine/pipeline/enhance_report.h"
 #include "engine/printers/builtin_profiles.h"
 #include "engine/printers/printer_profile.h"
@@ -57,7 +58,7 @@ struct BuildPlanRequest {
   };
   std::vector<Part> parts;
   double gap_mm = 2.0;
-  bool quarter_turns = true;      // else no turn at all
+  PackOptions::Rotation rotation = PackOptions::Rotation::quarter;  // free: 15-degree steps
   std::filesystem::path out_dir;  // gets result.wrl, top.png, front.png and report.json
   PrinterProfile printer = default_profile();  // the bed, height limit, layer and estimates
 };
@@ -83,7 +84,7 @@ class PartTooLarge : public std::runtime_error {
 /// Refuses a part of this size before a build is planned: throws PartTooLarge when its
 /// bounding box with the gap around it fits the printer's volume in no allowed turn.
 void check_build_part(const std::string& job_id, double size_x_mm, double size_y_mm,
-                      double size_z_mm, double gap_mm, bool quarter_turns,
+                      double size_z_mm, double gap_mm, PackOptions::Rotation rotation,
                       const PrinterProfile& printer);
 /// The real engine's packing (engine/builds/pack_build.h): writes the files atomically, the
 /// report last. Throws PartTooLarge, the engine's errors, Canceled on a stop.

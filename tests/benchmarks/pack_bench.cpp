@@ -4,6 +4,7 @@
 // seconds and peak memory of the packer; and the same density and builds for the baseline.
 //
 //   build/tests/benchmarks/pack_bench [--mesh=PATH] [--gap-mm=2] [--voxel-mm=1]
+//   [--rotate=quarter|free|none]
 //
 // The parts are made from the sample scan (../shared/meshes/stanford-bunny.obj unless --mesh):
 // copies sized to heights spread evenly from 20 to 80 mm, turned three ways in turn (standing,
@@ -42,6 +43,7 @@ struct Options {
       std::filesystem::path(COUNTERSHADE_SHARED_MESHES) / "stanford-bunny.obj";
   double gap_mm = 2.0;
   double voxel_mm = 1.0;
+  cs::PackOptions::Rotation rotation = cs::PackOptions::Rotation::quarter;
 };
 
 struct PartSet {
@@ -234,8 +236,12 @@ int main(int argc, char** argv) {
       options.gap_mm = std::stod(value);
     } else if (take(argv[i], "--voxel-mm=", value)) {
       options.voxel_mm = std::stod(value);
+    } else if (take(argv[i], "--rotate=", value) && cs::rotation_from_name(value)) {
+      options.rotation = *cs::rotation_from_name(value);
     } else {
-      std::fprintf(stderr, "usage: pack_bench [--mesh=PATH] [--gap-mm=G] [--voxel-mm=V]\n");
+      std::fprintf(stderr,
+                   "usage: pack_bench [--mesh=PATH] [--gap-mm=G] [--voxel-mm=V] "
+                   "[--rotate=quarter|free|none]\n");
       return 2;
     }
   }
@@ -248,10 +254,11 @@ int main(int argc, char** argv) {
   cs::PackOptions pack;
   pack.gap_mm = options.gap_mm;
   pack.voxel_mm = options.voxel_mm;
+  pack.rotation = options.rotation;
 
-  std::printf("%s, %zu vertices; gap %.1f mm, voxels %.2f mm, quarter turns; %ld cores\n\n",
+  std::printf("%s, %zu vertices; gap %.1f mm, voxels %.2f mm, turns: %s; %ld cores\n\n",
               options.mesh.filename().c_str(), scan.positions.size(), pack.gap_mm, pack.voxel_mm,
-              sysconf(_SC_NPROCESSORS_ONLN));
+              std::string(cs::rotation_name(pack.rotation)).c_str(), sysconf(_SC_NPROCESSORS_ONLN));
   std::printf(
       "| set | parts | builds | heights mm | density | shelf builds | shelf heights mm | shelf "
       "density | density / shelf | seconds | peak MiB |\n");

@@ -130,6 +130,29 @@ TEST_F(PackCli, VrmlPartsPackLikeTheSamePartsInPly) {
   }
 }
 
+// --rotate free: a 280 mm bar fits the Z450's bed only at a slant (60 degrees, see
+// build_packer_test); the report gives the turn and the step.
+TEST_F(PackCli, FreeTurnsFitABarAtASlantAndTheReportSaysSo) {
+  const std::string bar = box("bar.ply", 280, 8, 8, {0.5f, 0.5f, 0.5f});
+  EXPECT_EQ(run("pack " + bar + " -o " + path("quarter.wrl") + " --quiet"), 4);
+  ASSERT_EQ(run("pack " + bar + " -o " + path("free.wrl") + " --rotate free --report " +
+                path("free.json") + " --quiet"),
+            0)
+      << err_;
+  const nlohmann::json report = nlohmann::json::parse(read_text_file(dir_ / "free.json"));
+  EXPECT_EQ(report["rotate"], "free");
+  EXPECT_EQ(report["rotate_step_deg"], 15);
+  const int deg = report["builds"][0]["parts"][0]["rotation_deg"].get<int>();
+  EXPECT_TRUE(deg == 60 || deg == 120 || deg == 240 || deg == 300) << deg;
+  ASSERT_EQ(run("pack " + bar + " -o " + path("step.wrl") +
+                " --rotate free --rotate-step-deg 30 "
+                "--report " +
+                path("step.json") + " --quiet"),
+            0)
+      << err_;
+  EXPECT_EQ(nlohmann::json::parse(read_text_file(dir_ / "step.json"))["rotate_step_deg"], 30);
+}
+
 TEST_F(PackCli, ABuildAs3mf) {
   // The package's contents (an object and a build item per part, their colours) are checked in
   // tests/engine/io/threemf_writer_test.cpp; here, that -o BUILD.3mf writes one.
@@ -189,8 +212,14 @@ TEST_F(PackCli, BadFlagsAreUsageErrors) {
   const std::string a = box("a.ply", 10, 10, 10, {0.5f, 0.5f, 0.5f});
   EXPECT_EQ(run("pack " + a + " -o " + path("build.ply")), 2);
   EXPECT_NE(err_.find("the build must end in .wrl or .3mf"), std::string::npos) << err_;
-  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate free"), 2);
-  EXPECT_NE(err_.find("--rotate free: must be none or quarter"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate any"), 2);
+  EXPECT_NE(err_.find("--rotate any: must be none, quarter or free"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate-step-deg 15"), 2);
+  EXPECT_NE(err_.find("only with --rotate free"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate free --rotate-step-deg 7.5"), 2);
+  EXPECT_NE(err_.find("a whole number of degrees"), std::string::npos) << err_;
+  EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --rotate free --rotate-step-deg 40"), 2);
+  EXPECT_NE(err_.find("rotate_step_deg"), std::string::npos) << err_;
   EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --gap-mm 21"), 2);
   EXPECT_NE(err_.find("gap_mm"), std::string::npos) << err_;
   EXPECT_EQ(run("pack " + a + " -o " + path("b.wrl") + " --layer-mm 0.2"), 2);

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <random>
 #include <stop_token>
 
@@ -137,7 +139,7 @@ TEST(PackBuilds, AQuarterTurnFitsALongBarAlongTheBed) {
   const cs::PackResult r = cs::pack_builds(parts, {});
   ASSERT_EQ(r.builds.size(), 1u);
   const cs::PartPlacement& p = r.builds[0].placements.at(0);
-  EXPECT_EQ(p.quarter_turns % 2, 1);
+  EXPECT_TRUE(p.rotation_deg == 90 || p.rotation_deg == 270) << p.rotation_deg;
   EXPECT_NEAR(p.size_mm.x, 20, 1e-4);
   EXPECT_NEAR(p.size_mm.y, 240, 1e-4);
   expect_valid(parts, r, {});
@@ -270,45 +272,52 @@ TEST(ExactDistance, TrianglesAtKnownDistances) {
 // On the sample scan: copies sized 20 to 50 mm and turned three ways, packed, and checked with
 // geometry the packer does not use. Every pair of placed parts is at least the gap apart,
 // triangle against triangle (the parts' boxes may overlap: a small part nests by a larger one);
-// every vertex is inside the volume by the gap; each placed mesh is its part turned by the
-// allowed quarter turns and moved, vertex by vertex.
-TEST(PackBuilds, RealScansEndUpAtLeastTheGapApartTriangleAgainstTriangle) {
-  const auto scan = cs::testing::load_bunny();
-  if (!scan) GTEST_SKIP() << "../shared/meshes/stanford-bunny.obj is absent";
+// every vertex is inside the volume by the gap; each placed mesh is its part turned about Z by
+// an allowed turn and moved, vertex by vertex (the turn computed here, from the angle the
+// placement names). Returns how many parts took a turn that is not a quarter turn.
+int expect_scans_apart(const cs::TriangleMesh& scan, int part_count,
+                       const cs::PackOptions& options) {
   constexpr cs::Orientation kTurns[] = {cs::Orientation::y_up, cs::Orientation::keep,
                                         cs::Orientation::min_height};
   std::vector<cs::PackPart> parts;
-  constexpr int kParts = 8;
-  for (int i = 0; i < kParts; ++i) {
+  for (int i = 0; i < part_count; ++i) {
     cs::SizeRequest request;
-    request.height_mm = 20.0 + 30.0 * i / (kParts - 1);
+    request.height_mm = 20.0 + 30.0 * i / (part_count - 1);
     request.orient = kTurns[i % 3];
-    const cs::Placement placement = cs::place_for_print(scan->positions, request);
-    cs::PackPart part{"bunny" + std::to_string(i), *scan};
+    const cs::Placement placement = cs::place_for_print(scan.positions, request);
+    cs::PackPart part{"bunny" + std::to_string(i), scan};
     for (auto& p : part.mesh_mm.positions) p = placement.apply(p);
     parts.push_back(std::move(part));
   }
-  cs::PackOptions options;                   // 2 mm gap, quarter turns, 1 mm voxels
-  options.printer.volume = {120, 120, 204};  // a small bed, so that parts crowd each other
   const cs::PackResult result = cs::pack_builds(parts, options);
-  ASSERT_EQ(result.builds.size(), 1u);
+  EXPECT_EQ(result.builds.size(), 1u);
+  if (result.builds.empty()) return 0;
   const auto& placements = result.builds[0].placements;
-  ASSERT_EQ(placements.size(), parts.size());
+  EXPECT_EQ(placements.size(), parts.size());
 
+  const std::vector<int> allowed = cs::allowed_turns_deg(options);
   std::vector<cs::TriangleMesh> placed;
-  int nested_boxes = 0;
+  int nested_boxes = 0, slanted = 0;
   for (const auto& p : placements) {
-    EXPECT_GE(p.quarter_turns, 0);
-    EXPECT_LE(p.quarter_turns, 3);
+    EXPECT_NE(std::find(allowed.begin(), allowed.end(), p.rotation_deg), allowed.end())
+        << p.rotation_deg << " degrees is not an allowed turn";
+    slanted += p.rotation_deg % 90 != 0;
     placed.push_back(cs::placed_part(parts[p.part].mesh_mm, p));
-    // Vertex by vertex: the part turned about Z by its quarter turns, then moved.
-    const cs::TriangleMesh turned = cs::quarter_turn(parts[p.part].mesh_mm, p.quarter_turns);
-    ASSERT_EQ(placed.back().positions.size(), turned.positions.size());
-    for (std::size_t v = 0; v < turned.positions.size(); v += 997) {
-      const cs::Vec3d expected = cs::Vec3d(turned.positions[v]) + p.offset_mm;
-      EXPECT_LT(norm(cs::Vec3d(placed.back().positions[v]) - expected), 1e-3);
+    // Vertex by vertex: each vertex's offset from vertex 0 is the part's own, turned about Z by
+    // the placement's angle (heights unchanged), and the box starts at the offset.
+    const cs::TriangleMesh& original = parts[p.part].mesh_mm;
+    const cs::TriangleMesh& moved = placed.back();
+    EXPECT_EQ(moved.positions.size(), original.positions.size());
+    const double angle = p.rotation_deg * std::numbers::pi / 180;
+    const double c = std::cos(angle), s = std::sin(angle);
+    for (std::size_t v = 1; v < original.positions.size(); v += 997) {
+      const cs::Vec3d d = cs::Vec3d(original.positions[v]) - cs::Vec3d(original.positions[0]);
+      const cs::Vec3d expected{c * d.x - s * d.y, s * d.x + c * d.y, d.z};
+      const cs::Vec3d got = cs::Vec3d(moved.positions[v]) - cs::Vec3d(moved.positions[0]);
+      EXPECT_LT(norm(got - expected), 1e-3) << "vertex " << v << " at " << p.rotation_deg;
     }
-    const cs::BoundingBox box = cs::bounding_box(placed.back().positions);
+    const cs::BoundingBox box = cs::bounding_box(moved.positions);
+    EXPECT_LT(norm(box.min - p.offset_mm), 1e-3);
     expect_inside(box, options, 1e-3);
   }
   double closest = INFINITY;
@@ -330,6 +339,72 @@ TEST(PackBuilds, RealScansEndUpAtLeastTheGapApartTriangleAgainstTriangle) {
   // the gap somewhere (the margin keeps voxel boxes the gap apart, and a surface lies anywhere
   // in its boundary voxels, so the closest surfaces are the gap plus up to two voxels apart).
   EXPECT_LT(closest, options.gap_mm + 2 * options.voxel_mm) << "closest pair " << closest << " mm";
-  RecordProperty("closest_mm", std::to_string(closest));
-  RecordProperty("overlapping_boxes", std::to_string(nested_boxes));
+  testing::Test::RecordProperty("closest_mm", std::to_string(closest));
+  testing::Test::RecordProperty("overlapping_boxes", std::to_string(nested_boxes));
+  return slanted;
+}
+
+TEST(PackBuilds, RealScansEndUpAtLeastTheGapApartTriangleAgainstTriangle) {
+  const auto scan = cs::testing::load_bunny();
+  if (!scan) GTEST_SKIP() << "../shared/meshes/stanford-bunny.obj is absent";
+  cs::PackOptions options;                   // 2 mm gap, quarter turns, 1 mm voxels
+  options.printer.volume = {120, 120, 204};  // a small bed, so that parts crowd each other
+  EXPECT_EQ(expect_scans_apart(*scan, 8, options), 0);
+}
+
+// Free turns (every 15 degrees): the same exact checks hold for slanted parts, whose voxels
+// are those of the slanted mesh; the search uses some slanted turns, and only multiples of 15.
+// With a 30-degree step, only multiples of 30.
+TEST(PackBuilds, FreeTurnsKeepTheGapTriangleAgainstTriangleAndOnlyTheAllowedAngles) {
+  const auto scan = cs::testing::load_bunny();
+  if (!scan) GTEST_SKIP() << "../shared/meshes/stanford-bunny.obj is absent";
+  cs::PackOptions options;
+  options.printer.volume = {120, 120, 204};
+  options.rotation = cs::PackOptions::Rotation::free;
+  EXPECT_GT(expect_scans_apart(*scan, 8, options), 0);
+  options.free_step_deg = 30;
+  EXPECT_GT(expect_scans_apart(*scan, 5, options), 0);
+}
+
+// A 280 mm bar fits the 203 x 254 bed neither straight nor turned a quarter, but at 60 degrees
+// (footprint 280 cos 60 + 8 sin 60 = 146.9 by 280 sin 60 + 8 cos 60 = 246.5 mm, the gap to the
+// walls included 250.5 < 254), and at no other multiple of 15 (45: 203.6 + 4 > 203; 75: 272.5).
+TEST(PackBuilds, AFreeTurnFitsABarAlongTheBedsDiagonal) {
+  const std::vector<cs::PackPart> parts = {box_part("bar", 280, 8, 8)};
+  cs::PackOptions options;
+  EXPECT_THROW((void)cs::pack_builds(parts, options), cs::PartDoesNotFitError);
+  options.rotation = cs::PackOptions::Rotation::free;
+  const cs::PackResult r = cs::pack_builds(parts, options);
+  ASSERT_EQ(r.builds.size(), 1u);
+  const cs::PartPlacement& p = r.builds[0].placements.at(0);
+  EXPECT_EQ(p.rotation_deg % 60, 0);
+  EXPECT_NE(p.rotation_deg % 180, 0);
+  EXPECT_NEAR(p.size_mm.x, 280 * 0.5 + 8 * std::sqrt(3.0) / 2, 1e-3);
+  EXPECT_NEAR(p.size_mm.y, 280 * std::sqrt(3.0) / 2 + 8 * 0.5, 1e-3);
+  expect_valid(parts, r, options);
+}
+
+TEST(PackBuilds, TheAllowedTurns) {
+  cs::PackOptions options;
+  EXPECT_EQ(cs::allowed_turns_deg(options), (std::vector<int>{0, 90, 180, 270}));
+  options.rotation = cs::PackOptions::Rotation::none;
+  EXPECT_EQ(cs::allowed_turns_deg(options), (std::vector<int>{0}));
+  options.rotation = cs::PackOptions::Rotation::free;
+  const std::vector<int> free = cs::allowed_turns_deg(options);
+  ASSERT_EQ(free.size(), 24u);
+  for (std::size_t k = 0; k < free.size(); ++k) EXPECT_EQ(free[k], 15 * static_cast<int>(k));
+  options.free_step_deg = 45;
+  EXPECT_EQ(cs::allowed_turns_deg(options), (std::vector<int>{0, 45, 90, 135, 180, 225, 270, 315}));
+  for (const int bad : {0, 7, 60, 90, -15}) {
+    options.free_step_deg = bad;
+    try {
+      (void)cs::pack_builds(cubes(1, 10), options);
+      ADD_FAILURE() << "step " << bad << " accepted";
+    } catch (const cs::ParamError& e) {
+      EXPECT_EQ(e.key(), "rotate_step_deg") << bad;
+    }
+  }
+  EXPECT_EQ(cs::rotation_from_name("free"), cs::PackOptions::Rotation::free);
+  EXPECT_EQ(cs::rotation_name(cs::PackOptions::Rotation::quarter), "quarter");
+  EXPECT_FALSE(cs::rotation_from_name("any").has_value());
 }

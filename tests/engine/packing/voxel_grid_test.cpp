@@ -155,4 +155,22 @@ TEST(QuarterTurn, TurnsCounterClockwiseAboutZAndStartsAtTheOrigin) {
               1e-5);
 }
 
+// 30 degrees: the 10 x 20 box's footprint becomes 10 cos 30 + 20 sin 30 by 10 sin 30 +
+// 20 cos 30; (0, 0) goes to the left of the bed by the 20 mm side's 20 sin 30 = 10 mm.
+TEST(TurnAboutZ, AnyWholeAngleAndQuarterTurnsExactly) {
+  const cs::TriangleMesh box = make_box({0, 0, 0}, {10, 20, 5});
+  const cs::TriangleMesh turned = cs::turn_about_z(box, 30);
+  const cs::BoundingBox b = cs::bounding_box(turned.positions);
+  const double c = std::sqrt(3.0) / 2;
+  EXPECT_NEAR(b.size().x, 10 * c + 10, 1e-5);
+  EXPECT_NEAR(b.size().y, 5 + 20 * c, 1e-5);
+  EXPECT_NEAR(b.size().z, 5, 1e-6);
+  EXPECT_NEAR(b.min.x, 0, 1e-6);
+  EXPECT_NEAR(b.min.y, 0, 1e-6);
+  EXPECT_NEAR(turned.positions[0].x, 10, 1e-5);  // the corner at the origin
+  EXPECT_NEAR(turned.positions[0].y, 0, 1e-5);
+  const cs::TriangleMesh quarter = cs::turn_about_z(box, 270);
+  EXPECT_EQ(quarter.positions, cs::quarter_turn(box, 3).positions);
+}
+
 }  // namespace

@@ -264,6 +264,30 @@ TEST_F(Builds, WhatDoesNotFitTheFirstBuildIsLeftOverForAnother) {
   EXPECT_EQ(shape_vertex_counts(vrml.body).size(), 1u);
 }
 
+// rotate "free": the packer tries every 15 degrees, and the report says so; every part's turn
+// is a multiple of 15, and the parts are all in the one build.
+TEST_F(Builds, FreeTurnsAreEveryFifteenDegrees) {
+  start();
+  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const auto created =
+      post_json(port(), "/api/v1/builds", json{{"jobs", jobs}, {"rotate", "free"}}.dump());
+  ASSERT_EQ(created.status, 201u) << created.body;
+  EXPECT_EQ(created.json()["rotate"], "free");
+  const auto build = wait_for_build(port(), created.json()["id"].get<std::string>(), kFinished);
+  ASSERT_EQ(build["state"], "succeeded") << build.dump();
+  EXPECT_EQ(build["rotate"], "free");
+  const json& report = build["report"];
+  EXPECT_EQ(report["rotate"], "free");
+  EXPECT_EQ(report["rotate_step_deg"], 15);
+  ASSERT_EQ(report["parts"].size(), 2u);
+  for (const auto& part : report["parts"]) {
+    const int deg = part["rotation_deg"].get<int>();
+    EXPECT_EQ(deg % 15, 0) << deg;
+    EXPECT_GE(deg, 0);
+    EXPECT_LT(deg, 360);
+  }
+}
+
 TEST_F(Builds, EveryRefusalHasItsStatusAndNamesItsField) {
   start();
   const auto job = succeeded_job(port(), 20);
@@ -283,7 +307,7 @@ TEST_F(Builds, EveryRefusalHasItsStatusAndNamesItsField) {
       {json{{"jobs", json::array({job})}, {"gap_mm", 25}}.dump(), 400, "bad_params", "gap_mm"},
       {json{{"jobs", json::array({job})}, {"gap_mm", -1}}.dump(), 400, "bad_params", "gap_mm"},
       {json{{"jobs", json::array({job})}, {"gap_mm", "2"}}.dump(), 400, "bad_params", "gap_mm"},
-      {json{{"jobs", json::array({job})}, {"rotate", "free"}}.dump(), 400, "bad_params", "rotate"},
+      {json{{"jobs", json::array({job})}, {"rotate", "any"}}.dump(), 400, "bad_params", "rotate"},
       {json{{"jobs", json::array({job})}, {"printer", "nope"}}.dump(), 400, "unknown_printer",
        "printer"},
       {json{{"jobs", json::array({job})}, {"printer", 3}}.dump(), 400, "bad_params", "printer"},
