@@ -13,6 +13,7 @@ const ticked = new Set();  // job ids
 let shownBuild = null;
 let pictureUrls = [];
 let planRequest = 0;
+let pictureLoad = 0;  // the newest loadPictures; an older one's pictures are dropped
 
 /// "2 parts in 1 build of 52 mm: 2 h 40 min instead of 12 h 20 min", from a succeeded build's
 /// report (print and drying minutes, the nominal speed) and its left-over jobs.
@@ -85,18 +86,39 @@ export function showBuildPrinters(printers, label) {
   $("build-print-form").hidden = printers.length === 0;
 }
 
-async function loadPictures(build) {
+/// Forgets the pictures shown and any still on their way (a newer plan supersedes them).
+function clearPictures() {
+  ++pictureLoad;
   for (const url of pictureUrls) URL.revokeObjectURL(url);
   pictureUrls = [];
   for (const view of ["top", "front"]) {
     const img = $(`build-${view}`);
+    img.onload = null;
+    img.removeAttribute("src");
     delete img.dataset.loaded;
+    delete img.dataset.buildId;
+  }
+}
+
+async function loadPictures(build) {
+  clearPictures();
+  const load = pictureLoad;
+  for (const view of ["top", "front"]) {
+    const img = $(`build-${view}`);
     try {
-      const url = URL.createObjectURL(await getBlob(`/api/v1/builds/${build.id}/preview.png?view=${view}`));
+      const blob = await getBlob(`/api/v1/builds/${build.id}/preview.png?view=${view}`);
+      // A picture of an earlier plan that arrives after a newer one began would show the wrong
+      // build beside the newer one's words: dropped, as is the rest of that load.
+      if (load !== pictureLoad) return;
+      const url = URL.createObjectURL(blob);
       pictureUrls.push(url);
-      img.onload = () => { img.dataset.loaded = view; };
+      img.onload = () => {
+        img.dataset.loaded = view;
+        img.dataset.buildId = build.id;
+      };
       img.src = url;
     } catch (error) {
+      if (load !== pictureLoad) return;
       showError(`The picture of the build from the ${view} could not be loaded: ${error.message}`);
     }
   }
@@ -141,6 +163,7 @@ async function planBuild() {
   const request = ++planRequest;
   showError("");
   shownBuild = null;
+  clearPictures();
   $("build-panel").hidden = false;
   $("build-result").hidden = true;
   $("build-status").textContent = "Asking the server to plan the build…";

@@ -614,3 +614,51 @@ test("Plan one build: ticked done jobs become one build, shown from above and th
 
   await page.close();
 });
+
+test("a picture of an earlier plan that arrives after a newer plan is shown is dropped", async () => {
+  const url = await startServer("stale-pictures", []);
+  const ids = [await finishedCubeJob(url, "a-cube.obj"), await finishedCubeJob(url, "b-cube.obj"),
+    await finishedCubeJob(url, "c-cube.obj")];
+  const page = await context.newPage();
+  try {
+    // The first plan's front picture is held back until the second plan is on the page.
+    let held = null;
+    let heldArrived;
+    const arrived = new Promise((resolve) => { heldArrived = resolve; });
+    await page.route("**/api/v1/builds/*/preview.png?view=front", (route) => {
+      if (held === null) {
+        held = route;
+        heldArrived();
+      } else {
+        route.continue();
+      }
+    });
+    await page.goto(url);
+    await page.locator("#jobs-table tbody tr").nth(2).waitFor();
+    await page.check(`input[data-job-id="${ids[0]}"]`);
+    await page.check(`input[data-job-id="${ids[1]}"]`);
+    await page.click("#plan-build");
+    await arrived;
+    const first = held.request().url().match(/builds\/([0-9a-f]{32})\//)[1];
+
+    await page.check(`input[data-job-id="${ids[2]}"]`);
+    await page.click("#plan-build");
+    await page.locator("#build-status", { hasText: "3 parts in 1 build" }).waitFor({ timeout: 60_000 });
+    await page.waitForFunction(() => document.getElementById("build-front").dataset.loaded === "front");
+    const second = await page.$eval("#build-front", (img) => img.dataset.buildId);
+    assert.notEqual(second, first);
+    const shownSrc = await page.$eval("#build-front", (img) => img.src);
+
+    // Now the first plan's picture arrives: the page keeps the second plan's.
+    const response = page.waitForResponse((r) => r.url().includes(`/builds/${first}/preview.png`));
+    await held.continue();
+    await (await response).finished();
+    await page.evaluate(() => new Promise((resolve) => setTimeout(resolve, 200)));
+    assert.equal(await page.$eval("#build-front", (img) => img.dataset.buildId), second);
+    assert.equal(await page.$eval("#build-front", (img) => img.src), shownSrc);
+    assert.equal(await page.$eval("#build-top", (img) => img.dataset.buildId), second);
+    assert.equal(await page.textContent("#build-error"), "");
+  } finally {
+    await page.close();
+  }
+});
