@@ -42,6 +42,7 @@ add_library(engine STATIC
   io/stl_reader.cpp
   io/textured_reader.cpp
   io/threemf_writer.cpp
+  io/vrml_lexer.cpp
   io/vrml_reader.cpp
   io/vrml_writer.cpp
   printers/builtin_profiles.cpp

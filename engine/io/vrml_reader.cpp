@@ -28,116 +28,10 @@
 #include <vector>
 
 #include "engine/io/detail/text_scanner.h"
+#include "engine/io/detail/vrml_lexer.h"
 
 namespace countershade::detail {
 namespace {
-
-// --- Tokens --------------------------------------------------------------------------------
-
-enum class TokenKind { word, string, open_brace, close_brace, open_bracket, close_bracket, end };
-
-struct Token {
-  TokenKind kind = TokenKind::end;
-  std::string_view text;
-  std::uint64_t line = 1;
-};
-
-/// VRML's lexical rules: commas are blanks, '#' starts a comment outside strings, strings are
-/// double-quoted with backslash escapes and may span lines.
-class Lexer {
- public:
-  Lexer(std::string_view text, std::string_view name) : text_(text), name_(name) { next_ = scan(); }
-
-  const Token& peek() const { return next_; }
-  Token take() {
-    Token token = next_;
-    next_ = scan();
-    return token;
-  }
-  std::size_t offset() const { return pos_; }
-  std::string_view name() const { return name_; }
-
-  [[noreturn]] void fail(std::uint64_t line, const std::string& message) const {
-    fail_at_line(name_, line, message);
-  }
-
- private:
-  static bool is_separator(char c) { return is_blank(c) || c == '\n' || c == ','; }
-  static bool ends_word(char c) {
-    return is_separator(c) || c == '#' || c == '"' || c == '{' || c == '}' || c == '[' || c == ']';
-  }
-
-  Token scan() {
-    while (pos_ < text_.size()) {
-      const char c = text_[pos_];
-      if (c == '\n') ++line_;
-      if (c == '#') {
-        while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
-      } else if (is_separator(c)) {
-        ++pos_;
-      } else {
-        break;
-      }
-    }
-    Token token{TokenKind::end, {}, line_};
-    if (pos_ >= text_.size()) return token;
-    const std::size_t start = pos_;
-    switch (text_[pos_]) {
-      case '{':
-        token.kind = TokenKind::open_brace;
-        break;
-      case '}':
-        token.kind = TokenKind::close_brace;
-        break;
-      case '[':
-        token.kind = TokenKind::open_bracket;
-        break;
-      case ']':
-        token.kind = TokenKind::close_bracket;
-        break;
-      case '"':
-        return string_token();
-      default:
-        while (pos_ < text_.size() && !ends_word(text_[pos_])) ++pos_;
-        token.kind = TokenKind::word;
-        token.text = text_.substr(start, pos_ - start);
-        return token;
-    }
-    token.text = text_.substr(pos_++, 1);
-    return token;
-  }
-
-  Token string_token() {
-    Token token{TokenKind::string, {}, line_};
-    const std::size_t start = ++pos_;
-    while (pos_ < text_.size() && text_[pos_] != '"') {
-      if (text_[pos_] == '\\' && pos_ + 1 < text_.size()) ++pos_;
-      if (text_[pos_] == '\n') ++line_;
-      ++pos_;
-    }
-    if (pos_ >= text_.size()) fail(token.line, "string not closed before the end of the file");
-    token.text = text_.substr(start, pos_ - start);
-    ++pos_;
-    return token;
-  }
-
-  std::string_view text_;
-  std::string_view name_;
-  std::size_t pos_ = 0;
-  std::uint64_t line_ = 1;
-  Token next_;
-};
-
-std::string describe(const Token& token) {
-  switch (token.kind) {
-    case TokenKind::end:
-      return "the end of the file";
-    case TokenKind::string:
-      return "a string";
-    default:
-      return quoted(token.text);
-  }
-}
 
 // --- The scene as parsed -------------------------------------------------------------------
 
@@ -219,7 +113,7 @@ class SceneParser {
     return roots;
   }
 
-  const Lexer& lexer() const { return lex_; }
+  const VrmlLexer& lexer() const { return lex_; }
 
  private:
   /// ROUTE is skipped; PROTO and EXTERNPROTO are refused. True when one was consumed.
@@ -358,7 +252,7 @@ class SceneParser {
     }
   }
 
-  Lexer lex_;
+  VrmlLexer lex_;
   ReadProgress& progress_;
   std::map<std::string, NodePtr, std::less<>> defs_;
 };
@@ -421,7 +315,7 @@ Affine rotation(double x, double y, double z, double angle) {
 }
 
 /// A Transform's own map: T C R SR S -SR -C (the order ISO/IEC 14772-1 6.52 gives).
-Affine transform_of(const Node& node, const Lexer& lex) {
+Affine transform_of(const Node& node, const VrmlLexer& lex) {
   auto values = [&](std::string_view name, std::size_t count,
                     std::vector<double> fallback) -> std::vector<double> {
     const Field* f = node.field(name);
@@ -451,7 +345,7 @@ constexpr Color3f kVrmlDefaultDiffuse{0.8f, 0.8f, 0.8f};
 /// Appends the scene's faces to one mesh, shape by shape.
 class MeshBuilder {
  public:
-  MeshBuilder(const Lexer& lex, std::size_t input_bytes, ReadResult& result)
+  MeshBuilder(const VrmlLexer& lex, std::size_t input_bytes, ReadResult& result)
       : lex_(lex), result_(result), budget_(16 * std::uint64_t{input_bytes} + (1u << 20)) {}
 
   void visit(const Node& node, const Affine& place, int depth) {
@@ -662,7 +556,7 @@ class MeshBuilder {
     return it->second;
   }
 
-  const Lexer& lex_;
+  const VrmlLexer& lex_;
   ReadResult& result_;
   std::uint64_t budget_;
   bool any_colour_ = false;

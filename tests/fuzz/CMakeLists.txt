@@ -11,7 +11,7 @@ add_library(fuzz_engine_io STATIC
   ${ENGINE}/io/mesh_reader.cpp ${ENGINE}/io/ply_header.cpp ${ENGINE}/io/ply_reader.cpp
   ${ENGINE}/io/obj_reader.cpp
   ${ENGINE}/io/off_reader.cpp ${ENGINE}/io/stl_reader.cpp ${ENGINE}/io/draco_reader.cpp
-  ${ENGINE}/io/vrml_reader.cpp
+  ${ENGINE}/io/vrml_lexer.cpp ${ENGINE}/io/vrml_reader.cpp
   ${ENGINE}/base/errors.cpp ${ENGINE}/base/run_control.cpp ${ENGINE}/pipeline/params.cpp
   ${ENGINE}/geometry/print_estimate.cpp ${ENGINE}/geometry/vertex_adjacency.cpp
   ${ENGINE}/shading/counter_shading.cpp ${ENGINE}/printers/printer_profile.cpp
