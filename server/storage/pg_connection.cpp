@@ -1,6 +1,7 @@
 #include "server/storage/pg_connection.h"
 
 #include <libpq-fe.h>
+#include <poll.h>
 
 #include <utility>
 #include <vector>
@@ -18,6 +19,15 @@ std::string tidy(std::string message) {
     if (c == '\n' || c == '\t') c = ' ';
   }
   return message;
+}
+
+// The server hung up on this connection (it restarted, or its backend was terminated): the
+// kernel has the server's FIN, though libpq learns of it only when a statement fails on it.
+// POLLRDHUP is set with the FIN even while data (the server's farewell FATAL) waits unread.
+bool server_hung_up(int socket) {
+  if (socket < 0) return false;
+  pollfd fd{.fd = socket, .events = POLLRDHUP, .revents = 0};
+  return ::poll(&fd, 1, 0) == 1 && (fd.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0;
 }
 
 }  // namespace
@@ -86,10 +96,15 @@ std::vector<Notification> Connection::take_notifications() {
 
 void Connection::reconnect_if_lost() {
   if (conn_ == nullptr) throw PgError("08003", "no connection (moved from)", "");
-  if (PQstatus(conn_) == CONNECTION_OK) return;
-  // The server rolled the transaction back when the connection went; running the rest of its
-  // statements on a new connection would commit half of it.
-  if (guarded_transaction_) {
+  if (PQstatus(conn_) == CONNECTION_OK) {
+    // An idle connection the server hung up on would fail the next statement, a client's
+    // upload after a database restart say, for no reason: nothing of it is lost, so it is
+    // replaced first. One non-blocking poll per statement. Inside a transaction the failure
+    // must reach the caller, as below.
+    if (guarded_transaction_ || in_transaction() || !server_hung_up(PQsocket(conn_))) return;
+  } else if (guarded_transaction_) {
+    // The server rolled the transaction back when the connection went; running the rest of its
+    // statements on a new connection would commit half of it.
     throw PgError("08006", "connection lost inside a transaction: " + tidy(PQerrorMessage(conn_)),
                   "");
   }

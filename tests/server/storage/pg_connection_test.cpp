@@ -3,7 +3,12 @@
 // `store` setting's checks, which need no server.
 #include <gtest/gtest.h>
 
+#include <poll.h>
+
 #include <array>
+#include <chrono>
+#include <future>
+#include <thread>
 
 #include "server/config.h"
 #include "server/jobs/open_job_store.h"
@@ -85,17 +90,40 @@ TEST_F(PgConnectionTest, ATransactionIsUndoneUnlessCommitted) {
   EXPECT_EQ(rows.int64(0, 0), 2);
 }
 
+/// Polls `condition` every 5 ms for up to 10 s.
+template <typename Condition>
+bool eventually(Condition condition) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
 TEST_F(PgConnectionTest, ALostConnectionFailsItsStatementAndTheNextReconnects) {
   Connection connection(url_);
   Connection admin(url_);
   const auto pid = connection.exec("SELECT pg_backend_pid()").int64(0, 0);
+  // Cut under a statement in flight: that statement fails, as a connection error.
+  auto sleeping = std::async(std::launch::async, [&] {
+    try {
+      connection.exec("SELECT pg_sleep(30)");
+      return std::string("it did not fail");
+    } catch (const PgError& e) {
+      return e.is_connection_error() ? std::string() : std::string(e.what());
+    }
+  });
+  ASSERT_TRUE(eventually([&] {
+    return admin
+               .exec(
+                   "SELECT count(*) FROM pg_stat_activity WHERE pid = $1::int AND"
+                   " state = 'active' AND query LIKE '%pg_sleep%'",
+                   {pid})
+               .int64(0, 0) == 1;
+  }));
   admin.exec("SELECT pg_terminate_backend($1::int)", {pid});
-  try {
-    connection.exec("SELECT 1");
-    FAIL() << "expected the terminated connection to fail";
-  } catch (const PgError& e) {
-    EXPECT_TRUE(e.is_connection_error()) << e.what();
-  }
+  EXPECT_EQ(sleeping.get(), "");
   EXPECT_EQ(connection.exec("SELECT 41 + 1").int64(0, 0), 42);
   // Inside a transaction it must not reconnect: the first half is gone on the server.
   Transaction transaction(connection);
@@ -103,6 +131,21 @@ TEST_F(PgConnectionTest, ALostConnectionFailsItsStatementAndTheNextReconnects) {
              {connection.exec("SELECT pg_backend_pid()").int64(0, 0)});
   EXPECT_THROW(connection.exec("SELECT 1"), PgError);
   EXPECT_THROW(connection.exec("SELECT 1"), PgError);
+}
+
+// An idle connection whose server hung up (a database restart ends every session) is replaced
+// before its next statement, instead of failing it: nothing was in flight, nothing is lost.
+TEST_F(PgConnectionTest, AnIdleConnectionTheServerHungUpOnReconnectsBeforeItsStatement) {
+  Connection connection(url_);
+  Connection admin(url_);
+  const auto pid = connection.exec("SELECT pg_backend_pid()").int64(0, 0);
+  admin.exec("SELECT pg_terminate_backend($1::int)", {pid});
+  // Once the server's FIN is in (the premise), not before.
+  ASSERT_TRUE(eventually([&] {
+    pollfd fd{.fd = connection.socket(), .events = POLLRDHUP, .revents = 0};
+    return ::poll(&fd, 1, 0) == 1;
+  }));
+  EXPECT_NE(connection.exec("SELECT pg_backend_pid()").int64(0, 0), pid);
 }
 
 TEST_F(PgConnectionTest, MigrationsRunOnceAndRefuseADowngrade) {
