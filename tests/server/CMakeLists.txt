@@ -47,11 +47,13 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LA
 add_executable(store_tests
   jobs/pg_claims_test.cpp
   jobs/store_nodes_test.cpp
+  jobs/store_outage_test.cpp
   jobs/store_queue_test.cpp
   jobs/store_worker_test.cpp
   storage/pg_connection_test.cpp
   storage/pg_printer_locks_test.cpp
   support/http_client.cpp
+  support/job_results.cpp
   support/pg_cluster.cpp
   support/sample_job.cpp
   support/test_server.cpp)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -153,7 +154,8 @@ nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
 }
 
 ChildServer::ChildServer(const std::filesystem::path& data_dir,
-                         const std::vector<std::string>& extra_args) {
+                         const std::vector<std::string>& extra_args,
+                         const std::filesystem::path& log_file) {
   std::vector<std::string> args = {
       COUNTERSHADE_SERVER, "--listen", "127.0.0.1:0", "--data-dir", data_dir.string(),
       "--workers",         "1"};
@@ -166,6 +168,10 @@ ChildServer::ChildServer(const std::filesystem::path& data_dir,
   pid_ = fork();
   if (pid_ == 0) {
     dup2(fds[1], STDOUT_FILENO);
+    if (!log_file.empty()) {
+      const int log = open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+      if (log >= 0) dup2(log, STDERR_FILENO);
+    }
     close(fds[0]);
     close(fds[1]);
     execv(COUNTERSHADE_SERVER, argv.data());
@@ -178,6 +184,14 @@ ChildServer::ChildServer(const std::filesystem::path& data_dir,
   std::fclose(out);
   const std::string text = line;
   port_ = static_cast<std::uint16_t>(std::stoi(text.substr(text.rfind(':') + 1)));
+}
+
+bool ChildServer::alive() {
+  if (pid_ <= 0) return false;
+  int status = 0;
+  if (waitpid(pid_, &status, WNOHANG) == 0) return true;
+  pid_ = -1;
+  return false;
 }
 
 void ChildServer::kill_now() {

@@ -87,16 +87,19 @@ nlohmann::json wait_for_state(std::uint16_t port, const std::string& id,
 
 /// countershade-server as a child process on 127.0.0.1:0 with one worker and its own data dir,
 /// plus extra flags; the port is read from its first stdout line. Killed (SIGKILL) if still
-/// running when destroyed.
+/// running when destroyed. Its log (stderr) is the test's, or appended to `log_file`.
 class ChildServer {
  public:
   explicit ChildServer(const std::filesystem::path& data_dir,
-                       const std::vector<std::string>& extra_args = {});
+                       const std::vector<std::string>& extra_args = {},
+                       const std::filesystem::path& log_file = {});
   ~ChildServer() { kill_now(); }
   ChildServer(const ChildServer&) = delete;
   ChildServer& operator=(const ChildServer&) = delete;
   std::uint16_t port() const { return port_; }
   int pid() const { return pid_; }
+  /// Still running (false once it exited, and it is then reaped).
+  bool alive();
   void kill_now();
   /// SIGTERM, then waits; returns the wait status.
   int terminate();
