@@ -46,6 +46,7 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LA
 # 1.5 s), so one run of all the tests pays for one cluster.
 add_executable(store_tests
   jobs/pg_claims_test.cpp
+  jobs/store_chaos_test.cpp
   jobs/store_nodes_test.cpp
   jobs/store_outage_test.cpp
   jobs/store_queue_test.cpp
@@ -64,5 +65,10 @@ target_link_libraries(store_tests PRIVATE countershade::server test_support GTes
 target_compile_definitions(store_tests PRIVATE
   COUNTERSHADE_SERVER="$<TARGET_FILE:countershade-server>")
 add_dependencies(store_tests countershade-server)
-add_test(NAME store_tests COMMAND store_tests)
+add_test(NAME store_tests COMMAND store_tests --gtest_filter=-StoreChaos*)
 set_tests_properties(store_tests PROPERTIES TIMEOUT 300 LABELS server)
+# The chaos test of several nodes (kills, stalls and an API restart under 60 jobs), its own
+# entry: about a minute and a half, and its figures on its output.
+add_test(NAME faults.store_chaos COMMAND store_tests --gtest_filter=StoreChaos*)
+set_tests_properties(faults.store_chaos PROPERTIES TIMEOUT 240 LABELS "faults;store"
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -96,31 +96,16 @@ std::optional<HttpResponse> raw_exchange(std::uint16_t port, const std::string& 
   return response;
 }
 
-std::vector<SseEvent> read_events(std::uint16_t port, const std::string& target,
-                                  const std::map<std::string, std::string>& headers,
-                                  std::chrono::seconds timeout) {
-  net::io_context ioc;
-  auto stream = connect(ioc, port, timeout);
-  http::request<http::empty_body> message{http::verb::get, target, 11};
-  message.set(http::field::host, "127.0.0.1");
-  message.set(http::field::accept, "text/event-stream");
-  for (const auto& [name, value] : headers) message.set(name, value);
-  run_with_deadline(ioc, [&](auto handler) { http::async_write(stream, message, handler); });
+namespace {
 
-  beast::flat_buffer buffer;
-  http::response_parser<http::string_body> parser;
-  parser.body_limit(1ull << 30);
-  run_with_deadline(ioc, [&](auto handler) { http::async_read(stream, buffer, parser, handler); });
-  if (parser.get().result_int() != 200) {
-    throw std::runtime_error("event stream answered " + std::to_string(parser.get().result_int()) +
-                             ": " + parser.get().body());
-  }
+// The events of an event stream's body; an event not yet ended by its blank line (the
+// connection was cut in it) is left out.
+std::vector<SseEvent> parse_events(const std::string& text) {
   std::vector<SseEvent> events;
-  const std::string& text = parser.get().body();
   std::size_t pos = 0;
   while (pos < text.size()) {
     auto end = text.find("\n\n", pos);
-    if (end == std::string::npos) end = text.size();
+    if (end == std::string::npos) break;
     SseEvent event;
     bool any = false;
     std::size_t line_start = pos;
@@ -137,6 +122,54 @@ std::vector<SseEvent> read_events(std::uint16_t port, const std::string& target,
     pos = end + 2;
   }
   return events;
+}
+
+// Reads the stream into `parser`; throws when the connection fails or is cut.
+void read_stream(std::uint16_t port, const std::string& target,
+                 const std::map<std::string, std::string>& headers, std::chrono::seconds timeout,
+                 http::response_parser<http::string_body>& parser) {
+  net::io_context ioc;
+  auto stream = connect(ioc, port, timeout);
+  http::request<http::empty_body> message{http::verb::get, target, 11};
+  message.set(http::field::host, "127.0.0.1");
+  message.set(http::field::accept, "text/event-stream");
+  for (const auto& [name, value] : headers) message.set(name, value);
+  run_with_deadline(ioc, [&](auto handler) { http::async_write(stream, message, handler); });
+  beast::flat_buffer buffer;
+  parser.body_limit(1ull << 30);
+  run_with_deadline(ioc, [&](auto handler) { http::async_read(stream, buffer, parser, handler); });
+}
+
+}  // namespace
+
+std::vector<SseEvent> read_events(std::uint16_t port, const std::string& target,
+                                  const std::map<std::string, std::string>& headers,
+                                  std::chrono::seconds timeout) {
+  http::response_parser<http::string_body> parser;
+  read_stream(port, target, headers, timeout, parser);
+  if (parser.get().result_int() != 200) {
+    throw std::runtime_error("event stream answered " + std::to_string(parser.get().result_int()) +
+                             ": " + parser.get().body());
+  }
+  return parse_events(parser.get().body());
+}
+
+EventsRead read_events_until_cut(std::uint16_t port, const std::string& target,
+                                 const std::map<std::string, std::string>& headers,
+                                 std::chrono::seconds timeout) {
+  http::response_parser<http::string_body> parser;
+  EventsRead read;
+  try {
+    read_stream(port, target, headers, timeout, parser);
+  } catch (const beast::system_error&) {
+    read.cut = true;
+  }
+  if (!read.cut && parser.get().result_int() != 200) {
+    throw std::runtime_error("event stream answered " + std::to_string(parser.get().result_int()) +
+                             ": " + parser.get().body());
+  }
+  if (parser.is_header_done()) read.events = parse_events(parser.get().body());
+  return read;
 }
 
 std::string multipart_body(

@@ -49,6 +49,16 @@ std::vector<SseEvent> read_events(std::uint16_t port, const std::string& target,
                                   const std::map<std::string, std::string>& headers = {},
                                   std::chrono::seconds timeout = std::chrono::seconds(60));
 
+/// The same for a stream the server may be killed under: the whole events received before the
+/// connection was refused or cut (`cut`), instead of an exception.
+struct EventsRead {
+  std::vector<SseEvent> events;
+  bool cut = false;
+};
+EventsRead read_events_until_cut(std::uint16_t port, const std::string& target,
+                                 const std::map<std::string, std::string>& headers = {},
+                                 std::chrono::seconds timeout = std::chrono::seconds(60));
+
 /// A multipart/form-data body with the given boundary: (name, filename or "", content).
 std::string multipart_body(
     const std::string& boundary,
