@@ -430,7 +430,12 @@ std::optional<api::Job> JobService::get(const std::string& id) {
     }
   }
   if (job->state == JobState::queued) {
-    if (const auto position = queue_.position(id)) job->queue_position = *position;
+    // With a shared store the queue is the store's rows, which any node's worker claims.
+    if (shared_store_ != nullptr) {
+      job->queue_position = shared_store_->queue_position(id);
+    } else if (const auto position = queue_.position(id)) {
+      job->queue_position = static_cast<std::int64_t>(*position);
+    }
   } else if (job->state == JobState::running) {
     std::lock_guard lock(live_mutex_);
     if (const auto it = live_.find(id); it != live_.end()) {

@@ -368,6 +368,18 @@ std::vector<std::string> PgJobStore::ids_in_state(JobState state) {
   return ids;
 }
 
+std::optional<std::int64_t> PgJobStore::queue_position(const std::string& id) {
+  std::lock_guard lock(read_mutex_);
+  // Claims take the oldest queued job (lowest seq) first, whatever node claims.
+  const auto rows = reader_.exec(
+      "SELECT (SELECT count(*) FROM jobs ahead WHERE ahead.state = 'queued' AND ahead.seq < "
+      "job.seq)"
+      " FROM jobs job WHERE job.id = $1 AND job.state = 'queued'",
+      {id});
+  if (rows.rows() == 0) return std::nullopt;
+  return rows.int64(0, 0);
+}
+
 std::vector<api::JobEvent> PgJobStore::events_after(const std::string& id, std::uint64_t after) {
   std::lock_guard lock(read_mutex_);
   const auto rows = reader_.exec(

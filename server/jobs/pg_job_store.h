@@ -91,6 +91,10 @@ class PgJobStore final : public JobStore {
   /// their attempt count; returns their ids.
   std::vector<std::string> requeue_expired(std::int64_t at_ms);
 
+  /// How many queued jobs will be claimed before this one (0: the next); nullopt unless it is
+  /// queued.
+  std::optional<std::int64_t> queue_position(const std::string& id);
+
   /// Sends a progress event on kProgressChannel; throws pg::PgError.
   void notify_progress(const api::JobEvent& event);
 
