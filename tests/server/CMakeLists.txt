@@ -27,6 +27,7 @@ add_executable(server_tests
   jobs/spool_json_test.cpp
   jobs/task_pool_test.cpp
   support/http_client.cpp
+  support/pg_cluster.cpp
   support/raw_connection.cpp
   support/test_server.cpp)
 target_include_directories(server_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -39,6 +40,16 @@ target_compile_definitions(server_tests PRIVATE
   COUNTERSHADE_SERVER="$<TARGET_FILE:countershade-server>")
 add_dependencies(server_tests countershade-server)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS server)
+# The same job tests on the PostgreSQL store (one fixture, two stores: test_config gives each
+# data dir a schema of a throwaway cluster), one entry for one cluster. Skipped, saying why,
+# without PostgreSQL's binaries.
+# Left out: the two printing tests that edit countershade.db's rows to fake a crash window.
+add_test(NAME server_tests.postgresql
+         COMMAND server_tests
+                 "--gtest_filter=Lifecycle.*:Recovery.*:Retention.*:Printing.*:Previews.*:ClientPaths.*:UploadCommit.*:GracefulStop.*:HttpErrors.*-Printing.AutoPrintIsExactlyOnceAcrossTheCrashWindows:Printing.AnAutoPrintToAPrinterNoLongerConfiguredWaitsAndSaysWhy")
+set_tests_properties(server_tests.postgresql PROPERTIES TIMEOUT 300 LABELS "server;store"
+                     ENVIRONMENT COUNTERSHADE_TEST_STORE=postgresql
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
 # The job store on both stores (SQLite, and PostgreSQL on a throwaway cluster that
 # support/pg_cluster.h starts with initdb and pg_ctl) and the libpq wrapper. One ctest entry

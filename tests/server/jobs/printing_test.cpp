@@ -463,7 +463,7 @@ TEST_F(Printing, UnknownPrintersAndJobsAreErrorsNamingTheField) {
   EXPECT_EQ(refused.status, 400u) << refused.body;
   EXPECT_EQ(refused.json()["error"]["field"], "print.printer");
   EXPECT_TRUE(http_get(port(), "/api/v1/jobs").json()["jobs"].empty());
-  EXPECT_TRUE(fs::is_empty(dir_ / "data" / "uploads"));
+  EXPECT_EQ(files_under(dir_ / "data" / "uploads"), 0u);
 
   // Explicit prints.
   const auto unknown_job = print_to(port(), std::string(32, 'a'), "lab");

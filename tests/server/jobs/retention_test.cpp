@@ -246,7 +246,7 @@ TEST_F(Retention, ReserveRefusesAnUploadFromItsHeadersAndTheServerKeepsServing) 
   EXPECT_EQ(answer->status, 507u) << answer->body;
   EXPECT_EQ(answer->json()["error"]["code"], "insufficient_storage");
   EXPECT_EQ(answer->json()["error"]["field"], "Content-Length");
-  EXPECT_TRUE(fs::is_empty(dir_ / "uploads")) << "refused before any body byte was stored";
+  EXPECT_EQ(files_under(dir_ / "uploads"), 0u) << "refused before any body byte was stored";
 
   EXPECT_EQ(http_get(port(), "/healthz").status, 200u);
   const auto id = finished_part(port());

@@ -10,6 +10,8 @@
 #include <cstdio>
 
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -19,6 +21,7 @@
 #include "server/jobs/engine_adapter.h"
 #include "server/log.h"
 #include "server/server.h"
+#include "support/pg_cluster.h"
 #include "support/test_meshes.h"
 
 namespace countershade::testing {
@@ -31,8 +34,44 @@ std::filesystem::path make_temp_dir(const std::string& name) {
   return dir;
 }
 
+namespace {
+
+bool on_postgresql() {
+  const char* store = std::getenv("COUNTERSHADE_TEST_STORE");
+  return store != nullptr && std::string_view(store) == "postgresql";
+}
+
+// Run on PostgreSQL without its binaries: every test is skipped, with the reason, instead of
+// failing on a store it cannot have.
+class PostgresqlStoreEnvironment : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    if (on_postgresql() && PgCluster::shared() == nullptr) {
+      GTEST_SKIP() << PgCluster::missing_reason();
+    }
+  }
+};
+[[maybe_unused]] const auto* const kEnvironment =
+    ::testing::AddGlobalTestEnvironment(new PostgresqlStoreEnvironment);
+
+// The store of a test's server: SQLite in its data dir, or with COUNTERSHADE_TEST_STORE set to
+// postgresql a schema of the process's throwaway cluster per data dir (the same dir, the same
+// schema: a test that restarts a server on its dir finds its jobs again).
+std::string test_store(const std::filesystem::path& data_dir) {
+  if (!on_postgresql()) return "sqlite";
+  static std::mutex mutex;
+  static std::map<std::filesystem::path, std::string> urls;
+  std::lock_guard lock(mutex);
+  auto& url = urls[data_dir];
+  if (url.empty()) url = PgCluster::shared()->fresh_schema_url();
+  return url;
+}
+
+}  // namespace
+
 server::ServerConfig test_config(const std::filesystem::path& data_dir) {
   server::ServerConfig config;
+  config.store = test_store(data_dir);
   config.listen_host = "127.0.0.1";
   config.listen_port = 0;
   config.data_dir = data_dir;
@@ -184,6 +223,16 @@ ChildServer::ChildServer(const std::filesystem::path& data_dir,
   std::fclose(out);
   const std::string text = line;
   port_ = static_cast<std::uint16_t>(std::stoi(text.substr(text.rfind(':') + 1)));
+}
+
+std::size_t files_under(const std::filesystem::path& dir) {
+  std::error_code error;
+  std::size_t count = 0;
+  for (std::filesystem::recursive_directory_iterator it(dir, error), end; !error && it != end;
+       it.increment(error)) {
+    count += it->is_regular_file() ? 1 : 0;
+  }
+  return count;
 }
 
 bool ChildServer::alive() {

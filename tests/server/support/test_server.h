@@ -71,6 +71,9 @@ class HoldingEngine : public server::JobEngine {
 /// A binary PLY of an icosphere (radius 10 mm), as bytes.
 std::string sphere_ply(int subdivisions);
 std::string read_file(const std::filesystem::path& path);
+/// Regular files under `dir`, at any depth (0 when it does not exist). Uploads go to uploads/
+/// on the SQLite store and to uploads/<host>/ on a shared one: the folders are no upload.
+std::size_t files_under(const std::filesystem::path& dir);
 
 /// Polls GET target (a job's or a build's document) until its state is one of `states`; fails
 /// the test on timeout.
