@@ -101,6 +101,26 @@ void to_json(nlohmann::json& json, const Job& job) {
                                              {"state", to_string(job.spool_entry->state)}}
                             : nlohmann::json(nullptr);
   put_optional(json, "auto_print_retry", job.auto_print_retry);
+  put_optional(json, "auto_batch", job.auto_batch);
+}
+
+void to_json(nlohmann::json& json, const AutoBatch& batch) {
+  json = nlohmann::json{{"printer", batch.printer},
+                        {"waiting_since", format_timestamp(batch.waiting_since_ms)},
+                        {"due_at", format_timestamp(batch.due_ms)},
+                        {"build_id", nullptr},
+                        {"spool_entry_id", nullptr}};
+  if (batch.build_id) json["build_id"] = *batch.build_id;
+  if (batch.spool_entry_id) json["spool_entry_id"] = *batch.spool_entry_id;
+}
+
+void from_json(const nlohmann::json& json, AutoBatch& batch) {
+  batch.printer = json.at("printer").get<std::string>();
+  batch.waiting_since_ms = parse_timestamp(json.at("waiting_since").get<std::string>());
+  batch.due_ms = parse_timestamp(json.at("due_at").get<std::string>());
+  if (!json.at("build_id").is_null()) batch.build_id = json["build_id"].get<std::string>();
+  if (!json.at("spool_entry_id").is_null())
+    batch.spool_entry_id = json["spool_entry_id"].get<std::int64_t>();
 }
 
 void to_json(nlohmann::json& json, const AutoPrintRetry& retry) {
@@ -152,6 +172,7 @@ void from_json(const nlohmann::json& json, Job& job) {
                                     entry.at("printer").get<std::string>(), *spool_state};
   }
   job.auto_print_retry = get_optional<AutoPrintRetry>(json, "auto_print_retry");
+  job.auto_batch = get_optional<AutoBatch>(json, "auto_batch");
 }
 
 }  // namespace countershade::api

@@ -44,6 +44,17 @@ struct AutoPrintRetry {
   std::int64_t next_attempt_ms = 0;  // not tried again before this
 };
 
+/// A print to a printer with auto-batching on (issue 14): it waits until due_ms (the printer's
+/// oldest waiting print's start plus its auto_batch_minutes), then goes into a build with the
+/// others, printed as one spool entry.
+struct AutoBatch {
+  std::string printer;
+  std::int64_t waiting_since_ms = 0;
+  std::int64_t due_ms = 0;                     // the batch is planned no earlier
+  std::optional<std::string> build_id;         // once its batch was planned
+  std::optional<std::int64_t> spool_entry_id;  // once that build was spooled
+};
+
 struct Job {
   std::string id;  // 32 lower-case hex digits
   JobState state = JobState::queued;
@@ -66,6 +77,7 @@ struct Job {
   std::optional<std::int64_t> finished_at_ms;
   std::optional<JobSpoolEntry> spool_entry;        // once the job was sent to a printer
   std::optional<AutoPrintRetry> auto_print_retry;  // while its auto-print waits to be retried
+  std::optional<AutoBatch> auto_batch;             // its newest print to an auto-batching printer
 };
 
 /// Milliseconds since the epoch as "2026-12-13T10:00:00.123Z", and back (throws on bad text).
@@ -75,6 +87,9 @@ std::int64_t parse_timestamp(std::string_view text);
 /// {"printer", "attempts", "last_error", "next_attempt_at"}.
 void to_json(nlohmann::json& json, const AutoPrintRetry& retry);
 void from_json(const nlohmann::json& json, AutoPrintRetry& retry);
+/// {"printer", "waiting_since", "due_at", "build_id" (or null), "spool_entry_id" (or null)}.
+void to_json(nlohmann::json& json, const AutoBatch& batch);
+void from_json(const nlohmann::json& json, AutoBatch& batch);
 void to_json(nlohmann::json& json, const Job& job);
 void from_json(const nlohmann::json& json, Job& job);
 

@@ -496,6 +496,18 @@ paths:
           content:
             application/json:
               schema: {$ref: "#/components/schemas/SpoolEntry"}
+        "202":
+          description: |
+            The printer batches (its auto_batch_minutes > 0): the print is stored as waiting
+            for the printer's batch and goes out with it, in a build printed as one entry.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [job_id, auto_batch]
+                properties:
+                  job_id: {type: string}
+                  auto_batch: {$ref: "#/components/schemas/AutoBatch"}
         "400":
           description: |
             The body is not {"printer": NAME} (bad_params, unknown_field) or no printer has
@@ -982,6 +994,22 @@ components:
         finished_at: {type: [string, "null"], format: date-time}
         spool_entry: {$ref: "#/components/schemas/JobSpoolEntry"}
         auto_print_retry: {$ref: "#/components/schemas/AutoPrintRetry"}
+        auto_batch: {$ref: "#/components/schemas/AutoBatch"}
+    AutoBatch:
+      type: [object, "null"]
+      description: |
+        The job's newest print to a printer with auto-batching on (auto_batch_minutes > 0),
+        by hand or its auto-print. It waits until due_at (the printer's oldest waiting print's
+        start plus the window), is then planned into a build with the printer's other waiting
+        prints (build_id), and that build is spooled once as one entry (spool_entry_id, whose
+        job_id is the build's). Null when the job was never printed to a batching printer.
+      required: [printer, waiting_since, due_at, build_id, spool_entry_id]
+      properties:
+        printer: {type: string}
+        waiting_since: {type: string, format: date-time}
+        due_at: {type: string, format: date-time, description: "not planned before this (UTC)"}
+        build_id: {type: [string, "null"], description: "its batch's build, once planned"}
+        spool_entry_id: {type: [integer, "null"], description: "that build's spool entry, once spooled"}
     AutoPrintRetry:
       type: [object, "null"]
       description: |

@@ -129,7 +129,9 @@ UsbUri parse_usb(std::string_view rest, const std::string& field) {
 PrinterConfig parse_printer_object(const nlohmann::json& object, const std::string& at,
                                    std::span<const PrinterProfile> profiles) {
   if (!object.is_object())
-    throw ParamError(at, "must be an object with name, uri, model and scattering_radius_mm");
+    throw ParamError(at,
+                     "must be an object with name, uri, model, scattering_radius_mm and"
+                     " auto_batch_minutes");
   const auto text = [&](const char* key, bool required) -> std::string {
     const auto it = object.find(key);
     if (it == object.end()) {
@@ -141,7 +143,8 @@ PrinterConfig parse_printer_object(const nlohmann::json& object, const std::stri
   };
   for (const auto& [key, value] : object.items()) {
     (void)value;
-    if (key != "name" && key != "uri" && key != "model" && key != "scattering_radius_mm") {
+    if (key != "name" && key != "uri" && key != "model" && key != "scattering_radius_mm" &&
+        key != "auto_batch_minutes") {
       std::string where = at;
       where += ".";
       where += key;
@@ -172,6 +175,13 @@ PrinterConfig parse_printer_object(const nlohmann::json& object, const std::stri
     const double radius = it->get<double>();
     if (!(radius > 0 && radius <= 50)) throw ParamError(field, "must be in (0, 50] mm");
     config.scattering_radius_mm = radius;
+  }
+  if (const auto it = object.find("auto_batch_minutes"); it != object.end()) {
+    const std::string field = at + ".auto_batch_minutes";
+    if (!it->is_number()) throw ParamError(field, "must be a number (minutes; 0 is off)");
+    const double minutes = it->get<double>();
+    if (!(minutes >= 0 && minutes <= 1440)) throw ParamError(field, "must be in [0, 1440] minutes");
+    config.auto_batch_minutes = minutes;
   }
   return config;
 }

@@ -56,6 +56,10 @@ struct PrinterConfig {
   /// Gaussian radius, scattering.radius_mm), 0 < r <= 50 mm; unset: not calibrated. Jobs for
   /// this printer that set no scattering.radius_mm of their own use it.
   std::optional<double> scattering_radius_mm;
+  /// Auto-batching (issue 14): a print of one job to this printer waits up to this long for
+  /// others, and the waiting jobs are packed into builds and printed together. 0: off (each
+  /// print is spooled at once). A fraction is allowed (0.02 is 1.2 s); at most 1440 (a day).
+  double auto_batch_minutes = 0;
 };
 
 /// A profile by name: one of `profiles` (a config's own), else a built-in one. Throws

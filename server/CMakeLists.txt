@@ -14,6 +14,7 @@ add_library(server STATIC
   server.cpp
   utf8.cpp
   jobs/auto_print_retries.cpp
+  jobs/auto_batcher.cpp
   jobs/build_service.cpp
   jobs/build_store.cpp
   jobs/client_paths.cpp

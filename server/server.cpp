@@ -19,7 +19,11 @@ Server::Server(ServerConfig config, std::unique_ptr<JobEngine> engine)
       context_(std::make_unique<SessionContext>(
           SessionContext{config_, *router_, *service_, metrics_, idle_})),
       ioc_(config_.io_threads),
-      work_(net::make_work_guard(ioc_)) {}
+      work_(net::make_work_guard(ioc_)) {
+  if (config_.role != ServerRole::worker) {
+    batcher_ = std::make_unique<AutoBatcher>(*service_, *builds_);  // before the jobs start
+  }
+}
 
 Server::~Server() {
   stop();
@@ -29,6 +33,7 @@ void Server::start() {
   service_->start();
   // Builds stay one node's (their store is in the data dir): not a worker node's.
   if (config_.role != ServerRole::worker) builds_->start();  // after the spooler has started
+  if (batcher_) batcher_->start();                           // after the builds' recovery
   const net::ip::tcp::endpoint endpoint(
       net::ip::make_address(config_.listen_host == "localhost" ? "127.0.0.1" : config_.listen_host),
       config_.listen_port);
@@ -49,6 +54,7 @@ void Server::stop() {
   drain();
   // Running jobs and builds stop at their next checkpoint and go back to queued; builds first,
   // while the spooler they print through still runs.
+  if (batcher_) batcher_->stop();
   builds_->stop();
   service_->stop();
   // Preview renders post their answers to the I/O threads: they end first.

@@ -17,6 +17,7 @@
 #include "server/config.h"
 #include "server/http/router.h"
 #include "server/http/session_context.h"
+#include "server/jobs/auto_batcher.h"
 #include "server/jobs/build_service.h"
 #include "server/jobs/job_engine.h"
 #include "server/jobs/job_service.h"
@@ -52,6 +53,7 @@ class Server {
   IdleConnections idle_;
   std::unique_ptr<JobService> service_;
   std::unique_ptr<BuildService> builds_;
+  std::unique_ptr<AutoBatcher> batcher_;  // none on a worker node, which runs no builds
   std::unique_ptr<Router> router_;
   std::unique_ptr<SessionContext> context_;
   boost::asio::io_context ioc_;

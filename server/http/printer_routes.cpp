@@ -106,6 +106,10 @@ JsonReply print_job(JobService& jobs, const std::string& id, const std::string& 
   if (!is_valid_job_id(id)) throw ApiError(http::status::not_found, "not_found", "no job " + id);
   const auto printer = printer_from_body(body);
   auto outcome = jobs.print(id, printer);
+  if (outcome.batch) {
+    // Accepted, not spooled yet: it goes out with the printer's batch (auto_batcher.h).
+    return {http::status::accepted, {{"job_id", id}, {"auto_batch", *outcome.batch}}};
+  }
   const auto entry = to_api(outcome.entry);
   if (!outcome.already_spooled) return {http::status::created, entry};
   // Not a second print: the client may be retrying; it gets the entry it already has.

@@ -147,6 +147,21 @@ api::Build BuildService::create(const api::BuildRequest& request) {
   return get(build.id).value_or(build);
 }
 
+api::Build BuildService::queue_batch(const std::vector<std::string>& jobs,
+                                     const std::string& printer) {
+  api::Build build;
+  build.id = new_job_id();
+  build.request.jobs = jobs;
+  build.request.printer = printer;
+  build.created_at_ms = now_ms();
+  const auto event = store_.insert_batch(build, printer);
+  queue_.submit_recovered(build.id);
+  log_job_event("info", build.id, "batch_planned",
+                {{"printer", printer}, {"jobs", std::to_string(jobs.size())}});
+  publish(event);
+  return build;
+}
+
 std::optional<api::Build> BuildService::get(const std::string& id) {
   if (!is_valid_job_id(id)) return std::nullopt;
   auto build = store_.find(id);

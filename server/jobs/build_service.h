@@ -72,6 +72,12 @@ class BuildService final : public EventSource {
   /// not_found, wrong_state (not succeeded), bad_params ("printer": none given nor requested),
   /// unknown_printer, spool_unavailable.
   PrintOutcome print(const std::string& id, const std::optional<std::string>& printer);
+  /// Auto-batching (auto_batcher.h): stores a queued build of `jobs` for `printer` (default gap
+  /// and turns) as a batch build, its members' waits pointing to it, in one transaction, and
+  /// queues it. Not bounded by the queue's capacity: the prints were accepted already.
+  api::Build queue_batch(const std::vector<std::string>& jobs, const std::string& printer);
+  /// The store, for the batch tables it holds beside the builds.
+  BuildStore& store() { return store_; }
 
   EventHub& events() override { return jobs_.events(); }
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) override {

@@ -15,7 +15,7 @@ constexpr std::string_view kBuildColumns =
     " error_code, error_message, cancel_requested, attempts, created_at_ms, started_at_ms,"
     " finished_at_ms";
 
-constexpr std::array<std::string_view, 2> kMigrations = {
+constexpr std::array<std::string_view, 3> kMigrations = {
     "CREATE TABLE builds ("
     " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
     " id TEXT NOT NULL UNIQUE,"
@@ -51,7 +51,19 @@ constexpr std::array<std::string_view, 2> kMigrations = {
     " id TEXT PRIMARY KEY,"
     " state TEXT NOT NULL,"
     " reason TEXT NOT NULL,"
-    " removed_at_ms INTEGER NOT NULL) WITHOUT ROWID;"};
+    " removed_at_ms INTEGER NOT NULL) WITHOUT ROWID;",
+    // 3: auto-batching (issue 14). A job's print waiting for its printer's batch, and the
+    // builds batches became; a batch build is settled once spooled (or failed), so that a
+    // restart spools each exactly once.
+    "CREATE TABLE batch_waits ("
+    " job_id TEXT PRIMARY KEY,"
+    " printer TEXT NOT NULL,"
+    " waiting_since_ms INTEGER NOT NULL,"
+    " build_id TEXT) WITHOUT ROWID;"  // NULL while it waits
+    "CREATE TABLE batch_builds ("
+    " build_id TEXT PRIMARY KEY,"
+    " printer TEXT NOT NULL,"
+    " settled INTEGER NOT NULL DEFAULT 0) WITHOUT ROWID;"};
 
 sqlite::Database open_database(const std::filesystem::path& file) {
   sqlite::Database db(file);
@@ -86,23 +98,15 @@ api::Build build_from_row(const sqlite::Statement& row) {
 
 const StateEventTable kEvents{"build_events", "build_id"};
 
-}  // namespace
-
-BuildStore::BuildStore(const std::filesystem::path& file)
-    : writer_(open_database(file)), reader_(file) {}
-
-api::JobEvent BuildStore::insert(const api::Build& build) {
+api::JobEvent insert_build(sqlite::Database& db, const api::Build& build) {
   api::JobEvent event;
   event.id = 1;
   event.job_id = build.id;
   event.state = JobState::queued;
   event.at_ms = build.created_at_ms;
-  std::lock_guard lock(write_mutex_);
-  sqlite::Transaction transaction(writer_);
-  writer_
-      .prepare(
-          "INSERT INTO builds (id, state, jobs, printer, gap_mm, rotate, created_at_ms,"
-          " event_seq) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 1)")
+  db.prepare(
+        "INSERT INTO builds (id, state, jobs, printer, gap_mm, rotate, created_at_ms,"
+        " event_seq) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 1)")
       .bind(1, build.id)
       .bind(2, api::to_string(JobState::queued))
       .bind(3, nlohmann::json(build.request.jobs).dump())
@@ -111,9 +115,132 @@ api::JobEvent BuildStore::insert(const api::Build& build) {
       .bind(6, api::to_string(build.request.rotate))
       .bind(7, build.created_at_ms)
       .run();
-  append_state_event(writer_, kEvents, event);
+  append_state_event(db, kEvents, event);
+  return event;
+}
+
+BatchWait wait_from_row(const sqlite::Statement& row) {
+  BatchWait wait;
+  wait.job_id = row.column_text(0);
+  wait.printer = row.column_text(1);
+  wait.waiting_since_ms = row.column_int64(2);
+  if (!row.is_null(3)) wait.build_id = row.column_text(3);
+  return wait;
+}
+
+}  // namespace
+
+BuildStore::BuildStore(const std::filesystem::path& file)
+    : writer_(open_database(file)), reader_(file) {}
+
+api::JobEvent BuildStore::insert(const api::Build& build) {
+  std::lock_guard lock(write_mutex_);
+  sqlite::Transaction transaction(writer_);
+  auto event = insert_build(writer_, build);
   transaction.commit();
   return event;
+}
+
+BatchWait BuildStore::add_batch_wait(const std::string& job_id, const std::string& printer,
+                                     std::int64_t now_ms, bool renew) {
+  std::lock_guard lock(write_mutex_);
+  sqlite::Transaction transaction(writer_);
+  auto query = writer_.prepare(
+      "SELECT job_id, printer, waiting_since_ms, build_id FROM batch_waits WHERE job_id = ?1");
+  query.bind(1, job_id);
+  if (query.step()) {
+    auto existing = wait_from_row(query);
+    // Still waiting, or in a batch not yet spooled: asked again, it is the same print.
+    if (!renew || !existing.build_id || !batch_settled_locked(*existing.build_id)) return existing;
+  }
+  query.reset();
+  writer_
+      .prepare(
+          "INSERT INTO batch_waits (job_id, printer, waiting_since_ms, build_id)"
+          " VALUES (?1, ?2, ?3, NULL) ON CONFLICT (job_id) DO UPDATE SET printer = ?2,"
+          " waiting_since_ms = ?3, build_id = NULL")
+      .bind(1, job_id)
+      .bind(2, printer)
+      .bind(3, now_ms)
+      .run();
+  transaction.commit();
+  return {job_id, printer, now_ms, std::nullopt};
+}
+
+bool BuildStore::batch_settled_locked(const std::string& build_id) {
+  auto query = writer_.prepare("SELECT settled FROM batch_builds WHERE build_id = ?1");
+  query.bind(1, build_id);
+  return !query.step() || query.column_int(0) != 0;
+}
+
+void BuildStore::drop_batch_wait(const std::string& job_id) {
+  std::lock_guard lock(write_mutex_);
+  writer_.prepare("DELETE FROM batch_waits WHERE job_id = ?1 AND build_id IS NULL")
+      .bind(1, job_id)
+      .run();
+}
+
+std::optional<BatchWait> BuildStore::batch_wait(const std::string& job_id) {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT job_id, printer, waiting_since_ms, build_id FROM batch_waits WHERE job_id = ?1");
+  query.bind(1, job_id);
+  if (!query.step()) return std::nullopt;
+  return wait_from_row(query);
+}
+
+std::vector<BatchWait> BuildStore::waiting_prints() {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT job_id, printer, waiting_since_ms, build_id FROM batch_waits"
+      " WHERE build_id IS NULL ORDER BY waiting_since_ms, job_id");
+  std::vector<BatchWait> waits;
+  while (query.step()) waits.push_back(wait_from_row(query));
+  return waits;
+}
+
+api::JobEvent BuildStore::insert_batch(const api::Build& build, const std::string& printer) {
+  std::lock_guard lock(write_mutex_);
+  sqlite::Transaction transaction(writer_);
+  auto event = insert_build(writer_, build);
+  writer_.prepare("INSERT INTO batch_builds (build_id, printer) VALUES (?1, ?2)")
+      .bind(1, build.id)
+      .bind(2, printer)
+      .run();
+  for (const auto& job_id : build.request.jobs) {
+    writer_.prepare("UPDATE batch_waits SET build_id = ?2 WHERE job_id = ?1")
+        .bind(1, job_id)
+        .bind(2, build.id)
+        .run();
+  }
+  transaction.commit();
+  return event;
+}
+
+std::vector<std::pair<std::string, std::string>> BuildStore::unsettled_batches() {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT b.build_id, b.printer FROM batch_builds b JOIN builds ON builds.id = b.build_id"
+      " WHERE b.settled = 0 ORDER BY builds.seq");
+  std::vector<std::pair<std::string, std::string>> batches;
+  while (query.step()) batches.emplace_back(query.column_text(0), query.column_text(1));
+  return batches;
+}
+
+std::vector<std::string> BuildStore::batch_members(const std::string& build_id) {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare("SELECT job_id FROM batch_waits WHERE build_id = ?1");
+  query.bind(1, build_id);
+  std::vector<std::string> jobs;
+  while (query.step()) jobs.push_back(query.column_text(0));
+  return jobs;
+}
+
+void BuildStore::settle_batch(const std::string& build_id) {
+  std::lock_guard lock(write_mutex_);
+  writer_.prepare("UPDATE batch_builds SET settled = 1 WHERE build_id = ?1")
+      .bind(1, build_id)
+      .run();
 }
 
 std::optional<api::JobEvent> BuildStore::transition(const std::string& id,

@@ -518,6 +518,7 @@ void JobService::add_spool_entry(api::Job& job) const {
     job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer, to_api(entry->state)};
   }
   job.auto_print_retry = auto_print_retries_.find(job.id);
+  if (auto_batch_.find) job.auto_batch = auto_batch_.find(job.id);
 }
 
 JobService::PrintOutcome JobService::print(const std::string& id, const std::string& printer) {
@@ -528,6 +529,13 @@ JobService::PrintOutcome JobService::print(const std::string& id, const std::str
   if (auto active = printing_.newest_entry(id, printer);
       active && !printer::is_final(active->state)) {
     return {std::move(*active), true};
+  }
+  if (auto_batch_.enqueue) {
+    printing_.check_prepared_for(job, printer);
+    if (auto batch = auto_batch_.enqueue(id, printer, true)) {
+      invalidate(id);
+      return {{}, false, std::move(batch)};
+    }
   }
   auto entry = printing_.submit(job, printer, job_dir(id) / "result.wrl");
   log_job_event("info", id, "spooled",
@@ -562,6 +570,17 @@ std::optional<std::string> JobService::auto_print_locked(const std::string& id,
   const auto job = store_->find(id);
   if (!job) return std::nullopt;  // removed: nothing is left to print
   try {
+    // To a batching printer the print waits for the batch, durably (auto_batcher.h); entry 0
+    // records that it was handed over (a crash before it: the next start hands it again, and
+    // the batcher finds the wait it already has).
+    if (auto_batch_.enqueue) {
+      printing_.check_prepared_for(*job, printer);
+      if (auto_batch_.enqueue(id, printer, false)) {
+        store_->set_print_entry(id, 0);
+        invalidate(id);
+        return std::nullopt;
+      }
+    }
     // An entry may exist already: a crash came between the spool's commit and ours.
     auto entry = printing_.newest_entry(id, printer);
     if (!entry) {

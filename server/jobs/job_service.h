@@ -23,6 +23,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -121,11 +122,29 @@ class JobService final : public EventSource {
 
   /// Spools a succeeded job to a printer (POST /api/v1/jobs/{id}/print). Throws ServiceError
   /// not_found (unknown job), wrong_state (not succeeded), unknown_printer, spool_unavailable.
+  /// To a printer with auto-batching on, the print is not spooled: it waits for the printer's
+  /// batch (auto_batcher.h) and `batch` says so.
   struct PrintOutcome {
     printer::SpoolEntry entry;
     bool already_spooled = false;  // an unfinished entry of this job on this printer existed
+    std::optional<api::AutoBatch> batch{};
   };
   PrintOutcome print(const std::string& id, const std::string& printer);
+  /// Auto-batching's side (auto_batcher.h), set before start(): `enqueue` records a succeeded
+  /// job's print as waiting for the printer's batch and returns the wait, or nullopt when the
+  /// printer does not batch (`renew`: a print by hand, which may print the job again); `find`
+  /// is a job's newest batched print, for its document.
+  struct AutoBatchHooks {
+    std::function<std::optional<api::AutoBatch>(const std::string& job_id,
+                                                const std::string& printer, bool renew)>
+        enqueue;
+    std::function<std::optional<api::AutoBatch>(const std::string& job_id)> find;
+  };
+  void set_auto_batch(AutoBatchHooks hooks) { auto_batch_ = std::move(hooks); }
+  /// Drops the cached copies of a job; called after every change of its row, and by the
+  /// auto-batcher after a change of the job's batch (made outside this service).
+  void invalidate(const std::string& id);
+  /// The job's cached document is stale (a change made outside this service: its batch).
   PrintService& printing() { return printing_; }
   /// The job succeeded and asked for a print that is not spooled yet (being spooled, or
   /// waiting to be tried again): an auto_print event will say when it is.
@@ -232,8 +251,6 @@ class JobService final : public EventSource {
   void finish_stage(Live& live);
   void publish(const std::optional<api::JobEvent>& event);
   std::filesystem::path job_dir(const std::string& id) const;
-  /// Drops the cached copies of a job; called after every change of its row.
-  void invalidate(const std::string& id);
 
   const ServerConfig& config_;
   JobEngine& engine_;
@@ -257,6 +274,7 @@ class JobService final : public EventSource {
   // One auto-print attempt at a time: its look for an entry, submit and record are one step.
   std::mutex auto_print_mutex_;
   AutoPrintRetries auto_print_retries_;
+  AutoBatchHooks auto_batch_;
   std::atomic<std::uint32_t> auto_print_events_ = 0;  // k of the auto_print events' "N.k"
   // One removal at a time: a DELETE and a retention sweep never race on a job's folder.
   std::mutex removal_mutex_;

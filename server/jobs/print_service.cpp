@@ -77,8 +77,7 @@ std::optional<PrintRequest> PrintService::take_print_request(nlohmann::json& par
   return print;
 }
 
-printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string& printer,
-                                         const std::filesystem::path& print_file) {
+void PrintService::check_prepared_for(const api::Job& job, const std::string& printer) const {
   require_printer(printer, "printer");
   const EnhanceReport report = report_from_json(job.report);
   const PrinterProfile& model = find(printer)->model;
@@ -89,6 +88,13 @@ printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string&
                            " and " + printer + " is a " + model.name +
                            "; run the job again with printer_model " + model.name,
                        "printer");
+}
+
+printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string& printer,
+                                         const std::filesystem::path& print_file) {
+  check_prepared_for(job, printer);
+  const EnhanceReport report = report_from_json(job.report);
+  const PrinterProfile& model = find(printer)->model;
   const auto ticket =
       printer::make_ticket(printer::ticket_info_from_report(report, job.id, job.filename), model);
   try {

@@ -51,6 +51,9 @@ class PrintService {
   /// Throws ServiceError unknown_printer naming `field` when no printer has this name.
   void require_printer(const std::string& name, const std::string& field) const;
 
+  /// Throws ServiceError bad_params ("printer") when the job was prepared for another printer
+  /// profile than this printer's (sized and estimated for one, a part may not fit another).
+  void check_prepared_for(const api::Job& job, const std::string& printer) const;
   /// Spools a succeeded job's print file with the ticket from its report; an active entry of
   /// the same job on the same printer is returned instead of a second one. Throws ServiceError
   /// (unknown_printer; spool_unavailable when the spool is full or stopping).

@@ -112,6 +112,27 @@ TEST(PrinterConfig, ScatteringRadiusIsOptionalPositiveAndNamedWhenBad) {
     EXPECT_EQ(field(bad), "printers[0].scattering_radius_mm") << bad;
 }
 
+TEST(PrinterConfig, AutoBatchMinutesIsOffByDefaultAllowsFractionsAndIsNamedWhenBad) {
+  const auto printers = cp::parse_printers(nlohmann::json::parse(R"({"printers": [
+      {"name": "a", "uri": "hotfolder:/x", "auto_batch_minutes": 0.02},
+      {"name": "b", "uri": "hotfolder:/y", "auto_batch_minutes": 30},
+      {"name": "c", "uri": "hotfolder:/z"}]})"));
+  ASSERT_EQ(printers.size(), 3u);
+  EXPECT_EQ(printers[0].auto_batch_minutes, 0.02);
+  EXPECT_EQ(printers[1].auto_batch_minutes, 30);
+  EXPECT_EQ(printers[2].auto_batch_minutes, 0);
+  EXPECT_EQ(cp::parse_printer_argument("d=hotfolder:/w").auto_batch_minutes, 0);
+  const auto field = [](const char* minutes) {
+    const std::string text =
+        std::string(
+            R"({"printers": [{"name": "a", "uri": "hotfolder:/x", "auto_batch_minutes": )") +
+        minutes + "}]}";
+    return field_of([&] { cp::parse_printers(nlohmann::json::parse(text)); });
+  };
+  for (const char* bad : {"-1", "-0.01", "1441", "\"5\"", "null", "true"})
+    EXPECT_EQ(field(bad), "printers[0].auto_batch_minutes") << bad;
+}
+
 TEST(PrinterConfig, CommandLineReplacesConfigByName) {
   std::vector<cp::PrinterConfig> printers = {cp::parse_printer_argument("a=hotfolder:/one"),
                                              cp::parse_printer_argument("b=hotfolder:/two")};

@@ -14,6 +14,7 @@ add_executable(server_tests
   http/page_test.cpp
   http/units_test.cpp
   http/upload_commit_test.cpp
+  jobs/auto_batch_test.cpp
   jobs/builds_test.cpp
   jobs/client_paths_test.cpp
   jobs/durable_commit_test.cpp
