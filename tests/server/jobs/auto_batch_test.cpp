@@ -33,17 +33,6 @@ HttpResponse print_to(std::uint16_t port, const std::string& job, const std::str
                              json{{"printer", printer}}.dump()});
 }
 
-/// A finished job: an icosphere (162 vertices) printed `height_mm` high, with few rays.
-std::string succeeded_job(std::uint16_t port, double height_mm) {
-  const json params = {{"rays", 16}, {"height_mm", height_mm}};
-  const auto created = upload_raw(port, sphere_ply(2), "?filename=ball.ply",
-                                  {{"X-Countershade-Params", params.dump()}});
-  EXPECT_EQ(created.status, 201u) << created.body;
-  auto id = created.json()["id"].get<std::string>();
-  EXPECT_EQ(wait_for_state(port, id, {"succeeded", "failed", "canceled"})["state"], "succeeded");
-  return id;
-}
-
 /// The job's document once its batch was spooled (auto_batch.spool_entry_id set), or the last
 /// one seen after 120 s.
 json wait_until_spooled(std::uint16_t port, const std::string& job) {
@@ -118,7 +107,8 @@ class AutoBatch : public ::testing::Test {
 
 TEST_F(AutoBatch, TwoPrintsWithinTheWindowGoOutAsOneBuildAndOneSpoolEntry) {
   start(kWindowMinutes);
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
   std::int64_t first_wait_ms = 0;
   for (const auto& job : jobs) {
     const auto printed = print_to(port(), job, "z1");
@@ -152,9 +142,50 @@ TEST_F(AutoBatch, TwoPrintsWithinTheWindowGoOutAsOneBuildAndOneSpoolEntry) {
   EXPECT_TRUE(again.json()["auto_batch"]["build_id"].is_null());
 }
 
+// Two 150 mm balls need a Z450 build each (builds_test.cpp): the batch becomes two builds,
+// each spooled once, and every job names the build and entry it went to.
+TEST_F(AutoBatch, JobsThatDoNotFitOneBuildGoOutInTheBatchsNextBuild) {
+  start(kWindowMinutes);
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 150),
+                                         succeeded_sphere_job(port(), 150)};
+  for (const auto& job : jobs) ASSERT_EQ(print_to(port(), job, "z1").status, 202u);
+  const auto a = wait_until_spooled(port(), jobs[0]);
+  const auto b = wait_until_spooled(port(), jobs[1]);
+  ASSERT_FALSE(a["auto_batch"]["spool_entry_id"].is_null()) << a.dump();
+  ASSERT_FALSE(b["auto_batch"]["spool_entry_id"].is_null()) << b.dump();
+  EXPECT_NE(a["auto_batch"]["build_id"], b["auto_batch"]["build_id"]);
+  EXPECT_NE(a["auto_batch"]["spool_entry_id"], b["auto_batch"]["spool_entry_id"]);
+  const auto entries = spool_entries(port());
+  ASSERT_EQ(entries.size(), 2u) << entries.dump();
+  std::set<std::string> printed;
+  for (const auto& entry : entries) {
+    const auto parts = ticket_parts(entry);
+    ASSERT_EQ(parts.size(), 1u) << entry.dump();
+    printed.insert(*parts.begin());
+    const auto build = http_get(port(), "/api/v1/builds/" + entry["job_id"].get<std::string>());
+    EXPECT_EQ(build.json()["report"]["parts"].size(), 1u);
+  }
+  EXPECT_EQ(printed, std::set<std::string>(jobs.begin(), jobs.end()));
+}
+
+// A job removed while its print waits has nothing to print: the batch goes out without it.
+TEST_F(AutoBatch, AJobRemovedWhileItWaitsLeavesTheBatch) {
+  start(kWindowMinutes);
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
+  for (const auto& job : jobs) ASSERT_EQ(print_to(port(), job, "z1").status, 202u);
+  const auto removed = http_request(port(), {"DELETE", "/api/v1/jobs/" + jobs[1], {}, ""});
+  ASSERT_EQ(removed.status, 204u) << removed.body;
+  const auto a = wait_until_spooled(port(), jobs[0]);
+  ASSERT_FALSE(a["auto_batch"]["spool_entry_id"].is_null()) << a.dump();
+  const auto entries = spool_entries(port());
+  ASSERT_EQ(entries.size(), 1u) << entries.dump();
+  EXPECT_EQ(ticket_parts(entries[0]), std::set<std::string>({jobs[0]}));
+}
+
 TEST_F(AutoBatch, OffAPrintIsSpooledAtOnce) {
   start(0);
-  const auto job = succeeded_job(port(), 20);
+  const auto job = succeeded_sphere_job(port(), 20);
   const auto printed = print_to(port(), job, "z1");
   ASSERT_EQ(printed.status, 201u) << printed.body;
   EXPECT_EQ(printed.json()["job_id"], job);
@@ -180,7 +211,8 @@ TEST_F(AutoBatch, AJobsAutomaticPrintWaitsForTheBatchToo) {
 
 TEST_F(AutoBatch, PrintsWaitingAtARestartAreBatchedOnce) {
   start(kWindowMinutes);
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
   for (const auto& job : jobs) ASSERT_EQ(print_to(port(), job, "z1").status, 202u);
   server_.reset();  // within the window: both wait
   start(kWindowMinutes);
@@ -189,7 +221,8 @@ TEST_F(AutoBatch, PrintsWaitingAtARestartAreBatchedOnce) {
 
 TEST_F(AutoBatch, ABatchPlannedButNotSpooledAtACrashIsSpooledOnce) {
   start(kWindowMinutes * 100);  // long enough that the server plans nothing itself
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
   for (const auto& job : jobs) ASSERT_EQ(print_to(port(), job, "z1").status, 202u);
   server_.reset();
   // As a crash right after the batch's transaction leaves it: the build queued, not spooled.
@@ -211,7 +244,8 @@ TEST_F(AutoBatch, ABatchPlannedButNotSpooledAtACrashIsSpooledOnce) {
 
 TEST_F(AutoBatch, ABatchSpooledButNotMarkedAtACrashIsNotSpooledAgain) {
   start(kWindowMinutes);
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
   for (const auto& job : jobs) ASSERT_EQ(print_to(port(), job, "z1").status, 202u);
   expect_one_build_and_entry(jobs);
   server_.reset();
@@ -244,7 +278,7 @@ TEST_F(AutoBatch, AKillMinusNineWhilePrintsWaitLosesNoneAndPrintsOnce) {
   std::vector<std::string> jobs;
   {
     ChildServer child(data, {"--config", config_file.string()});
-    jobs = {succeeded_job(child.port(), 20), succeeded_job(child.port(), 25)};
+    jobs = {succeeded_sphere_job(child.port(), 20), succeeded_sphere_job(child.port(), 25)};
     for (const auto& job : jobs) ASSERT_EQ(print_to(child.port(), job, "z1").status, 202u);
     child.kill_now();
   }

@@ -29,17 +29,6 @@ HttpResponse post_json(std::uint16_t port, const std::string& target, const std:
   return http_request(port, {"POST", target, {{"Content-Type", "application/json"}}, body});
 }
 
-/// A finished job: an icosphere (162 vertices) printed `height_mm` high, with few rays.
-std::string succeeded_job(std::uint16_t port, double height_mm) {
-  const json params = {{"rays", 16}, {"height_mm", height_mm}};
-  const auto created = upload_raw(port, sphere_ply(2), "?filename=ball.ply",
-                                  {{"X-Countershade-Params", params.dump()}});
-  EXPECT_EQ(created.status, 201u) << created.body;
-  auto id = created.json()["id"].get<std::string>();
-  EXPECT_EQ(wait_for_state(port, id, {"succeeded", "failed", "canceled"})["state"], "succeeded");
-  return id;
-}
-
 json wait_for_build(std::uint16_t port, const std::string& id,
                     const std::set<std::string>& states) {
   return wait_for_document(port, "/api/v1/builds/" + id, states);
@@ -114,8 +103,9 @@ class Builds : public ::testing::Test {
 
 TEST_F(Builds, PacksEveryJobIntoOneBuildWithItsReportVrmlPicturesAndEvents) {
   start();
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 30),
-                                         succeeded_job(port(), 20)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 30),
+                                         succeeded_sphere_job(port(), 20)};
   const auto created =
       post_json(port(), "/api/v1/builds", json{{"jobs", jobs}, {"printer", "z1"}}.dump());
   ASSERT_EQ(created.status, 201u) << created.body;
@@ -225,7 +215,8 @@ TEST_F(Builds, ABuildForAnotherPrinterUsesItsProfile) {
   settings.printers[0].model = *find_builtin_profile("hp-jet-fusion-580");
   server_ = std::make_unique<TestServer>(settings, nullptr);
   // Prepared for the first printer's profile, the HP's, at its 0.08 mm layer.
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 30)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 30)};
   const auto created =
       post_json(port(), "/api/v1/builds", json{{"jobs", jobs}, {"printer", "z1"}}.dump());
   ASSERT_EQ(created.status, 201u) << created.body;
@@ -247,7 +238,8 @@ TEST_F(Builds, WhatDoesNotFitTheFirstBuildIsLeftOverForAnother) {
   start();
   // Two 150 mm balls: side by side they need 2 x 150 mm + 3 gaps, more than either side of the
   // bed, and stacked more than its 204 mm height: one build each.
-  const std::vector<std::string> jobs = {succeeded_job(port(), 150), succeeded_job(port(), 150)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 150),
+                                         succeeded_sphere_job(port(), 150)};
   const auto created = post_json(port(), "/api/v1/builds", build_body(jobs).dump());
   ASSERT_EQ(created.status, 201u) << created.body;
   const auto build = wait_for_build(port(), created.json()["id"], kFinished);
@@ -268,7 +260,8 @@ TEST_F(Builds, WhatDoesNotFitTheFirstBuildIsLeftOverForAnother) {
 // is a multiple of 15, and the parts are all in the one build.
 TEST_F(Builds, FreeTurnsAreEveryFifteenDegrees) {
   start();
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
   const auto created =
       post_json(port(), "/api/v1/builds", json{{"jobs", jobs}, {"rotate", "free"}}.dump());
   ASSERT_EQ(created.status, 201u) << created.body;
@@ -290,8 +283,9 @@ TEST_F(Builds, FreeTurnsAreEveryFifteenDegrees) {
 
 TEST_F(Builds, EveryRefusalHasItsStatusAndNamesItsField) {
   start();
-  const auto job = succeeded_job(port(), 20);
-  const auto large = succeeded_job(port(), 200);  // 200 mm wide: more than 203 mm less two gaps
+  const auto job = succeeded_sphere_job(port(), 20);
+  const auto large =
+      succeeded_sphere_job(port(), 200);  // 200 mm wide: more than 203 mm less two gaps
   struct Case {
     std::string body;
     unsigned status;
@@ -337,7 +331,7 @@ TEST_F(Builds, EveryRefusalHasItsStatusAndNamesItsField) {
 
 TEST_F(Builds, AJobNotSucceededIs409AndABuildNotSucceededHasNoFilesNorPrint) {
   start();
-  const auto job = succeeded_job(port(), 20);
+  const auto job = succeeded_sphere_job(port(), 20);
   // From here on runs and plannings hold until stopped.
   start(std::make_unique<HoldingEngine>());
   const auto running = upload_raw(port(), sphere_ply(2), "?filename=held.ply");
@@ -371,7 +365,8 @@ TEST_F(Builds, AJobNotSucceededIs409AndABuildNotSucceededHasNoFilesNorPrint) {
 
 TEST_F(Builds, BuildsQueuedOrRunningAtARestartArePlannedAgainAndLoseNothing) {
   start();
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 25)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 25)};
   // A build running when the server stops goes back to queued (the shutdown's stop).
   start(std::make_unique<HoldingEngine>());
   const auto stopped = post_json(port(), "/api/v1/builds", build_body(jobs).dump());
@@ -425,7 +420,7 @@ TEST_F(Builds, AKillMinusNineOfTheServerWhilePlanningLosesNoBuild) {
   std::string id;
   {
     ChildServer child(data);
-    jobs = {succeeded_job(child.port(), 20), succeeded_job(child.port(), 20)};
+    jobs = {succeeded_sphere_job(child.port(), 20), succeeded_sphere_job(child.port(), 20)};
     const auto created = post_json(child.port(), "/api/v1/builds", build_body(jobs).dump());
     ASSERT_EQ(created.status, 201u) << created.body;
     id = created.json()["id"].get<std::string>();
@@ -441,7 +436,8 @@ TEST_F(Builds, AKillMinusNineOfTheServerWhilePlanningLosesNoBuild) {
 
 TEST_F(Builds, APrintIsOneSpoolEntryWhoseTicketListsTheParts) {
   start();
-  const std::vector<std::string> jobs = {succeeded_job(port(), 20), succeeded_job(port(), 20)};
+  const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
+                                         succeeded_sphere_job(port(), 20)};
   const auto created =
       post_json(port(), "/api/v1/builds", json{{"jobs", jobs}, {"printer", "z1"}}.dump());
   ASSERT_EQ(created.status, 201u);

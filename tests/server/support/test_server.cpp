@@ -265,4 +265,14 @@ HttpResponse upload_raw(std::uint16_t port, const std::string& bytes, const std:
   return http_request(port, request);
 }
 
+std::string succeeded_sphere_job(std::uint16_t port, double height_mm) {
+  const nlohmann::json params = {{"rays", 16}, {"height_mm", height_mm}};
+  const auto created = upload_raw(port, sphere_ply(2), "?filename=ball.ply",
+                                  {{"X-Countershade-Params", params.dump()}});
+  EXPECT_EQ(created.status, 201u) << created.body;
+  auto id = created.json()["id"].get<std::string>();
+  EXPECT_EQ(wait_for_state(port, id, {"succeeded", "failed", "canceled"})["state"], "succeeded");
+  return id;
+}
+
 }  // namespace countershade::testing

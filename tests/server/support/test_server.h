@@ -116,4 +116,8 @@ class ChildServer {
 HttpResponse upload_raw(std::uint16_t port, const std::string& bytes, const std::string& query,
                         const std::map<std::string, std::string>& headers = {});
 
+/// A finished job: an icosphere (162 vertices) printed `height_mm` high, with few rays; fails
+/// the test when it does not succeed.
+std::string succeeded_sphere_job(std::uint16_t port, double height_mm);
+
 }  // namespace countershade::testing
