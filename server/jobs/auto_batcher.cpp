@@ -21,9 +21,11 @@ constexpr std::chrono::milliseconds kSettlePoll{200};
 }  // namespace
 
 AutoBatcher::AutoBatcher(JobService& jobs, BuildService& builds) : jobs_(jobs), builds_(builds) {
-  jobs_.set_auto_batch({.enqueue = [this](const std::string& job_id, const std::string& printer,
-                                          bool renew) { return enqueue(job_id, printer, renew); },
-                        .find = [this](const std::string& job_id) { return find(job_id); }});
+  jobs_.set_auto_batch(
+      {.enqueue = [this](const std::string& job_id, const std::string& printer,
+                         bool renew) { return enqueue(job_id, printer, renew); },
+       .find = [this](const std::string& job_id) { return find(job_id); },
+       .holds = [this](const std::string& job_id) { return builds_.store().batch_holds(job_id); }});
 }
 
 AutoBatcher::~AutoBatcher() {

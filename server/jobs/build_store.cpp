@@ -189,6 +189,15 @@ std::optional<BatchWait> BuildStore::batch_wait(const std::string& job_id) {
   return wait_from_row(query);
 }
 
+bool BuildStore::batch_holds(const std::string& job_id) {
+  std::lock_guard lock(read_mutex_);
+  auto query = reader_.prepare(
+      "SELECT 1 FROM batch_waits w LEFT JOIN batch_builds b ON b.build_id = w.build_id"
+      " WHERE w.job_id = ?1 AND (w.build_id IS NULL OR b.settled = 0)");
+  query.bind(1, job_id);
+  return query.step();
+}
+
 std::vector<BatchWait> BuildStore::waiting_prints() {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare(

@@ -62,6 +62,8 @@ class BuildStore {
   /// A waiting print whose job has nothing to print any more (removed, or run again).
   void drop_batch_wait(const std::string& job_id);
   std::optional<BatchWait> batch_wait(const std::string& job_id);
+  /// The job's print waits for a batch, or is in a batch build not yet settled.
+  bool batch_holds(const std::string& job_id);
   /// The prints waiting for no batch yet, oldest first.
   std::vector<BatchWait> waiting_prints();
   /// In one transaction: the queued build, its record as a batch of `printer`, and each of its

@@ -226,6 +226,9 @@ bool JobService::waiting_to_print(const std::string& id, bool print_unspooled) c
   // Not spooled yet: being spooled, waiting to be tried again, or left for the next start. An
   // earlier print of the job (another printer, by hand) having ended says nothing about it.
   if (print_unspooled) return true;
+  // Waiting for its printer's batch, or in a batch build not yet spooled: the build reads the
+  // job's result when it is planned.
+  if (auto_batch_.holds && auto_batch_.holds(id)) return true;
   const auto entry = printing_.newest_entry(id);
   return entry && !printer::is_final(entry->state);
 }

@@ -133,12 +133,14 @@ class JobService final : public EventSource {
   /// Auto-batching's side (auto_batcher.h), set before start(): `enqueue` records a succeeded
   /// job's print as waiting for the printer's batch and returns the wait, or nullopt when the
   /// printer does not batch (`renew`: a print by hand, which may print the job again); `find`
-  /// is a job's newest batched print, for its document.
+  /// is a job's newest batched print, for its document; `holds`: the job's print waits for a
+  /// batch, or is in a batch build not yet spooled (the job is waiting to print).
   struct AutoBatchHooks {
     std::function<std::optional<api::AutoBatch>(const std::string& job_id,
                                                 const std::string& printer, bool renew)>
         enqueue;
     std::function<std::optional<api::AutoBatch>(const std::string& job_id)> find;
+    std::function<bool(const std::string& job_id)> holds;
   };
   void set_auto_batch(AutoBatchHooks hooks) { auto_batch_ = std::move(hooks); }
   /// Drops the cached copies of a job; called after every change of its row, and by the

@@ -168,19 +168,18 @@ TEST_F(AutoBatch, JobsThatDoNotFitOneBuildGoOutInTheBatchsNextBuild) {
   EXPECT_EQ(printed, std::set<std::string>(jobs.begin(), jobs.end()));
 }
 
-// A job removed while its print waits has nothing to print: the batch goes out without it.
-TEST_F(AutoBatch, AJobRemovedWhileItWaitsLeavesTheBatch) {
+// Until its batch is spooled a job is waiting to print: DELETE is 409; once the batch went out
+// (the build holds its own print file) it may be removed.
+TEST_F(AutoBatch, AJobIsWaitingToPrintUntilItsBatchIsSpooled) {
   start(kWindowMinutes);
   const std::vector<std::string> jobs = {succeeded_sphere_job(port(), 20),
                                          succeeded_sphere_job(port(), 25)};
   for (const auto& job : jobs) ASSERT_EQ(print_to(port(), job, "z1").status, 202u);
+  const auto refused = http_request(port(), {"DELETE", "/api/v1/jobs/" + jobs[1], {}, ""});
+  EXPECT_EQ(refused.status, 409u) << refused.body;
+  expect_one_build_and_entry(jobs);
   const auto removed = http_request(port(), {"DELETE", "/api/v1/jobs/" + jobs[1], {}, ""});
-  ASSERT_EQ(removed.status, 204u) << removed.body;
-  const auto a = wait_until_spooled(port(), jobs[0]);
-  ASSERT_FALSE(a["auto_batch"]["spool_entry_id"].is_null()) << a.dump();
-  const auto entries = spool_entries(port());
-  ASSERT_EQ(entries.size(), 1u) << entries.dump();
-  EXPECT_EQ(ticket_parts(entries[0]), std::set<std::string>({jobs[0]}));
+  EXPECT_EQ(removed.status, 204u) << removed.body;
 }
 
 TEST_F(AutoBatch, OffAPrintIsSpooledAtOnce) {
