@@ -1,14 +1,19 @@
 #include "engine/packing/build_packer.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <deque>
+#include <exception>
 #include <limits>
 #include <numeric>
 #include <optional>
 #include <sstream>
 #include <tuple>
 
+#include "engine/base/thread_budget.h"
 #include "engine/packing/voxel_grid.h"
 
 namespace countershade {
@@ -299,45 +304,19 @@ void require_box_fits(std::size_t part, const std::string& name, const Vec3d& si
   throw PartDoesNotFitError(part, name, size_mm, v);
 }
 
-PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,
-                       const RunControl& control) {
-  check_options(options);
-  PackResult result;
-  result.voxel_mm = options.voxel_mm;
-  // Each part keeps out of the others' margins: voxel boxes at least the gap apart, so the
-  // surfaces inside them are too.
-  const double gap_voxels = options.gap_mm / options.voxel_mm;
-  const int margin_voxels = gap_margin_extent(gap_voxels);
-  result.margin_mm = margin_voxels * options.voxel_mm;
+namespace {
 
-  StageProgress progress(control, Stage::packing, parts.size() * 2);
-  std::vector<std::vector<PartShape>> shapes(parts.size());
-  std::vector<double> volume_mm3(parts.size(), 0);
-  const std::vector<int> turns = allowed_turns_deg(options);
-  for (std::size_t p = 0; p < parts.size(); ++p) {
-    for (const int deg : turns) {
-      PartShape shape = shape_of(turn_about_z(parts[p].mesh_mm, deg), deg, options.voxel_mm,
-                                 gap_voxels, deg == 0 ? &volume_mm3[p] : nullptr);
-      // A turn that gives a shape already tried (a cube's four, a box's two) is tried once.
-      const bool seen = std::any_of(shapes[p].begin(), shapes[p].end(),
-                                    [&](const PartShape& s) { return s.same_solid(shape); });
-      if (!seen) shapes[p].push_back(std::move(shape));
-    }
-    progress.advance(1);
-  }
+// How many part orders pack_builds tries (see there).
+constexpr std::size_t kOrders = 4;
 
-  // Taller parts first, then larger ones; the order of the input breaks ties, so a run is
-  // reproducible. (On the benchmark's mixes the tallest first packs 8 to 14 % lower than the
-  // largest by volume first: the tall ones stand on the bed, the rest fill in beside and
-  // above them.)
-  std::vector<std::size_t> order(parts.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    const double za = shapes[a].front().size_mm.z, zb = shapes[b].front().size_mm.z;
-    if (za != zb) return za > zb;
-    return volume_mm3[a] > volume_mm3[b];
-  });
-
+// The parts placed one by one in the order given, each in the first build where it fits (a
+// new build when none does).
+std::vector<BuildState> place_in_order(std::span<const PackPart> parts,
+                                       const std::vector<std::vector<PartShape>>& shapes,
+                                       const std::vector<double>& volume_mm3,
+                                       const std::vector<std::size_t>& order,
+                                       const PackOptions& options, int margin_voxels,
+                                       StageProgress& progress) {
   std::vector<BuildState> builds;
   for (const std::size_t p : order) {
     bool placed = false;
@@ -358,6 +337,90 @@ PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& optio
     }
     progress.advance(1);
   }
+  return builds;
+}
+
+}  // namespace
+
+PackResult pack_builds(std::span<const PackPart> parts, const PackOptions& options,
+                       const RunControl& control) {
+  check_options(options);
+  PackResult result;
+  result.voxel_mm = options.voxel_mm;
+  // Each part keeps out of the others' margins: voxel boxes at least the gap apart, so the
+  // surfaces inside them are too.
+  const double gap_voxels = options.gap_mm / options.voxel_mm;
+  const int margin_voxels = gap_margin_extent(gap_voxels);
+  result.margin_mm = margin_voxels * options.voxel_mm;
+
+  StageProgress progress(control, Stage::packing, parts.size() * (1 + kOrders));
+  std::vector<std::vector<PartShape>> shapes(parts.size());
+  std::vector<double> volume_mm3(parts.size(), 0);
+  const std::vector<int> turns = allowed_turns_deg(options);
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    for (const int deg : turns) {
+      PartShape shape = shape_of(turn_about_z(parts[p].mesh_mm, deg), deg, options.voxel_mm,
+                                 gap_voxels, deg == 0 ? &volume_mm3[p] : nullptr);
+      // A turn that gives a shape already tried (a cube's four, a box's two) is tried once.
+      const bool seen = std::any_of(shapes[p].begin(), shapes[p].end(),
+                                    [&](const PartShape& s) { return s.same_solid(shape); });
+      if (!seen) shapes[p].push_back(std::move(shape));
+    }
+    progress.advance(1);
+  }
+
+  // Greedy placement depends on the order the parts come in, and no one order is best for
+  // every mix, so a few are tried (in parallel) and the packing with the fewest builds, then
+  // the lowest total height, is kept; the first order wins ties, so a run is reproducible and
+  // never worse than with that order alone. Taller parts first, then larger ones: on the
+  // benchmark's mixes 8 to 14 % lower than the largest by volume first (the tall ones stand
+  // on the bed, the rest fill in beside and above them). Then the same by heights rounded to
+  // 5, 8 and 10 mm, footprints first within a band: the parts of one band stand side by side
+  // in a level layer. Each alone packs some mixes 2 to 6 % lower than tallest first and others
+  // higher (pack_bench, README).
+  const auto footprint = [&](std::size_t p) {
+    const Vec3d s = shapes[p].front().size_mm;
+    return s.x * s.y;
+  };
+  const auto height = [&](std::size_t p) { return shapes[p].front().size_mm.z; };
+  std::vector<std::vector<std::size_t>> orders;
+  const auto add_order = [&](auto key) {
+    std::vector<std::size_t> order(parts.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return key(a) > key(b); });
+    orders.push_back(std::move(order));
+  };
+  add_order([&](std::size_t p) { return std::pair(height(p), volume_mm3[p]); });
+  for (const double band_mm : {5.0, 8.0, 10.0})
+    add_order([&, band_mm](std::size_t p) {
+      return std::pair(std::floor(height(p) / band_mm), footprint(p));
+    });
+
+  assert(orders.size() == kOrders);
+  std::vector<std::vector<BuildState>> packings(orders.size());
+  std::vector<std::exception_ptr> failures(orders.size());
+  with_thread_budget(control.threads, [&] {
+    tbb::parallel_for(std::size_t{0}, orders.size(), [&](std::size_t k) {
+      try {
+        packings[k] =
+            place_in_order(parts, shapes, volume_mm3, orders[k], options, margin_voxels, progress);
+      } catch (...) {
+        failures[k] = std::current_exception();
+      }
+    });
+  });
+  for (const std::exception_ptr& failure : failures)
+    if (failure) std::rethrow_exception(failure);
+  const auto score = [](const std::vector<BuildState>& builds) {
+    double total_mm = 0;
+    for (const BuildState& b : builds) total_mm += b.build().height_mm;
+    return std::pair(builds.size(), total_mm);
+  };
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < packings.size(); ++k)
+    if (score(packings[k]) < score(packings[best])) best = k;
+  const std::vector<BuildState>& builds = packings[best];
   progress.finish();
   for (const BuildState& b : builds) result.builds.push_back(b.build());
   return result;
