@@ -350,20 +350,26 @@ float clamped(float a) {
   return std::clamp(a, 0.0f, 1.0f);
 }
 
+// The adaptive options' own checks, made whether or not there is anything to trace, so that a
+// bad request fails the same way on an empty scene.
+void check_adaptive(const AoOptions& options) {
+  const AdaptiveSampling& adaptive = *options.adaptive;
+  if (adaptive.first_rays < 1 || adaptive.first_rays > options.rays) {
+    throw Error("ambient_occlusion: adaptive first_rays must be in [1, rays], got " +
+                std::to_string(adaptive.first_rays));
+  }
+  if (!(adaptive.standard_error > 0.0)) {
+    throw Error("ambient_occlusion: adaptive standard_error must be positive");
+  }
+}
+
 // Adaptive sampling (see the header): the first pass is half of the stage's progress, the
-// second pass the other half whatever its size.
+// second pass the other half whatever its size. The options are checked (check_adaptive).
 std::size_t adaptive_occlusion(const RayScene& scene, std::span<const Vec3f> positions,
                                std::span<const Vec3f> normals, const AoOptions& options,
                                const RunControl& control, std::span<float> out) {
   const AdaptiveSampling& adaptive = *options.adaptive;
   const int first = adaptive.first_rays;
-  if (first < 1 || first > options.rays) {
-    throw Error("ambient_occlusion: adaptive first_rays must be in [1, rays], got " +
-                std::to_string(first));
-  }
-  if (!(adaptive.standard_error > 0.0)) {
-    throw Error("ambient_occlusion: adaptive standard_error must be positive");
-  }
   const std::size_t half = std::max<std::size_t>(1, positions.size() * std::size_t(first));
   StageProgress progress(control, Stage::ambient_occlusion, 2 * half);
   const Setup setup = make_setup(scene, options, first, options.seed);
@@ -431,10 +437,11 @@ Occlusion trace_occlusion(const RayScene& scene, std::span<const Vec3f> position
   Occlusion result{std::vector<float>(positions.size(), 1.0f), 0};
   std::vector<float>& out = result.accessibility;
   if (options.adaptive) {
+    check_adaptive(options);
     if (scene.handle() && !positions.empty()) {
       result.rays_cast = adaptive_occlusion(scene, positions, normals, options, control, out);
     } else {
-      make_setup(scene, options);  // the options' checks
+      make_setup(scene, options);  // the common options' checks
     }
     return result;
   }

@@ -153,6 +153,11 @@ TEST(AdaptiveSampling, BadOptionsThrow) {
   EXPECT_THROW(plane.ao(adaptive(128, 64, 0.01)), Error);  // first above the cap
   EXPECT_THROW(plane.ao(adaptive(0, 64, 0.01)), Error);
   EXPECT_THROW(plane.ao(adaptive(16, 64, 0.0)), Error);
+  // The same checks where there is nothing to trace.
+  const std::vector<Vec3f> none;
+  EXPECT_THROW(trace_occlusion(plane.scene, none, none, adaptive(0, 64, 0.01)), Error);
+  EXPECT_THROW(trace_occlusion(plane.scene, none, none, adaptive(16, 64, 0.0)), Error);
+  EXPECT_EQ(trace_occlusion(plane.scene, none, none, adaptive(16, 64, 0.01)).rays_cast, 0u);
   // The plain listing of rays shows the first pass.
   const auto rays = ambient_occlusion_rays(plane.scene, plane.mesh.positions[0], plane.normals[0],
                                            0, adaptive(16, 64, 0.01));
