@@ -138,12 +138,15 @@ VARIANTS = {
 
 def variant(name):
     """A named rule of VARIANTS, or a point of the mixed family written
-    `mix:S:KSKY:KTOP`: mixed_sky with top share S and occlusion shares (KSKY, KTOP), e.g.
+    `mix:S:KSKY:KTOP[:G]`: mixed_sky with top share S and occlusion shares (KSKY, KTOP), e.g.
     `mix:0.5:0.5:2` restores half the sky's occlusion difference and all of the top's (each
-    enters the mixed light at its share, so KTOP = 1 / S restores it in full)."""
+    enters the mixed light at its share, so KTOP = 1 / S restores it in full); G, if given, is
+    the glow's gain (1 = the engine's)."""
     if name.startswith("mix:"):
-        top, sky_share, top_share = (float(x) for x in name.split(":")[1:])
-        return lambda fu, ft: mixed_sky(fu, ft, top, occlusion_share=(sky_share, top_share))
+        top, sky_share, top_share, *glow = (float(x) for x in name.split(":")[1:])
+        gain = glow[0] if glow else 1.0
+        return lambda fu, ft: mixed_sky(fu, ft, top, glow=gain,
+                                        occlusion_share=(sky_share, top_share))
     return VARIANTS[name]
 
 
