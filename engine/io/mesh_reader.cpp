@@ -137,7 +137,8 @@ MeshFormat detect_format(std::span<const std::byte> head, std::uint64_t file_siz
   }
   throw MeshFormatError(
       {std::string(source_name), std::nullopt, 0},
-      "not a mesh format this engine reads (PLY, OBJ, OFF, STL, Draco .drc, VRML 2.0 .wrl)");
+      "not a mesh format this engine reads (PLY, OBJ, OFF, STL, Draco .drc, VRML 2.0 .wrl, "
+      "glTF 2.0 .gltf and .glb)");
 }
 
 [[noreturn]] void fail_empty(std::string_view source_name) {
@@ -158,8 +159,43 @@ ReadResult parse(const detail::ParseInput& input, MeshFormat format) {
       return detail::read_drc(input);
     case MeshFormat::wrl:
       return detail::read_wrl(input);
+    case MeshFormat::gltf:
+    case MeshFormat::glb:
+      throw MeshFormatError({std::string(input.name), std::nullopt, std::nullopt},
+                            "glTF is read with its textures (engine/io/textured_reader.h)");
   }
   throw std::invalid_argument("unknown mesh format");
+}
+
+/// A GLB's 12-byte header: magic, version 2, and a length that is the file's. The counts live
+/// in its JSON chunk's accessors, which only the textured reader parses.
+MeshHeader probe_glb(const detail::ParseInput& input) {
+  const auto fail = [&](const std::string& why) {
+    throw MeshFormatError({std::string(input.name), std::nullopt, 0}, why);
+  };
+  if (input.bytes.size() < 12) fail("a GLB header is 12 bytes; the file is shorter");
+  const auto version = detail::load<std::uint32_t>(input.bytes.data() + 4, std::endian::little);
+  const auto length = detail::load<std::uint32_t>(input.bytes.data() + 8, std::endian::little);
+  if (version != 2) fail("GLB version " + std::to_string(version) + " (only glTF 2.0 is read)");
+  if (length != input.file_size) {
+    fail("the GLB header says " + std::to_string(length) + " bytes, the file has " +
+         std::to_string(input.file_size) + " (truncated?)");
+  }
+  return {MeshFormat::glb, std::nullopt, std::nullopt, true};
+}
+
+/// A .gltf is a JSON object with an "asset" (glTF 2.0 requires it; in a file longer than the
+/// probe's head it may come after embedded buffers, so only a whole file is asked for it).
+MeshHeader probe_gltf(const detail::ParseInput& input) {
+  const std::string_view text = input.text();
+  const auto start = text.find_first_not_of(" \t\r\n");
+  const bool whole = input.bytes.size() == input.file_size;
+  if (start == std::string_view::npos || text[start] != '{' ||
+      (whole && text.find("\"asset\"") == std::string_view::npos)) {
+    throw MeshFormatError({std::string(input.name), 1, std::nullopt},
+                          "not glTF JSON (no top-level object with an \"asset\")");
+  }
+  return {MeshFormat::gltf, std::nullopt, std::nullopt, false};
 }
 
 MeshHeader probe(const detail::ParseInput& input, MeshFormat format) {
@@ -174,6 +210,10 @@ MeshHeader probe(const detail::ParseInput& input, MeshFormat format) {
       return detail::probe_drc(input);
     case MeshFormat::wrl:
       return detail::probe_wrl(input);
+    case MeshFormat::glb:
+      return probe_glb(input);
+    case MeshFormat::gltf:
+      return probe_gltf(input);
     case MeshFormat::obj:
       // OBJ has no header: its first statements must look like OBJ.
       if (sniff_text(input.text().substr(0, kSniffBytes)) != MeshFormat::obj) {
@@ -201,6 +241,10 @@ std::string_view format_name(MeshFormat format) {
       return "drc";
     case MeshFormat::wrl:
       return "wrl";
+    case MeshFormat::gltf:
+      return "gltf";
+    case MeshFormat::glb:
+      return "glb";
   }
   return "unknown";
 }
@@ -210,7 +254,7 @@ std::optional<MeshFormat> format_from_extension(const std::filesystem::path& pat
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   for (MeshFormat format : {MeshFormat::ply, MeshFormat::obj, MeshFormat::off, MeshFormat::stl,
-                            MeshFormat::drc, MeshFormat::wrl}) {
+                            MeshFormat::drc, MeshFormat::wrl, MeshFormat::gltf, MeshFormat::glb}) {
     if (extension.size() > 1 && extension.substr(1) == format_name(format)) return format;
   }
   return std::nullopt;
@@ -220,6 +264,7 @@ std::optional<MeshFormat> sniff_format(std::span<const std::byte> head) {
   const std::string_view text = as_text(head);
   if (text.starts_with("ply\n") || text.starts_with("ply\r\n")) return MeshFormat::ply;
   if (text.starts_with("DRACO")) return MeshFormat::drc;
+  if (text.starts_with("glTF")) return MeshFormat::glb;
   // Before the text formats: to OBJ's sniffing a VRML header is a comment.
   if (detail::is_vrml_header(text)) return MeshFormat::wrl;
   std::string_view rest = text;

@@ -2,9 +2,10 @@
 // Reading scanned meshes: PLY (ascii, binary little/big endian, `face` lists and `tristrips`,
 // per-vertex colours), OBJ, OFF, STL (ascii and binary, duplicate vertices welded), Draco and
 // VRML 2.0 (IndexedFaceSets, their Transforms applied; what write_vrml writes reads back).
-// Polygons are triangulated (fan). Units are the scanner's. Every malformed input throws
-// MeshFormatError naming the file and the line (text) or byte offset (binary); declared counts
-// are checked against the file size before anything is allocated.
+// Polygons are triangulated (fan). Units are the scanner's. glTF (.gltf) and GLB are recognised
+// and probed here but read with their textures (engine/io/textured_reader.h). Every malformed input
+// throws MeshFormatError naming the file and the line (text) or byte offset (binary); declared
+// counts are checked against the file size before anything is allocated.
 
 #include <cstddef>
 #include <cstdint>
@@ -20,7 +21,7 @@
 
 namespace countershade {
 
-enum class MeshFormat { ply, obj, off, stl, drc, wrl };
+enum class MeshFormat { ply, obj, off, stl, drc, wrl, gltf, glb };
 
 std::string_view format_name(MeshFormat format);
 /// The format a file name's extension names (case-insensitive), if any.

@@ -42,7 +42,8 @@ class EngineAdapter final : public JobEngine {
     if (const auto format = sniff_format(std::span(head.data(), got))) return *format;
     if (const auto format = format_from_extension(filename)) return *format;
     throw UnsupportedFormat("'" + filename +
-                            "' is not a mesh format this server reads (PLY, OBJ, OFF, STL, DRC)");
+                            "' is not a mesh format this server reads (PLY, OBJ, OFF, STL, DRC, "
+                            "WRL, glTF .gltf and .glb; or a ZIP of a textured scan)");
   }
 
   MeshHeader probe(const std::filesystem::path& file) override { return probe_mesh(file); }
