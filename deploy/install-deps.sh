@@ -14,6 +14,7 @@ packages=(
   libjpeg62-turbo-dev libassimp-dev  # textured scans: JPEG images; OBJ+MTL, glTF/GLB, PLY with UVs
   assimp-testmodels  # real textured models for the tests (/usr/share/assimp/models)
   lib3mf-dev  # 3MF output with colour (Materials and Properties extension)
+  libzip-dev  # the service's ZIP uploads of textured scans (checked, then unpacked) and result.zip
   clang-format clang-tidy
   sqlite3 systemd  # deploy/backup.sh, restore.sh; systemd-analyze for tests/deploy
   python3

@@ -7,6 +7,8 @@ find_package(OpenSSL REQUIRED)
 # The PostgreSQL store (storage/, jobs/pg_job_store.cpp): Debian's libpq-dev.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
+# Bundles uploaded as a ZIP and the result.zip download (jobs/zip_upload.cpp): Debian's libzip-dev.
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET GLOBAL libzip)
 
 add_library(server STATIC
   config.cpp
@@ -17,6 +19,7 @@ add_library(server STATIC
   jobs/auto_batcher.cpp
   jobs/build_service.cpp
   jobs/build_store.cpp
+  jobs/bundle_main.cpp
   jobs/client_paths.cpp
   jobs/disk_usage.cpp
   jobs/durable_commit.cpp
@@ -24,6 +27,7 @@ add_library(server STATIC
   jobs/event_hub.cpp
   jobs/job_failure.cpp
   jobs/job_id.cpp
+  jobs/job_input.cpp
   jobs/job_queue.cpp
   jobs/job_service.cpp
   jobs/job_store.cpp
@@ -43,6 +47,7 @@ add_library(server STATIC
   jobs/task_pool.cpp
   jobs/tombstones.cpp
   jobs/upload_file.cpp
+  jobs/zip_upload.cpp
   storage/pg_connection.cpp
   storage/pg_error.cpp
   storage/pg_listener.cpp
@@ -77,7 +82,7 @@ set_property(SOURCE http/page_files.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 target_link_libraries(server
   PUBLIC countershade::api countershade::engine countershade::printer Boost::system
          Threads::Threads
-  PRIVATE OpenSSL::Crypto PkgConfig::LIBPQ)
+  PRIVATE OpenSSL::Crypto PkgConfig::LIBPQ PkgConfig::LIBZIP)
 
 add_executable(countershade-server main.cpp)
 target_compile_options(countershade-server PRIVATE ${COUNTERSHADE_WARNINGS})

@@ -113,6 +113,14 @@ void apply_config_json(ServerConfig& config, const nlohmann::json& json) {
       config.upload_limit_bytes = get_number<std::uint64_t>(value, key, 1, 1ull << 40);
     } else if (key == "request_body_limit_bytes") {
       config.request_body_limit_bytes = get_number<std::size_t>(value, key, 1024, 1 << 24);
+    } else if (key == "upload_file_limit") {
+      config.upload_file_limit = get_number<std::size_t>(value, key, 1, 100'000);
+    } else if (key == "zip_entry_limit") {
+      config.zip_entry_limit = get_number<std::size_t>(value, key, 1, 1'000'000);
+    } else if (key == "zip_unpacked_limit_bytes") {
+      config.zip_unpacked_limit_bytes = get_number<std::uint64_t>(value, key, 1, 1ull << 42);
+    } else if (key == "zip_ratio_limit") {
+      config.zip_ratio_limit = get_number<std::uint64_t>(value, key, 1, 1'000'000);
     } else if (key == "tokens") {
       if (!value.is_array()) throw ConfigError("tokens: expected an array of strings");
       config.tokens.clear();

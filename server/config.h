@@ -51,13 +51,19 @@ struct ServerConfig {
   std::size_t queue_capacity = 64;  // queued jobs before POST answers 503
   std::uint64_t upload_limit_bytes = 1ull << 30;
   std::size_t request_body_limit_bytes = 64 * 1024;  // every request but an upload
-  std::vector<std::string> tokens;                   // empty: no auth (loopback only)
-  std::chrono::seconds header_timeout{30};           // to receive a request's header
-  std::chrono::seconds idle_timeout{60};             // keep-alive connection without a request
-  std::chrono::seconds upload_stall_timeout{60};     // an upload without any byte arriving
-  std::chrono::seconds retry_after{30};              // told to clients on 503
-  std::chrono::seconds sse_heartbeat{15};            // comment lines on an idle event stream
-  std::chrono::seconds drain_timeout{10};            // on stop: for downloads and streams to finish
+  // Bundles (a textured scan's files): file parts of one multipart upload, and a ZIP's limits,
+  // checked on its central directory before anything is unpacked (zip_upload.h).
+  std::size_t upload_file_limit = 100;
+  std::size_t zip_entry_limit = 1000;
+  std::uint64_t zip_unpacked_limit_bytes = 2ull << 30;
+  std::uint64_t zip_ratio_limit = 200;            // an entry's unpacked bytes per compressed byte
+  std::vector<std::string> tokens;                // empty: no auth (loopback only)
+  std::chrono::seconds header_timeout{30};        // to receive a request's header
+  std::chrono::seconds idle_timeout{60};          // keep-alive connection without a request
+  std::chrono::seconds upload_stall_timeout{60};  // an upload without any byte arriving
+  std::chrono::seconds retry_after{30};           // told to clients on 503
+  std::chrono::seconds sse_heartbeat{15};         // comment lines on an idle event stream
+  std::chrono::seconds drain_timeout{10};         // on stop: for downloads and streams to finish
   // Hostile clients (README, "Security"): a connection past max_connections is answered 503
   // and closed; a header over header_limit_bytes (request line included) or with more than
   // max_header_fields fields is answered 431.

@@ -49,6 +49,12 @@ Answer answer_for(ServiceErrorCode code) {
       return {http::status::service_unavailable, "queue_full"};
     case Code::part_too_large:
       return {http::status::unprocessable_entity, "part_too_large"};
+    case Code::bad_upload:
+      return {http::status::bad_request, "bad_upload"};
+    case Code::upload_too_large:
+      return {http::status::payload_too_large, "upload_too_large"};
+    case Code::unusable_upload:
+      return {http::status::unprocessable_entity, "unusable_upload"};
     case Code::internal:
       return {http::status::internal_server_error, "internal"};
   }
@@ -59,7 +65,8 @@ Answer answer_for(ServiceErrorCode code) {
 
 ApiError to_api_error(const ServiceError& error) {
   const auto answer = answer_for(error.code());
-  return ApiError(answer.status, std::string(answer.code), error.what(), error.field());
+  return ApiError(answer.status, error.reason().value_or(std::string(answer.code)), error.what(),
+                  error.field());
 }
 
 }  // namespace countershade::server

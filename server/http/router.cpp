@@ -484,8 +484,9 @@ UploadStart Router::begin_upload(const http::request<http::empty_body>& header) 
                    "the job queue is full; retry later");
   }
   auto id = new_job_id();
-  auto receiver = std::make_unique<UploadReceiver>(std::move(plan), service_.upload_path(id),
-                                                   config_.request_body_limit_bytes);
+  auto receiver = std::make_unique<UploadReceiver>(
+      std::move(plan), service_.upload_path(id),
+      UploadLimits{config_.request_body_limit_bytes, config_.upload_file_limit});
   return UploadStart{std::move(id), std::move(*reservation), std::move(receiver)};
 }
 

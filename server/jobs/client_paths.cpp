@@ -56,6 +56,10 @@ std::string hide_server_paths(std::string message, const ClientNames& names) {
     if (!names.job_id.empty()) {
       replace_with_extension(message, root + "/jobs/" + names.job_id + "/input.", upload);
       replace_all(message, root + "/uploads/" + names.job_id + ".part", upload);
+      // A bundle's files by their own names: "input/textures/a.jpg" is "textures/a.jpg".
+      replace_all(message, root + "/uploads/" + names.job_id + ".files/", "");
+      replace_all(message, root + "/jobs/" + names.job_id + "/input.unpacking/", "");
+      replace_all(message, root + "/jobs/" + names.job_id + "/input/", "");
       replace_all(message, root + "/jobs/" + names.job_id + "/", "");
     }
     replace_all(message, root + "/", "");

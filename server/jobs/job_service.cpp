@@ -12,16 +12,19 @@
 #include "engine/base/atomic_file.h"
 #include "engine/base/backoff.h"
 #include "engine/base/errors.h"
+#include "server/jobs/bundle_main.h"
 #include "server/jobs/client_paths.h"
 #include "server/jobs/disk_usage.h"
 #include "server/jobs/durable_commit.h"
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
+#include "server/jobs/job_input.h"
 #include "server/jobs/open_job_store.h"
 #include "server/jobs/printer_profiles.h"
 #include "server/jobs/printer_radius.h"
 #include "server/jobs/service_error.h"
 #include "server/jobs/upload_file.h"
+#include "server/jobs/zip_upload.h"
 #include "server/log.h"
 
 namespace countershade::server {
@@ -42,13 +45,24 @@ const api::Job& succeeded(const api::Job& job, const std::string& id, const std:
 
 /// A run that did not succeed keeps no outputs: a complete PLY beside a VRML that did not fit
 /// is half a result, and holds the space. Everything in the job's folder but its input goes.
-void remove_outputs(const std::filesystem::path& dir, const std::filesystem::path& input) {
+void remove_outputs(const std::filesystem::path& dir) {
   std::error_code ignored;
   std::vector<std::filesystem::path> outputs;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ignored)) {
-    if (entry.path() != input) outputs.push_back(entry.path());
+    if (!is_job_input(dir, entry.path())) outputs.push_back(entry.path());
   }
   for (const auto& path : outputs) std::filesystem::remove_all(path, ignored);
+}
+
+/// The part of a several-file upload that is the mesh (bundle_main.h).
+UploadedFile::Part main_part(const std::vector<UploadedFile::Part>& files,
+                             const std::optional<std::string>& main) {
+  std::vector<std::string> names;
+  names.reserve(files.size());
+  for (const auto& file : files) names.push_back(file.name);
+  const std::string chosen = choose_main_file(names, main, "the upload");
+  return *std::find_if(files.begin(), files.end(),
+                       [&](const UploadedFile::Part& file) { return file.name == chosen; });
 }
 
 /// An error met on a client's request, as the ServiceError it means, its message naming the
@@ -57,7 +71,7 @@ void remove_outputs(const std::filesystem::path& dir, const std::filesystem::pat
   try {
     throw_as_service_error(std::move(error));
   } catch (const ServiceError& e) {
-    throw ServiceError(e.code(), hide_server_paths(e.what(), names), e.field());
+    throw ServiceError(e.code(), hide_server_paths(e.what(), names), e.field(), e.reason());
   } catch (const std::exception& e) {
     log_job_event("error", names.job_id, "upload_error", {{"error", e.what()}});
     throw ServiceError(ServiceErrorCode::internal, hide_server_paths(e.what(), names));
@@ -140,8 +154,15 @@ void JobService::start() {
   }
   // A kill -9 while a result (or preview) was written leaves its temporary; no writer runs yet.
   // Results sit in the job's folder, previews in a folder within it: both levels are cleaned.
-  for (const auto& dir : std::filesystem::recursive_directory_iterator(config_.data_dir / "jobs")) {
-    if (dir.is_directory()) remove_stale_temporaries(dir.path());
+  // A bundle's input/ holds the client's files, whatever their names: never cleaned.
+  for (auto it = std::filesystem::recursive_directory_iterator(config_.data_dir / "jobs");
+       it != std::filesystem::recursive_directory_iterator(); ++it) {
+    if (!it->is_directory()) continue;
+    if (it->path().filename() == "input" && it.depth() == 1) {
+      it.disable_recursion_pending();
+      continue;
+    }
+    remove_stale_temporaries(it->path());
   }
   for (const auto& id : store_->ids_in_state(JobState::running)) {
     const auto job = store_->find(id);
@@ -337,17 +358,22 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
                             JobQueue::Reservation reservation) {
   const auto dir = job_dir(upload.job_id);
   try {
-    if (expected_sha256 && *expected_sha256 != upload.sha256) {
+    // Several files: the main one is the job's file, and the checksum is of its bytes.
+    const auto main =
+        upload.files.empty() ? std::nullopt : std::optional(main_part(upload.files, upload.main));
+    const std::string sha256 = main ? main->sha256 : upload.sha256;
+    if (expected_sha256 && *expected_sha256 != sha256) {
       throw ServiceError(ServiceErrorCode::checksum_mismatch,
-                         "the upload's SHA-256 is " + upload.sha256 + ", not the expected " +
-                             *expected_sha256 + " (truncated or altered in transit?)",
+                         "the " + (main ? "main file's" : std::string("upload's")) +
+                             " SHA-256 is " + sha256 + ", not the expected " + *expected_sha256 +
+                             " (truncated or altered in transit?)",
                          "sha256");
     }
     api::Job job;
     job.id = upload.job_id;
-    job.filename = upload.filename;
+    job.filename = main ? main->name : upload.filename;
     job.size_bytes = upload.size_bytes;
-    job.sha256 = upload.sha256;
+    job.sha256 = sha256;
     job.params = check_params(request_params);
     // What a run uses: the engine's params only; the print request is kept in its own column.
     nlohmann::json engine_request = request_params;
@@ -369,7 +395,7 @@ api::Job JobService::create(const UploadedFile& upload, const nlohmann::json& re
     return get(job.id).value_or(job);
   } catch (...) {
     std::error_code ignored;
-    std::filesystem::remove(upload.path, ignored);
+    std::filesystem::remove_all(upload.path, ignored);
     std::filesystem::remove_all(dir, ignored);
     throw;
   }
@@ -386,13 +412,24 @@ api::JobEvent JobService::insert_job(const api::Job& job, const nlohmann::json& 
 void JobService::store_input(const UploadedFile& upload, const std::filesystem::path& dir,
                              api::Job& job) {
   try {
-    const auto format = engine_.recognise(upload.path, upload.filename);
-    job.format = std::string(format_name(format));
-    std::filesystem::create_directories(dir);
-    const auto input = dir / ("input." + job.format);
-    std::filesystem::rename(upload.path, input);
-    fsync_directory(dir);
-    fsync_directory(dir.parent_path());
+    std::filesystem::path input;
+    if (!upload.files.empty()) {
+      // Several files: their folder becomes the input as it is.
+      const std::string main = job.filename;
+      job.format = std::string(format_name(engine_.recognise(upload.path / main, main)));
+      store_bundle_input(upload.path, main, dir);
+      input = job_input_path(dir, job.format);
+    } else if (upload.zip_type || is_zip_name(upload.filename) || starts_like_zip(upload.path)) {
+      input = store_zip_input(upload, dir, job);
+    } else {
+      const auto format = engine_.recognise(upload.path, upload.filename);
+      job.format = std::string(format_name(format));
+      std::filesystem::create_directories(dir);
+      input = dir / ("input." + job.format);
+      std::filesystem::rename(upload.path, input);
+      fsync_directory(dir);
+      fsync_directory(dir.parent_path());
+    }
     const MeshHeader header = engine_.probe(input);
     job.vertex_count = header.vertex_count;
     job.face_count = header.face_count;
@@ -400,6 +437,25 @@ void JobService::store_input(const UploadedFile& upload, const std::filesystem::
     rethrow_for_client(std::current_exception(),
                        {config_.data_dir, upload.job_id, upload.filename});
   }
+}
+
+std::filesystem::path JobService::store_zip_input(const UploadedFile& upload,
+                                                  const std::filesystem::path& dir, api::Job& job) {
+  const ZipLimits limits{config_.zip_entry_limit, config_.zip_unpacked_limit_bytes,
+                         config_.zip_ratio_limit};
+  // Every entry is checked, and the main file chosen, before anything is written.
+  const ZipContents contents = check_zip(upload.path, limits);
+  const std::string main = choose_main_file(contents.files, upload.main, "the ZIP");
+  std::filesystem::create_directories(dir);
+  // Unpacked beside the job's other files and renamed once complete: a crash leaves no
+  // half-unpacked input (and no job: its row comes after).
+  const auto staging = bundle_staging_dir(dir);
+  unpack_zip(upload.path, staging, limits);
+  const auto base = std::filesystem::path(main).filename().string();
+  job.format = std::string(format_name(engine_.recognise(staging / main, base)));
+  store_bundle_input(staging, main, dir);
+  std::filesystem::remove(upload.path);
+  return job_input_path(dir, job.format);
 }
 
 void JobService::invalidate(const std::string& id) {
@@ -752,11 +808,11 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
                                                     std::int64_t started_ms) {
   const std::string& id = job.id;
   const auto control = run_control(id, std::move(stop));
-  const auto input = job_dir(id) / ("input." + job.format);
   std::optional<api::JobEvent> event;
   bool succeeded = false;
   try {
-    const auto report = engine_.run(input, store_->request_params(id), job_dir(id), control);
+    const auto report = engine_.run(job_input_path(job_dir(id), job.format),
+                                    store_->request_params(id), job_dir(id), control);
     event =
         transition_durably(id, {JobState::running},
                            {.to = JobState::succeeded, .report = to_json(report), .finish = true});
@@ -770,7 +826,7 @@ std::optional<api::JobEvent> JobService::run_engine(const api::Job& job, std::st
                   {{"seconds", log_seconds(static_cast<double>(now_ms() - started_ms) / 1000.0)},
                    {"vertices", std::to_string(report.mesh.vertices)}});  // as printed
   } catch (...) {
-    if (!succeeded) remove_outputs(job_dir(id), input);
+    if (!succeeded) remove_outputs(job_dir(id));
     auto failure = job_failure_from(std::current_exception());
     failure.message =
         hide_server_paths(std::move(failure.message), {config_.data_dir, id, job.filename});
@@ -890,7 +946,7 @@ AttemptResult JobService::run_attempt(const Claim& claim, const std::filesystem:
   AttemptResult result;
   try {
     const auto report =
-        engine_.run(job_dir(id) / ("input." + job->format), store_->request_params(id), out_dir,
+        engine_.run(job_input_path(job_dir(id), job->format), store_->request_params(id), out_dir,
                     run_control(id, std::move(stop)));
     if (report.ambient_occlusion.rays_per_second > 0) {
       metrics_.observe_rays_per_second(report.ambient_occlusion.rays_per_second);

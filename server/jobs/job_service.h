@@ -7,10 +7,10 @@
 // with backoff (auto_print_retries.h).
 //
 // Data dir layout: countershade.db (jobs, and the spooler's tables), uploads/ (bodies being
-// received, removed at start), jobs/<id>/input.<format> and result.wrl, .ply, .3mf, .obj,
-// report.json once the job succeeded; builds/<id>/ belongs to the build service (build_service.h).
-// A removed job's folder goes after its row, so a folder whose job has a tombstone is a removal a
-// crash cut short, finished at the next start.
+// received, removed at start), jobs/<id>/input.<format> (or a bundle's input/ and input.main:
+// job_input.h) and result.wrl, .ply, .3mf, .obj, report.json once the job succeeded; builds/<id>/
+// belongs to the build service (build_service.h). A removed job's folder goes after its row, so a
+// folder whose job has a tombstone is a removal a crash cut short, finished at the next start.
 //
 // With a store shared by nodes (PostgreSQL, issue 17) jobs do not go through the in-process
 // queue: a worker node (role worker or all) claims them from the store (store_worker.h), every
@@ -55,13 +55,22 @@
 
 namespace countershade::server {
 
-/// A received upload, fsynced, in uploads/.
+/// A received upload, fsynced, in uploads/: one file (a mesh, or a ZIP of a bundle), or several
+/// files of one multipart request in a folder.
 struct UploadedFile {
+  struct Part {
+    std::string name;  // sanitised base name, unique in the upload
+    std::uint64_t size_bytes = 0;
+    std::string sha256;
+  };
   std::string job_id;
-  std::filesystem::path path;
-  std::string filename;  // sanitised base name
-  std::uint64_t size_bytes = 0;
-  std::string sha256;
+  std::filesystem::path path;       // the file; for several files, their folder
+  std::string filename;             // the one file's sanitised base name ("" for several)
+  std::uint64_t size_bytes = 0;     // of every file
+  std::string sha256;               // of the one file ("" for several: the main one's counts)
+  std::vector<Part> files;          // several files: each, in the folder `path`; else empty
+  std::optional<std::string> main;  // the client's `main` field: which file is the mesh
+  bool zip_type = false;            // sent as application/zip
 };
 
 class JobService final : public EventSource {
@@ -190,6 +199,10 @@ class JobService final : public EventSource {
   /// Recognises the upload's format, moves it into the job's folder as its input (durably)
   /// and reads its header into `job`.
   void store_input(const UploadedFile& upload, const std::filesystem::path& dir, api::Job& job);
+  /// A ZIP upload: checked, unpacked into the job's folder as its input (job_input.h), its main
+  /// file's format into `job`; returns the main file. Throws the refusals of zip_upload.h.
+  std::filesystem::path store_zip_input(const UploadedFile& upload,
+                                        const std::filesystem::path& dir, api::Job& job);
   /// Commits the new job; throws ServiceError insufficient_space when the store's disk is full.
   api::JobEvent insert_job(const api::Job& job, const nlohmann::json& engine_request,
                            const std::optional<PrintRequest>& print);

@@ -28,22 +28,33 @@ enum class ServiceErrorCode {
   insufficient_space,  // the upload would leave less free space than the reserve
   part_too_large,      // a build's part fits the printer's volume in no allowed turn
   queue_full,          // no room in the queue; retry later
+  bad_upload,          // the upload is malformed: a ZIP that is not one, an unsafe entry name
+  upload_too_large,    // the upload unpacks to more than the limit
+  unusable_upload,     // well formed but no job can come of it: no mesh, two, a zip bomb
   internal,            // anything else
 };
 
 class ServiceError : public std::runtime_error {
  public:
   ServiceError(ServiceErrorCode code, const std::string& message,
-               std::optional<std::string> field = std::nullopt)
-      : std::runtime_error(message), code_(code), field_(std::move(field)) {}
+               std::optional<std::string> field = std::nullopt,
+               std::optional<std::string> reason = std::nullopt)
+      : std::runtime_error(message),
+        code_(code),
+        field_(std::move(field)),
+        reason_(std::move(reason)) {}
 
   ServiceErrorCode code() const { return code_; }
   /// The parameter or form field at fault, if any ("print.printer", "file", "cursor").
   const std::optional<std::string>& field() const { return field_; }
+  /// A finer reason than the code, which the API then names instead ("zip_path_traversal" for
+  /// bad_upload): the status stays the code's, the client learns what to fix.
+  const std::optional<std::string>& reason() const { return reason_; }
 
  private:
   ServiceErrorCode code_;
   std::optional<std::string> field_;
+  std::optional<std::string> reason_;
 };
 
 /// Rethrows an engine or spooler error met while serving a request as the ServiceError it means:

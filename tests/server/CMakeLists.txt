@@ -14,6 +14,7 @@ add_executable(server_tests
   http/page_test.cpp
   http/units_test.cpp
   http/upload_commit_test.cpp
+  http/zip_attack_test.cpp
   jobs/auto_batch_test.cpp
   jobs/builds_test.cpp
   jobs/client_paths_test.cpp
@@ -30,10 +31,12 @@ add_executable(server_tests
   support/http_client.cpp
   support/pg_cluster.cpp
   support/raw_connection.cpp
-  support/test_server.cpp)
+  support/test_server.cpp
+  support/zip_bytes.cpp)
 target_include_directories(server_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(server_tests PRIVATE ${COUNTERSHADE_TEST_OPTIONS})
-target_link_libraries(server_tests PRIVATE countershade::server test_support GTest::gtest_main)
+target_link_libraries(server_tests PRIVATE countershade::server test_support GTest::gtest_main
+                                           PkgConfig::LIBZIP)
 target_compile_definitions(server_tests PRIVATE
   COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}"
   COUNTERSHADE_OPENAPI_FILE="${COUNTERSHADE_OPENAPI_FILE}"

@@ -87,7 +87,10 @@ std::string describe(const ServerConfig& c) {
       << " engine_threads=" << c.engine_threads << " io_threads=" << c.io_threads
       << " worker_nice=" << c.worker_nice << " queue_capacity=" << c.queue_capacity
       << " upload_limit_bytes=" << c.upload_limit_bytes
-      << " request_body_limit_bytes=" << c.request_body_limit_bytes << " tokens=" << c.tokens.size()
+      << " request_body_limit_bytes=" << c.request_body_limit_bytes
+      << " upload_file_limit=" << c.upload_file_limit << " zip_entry_limit=" << c.zip_entry_limit
+      << " zip_unpacked_limit_bytes=" << c.zip_unpacked_limit_bytes
+      << " zip_ratio_limit=" << c.zip_ratio_limit << " tokens=" << c.tokens.size()
       << " header_timeout=" << c.header_timeout.count()
       << " idle_timeout=" << c.idle_timeout.count()
       << " upload_stall_timeout=" << c.upload_stall_timeout.count()

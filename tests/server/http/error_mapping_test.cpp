@@ -42,6 +42,9 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
       {Code::insufficient_space, http::status::insufficient_storage, "insufficient_storage"},
       {Code::part_too_large, http::status::unprocessable_entity, "part_too_large"},
       {Code::queue_full, http::status::service_unavailable, "queue_full"},
+      {Code::bad_upload, http::status::bad_request, "bad_upload"},
+      {Code::upload_too_large, http::status::payload_too_large, "upload_too_large"},
+      {Code::unusable_upload, http::status::unprocessable_entity, "unusable_upload"},
       {Code::internal, http::status::internal_server_error, "internal"},
   };
   for (const auto& row : table) {
@@ -53,6 +56,11 @@ TEST(ErrorMapping, EveryServiceErrorHasItsStatusAndCode) {
     EXPECT_EQ(answer.body().field, "field");
   }
   EXPECT_FALSE(server::to_api_error(ServiceError(Code::not_found, "no job x")).body().field);
+  // A finer reason names the error; the status stays the code's.
+  const auto zip = server::to_api_error(
+      ServiceError(Code::bad_upload, "ZIP entry '../x' climbs out", "file", "zip_path_traversal"));
+  EXPECT_EQ(zip.status(), http::status::bad_request);
+  EXPECT_EQ(zip.body().code, "zip_path_traversal");
 }
 
 ServiceError rethrown(std::exception_ptr error) {
