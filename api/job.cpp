@@ -102,6 +102,7 @@ void to_json(nlohmann::json& json, const Job& job) {
                             : nlohmann::json(nullptr);
   put_optional(json, "auto_print_retry", job.auto_print_retry);
   put_optional(json, "auto_batch", job.auto_batch);
+  if (!job.results.empty()) json["results"] = job.results;
 }
 
 void to_json(nlohmann::json& json, const AutoBatch& batch) {
@@ -173,6 +174,8 @@ void from_json(const nlohmann::json& json, Job& job) {
   }
   job.auto_print_retry = get_optional<AutoPrintRetry>(json, "auto_print_retry");
   job.auto_batch = get_optional<AutoBatch>(json, "auto_batch");
+  job.results.clear();
+  if (json.contains("results")) job.results = json.at("results").get<std::vector<std::string>>();
 }
 
 }  // namespace countershade::api

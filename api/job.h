@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -78,6 +79,9 @@ struct Job {
   std::optional<JobSpoolEntry> spool_entry;        // once the job was sent to a printer
   std::optional<AutoPrintRetry> auto_print_retry;  // while its auto-print waits to be retried
   std::optional<AutoBatch> auto_batch;             // its newest print to an auto-batching printer
+  // A succeeded job's downloads, by name under /api/v1/jobs/{id}/ ("result.wrl", "result.zip"
+  // for a textured result, ...); left out of the document when empty.
+  std::vector<std::string> results;
 };
 
 /// Milliseconds since the epoch as "2026-12-13T10:00:00.123Z", and back (throws on bad text).

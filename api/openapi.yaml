@@ -160,14 +160,33 @@ paths:
   /api/v1/jobs:
     post:
       operationId: createJob
-      summary: Upload a mesh and queue a job
+      summary: Upload a mesh (or a textured scan's files, or a ZIP of them) and queue a job
       description: |
-        The body streams to disk; the format is recognised (PLY, OBJ, OFF, STL, DRC) and the
-        header parsed before the answer. 201 means the upload is fsynced and the job
-        committed: it is never lost. Over-limit uploads are answered 413 from the headers,
-        before any body byte is read (send `Expect: 100-continue` to save the bandwidth), and
-        so are uploads whose Content-Length would leave less free disk than the server's
-        reserve (507, error code insufficient_storage).
+        The body streams to disk; the format is recognised (PLY, OBJ, OFF, STL, DRC, WRL, glTF
+        .gltf and .glb) and the header parsed before the answer. 201 means the upload is
+        fsynced and the job committed: it is never lost. Over-limit uploads are answered 413
+        from the headers, before any body byte is read (send `Expect: 100-continue` to save the
+        bandwidth), and so are uploads whose Content-Length would leave less free disk than the
+        server's reserve (507, error code insufficient_storage).
+
+        A textured scan comes with the files its mesh names (an OBJ's MTL and images, a glTF's
+        .bin and images): as several `file` parts of one multipart body, each under its own
+        (sanitised) name, or as one ZIP (a raw body of type application/zip, or any body or
+        file part starting with PK\3\4 or named .zip), whose folders are kept. The main file
+        is the one mesh among them (by extension: .obj .gltf .glb .ply .stl .off .drc .wrl),
+        or the one the `main` field names; none is 422 no_mesh, several without `main` 422
+        several_meshes, a `main` that names no file 400 unknown_main, two parts of the same
+        name 400 duplicate_file, more parts than upload_file_limit 413 too_many_files. A ZIP
+        is checked entry by entry before anything is unpacked, and a refused one leaves no job
+        and no file: 400 zip_malformed, zip_path_traversal (".."), zip_absolute_path ("/",
+        "C:"), zip_bad_name (backslashes, control characters, empty or "." components, a
+        folder with data), zip_duplicate_name, zip_symlink, zip_special_file, zip_size_mismatch
+        (an entry that inflates to more or less than it declares; inflating stops one byte
+        past it); 413 zip_too_large (over zip_unpacked_limit_bytes); 422 zip_too_many_entries
+        (zip_entry_limit), zip_encrypted, zip_unsupported_method, zip_ratio (an entry over
+        1 MiB inflating more than zip_ratio_limit times). Each names the entry, and `field`
+        is file (main for the choice of the main file). The job's filename is the main file's
+        name (several files) or the ZIP's, its size_bytes all files' bytes (or the ZIP's).
       parameters:
         - name: filename
           in: query
@@ -179,8 +198,16 @@ paths:
           schema: {type: string}
         - name: sha256
           in: query
-          description: Expected SHA-256 of the file (64 lower-case hex digits), checked after the upload.
+          description: |
+            Expected SHA-256 of the file (64 lower-case hex digits), checked after the upload:
+            of several files, the main one's; of a ZIP, the ZIP's own bytes.
           schema: {type: string, pattern: "^[0-9a-f]{64}$"}
+        - name: main
+          in: query
+          description: |
+            Of a ZIP upload, the main file: its path inside the ZIP, or a base name only one
+            entry has. Needed when it holds several meshes.
+          schema: {type: string}
         - name: X-Countershade-Params
           in: header
           description: Job parameters as JSON, for a raw upload.
@@ -190,14 +217,25 @@ paths:
         content:
           application/octet-stream:
             schema: {type: string, format: binary}
+          application/zip:
+            schema: {type: string, format: binary}
           multipart/form-data:
             schema:
               type: object
               required: [file]
               properties:
-                file: {type: string, format: binary}
+                file:
+                  description: One part per file (up to upload_file_limit), or one ZIP.
+                  type: array
+                  items: {type: string, format: binary}
                 params: {$ref: "#/components/schemas/Params"}
-                sha256: {type: string, pattern: "^[0-9a-f]{64}$"}
+                sha256:
+                  description: Of the main file (of a ZIP, of the ZIP).
+                  type: string
+                  pattern: "^[0-9a-f]{64}$"
+                main:
+                  description: The main file's name (of a ZIP, its path inside it).
+                  type: string
       responses:
         "201":
           description: Accepted and queued.
@@ -412,6 +450,46 @@ paths:
           description: OBJ.
           content:
             model/obj:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/result.zip:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      operationId: getJobResultZip
+      summary: A textured result as ZPrint takes it, result.wrl with its PNG(s) in one ZIP
+      description: |
+        The VRML's ImageTextures name the PNGs beside it at the archive's root (result.png, or
+        result_1.png, result_2.png, ... for several images). Written with the job's other
+        results, so it is complete once the job has succeeded. A job whose result has no
+        texture (a mesh with vertex colours, or a flat base_color) has none: 404 no_texture.
+      responses:
+        "200":
+          description: ZIP.
+          content:
+            application/zip:
+              schema: {type: string, format: binary}
+        "401": {$ref: "#/components/responses/Unauthorized"}
+        "404": {$ref: "#/components/responses/NotFound"}
+        "410": {$ref: "#/components/responses/Gone"}
+        "409": {$ref: "#/components/responses/Conflict"}
+  /api/v1/jobs/{id}/result.png:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      operationId: getJobResultPng
+      summary: The counter-shaded texture of a textured result, the PNG result.wrl names
+      description: |
+        404 no_texture for a result without a texture; 404 several_textures when the texture
+        is several images (download result.zip, which holds them all).
+      responses:
+        "200":
+          description: PNG.
+          content:
+            image/png:
               schema: {type: string, format: binary}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404": {$ref: "#/components/responses/NotFound"}
@@ -979,8 +1057,11 @@ components:
         progress: {type: number, minimum: 0, maximum: 1, description: of the current stage}
         queue_position: {type: [integer, "null"], description: 0 = next; only while queued}
         filename: {type: string}
-        format: {type: string, enum: [ply, obj, off, stl, drc]}
-        size_bytes: {type: integer}
+        format:
+          type: string
+          enum: [ply, obj, off, stl, drc, wrl, gltf, glb]
+          description: the main file's, when several files or a ZIP were uploaded
+        size_bytes: {type: integer, description: "the upload's bytes: every file's, or the ZIP's"}
         vertex_count: {type: [integer, "null"]}
         face_count: {type: [integer, "null"]}
         sha256: {type: string}
@@ -995,6 +1076,16 @@ components:
         spool_entry: {$ref: "#/components/schemas/JobSpoolEntry"}
         auto_print_retry: {$ref: "#/components/schemas/AutoPrintRetry"}
         auto_batch: {$ref: "#/components/schemas/AutoBatch"}
+        results:
+          type: array
+          description: |
+            A succeeded job's downloads, each a route under /api/v1/jobs/{id}/, in this order:
+            result.wrl, result.ply, result.3mf, result.obj, result.zip and result.png (a
+            textured result only), report.json. Absent until the job has succeeded.
+          items:
+            type: string
+            enum: [result.wrl, result.ply, result.3mf, result.obj, result.zip, result.png,
+                   report.json]
     AutoBatch:
       type: [object, "null"]
       description: |

@@ -38,6 +38,8 @@ add_library(server STATIC
   jobs/print_service.cpp
   jobs/printer_profiles.cpp
   jobs/printer_radius.cpp
+  jobs/result_files.cpp
+  jobs/result_zip.cpp
   jobs/retention.cpp
   jobs/service_error.cpp
   jobs/sqlite_job_store.cpp

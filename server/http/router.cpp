@@ -41,6 +41,8 @@ std::string content_type_of(const std::string& name) {
   if (name.ends_with(".ply")) return "application/octet-stream";
   if (name.ends_with(".3mf")) return "model/3mf";
   if (name.ends_with(".obj")) return "model/obj";
+  if (name.ends_with(".zip")) return "application/zip";
+  if (name.ends_with(".png")) return "image/png";
   return "application/json";
 }
 
@@ -211,8 +213,23 @@ RouteResult file_response(const Call& call, const std::filesystem::path& path,
 RouteResult job_result(const Call& call) {
   const auto& id = call.job_id();
   const std::string name(call.pattern.substr(call.pattern.rfind('/') + 1));
-  return file_response(call, call.jobs.result_file(id, name), content_type_of(name),
-                       id.substr(0, 8) + "-" + name, name + " of job " + id + " is missing");
+  const auto path = call.jobs.result_file(id, name);
+  // Made for textured results only: an untextured job says so rather than "missing".
+  if (name == "result.png" && !std::filesystem::exists(path) &&
+      std::filesystem::exists(path.parent_path() / "result.zip")) {
+    throw ApiError(http::status::not_found, "several_textures",
+                   "job " + id +
+                       "'s texture is several images (result_1.png, ...): download "
+                       "result.zip, which holds them with result.wrl");
+  }
+  if ((name == "result.zip" || name == "result.png") && !std::filesystem::exists(path)) {
+    throw ApiError(http::status::not_found, "no_texture",
+                   "job " + id + " has no textured result, so no " + name +
+                       " (a mesh with vertex colours, or a flat base_color): download "
+                       "result.wrl");
+  }
+  return file_response(call, path, content_type_of(name), id.substr(0, 8) + "-" + name,
+                       name + " of job " + id + " is missing");
 }
 
 // Spool entry ids are numbers: printer_routes.h checks its own ids.
@@ -306,6 +323,8 @@ const std::vector<Route>& table() {
       {{get, "/api/v1/jobs/{id}/result.ply", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/result.3mf", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/result.obj", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/result.zip", plain, true}, job_result},
+      {{get, "/api/v1/jobs/{id}/result.png", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/report.json", plain, true}, job_result},
       {{get, "/api/v1/jobs/{id}/preview.png", plain, true}, job_preview},
       {{post, "/api/v1/jobs/{id}/print", plain, true}, print},

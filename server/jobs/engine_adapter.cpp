@@ -10,8 +10,11 @@
 #include "engine/io/png_writer.h"
 #include "engine/pipeline/enhance.h"
 #include "engine/pipeline/params.h"
+#include "engine/pipeline/texture_stage.h"
 #include "engine/preview/preview.h"
 #include "engine/preview/preview_inputs.h"
+#include "server/jobs/result_files.h"
+#include "server/jobs/result_zip.h"
 
 namespace countershade::server {
 namespace {
@@ -56,6 +59,14 @@ class EngineAdapter final : public JobEngine {
     write_result(out_dir / "result.wrl", result, OutputFormat::vrml);
     write_result(out_dir / "result.3mf", result, OutputFormat::threemf);
     write_result(out_dir / "result.obj", result, OutputFormat::obj);
+    // A textured result's VRML names its PNGs: result.zip carries them together (for ZPrint).
+    if (result.textured_mm) {
+      std::vector<std::filesystem::path> files{out_dir / "result.wrl"};
+      for (const auto& png :
+           texture_files(out_dir / "result.wrl", result.textured_mm->images.size()))
+        files.push_back(png);
+      write_result_zip(out_dir / kResultZip, files);
+    }
     // The page shows these as soon as the job has succeeded, so they are made now, from the
     // result in memory, with one ray scene; before report.json, which marks the run complete.
     write_preview_inputs(out_dir / kPreviewInputs, result);

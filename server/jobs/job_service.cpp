@@ -22,6 +22,7 @@
 #include "server/jobs/open_job_store.h"
 #include "server/jobs/printer_profiles.h"
 #include "server/jobs/printer_radius.h"
+#include "server/jobs/result_files.h"
 #include "server/jobs/service_error.h"
 #include "server/jobs/upload_file.h"
 #include "server/jobs/zip_upload.h"
@@ -573,6 +574,7 @@ api::Job JobService::cancel(const std::string& id) {
 }
 
 void JobService::add_spool_entry(api::Job& job) const {
+  job.results = result_files(job_dir(job.id));
   if (const auto entry = printing_.newest_entry(job.id)) {
     job.spool_entry = api::JobSpoolEntry{entry->id, entry->printer, to_api(entry->state)};
   }

@@ -260,7 +260,7 @@ class JobService final : public EventSource {
   void on_auto_print_change(const std::string& id, const std::optional<api::AutoPrintRetry>& retry);
   api::JobEvent auto_print_event(const std::string& id,
                                  const std::optional<api::AutoPrintRetry>& retry);
-  /// The newest spool entry of a succeeded job, into its document.
+  /// The downloads and the newest spool entry of a succeeded job, into its document.
   void add_spool_entry(api::Job& job) const;
   void on_progress(const std::string& id, Stage stage, double fraction);
   void finish_stage(Live& live);

@@ -7,6 +7,7 @@ add_executable(server_tests
   http/attack_auth_test.cpp
   http/attack_connection_test.cpp
   http/attack_input_test.cpp
+  http/bundle_upload_test.cpp
   http/error_mapping_test.cpp
   http/graceful_stop_test.cpp
   http/http_errors_test.cpp
