@@ -79,12 +79,26 @@ export async function getBlob(path) {
   return (await apiFetch(path)).blob();
 }
 
-function sendUpload(file, params, onProgress) {
+// One file (a mesh, or a ZIP: the server knows it by its bytes) is the raw body; several (a
+// textured scan's mesh, material and images) go as one multipart request, a part each.
+function uploadBody(files, params) {
+  if (files.length === 1) return files[0];
+  const form = new FormData();
+  form.append("params", JSON.stringify(params));
+  for (const file of files) form.append("file", file, file.name);
+  return form;
+}
+
+function sendUpload(files, params, onProgress) {
   return new Promise((resolve, reject) => {
     const xhr = new XMLHttpRequest();
-    xhr.open("POST", `/api/v1/jobs?filename=${encodeURIComponent(file.name)}`);
-    xhr.setRequestHeader("Content-Type", "application/octet-stream");
-    xhr.setRequestHeader("X-Countershade-Params", JSON.stringify(params));
+    if (files.length === 1) {
+      xhr.open("POST", `/api/v1/jobs?filename=${encodeURIComponent(files[0].name)}`);
+      xhr.setRequestHeader("Content-Type", "application/octet-stream");
+      xhr.setRequestHeader("X-Countershade-Params", JSON.stringify(params));
+    } else {
+      xhr.open("POST", "/api/v1/jobs");  // the browser sets multipart/form-data's boundary
+    }
     for (const [name, value] of Object.entries(authHeaders())) xhr.setRequestHeader(name, value);
     xhr.upload.onprogress = (event) => {
       if (event.lengthComputable) onProgress(event.loaded / event.total);
@@ -107,16 +121,16 @@ function sendUpload(file, params, onProgress) {
     // The server may refuse a large upload from its headers and close the connection before
     // the browser has sent the body; the browser then sees only a network error.
     xhr.onerror = () => reject(new ApiError(0, null));
-    xhr.send(file);
+    xhr.send(uploadBody(files, params));
   });
 }
 
-/// POST /api/v1/jobs with the file as the raw body; onProgress(fraction) while it uploads.
-/// Resolves with the job (201); rejects with ApiError.
-export async function uploadMesh(file, params, onProgress) {
+/// POST /api/v1/jobs with the files (an array: one mesh or ZIP, or a scan's files together);
+/// onProgress(fraction) while it uploads. Resolves with the job (201); rejects with ApiError.
+export async function uploadMesh(files, params, onProgress) {
   for (;;) {
     try {
-      return await sendUpload(file, params, onProgress);
+      return await sendUpload(files, params, onProgress);
     } catch (error) {
       if (error.status === 401 && (await handleUnauthorized())) continue;
       throw error;

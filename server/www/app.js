@@ -47,7 +47,7 @@ const STATE_WORDS = {
   canceled: "canceled",
 };
 
-let chosenFile = null;
+let chosenFiles = [];  // one mesh, a ZIP, or a textured scan's files: sent in one request
 let currentJobId = null;
 let followAbort = null;
 
@@ -62,10 +62,11 @@ function showError(id, text) {
   $(id).textContent = text;
 }
 
-function chooseFile(file) {
-  chosenFile = file || null;
-  $("file-chosen").textContent = chosenFile
-    ? `${chosenFile.name} (${(chosenFile.size / 1e6).toFixed(1)} MB)` : "";
+function chooseFiles(files) {
+  chosenFiles = Array.from(files || []);
+  const megabytes = (chosenFiles.reduce((sum, file) => sum + file.size, 0) / 1e6).toFixed(1);
+  $("file-chosen").textContent = chosenFiles.length === 0 ? ""
+    : `${chosenFiles.map((file) => file.name).join(", ")} (${megabytes} MB)`;
   $("file-error").textContent = "";
 }
 
@@ -139,7 +140,7 @@ function paramsFromForm() {
       ok = false;
     }
   };
-  check("file-error", chosenFile ? "" : "Choose a mesh file first.");
+  check("file-error", chosenFiles.length > 0 ? "" : "Choose a mesh file first.");
   check("height-error", heightProblem($("height-input").value));
   const rays = $("rays-input").value;
   check("rays-error", numberProblem(rays, 16, 65536, "Rays per point")
@@ -187,9 +188,26 @@ function showUploadError(error) {
       return;
     case 415:
       showError("file-error", "This is not a mesh file the service can read: it takes PLY, "
-        + `OBJ, OFF, STL and Draco files. (${error.message})`);
+        + `OBJ, OFF, STL, Draco, VRML and glTF files. (${error.message})`);
+      return;
+    case 400:
+      // The files together, or the ZIP, are refused as they are (an unsafe name in the ZIP,
+      // two files of one name): the message says which.
+      if (error.field === "file" || error.field === "main") {
+        showError("file-error", `These files cannot be taken: ${error.message}`);
+      } else {
+        showError(fieldErrors[error.field] || "submit-error", error.message);
+      }
       return;
     case 422:
+      if (error.field === "file" && /^(zip_|no_mesh)/.test(error.code || "")) {
+        showError("file-error", `These files cannot be taken: ${error.message}`);
+        return;
+      }
+      if (error.field === "main") {
+        showError("file-error", `${error.message}. Drop the mesh with only the files it needs.`);
+        return;
+      }
       if (error.code === "does_not_fit") showError("height-error", error.message);
       else showError("file-error", `The file looks like a mesh but cannot be read: ${error.message}`);
       return;
@@ -301,7 +319,7 @@ async function submitJob(event) {
   $("job-text").textContent = "";
   $("submit-button").disabled = true;
   try {
-    const job = await uploadMesh(chosenFile, params, (fraction) => {
+    const job = await uploadMesh(chosenFiles, params, (fraction) => {
       $("upload-progress").value = fraction;
       $("upload-text").textContent = `${Math.round(fraction * 100)} %`;
     });
@@ -442,7 +460,7 @@ function initDropZone() {
   zone.addEventListener("drop", (event) => {
     event.preventDefault();
     zone.classList.remove("dragging");
-    if (event.dataTransfer.files.length > 0) chooseFile(event.dataTransfer.files[0]);
+    if (event.dataTransfer.files.length > 0) chooseFiles(event.dataTransfer.files);
   });
 }
 
@@ -451,7 +469,7 @@ function init() {
   initResults();
   initBuilds();
   initDropZone();
-  $("file-input").addEventListener("change", (event) => chooseFile(event.target.files[0]));
+  $("file-input").addEventListener("change", (event) => chooseFiles(event.target.files));
   $("height-input").addEventListener("input", () => {
     showError("height-error", $("height-input").value ? heightProblem($("height-input").value) : "");
   });

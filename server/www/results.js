@@ -182,6 +182,8 @@ export function showResult(job) {
   $("print-status").textContent = "";
   $("print-error").textContent = "";
   $("download-error").textContent = "";
+  // A textured result: the VRML with its PNG(s), as ZPrint takes them.
+  $("download-zip").hidden = !(job.results || []).includes("result.zip");
   showAutoPrint(job.auto_print_retry || null);
   if (!job.auto_print_retry && !job.spool_entry) $("auto-print-status").hidden = true;
   loadPreviews();
@@ -195,6 +197,7 @@ export function hideResult() {
 export function initResults() {
   $("view-select").addEventListener("change", loadPreviews);
   $("download-wrl").addEventListener("click", () => download("result.wrl"));
+  $("download-zip").addEventListener("click", () => download("result.zip"));
   $("download-ply").addEventListener("click", () => download("result.ply"));
   $("download-3mf").addEventListener("click", () => download("result.3mf"));
   $("download-report").addEventListener("click", () => download("report.json"));

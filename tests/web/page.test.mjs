@@ -375,6 +375,57 @@ test("the bunny: upload, job progress, previews, score, estimates, VRML and 3MF 
     await page.close();
   });
 
+// spider.mtl names five images besides the mesh (Debian's assimp-testmodels).
+const SPIDER = "/usr/share/assimp/models/OBJ";
+const SPIDER_FILES = ["spider.obj", "spider.mtl", "SpiderTex.jpg", "wal67ar_small.jpg",
+  "wal69ar_small.jpg", "drkwood2.jpg", "engineflare1.jpg"];
+
+test("a textured scan's files dropped together go in one request, and result.zip downloads",
+  { skip: existsSync(join(SPIDER, "spider.obj")) ? false : `${SPIDER} is absent (assimp-testmodels)` },
+  async () => {
+    const page = await context.newPage();
+    const uploads = countUploads(page);
+    await page.goto(baseUrl);
+    const files = SPIDER_FILES.map((name) => [name, readFileSync(join(SPIDER, name)).toString("base64")]);
+    await page.dispatchEvent("#drop-zone", "drop", {
+      dataTransfer: await page.evaluateHandle((list) => {
+        const transfer = new DataTransfer();
+        for (const [name, base64] of list) {
+          const bytes = Uint8Array.from(atob(base64), (c) => c.charCodeAt(0));
+          transfer.items.add(new File([bytes], name));
+        }
+        return transfer;
+      }, files),
+    });
+    assert.match(await page.textContent("#file-chosen"), /^spider\.obj, spider\.mtl, SpiderTex\.jpg/);
+    await page.click("summary");
+    await page.fill("#rays-input", "16");
+    await page.click("#submit-button");
+    await page.locator("#result-panel").waitFor({ state: "visible", timeout: 180_000 });
+    assert.equal(uploads.length, 1, "one request for all the files");
+    assert.match(uploads[0].headers()["content-type"], /^multipart\/form-data; boundary=/);
+    assert.equal(await page.textContent("#result-name"), "spider.obj");
+    await page.locator("#download-zip").waitFor({ state: "visible" });
+    const [download] = await Promise.all([
+      page.waitForEvent("download"),
+      page.click("#download-zip"),
+    ]);
+    assert.match(download.suggestedFilename(), /^spider-result\.zip$/);
+    const zip = readFileSync(await download.path());
+    assert.equal(zip.subarray(0, 4).toString("latin1"), "PK\x03\x04", "a ZIP");
+    // The spider's five images are result_1.png ... result_5.png beside the VRML.
+    const names = zip.toString("latin1");
+    assert.ok(names.includes("result.wrl"), "the VRML");
+    assert.match(names, /result_1\.png/, "its images");
+    await screenshot(page, "spider-result");
+    // An untextured job has no such link.
+    await page.setInputFiles("#file-input", cubePath);
+    await page.click("#submit-button");
+    await page.locator("#result-name", { hasText: "cube.obj" }).waitFor({ timeout: 120_000 });
+    assert.equal(await page.isHidden("#download-zip"), true);
+    await page.close();
+  });
+
 test("with tokens required the page asks for one and sends it as a Bearer header", async () => {
   const hotFolder = join(temp, "hot-folder");
   mkdirSync(hotFolder);
