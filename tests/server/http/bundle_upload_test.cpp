@@ -233,6 +233,29 @@ TEST_F(BundleUploads, TheSameModelAsObjGltfAndGlbGivesTheSameColours) {
   }
 }
 
+TEST_F(BundleUploads, ABundleJobRunsAfterARestartAndGoesWithItsFolder) {
+  // The first server's engine holds the run until it stops: the job is queued again.
+  server_.reset();
+  const auto data = dir_ / "restart";
+  server_ = std::make_unique<TestServer>(test_config(data), std::make_unique<HoldingEngine>());
+  const auto created = upload_files(read_files(kModels / "OBJ", kSpiderFiles));
+  ASSERT_EQ(created.status, 201u) << created.body;
+  const auto id = created.json()["id"].get<std::string>();
+  wait_for_state(port(), id, {"running"});
+  server_.reset();
+  const auto folder = data / "jobs" / id;
+  EXPECT_TRUE(fs::is_regular_file(folder / "input" / "spider.obj"));
+  EXPECT_EQ(read_file(folder / "input.main"), "spider.obj\n");
+  // The restarted server finds the input from the job's folder alone.
+  server_ = std::make_unique<TestServer>(test_config(data));
+  const auto job = wait_for_state(port(), id, {"succeeded", "failed"});
+  ASSERT_EQ(job["state"], "succeeded") << job.dump();
+  expect_result_zip(job);
+  // Removing the job removes the bundle with it.
+  EXPECT_EQ(http_request(port(), {"DELETE", "/api/v1/jobs/" + id, {}, ""}).status, 204u);
+  EXPECT_FALSE(fs::exists(folder));
+}
+
 TEST_F(BundleUploads, AnUntexturedJobHasNoResultZip) {
   const auto job =
       succeeded(upload_raw(port(), sphere_ply(1), "?filename=s.ply&params=%7B%22rays%22%3A16%7D"));
