@@ -77,6 +77,8 @@ add_library(engine STATIC
   calibration/radius_fit.cpp
   preview/preview.cpp
   preview/preview_inputs.cpp
+  preview/preview_texture_file.cpp
+  preview/textured_appearance.cpp
   pipeline/enhance.cpp
   pipeline/enhance_report.cpp
   pipeline/params.cpp

@@ -97,7 +97,8 @@ countershade_test(calibration_tests engine/calibration SOURCES
   engine/calibration/radius_fit_test.cpp)
 countershade_test(preview_tests engine/preview LIBS PNG::PNG SOURCES
   engine/preview/preview_inputs_test.cpp
-  engine/preview/preview_test.cpp)
+  engine/preview/preview_test.cpp
+  engine/preview/textured_preview_test.cpp)
 countershade_test(pipeline_tests engine/pipeline SOURCES
   engine/pipeline/enhance_report_test.cpp
   engine/pipeline/enhance_test.cpp

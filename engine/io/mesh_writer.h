@@ -46,8 +46,10 @@ void write_textured_vrml(const std::filesystem::path& path, const TexturedMesh& 
                          std::span<const std::string> image_urls, std::span<const Color3f> colors);
 
 /// Binary little-endian PLY. colors may be empty (no colour properties) or one per vertex.
+/// comments: header lines `comment TEXT`, each one line.
 void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh,
-               std::span<const Color3f> colors, std::span<const NamedField> fields = {});
+               std::span<const Color3f> colors, std::span<const NamedField> fields = {},
+               std::span<const std::string> comments = {});
 
 /// 3MF in millimetres: one mesh object and one build item per part (no transform: the
 /// coordinates are already placed), each triangle's corners coloured from its vertices'

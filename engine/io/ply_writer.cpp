@@ -68,17 +68,22 @@ void check_fields(const TriangleMesh& mesh, std::span<const NamedField> fields) 
   if (fields.size() > 1000) throw std::invalid_argument("write_ply: too many fields");
 }
 
-std::string header(const TriangleMesh& mesh, bool colors, std::span<const NamedField> fields) {
+std::string header(const TriangleMesh& mesh, bool colors, std::span<const NamedField> fields,
+                   std::span<const std::string> comments) {
   std::string text =
       "ply\n"
       "format binary_little_endian 1.0\n"
-      "comment written by countershade\n"
-      "element vertex " +
-      std::to_string(mesh.vertex_count()) +
-      "\n"
-      "property float x\n"
-      "property float y\n"
-      "property float z\n";
+      "comment written by countershade\n";
+  for (const std::string& comment : comments) {
+    if (comment.find_first_of("\r\n") != std::string::npos)
+      throw std::invalid_argument("write_ply: a comment holds a line break");
+    text += "comment " + comment + "\n";
+  }
+  text += "element vertex " + std::to_string(mesh.vertex_count()) +
+          "\n"
+          "property float x\n"
+          "property float y\n"
+          "property float z\n";
   if (colors) text += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   for (const NamedField& field : fields) text += "property float " + field.name + "\n";
   text += "element face " + std::to_string(mesh.triangle_count()) +
@@ -91,11 +96,13 @@ std::string header(const TriangleMesh& mesh, bool colors, std::span<const NamedF
 }  // namespace
 
 void write_ply(const std::filesystem::path& path, const TriangleMesh& mesh,
-               std::span<const Color3f> colors, std::span<const NamedField> fields) {
+               std::span<const Color3f> colors, std::span<const NamedField> fields,
+               std::span<const std::string> comments) {
   detail::check_writable(mesh, colors, false, "write_ply");
   check_fields(mesh, fields);
+  const std::string head = header(mesh, !colors.empty(), fields, comments);
   AtomicFile file(path);
-  file.write(header(mesh, !colors.empty(), fields));
+  file.write(head);
   BinaryOutput out(file);
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
     const Vec3f& p = mesh.positions[v];

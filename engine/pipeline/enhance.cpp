@@ -247,6 +247,7 @@ Result run_pipeline(ReadResult input, const Params& params, const RunControl& co
   std::optional<TextureSummary> texture;
   if (stage) {
     result.textured_mm = std::move(stage->mesh_mm);
+    result.scan_images = textured->images;
     texture = std::move(stage->summary);
     texture->seconds = texture_seconds;
   }

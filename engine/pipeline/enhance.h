@@ -34,6 +34,9 @@ struct Result {
   /// Textured input only: mesh_mm with each triangle's texture coordinates and material, and
   /// the counter-shaded images (engine/pipeline/texture_stage.h).
   std::optional<TexturedMesh> textured_mm;
+  /// Textured input only: its images as read (textured_mm's are counter-shaded), what the
+  /// plain and opaque previews show under the print's light (engine/preview/preview.h).
+  std::vector<TextureImage> scan_images;
   Params params;  // as applied
   Placement placement;
   PrepareReport prepare_report;

@@ -116,6 +116,89 @@ Vec3d unit_direction(const Vec3f& direction) {
   return d / n;
 }
 
+/// The picture of the scene's mesh, each sample that hits triangle t at Embree's barycentrics
+/// (u, v) coloured shade(t, u, v) (displayed values in [0, 1]), the rest background; the
+/// samples of a pixel averaged.
+template <typename Shade>
+Image render_samples(const RayScene& scene, const BoundingBox& box, const Shade& shade,
+                     const PreviewView& view, int size_px, int supersampling,
+                     const RunControl& control) {
+  if (supersampling != 1 && supersampling != 2 && supersampling != 4)
+    throw ParamError("supersampling", "must be 1, 2 or 4");
+  const PreviewFraming f = preview_framing(box, view, size_px);
+  const int s = supersampling;
+  const int samples = size_px * s;  // per axis
+  constexpr int tile = 4;           // 4 x 4 samples: one 16-ray packet
+  const int tiles = (samples + tile - 1) / tile;
+  const Color3f background{kPreviewBackground.r / 255.0f, kPreviewBackground.g / 255.0f,
+                           kPreviewBackground.b / 255.0f};
+  // Rays start outside the bounding box, so every ray segment [0, inf) sees the whole part.
+  const Vec3d back_off = f.forward * (norm(box.size()) + 1.0);
+  const float inv_samples = 1.0f / static_cast<float>(s * s);
+
+  Image image(size_px, size_px, kPreviewBackground);
+  const int rows_per_tile_row = tile / s;  // pixel rows a row of tiles covers exactly
+  with_thread_budget(control.threads, [&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles), [&](const tbb::blocked_range<int>& r) {
+      std::vector<Color3f> sums(static_cast<std::size_t>(rows_per_tile_row) * size_px);
+      RTCIntersectContext context;
+      for (int ty = r.begin(); ty < r.end(); ++ty) {
+        if (control.stop_requested()) return;
+        std::fill(sums.begin(), sums.end(), Color3f{});
+        for (int tx = 0; tx < tiles; ++tx) {
+          alignas(64) RTCRayHit16 packet;
+          alignas(64) int valid[16];
+          for (int k = 0; k < 16; ++k) {
+            const int sx = tx * tile + k % tile, sy = ty * tile + k / tile;
+            valid[k] = sx < samples && sy < samples ? -1 : 0;
+            const double px = (sx + 0.5) / s, py = (sy + 0.5) / s;
+            const Vec3d o = f.center_mm + f.right * ((px - f.center_px_x) / f.pixels_per_mm) +
+                            f.up * ((f.center_px_y - py) / f.pixels_per_mm) - back_off;
+            packet.ray.org_x[k] = static_cast<float>(o.x);
+            packet.ray.org_y[k] = static_cast<float>(o.y);
+            packet.ray.org_z[k] = static_cast<float>(o.z);
+            packet.ray.dir_x[k] = static_cast<float>(f.forward.x);
+            packet.ray.dir_y[k] = static_cast<float>(f.forward.y);
+            packet.ray.dir_z[k] = static_cast<float>(f.forward.z);
+            packet.ray.tnear[k] = 0.0f;
+            packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
+            packet.ray.time[k] = 0.0f;
+            packet.ray.mask[k] = ~0u;
+            packet.ray.id[k] = static_cast<unsigned>(k);
+            packet.ray.flags[k] = 0;
+            packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+            packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+          }
+          rtcInitIntersectContext(&context);
+          context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // parallel primary rays
+          rtcIntersect16(valid, scene.handle(), &context, &packet);
+
+          for (int k = 0; k < 16; ++k) {
+            if (!valid[k]) continue;
+            const int sx = tx * tile + k % tile, sy = ty * tile + k / tile;
+            Color3f c = background;
+            if (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID)
+              c = shade(packet.hit.primID[k], packet.hit.u[k], packet.hit.v[k]);
+            Color3f& sum = sums[static_cast<std::size_t>((sy - ty * tile) / s) * size_px + sx / s];
+            sum = sum + c;
+          }
+        }
+        for (int row = 0; row < rows_per_tile_row; ++row) {
+          const int y = ty * rows_per_tile_row + row;
+          if (y >= size_px) break;
+          for (int x = 0; x < size_px; ++x) {
+            const Color3f c = sums[static_cast<std::size_t>(row) * size_px + x] * inv_samples;
+            image.at(x, y) = {to_byte(c.r), to_byte(c.g), to_byte(c.b)};
+          }
+        }
+      }
+    });
+  });
+  control.checkpoint();
+  draw_scale_bar(image, f);
+  return image;
+}
+
 }  // namespace
 
 PreviewKind preview_kind_from_string(std::string_view name) {
@@ -249,6 +332,39 @@ std::vector<Color3f> preview_appearance(const Result& result, PreviewKind kind) 
                             result.colors, result.params.base_color, base_colors);
 }
 
+TexturedAppearance textured_appearance(PreviewKind kind, const TexturedMesh& shaded,
+                                       std::span<const TextureImage> scan_images,
+                                       std::span<const float> ao,
+                                       std::span<const float> print_shading,
+                                       std::vector<Color3f> vertex_colors) {
+  TexturedAppearance a;
+  a.uvs = &shaded;
+  const bool scan = kind == PreviewKind::plain || kind == PreviewKind::opaque;
+  a.images = scan ? scan_images : std::span<const TextureImage>(shaded.images);
+  a.times_factor = scan;
+  switch (kind) {
+    case PreviewKind::plain:
+    case PreviewKind::enhanced:
+      a.light.assign(print_shading.begin(), print_shading.end());
+      break;
+    case PreviewKind::opaque:
+      a.light.assign(ao.begin(), ao.end());
+      break;
+    case PreviewKind::color:
+      a.light.assign(vertex_colors.size(), 1.0f);
+      break;
+  }
+  a.vertex_colors = std::move(vertex_colors);
+  return a;
+}
+
+TexturedAppearance textured_appearance(const Result& result, PreviewKind kind) {
+  if (!result.textured_mm) throw Error("textured_appearance: the result has no texture");
+  return textured_appearance(kind, *result.textured_mm, result.scan_images, result.ao,
+                             print_shading(result.blurred, result.glow, result.thin),
+                             preview_appearance(result, kind));
+}
+
 PreviewRenderer::PreviewRenderer(const TriangleMesh& mesh_mm)
     : mesh_(mesh_mm),
       scene_(shared_ray_device(), mesh_mm.positions, mesh_mm.triangles),
@@ -261,93 +377,38 @@ PreviewFraming PreviewRenderer::framing(const PreviewView& view, int size_px) co
 Image PreviewRenderer::render(std::span<const Color3f> vertex_colors, const PreviewView& view,
                               int size_px, int supersampling, const RunControl& control) const {
   check_size(vertex_colors.size(), mesh_.vertex_count(), "vertex_colors");
-  if (supersampling != 1 && supersampling != 2 && supersampling != 4)
-    throw ParamError("supersampling", "must be 1, 2 or 4");
-  const PreviewFraming f = framing(view, size_px);
-  const int s = supersampling;
-  const int samples = size_px * s;  // per axis
-  constexpr int tile = 4;           // 4 x 4 samples: one 16-ray packet
-  const int tiles = (samples + tile - 1) / tile;
-  const Color3f background{kPreviewBackground.r / 255.0f, kPreviewBackground.g / 255.0f,
-                           kPreviewBackground.b / 255.0f};
-  // Rays start outside the bounding box, so every ray segment [0, inf) sees the whole part.
-  const Vec3d back_off = f.forward * (norm(box_.size()) + 1.0);
-  const float inv_samples = 1.0f / static_cast<float>(s * s);
+  // Embree's barycentrics: the hit is (1 - u - v) p0 + u p1 + v p2. Written as
+  // c0 + u (c1 - c0) + v (c2 - c0), so a uniform colour stays exactly uniform.
+  const auto shade = [&](unsigned triangle, float u, float v) {
+    const Triangle& t = mesh_.triangles[triangle];
+    const Color3f& c0 = vertex_colors[t[0]];
+    return c0 + (vertex_colors[t[1]] - c0) * u + (vertex_colors[t[2]] - c0) * v;
+  };
+  return render_samples(scene_, box_, shade, view, size_px, supersampling, control);
+}
 
-  Image image(size_px, size_px, kPreviewBackground);
-  const int rows_per_tile_row = tile / s;  // pixel rows a row of tiles covers exactly
-  with_thread_budget(control.threads, [&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, tiles), [&](const tbb::blocked_range<int>& r) {
-      std::vector<Color3f> sums(static_cast<std::size_t>(rows_per_tile_row) * size_px);
-      RTCIntersectContext context;
-      for (int ty = r.begin(); ty < r.end(); ++ty) {
-        if (control.stop_requested()) return;
-        std::fill(sums.begin(), sums.end(), Color3f{});
-        for (int tx = 0; tx < tiles; ++tx) {
-          alignas(64) RTCRayHit16 packet;
-          alignas(64) int valid[16];
-          for (int k = 0; k < 16; ++k) {
-            const int sx = tx * tile + k % tile, sy = ty * tile + k / tile;
-            valid[k] = sx < samples && sy < samples ? -1 : 0;
-            const double px = (sx + 0.5) / s, py = (sy + 0.5) / s;
-            const Vec3d o = f.center_mm + f.right * ((px - f.center_px_x) / f.pixels_per_mm) +
-                            f.up * ((f.center_px_y - py) / f.pixels_per_mm) - back_off;
-            packet.ray.org_x[k] = static_cast<float>(o.x);
-            packet.ray.org_y[k] = static_cast<float>(o.y);
-            packet.ray.org_z[k] = static_cast<float>(o.z);
-            packet.ray.dir_x[k] = static_cast<float>(f.forward.x);
-            packet.ray.dir_y[k] = static_cast<float>(f.forward.y);
-            packet.ray.dir_z[k] = static_cast<float>(f.forward.z);
-            packet.ray.tnear[k] = 0.0f;
-            packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
-            packet.ray.time[k] = 0.0f;
-            packet.ray.mask[k] = ~0u;
-            packet.ray.id[k] = static_cast<unsigned>(k);
-            packet.ray.flags[k] = 0;
-            packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-            packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-          }
-          rtcInitIntersectContext(&context);
-          context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // parallel primary rays
-          rtcIntersect16(valid, scene_.handle(), &context, &packet);
+Image PreviewRenderer::render(const TexturedAppearance& appearance, const PreviewView& view,
+                              int size_px, int supersampling, const RunControl& control) const {
+  check_textured_appearance(appearance, mesh_.vertex_count(), mesh_.triangle_count());
+  const auto shade = [&](unsigned triangle, float u, float v) {
+    return textured_color(appearance, mesh_.triangles, triangle, u, v);
+  };
+  return render_samples(scene_, box_, shade, view, size_px, supersampling, control);
+}
 
-          for (int k = 0; k < 16; ++k) {
-            if (!valid[k]) continue;
-            const int sx = tx * tile + k % tile, sy = ty * tile + k / tile;
-            Color3f c = background;
-            if (packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
-              // Embree's barycentrics: the hit is (1 - u - v) p0 + u p1 + v p2. Written as
-              // c0 + u (c1 - c0) + v (c2 - c0), so a uniform colour stays exactly uniform.
-              const Triangle& t = mesh_.triangles[packet.hit.primID[k]];
-              const float u = packet.hit.u[k], v = packet.hit.v[k];
-              const Color3f& c0 = vertex_colors[t[0]];
-              c = c0 + (vertex_colors[t[1]] - c0) * u + (vertex_colors[t[2]] - c0) * v;
-            }
-            Color3f& sum = sums[static_cast<std::size_t>((sy - ty * tile) / s) * size_px + sx / s];
-            sum = sum + c;
-          }
-        }
-        for (int row = 0; row < rows_per_tile_row; ++row) {
-          const int y = ty * rows_per_tile_row + row;
-          if (y >= size_px) break;
-          for (int x = 0; x < size_px; ++x) {
-            const Color3f c = sums[static_cast<std::size_t>(row) * size_px + x] * inv_samples;
-            image.at(x, y) = {to_byte(c.r), to_byte(c.g), to_byte(c.b)};
-          }
-        }
-      }
-    });
-  });
-  control.checkpoint();
-  draw_scale_bar(image, f);
-  return image;
+Image render_preview(const PreviewRenderer& renderer, const Result& result,
+                     const PreviewOptions& options, const RunControl& control) {
+  if (result.textured_mm)
+    return renderer.render(textured_appearance(result, options.kind), options.view, options.size_px,
+                           options.supersampling, control);
+  return renderer.render(preview_appearance(result, options.kind), options.view, options.size_px,
+                         options.supersampling, control);
 }
 
 Image render_preview(const Result& result, const PreviewOptions& options,
                      const RunControl& control) {
   const PreviewRenderer renderer(result.mesh_mm);
-  return renderer.render(preview_appearance(result, options.kind), options.view, options.size_px,
-                         options.supersampling, control);
+  return render_preview(renderer, result, options, control);
 }
 
 }  // namespace countershade

@@ -15,6 +15,11 @@
 // blurred alone for a job without a glow field). The base albedo is the job's base colour, or
 // the scan's colours when the job used them.
 //
+// A textured result (Result::textured_mm) is rendered texel by texel instead
+// (engine/preview/textured_appearance.h): plain and opaque show the scan's own texture, enhanced
+// and color the counter-shaded one, under the same light as above, interpolated from the
+// vertices to each hit.
+//
 // Views (Z up, the part placed with its bounding box's minimum corner at the origin):
 //   front: looks along +Y (camera on the -Y side), +X to the right, +Z up
 //   back:  looks along -Y, -X to the right;   left: looks along +X, -Y to the right
@@ -34,6 +39,7 @@
 #include "engine/base/mesh.h"
 #include "engine/base/run_control.h"
 #include "engine/pipeline/enhance.h"
+#include "engine/preview/textured_appearance.h"
 
 namespace countershade {
 
@@ -99,6 +105,18 @@ std::vector<Color3f> preview_appearance(PreviewKind kind, std::span<const float>
 /// The same from a job's result (its base colour or the scan's colours, by its params).
 std::vector<Color3f> preview_appearance(const Result& result, PreviewKind kind);
 
+/// The per-pixel appearance of a textured preview of this kind: the images of `shaded`
+/// (counter-shaded) for enhanced and color, scan_images (one per image of shaded, as read) for
+/// plain and opaque, under the light of the kind; vertex_colors is preview_appearance's, for
+/// triangles without an image. Keeps references to shaded and scan_images.
+TexturedAppearance textured_appearance(PreviewKind kind, const TexturedMesh& shaded,
+                                       std::span<const TextureImage> scan_images,
+                                       std::span<const float> ao,
+                                       std::span<const float> print_shading,
+                                       std::vector<Color3f> vertex_colors);
+/// The same from a textured result (result.textured_mm set), which it keeps references to.
+TexturedAppearance textured_appearance(const Result& result, PreviewKind kind);
+
 /// Renders many previews of one mesh: builds the ray scene once. Keeps a reference to the
 /// mesh, which must outlive it. render() is const and safe to call from several threads.
 class PreviewRenderer {
@@ -109,6 +127,9 @@ class PreviewRenderer {
   /// within control.threads; checks cancellation between rows of pixels.
   Image render(std::span<const Color3f> vertex_colors, const PreviewView& view, int size_px,
                int supersampling = 2, const RunControl& control = {}) const;
+  /// The same, each hit coloured from the texture (textured_appearance.h).
+  Image render(const TexturedAppearance& appearance, const PreviewView& view, int size_px,
+               int supersampling = 2, const RunControl& control = {}) const;
   PreviewFraming framing(const PreviewView& view, int size_px) const;
 
  private:
@@ -116,6 +137,11 @@ class PreviewRenderer {
   RayScene scene_;
   BoundingBox box_;
 };
+
+/// Renders options.kind of a job's result with a renderer of its mesh: per vertex, or from
+/// its texture for a textured result.
+Image render_preview(const PreviewRenderer& renderer, const Result& result,
+                     const PreviewOptions& options, const RunControl& control = {});
 
 /// One-off front door: renders options.kind of a job's result.
 Image render_preview(const Result& result, const PreviewOptions& options,

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <fstream>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "engine/base/errors.h"
 #include "engine/io/mesh_reader.h"
@@ -15,6 +18,27 @@ namespace {
 constexpr std::array<const char*, 5> kFieldNames = {"ao", "blurred", "base_r", "base_g", "base_b"};
 constexpr const char* kGlowName = "glow";
 constexpr const char* kThinName = "thin";
+constexpr std::string_view kTextureKey = "preview_texture";
+
+/// The texture file a preview inputs PLY names in its header, if any: the argument of its
+/// `comment preview_texture` line, a file name beside it (nothing else is accepted).
+std::optional<std::filesystem::path> named_texture_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path.string() + ": cannot open the file");
+  std::string head(std::size_t{64} << 10, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  head.resize(std::min(head.size(), head.find("end_header")));
+  const std::string line = "\ncomment " + std::string(kTextureKey) + " ";
+  const std::size_t at = head.find(line);
+  if (at == std::string::npos) return std::nullopt;
+  const std::size_t begin = at + line.size();
+  const std::string name = head.substr(begin, head.find_first_of("\r\n", begin) - begin);
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos)
+    throw MeshFormatError({path.string(), {}, {}},
+                          "the preview texture file '" + name + "' is not a file name");
+  return path.parent_path() / name;
+}
 
 std::vector<float> take_field(std::vector<VertexFieldValues>& fields, const char* name,
                               std::size_t vertices, const std::filesystem::path& path) {
@@ -55,7 +79,15 @@ void write_preview_inputs(const std::filesystem::path& path, const Result& resul
                                     {kFieldNames[4], base[2]}};
   if (!result.glow.empty()) fields.push_back({kGlowName, result.glow});
   if (!result.thin.empty()) fields.push_back({kThinName, result.thin});
-  write_ply(path, result.mesh_mm, result.colors, fields);
+  std::vector<std::string> comments;
+  if (result.textured_mm) {
+    // First, so that a PLY naming it never names a file not yet complete.
+    std::filesystem::path texture = path;
+    texture.replace_extension(".texture");
+    write_preview_texture(texture, *result.textured_mm, result.scan_images);
+    comments.push_back(std::string(kTextureKey) + " " + texture.filename().string());
+  }
+  write_ply(path, result.mesh_mm, result.colors, fields, comments);
 }
 
 PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunControl& control) {
@@ -77,6 +109,14 @@ PreviewInputs read_preview_inputs(const std::filesystem::path& path, const RunCo
   inputs.colors = std::move(read.mesh.colors);
   read.mesh.colors.clear();
   inputs.mesh_mm = std::move(read.mesh);
+  if (const auto texture = named_texture_file(path)) {
+    if (!std::filesystem::exists(*texture))
+      throw MeshFormatError(
+          {path.string(), {}, {}},
+          "the preview texture file " + texture->filename().string() + " it names is missing");
+    inputs.texture = read_preview_texture(*texture, inputs.mesh_mm.vertex_count(),
+                                          inputs.mesh_mm.triangle_count());
+  }
   return inputs;
 }
 
@@ -84,6 +124,22 @@ std::vector<Color3f> preview_appearance(const PreviewInputs& inputs, PreviewKind
   return preview_appearance(kind, inputs.ao,
                             print_shading(inputs.blurred, inputs.glow, inputs.thin), inputs.colors,
                             Color3f{}, inputs.base_colors);
+}
+
+TexturedAppearance textured_appearance(const PreviewInputs& inputs, PreviewKind kind) {
+  if (!inputs.texture) throw Error("textured_appearance: the preview inputs have no texture");
+  return textured_appearance(kind, inputs.texture->shaded, inputs.texture->scan_images, inputs.ao,
+                             print_shading(inputs.blurred, inputs.glow, inputs.thin),
+                             preview_appearance(inputs, kind));
+}
+
+Image render_preview(const PreviewRenderer& renderer, const PreviewInputs& inputs,
+                     const PreviewOptions& options, const RunControl& control) {
+  if (inputs.texture)
+    return renderer.render(textured_appearance(inputs, options.kind), options.view, options.size_px,
+                           options.supersampling, control);
+  return renderer.render(preview_appearance(inputs, options.kind), options.view, options.size_px,
+                         options.supersampling, control);
 }
 
 }  // namespace countershade
