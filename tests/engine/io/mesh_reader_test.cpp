@@ -20,6 +20,8 @@ TEST(MeshReader, FormatFromExtensionIgnoresCase) {
   EXPECT_EQ(format_from_extension("x.Off"), MeshFormat::off);
   EXPECT_EQ(format_from_extension("part.stl"), MeshFormat::stl);
   EXPECT_EQ(format_from_extension("c.drc"), MeshFormat::drc);
+  EXPECT_EQ(format_from_extension("box.GLTF"), MeshFormat::gltf);
+  EXPECT_EQ(format_from_extension("box.glb"), MeshFormat::glb);
   EXPECT_EQ(format_from_extension("notes.txt"), std::nullopt);
   EXPECT_EQ(format_from_extension("ply"), std::nullopt);
 }
@@ -27,6 +29,7 @@ TEST(MeshReader, FormatFromExtensionIgnoresCase) {
 TEST(MeshReader, SniffsFormatsFromTheirFirstBytes) {
   EXPECT_EQ(sniff_format(bytes_of("ply\r\nformat ascii 1.0\n")), MeshFormat::ply);
   EXPECT_EQ(sniff_format(bytes_of("DRACO\x02\x02")), MeshFormat::drc);
+  EXPECT_EQ(sniff_format(bytes_of("glTF\x02")), MeshFormat::glb);  // GLB's magic, version 2
   EXPECT_EQ(sniff_format(bytes_of("  solid part\n facet normal")), MeshFormat::stl);
   EXPECT_EQ(sniff_format(bytes_of("# exported\nCOFF\n3 1 0\n")), MeshFormat::off);
   EXPECT_EQ(sniff_format(bytes_of("# exported\n\nmtllib a.mtl\no x\nv 1 2 3\n")), MeshFormat::obj);
