@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "engine/base/atomic_file.h"
+#include "engine/base/errors.h"
 #include "engine/builds/pack_build.h"
 #include "engine/io/output_format.h"
 #include "engine/io/png_writer.h"
@@ -23,12 +24,31 @@ namespace {
 const std::filesystem::path kPreviewInputs = "preview-inputs.ply";
 const std::filesystem::path kPreviewsDir = "previews";
 
-void render_to(const PreviewRenderer& renderer, std::span<const Color3f> appearance,
-               const PreviewRequest& request, const std::filesystem::path& png_path,
-               const RunControl& control) {
+PreviewOptions options_of(const PreviewRequest& request) {
+  PreviewOptions options;
+  options.kind = preview_kind_from_string(request.kind);
+  options.view = preview_view_from_string(request.view);
+  options.size_px = request.size_px;
+  return options;
+}
+
+void write_preview(const std::filesystem::path& png_path, const Image& image) {
   std::filesystem::create_directories(png_path.parent_path());
-  write_png(png_path, renderer.render(appearance, preview_view_from_string(request.view),
-                                      request.size_px, 2, control));
+  write_png(png_path, image);
+}
+
+/// The job's stored preview inputs; PreviewUnavailable when there are none or they cannot be
+/// read (a file cut short, a texture file missing), since the job itself is still fine.
+PreviewInputs stored_inputs(const std::filesystem::path& path, const RunControl& control) {
+  if (!std::filesystem::exists(path))
+    throw PreviewUnavailable("the job has no preview inputs (it ran before previews existed)");
+  try {
+    return read_preview_inputs(path, control);
+  } catch (const MeshFormatError& e) {
+    throw PreviewUnavailable(std::string("the job's preview inputs cannot be read: ") + e.what());
+  } catch (const IoError& e) {
+    throw PreviewUnavailable(std::string("the job's preview inputs cannot be read: ") + e.what());
+  }
 }
 
 class EngineAdapter final : public JobEngine {
@@ -70,10 +90,11 @@ class EngineAdapter final : public JobEngine {
     // The page shows these as soon as the job has succeeded, so they are made now, from the
     // result in memory, with one ray scene; before report.json, which marks the run complete.
     write_preview_inputs(out_dir / kPreviewInputs, result);
+    // A textured result's previews show its texture (engine/preview/preview.h).
     const PreviewRenderer renderer(result.mesh_mm);
     for (const PreviewRequest& request : kDefaultPreviews) {
-      render_to(renderer, preview_appearance(result, preview_kind_from_string(request.kind)),
-                request, out_dir / kPreviewsDir / request.file_name(), control);
+      write_preview(out_dir / kPreviewsDir / request.file_name(),
+                    countershade::render_preview(renderer, result, options_of(request), control));
     }
     write_file_atomically(out_dir / "report.json", to_json(result.report).dump(2));
     return result.report;
@@ -81,13 +102,10 @@ class EngineAdapter final : public JobEngine {
 
   void render_preview(const std::filesystem::path& job_dir, const PreviewRequest& request,
                       const std::filesystem::path& png_path, const RunControl& control) override {
-    const auto inputs_path = job_dir / kPreviewInputs;
-    if (!std::filesystem::exists(inputs_path))
-      throw PreviewUnavailable("the job has no preview inputs (it ran before previews existed)");
-    const PreviewInputs inputs = read_preview_inputs(inputs_path, control);
+    const PreviewInputs inputs = stored_inputs(job_dir / kPreviewInputs, control);
     const PreviewRenderer renderer(inputs.mesh_mm);
-    render_to(renderer, preview_appearance(inputs, preview_kind_from_string(request.kind)), request,
-              png_path, control);
+    write_preview(png_path,
+                  countershade::render_preview(renderer, inputs, options_of(request), control));
   }
 };
 

@@ -119,6 +119,19 @@ double part_fraction(const Image& image) {
   return static_cast<double>(part) / (static_cast<double>(image.width()) * image.height());
 }
 
+/// Pixels of a clear hue, by the texture's colours: sky blue, and the green of its hills.
+struct Hues {
+  std::size_t blue = 0, green = 0;
+};
+Hues hues(const Image& image) {
+  Hues h;
+  for (const Rgb8& p : image.pixels()) {
+    h.blue += p.b > p.r + 40 && p.b > p.g;
+    h.green += p.g > p.r + 30 && p.g > p.b + 30;
+  }
+  return h;
+}
+
 class Previews : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = make_temp_dir("previews"); }
@@ -134,11 +147,12 @@ class Previews : public ::testing::Test {
   }
   std::uint16_t port() const { return server_->port(); }
 
-  /// Uploads the bumpy sphere and waits until the job has succeeded.
-  std::string finished_job() {
-    const auto created = upload_raw(port(), bumpy_ply(),
-                                    "?filename=bumpy.ply&params=%7B%22rays%22%3A32%2C%22height_"
-                                    "mm%22%3A20%7D");
+  /// Uploads the bumpy sphere (or the given file) and waits until the job has succeeded.
+  std::string finished_job(const std::string& bytes = bumpy_ply(),
+                           const std::string& filename = "bumpy.ply") {
+    const auto created = upload_raw(
+        port(), bytes,
+        "?filename=" + filename + "&params=%7B%22rays%22%3A32%2C%22height_mm%22%3A20%7D");
     EXPECT_EQ(created.status, 201u) << created.body;
     const auto id = created.json()["id"].get<std::string>();
     const auto job = wait_for_state(port(), id, {"succeeded", "failed", "canceled"});
@@ -287,6 +301,44 @@ TEST_F(Previews, AJobWithoutPreviewInputsIs404NotACrash) {
   EXPECT_EQ(response.json()["error"]["code"], "no_preview");
   EXPECT_FALSE(std::filesystem::exists(previews_dir(id) / "opaque-back-96.png"));
   EXPECT_EQ(preview(id, "?kind=plain").status, 200u);  // made when the job ran
+}
+
+TEST_F(Previews, ATexturedJobsPreviewsShowItsTexture) {
+  // Debian's assimp-testmodels (deploy/install-deps.sh): a cube with the Cesium logo, sky blue
+  // over green hills, on every face, in one GLB.
+  const std::filesystem::path glb =
+      "/usr/share/assimp/models/glTF2/BoxTextured-glTF-Binary/BoxTextured.glb";
+  if (!std::filesystem::exists(glb)) GTEST_SKIP() << glb << " is absent (assimp-testmodels)";
+  start();
+  const auto id = finished_job(read_file(glb), "BoxTextured.glb");
+  ASSERT_TRUE(std::filesystem::exists(dir_ / "jobs" / id / "report.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "jobs" / id / "preview-inputs.texture"));
+
+  // The job's own previews, rendered from the result in memory, and on-demand ones rendered
+  // later from the stored inputs: both show the logo's colours, not a grey cube.
+  const std::pair<const char*, std::size_t> queries[] = {{"?kind=plain", 512},
+                                                         {"?kind=enhanced", 512},
+                                                         {"?kind=color&view=top&size=128", 128},
+                                                         {"?kind=plain&view=left&size=128", 128}};
+  std::vector<std::string> bodies;
+  for (const auto& [query, side] : queries) {
+    const auto response = preview(id, query);
+    ASSERT_EQ(response.status, 200u) << response.body;
+    const Hues h = hues(decoded(response));
+    EXPECT_GT(h.blue, side * side / 50) << query;
+    EXPECT_GT(h.green, side * side / 50) << query;
+    bodies.push_back(response.body);
+  }
+  EXPECT_NE(bodies[0], bodies[1]);  // the counter-shading shows
+
+  // Without its texture file the job's inputs cannot be rendered: 404 naming the file.
+  std::filesystem::remove(dir_ / "jobs" / id / "preview-inputs.texture");
+  const auto missing = preview(id, "?kind=enhanced&view=back&size=96");
+  EXPECT_EQ(missing.status, 404u) << missing.body;
+  EXPECT_EQ(missing.json()["error"]["code"], "no_preview");
+  EXPECT_NE(missing.json()["error"]["message"].get<std::string>().find("preview-inputs.texture"),
+            std::string::npos)
+      << missing.body;
 }
 
 }  // namespace
