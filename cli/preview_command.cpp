@@ -72,9 +72,10 @@ int run_preview(Args args) {
   display.close();
 
   if (!quiet) {
-    std::printf("wrote %s: %s preview, %d x %d px, rendered in %.3f s\n", out->c_str(),
+    // A textured scan's preview samples its texture per pixel (engine/preview/preview.h).
+    std::printf("wrote %s: %s preview, %d x %d px, rendered in %.3f s%s\n", out->c_str(),
                 std::string(preview_kind_name(options.kind)).c_str(), image.width(), image.height(),
-                render_seconds);
+                render_seconds, result.textured_mm ? ", from its texture" : "");
   }
   if (score) {
     const DetailScore s = detail_score(result, control);

@@ -14,6 +14,7 @@
 #include "engine/preview/preview.h"
 #include "support/cli_shell.h"
 #include "support/preview_test_support.h"
+#include "support/textured_fixtures.h"
 
 namespace countershade {
 namespace {
@@ -95,6 +96,32 @@ TEST_F(PreviewCli, UsageErrorsExitTwoAndWriteNothing) {
 TEST_F(PreviewCli, UnreadableInputExitsThree) {
   EXPECT_EQ(run("preview " + path("missing.ply") + " -o " + path("a.png")), 3);
   EXPECT_FALSE(fs::exists(dir_ / "a.png"));
+}
+
+TEST_F(PreviewCli, ATexturedScanIsPreviewedFromItsTexture) {
+  // The bumpy square's checkerboard of red and blue squares, one per cell: every vertex sits
+  // where four squares meet, so colours at the vertices would all be the same purple.
+  const fs::path obj = testing::TexturedFixture::bumpy_square(8).write_obj(dir_);
+  for (const char* kind : {"plain", "enhanced"}) {
+    ASSERT_EQ(run("preview " + obj.string() + " --kind " + kind +
+                  " --view top --size 256 --rays 16 --height-mm 20 -o " + path("square.png")),
+              0)
+        << err_;
+    EXPECT_NE(out_.find(std::string(kind) + " preview, 256 x 256 px"), std::string::npos) << out_;
+    EXPECT_NE(out_.find("from its texture"), std::string::npos) << out_;
+    const auto image = read_png(dir_ / "square.png");
+    ASSERT_TRUE(image.has_value());
+    std::size_t red = 0, blue = 0, part = 0;
+    for (const Rgb8& p : image->pixels()) {
+      if (p == kPreviewBackground || p == kPreviewInk) continue;
+      ++part;
+      red += p.r > p.b + 60 && p.r > p.g + 60;
+      blue += p.b > p.r + 60 && p.b > p.g + 60;
+    }
+    EXPECT_GT(part, 256u * 256u / 4) << kind;
+    EXPECT_GT(red, part / 3) << kind;
+    EXPECT_GT(blue, part / 3) << kind;
+  }
 }
 
 TEST_F(PreviewCli, BunnyEndToEnd) {
