@@ -46,3 +46,10 @@ add_executable(texel_noise_check texel_noise_check.cpp)
 target_compile_options(texel_noise_check PRIVATE ${COUNTERSHADE_WARNINGS})
 target_link_libraries(texel_noise_check PRIVATE test_support)
 target_compile_definitions(texel_noise_check PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
+
+# Textured previews against per-vertex ones on the bunny (issue 13): render times and the
+# preview inputs a job keeps; a plain program that prints a table.
+add_executable(preview_bench preview_bench.cpp)
+target_compile_options(preview_bench PRIVATE ${COUNTERSHADE_WARNINGS})
+target_link_libraries(preview_bench PRIVATE test_support TBB::tbb)
+target_compile_definitions(preview_bench PRIVATE COUNTERSHADE_SHARED_MESHES="${COUNTERSHADE_SHARED_MESHES}")
