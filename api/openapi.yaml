@@ -505,7 +505,9 @@ paths:
         Rendered by the engine from the finished job (Embree primary rays, orthographic, the
         appearance baked per vertex): plain = the uniform-colour print, scattering included;
         enhanced = the counter-shaded print; opaque = the ideal shading, no scattering;
-        color = the colour map alone, unlit. Cached in the job's folder after the first
+        color = the colour map alone, unlit. A textured job's previews are rendered from its
+        texture per pixel: plain and opaque show the scan's own texture, enhanced and color
+        the counter-shaded one. Cached in the job's folder after the first
         render, which runs off the I/O threads (a second or more; concurrent first requests
         share one render). plain and enhanced, front, 512 are rendered when the job runs.
       parameters:
@@ -525,7 +527,7 @@ paths:
               schema: {$ref: "#/components/schemas/Error"}
         "401": {$ref: "#/components/responses/Unauthorized"}
         "404":
-          description: No such job, or it has no preview inputs (no_preview; it ran before previews existed).
+          description: No such job, or it has no preview inputs that can be read (no_preview; it ran before previews existed, or a file of them is missing or cut, named in the message).
           content:
             application/json:
               schema: {$ref: "#/components/schemas/Error"}
