@@ -38,8 +38,9 @@ struct TexturedAppearance {
 void check_textured_appearance(const TexturedAppearance& appearance, std::size_t vertices,
                                std::size_t triangles);
 
-/// The displayed colour ([0, 1]: 8-bit codes / 255) of triangle t of `mesh` at Embree's
-/// barycentrics (u, v): the hit is (1 - u - v) p0 + u p1 + v p2.
+/// The displayed colour ([0, 1]: 8-bit codes / 255) of triangle t (of `triangles`, the
+/// rendered mesh's) at Embree's barycentrics (u, v): the hit is (1 - u - v) p0 + u p1 + v p2.
+/// The appearance must have passed check_textured_appearance for that mesh.
 Color3f textured_color(const TexturedAppearance& appearance, std::span<const Triangle> triangles,
                        std::uint32_t t, float u, float v);
 
