@@ -1,6 +1,8 @@
 #include "engine/shading/texture_sampling.h"
 
+#include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 
 namespace countershade {
@@ -21,6 +23,31 @@ const std::array<float, 256>& srgb_to_linear() {
   return table;
 }
 
+/// The sRGB code of a linear value by the standard's formula, rounded to the nearest code.
+std::uint8_t srgb_code(float linear) {
+  const double c = std::clamp(static_cast<double>(linear), 0.0, 1.0);
+  const double encoded = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+  return static_cast<std::uint8_t>(std::lround(std::clamp(encoded, 0.0, 1.0) * 255.0));
+}
+
+/// threshold[k] is the smallest float whose code is above k, found by bisection over the
+/// ordered bit patterns of floats in [0, 1]: srgb_code is non-decreasing, so counting the
+/// thresholds at or below a value gives exactly its code, in eight comparisons instead of a pow
+/// (the texture step and previews encode every texel and sample).
+std::array<float, 255> srgb_thresholds() {
+  std::array<float, 255> threshold{};
+  const auto bits = [](float f) { return std::bit_cast<std::uint32_t>(f); };
+  for (int k = 0; k < 255; ++k) {
+    std::uint32_t lo = bits(0.0f), hi = bits(1.0f);  // code(lo) <= k < code(hi)
+    while (hi - lo > 1) {
+      const std::uint32_t mid = lo + (hi - lo) / 2;
+      (srgb_code(std::bit_cast<float>(mid)) > k ? hi : lo) = mid;
+    }
+    threshold[static_cast<std::size_t>(k)] = std::bit_cast<float>(hi);
+  }
+  return threshold;
+}
+
 int wrap(int i, int n) {
   const int r = i % n;
   return r < 0 ? r + n : r;
@@ -34,10 +61,11 @@ float decode_channel(std::uint8_t value, ColorEncoding encoding) {
 }
 
 std::uint8_t encode_channel(float linear, ColorEncoding encoding) {
-  const double c = std::clamp(static_cast<double>(linear), 0.0, 1.0);
-  if (encoding == ColorEncoding::linear) return to_byte(static_cast<float>(c));
-  const double encoded = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
-  return static_cast<std::uint8_t>(std::lround(std::clamp(encoded, 0.0, 1.0) * 255.0));
+  if (encoding == ColorEncoding::linear) return to_byte(std::clamp(linear, 0.0f, 1.0f));
+  if (!(linear > 0.0f)) return 0;  // also NaN
+  static const std::array<float, 255> threshold = srgb_thresholds();
+  return static_cast<std::uint8_t>(std::upper_bound(threshold.begin(), threshold.end(), linear) -
+                                   threshold.begin());
 }
 
 Color3f sample_linear(const Image& image, ColorEncoding encoding, TexCoord uv) {

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "engine/shading/texture_sampling.h"
 #include "support/textured_fixtures.h"
 
@@ -107,6 +110,35 @@ TEST(TextureSampling, EightBitSrgbRoundTripsExactly) {
     EXPECT_EQ(encode_channel(decode_channel(byte, ColorEncoding::linear), ColorEncoding::linear),
               byte);
   }
+}
+
+TEST(TextureSampling, SrgbEncodingIsTheNearestCodeOfTheStandardsFormula) {
+  // IEC 61966-2-1's curve, rounded to the nearest 8-bit code: the reference the encoder's
+  // table must reproduce for every value, here a million evenly spaced ones and each code's
+  // boundary's neighbours, and out of range.
+  auto reference = [](float linear) {
+    const double c = std::clamp(static_cast<double>(linear), 0.0, 1.0);
+    const double e = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+    return static_cast<std::uint8_t>(std::lround(e * 255.0));
+  };
+  std::size_t mismatches = 0;
+  for (int i = 0; i <= 1'000'000; ++i) {
+    const float v = static_cast<float>(i) / 1e6f;
+    mismatches += encode_channel(v, ColorEncoding::srgb) != reference(v);
+  }
+  for (int k = 0; k < 255; ++k) {
+    // The linear value where the code steps from k to k + 1, and the floats around it.
+    const double e = (k + 0.5) / 255.0;
+    const auto step =
+        static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
+    float v = step;
+    for (int n = 0; n < 4; ++n) v = std::nextafter(v, 0.0f);
+    for (int n = 0; n < 8; ++n, v = std::nextafter(v, 1.0f))
+      mismatches += encode_channel(v, ColorEncoding::srgb) != reference(v);
+  }
+  EXPECT_EQ(mismatches, 0u);
+  EXPECT_EQ(encode_channel(-0.5f, ColorEncoding::srgb), 0);
+  EXPECT_EQ(encode_channel(7.0f, ColorEncoding::srgb), 255);
 }
 
 TEST(TextureSampling, VertexColoursOfAFlatTextureAreItsLinearColour) {
