@@ -143,6 +143,11 @@ TEST_F(InputAttacks, TraversalInFileNamesIsSanitisedAndNothingLeavesTheDataDir) 
       ids.insert(job["id"].get<std::string>());
     }
   }
+  // Every job ends first: a running job writes and renames files in its folder (results,
+  // previews, their temporary names), which a walk of the tree must not race with.
+  for (const auto& id : ids) {
+    EXPECT_EQ(wait_for_state(port(), id, {"succeeded", "failed"})["state"], "succeeded") << id;
+  }
   // Only the data dir under the root, and in it only the store, uploads/ and jobs/<id>/.
   for (const auto& entry : std::filesystem::directory_iterator(root_)) {
     EXPECT_EQ(entry.path().filename(), "data") << "written outside the data dir: " << entry.path();
