@@ -45,14 +45,22 @@ target_compile_definitions(server_tests PRIVATE
   COUNTERSHADE_SERVER="$<TARGET_FILE:countershade-server>")
 add_dependencies(server_tests countershade-server)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS server)
-# The same job tests on the PostgreSQL store (one fixture, two stores: test_config gives each
-# data dir a schema of a throwaway cluster), one entry for one cluster. Skipped, saying why,
-# without PostgreSQL's binaries.
-# Left out: the two printing tests that edit countershade.db's rows to fake a crash window.
+# The same server suites on the PostgreSQL store (one fixture, two stores: test_config gives each
+# data dir a schema of a throwaway cluster, and a child server gets the same store), two entries
+# that ctest -j runs side by side, each on its own cluster. Skipped, saying why, without
+# PostgreSQL's binaries. The job API (about 90 s), then builds, auto-batching and the HTTP attack
+# and page tests that upload (about 60 s). Left out: the units that meet no store (durable_commit
+# gives it fake commits), the connection-level attacks and slow readers (15 s of sockets, no
+# job: they pass on PostgreSQL too), and the two printing tests that edit countershade.db's
+# spool rows to fake a crash window (the spool is SQLite's on either store).
 add_test(NAME server_tests.postgresql
          COMMAND server_tests
-                 "--gtest_filter=Lifecycle.*:Recovery.*:Retention.*:Printing.*:Previews.*:ClientPaths.*:UploadCommit.*:GracefulStop.*:HttpErrors.*-Printing.AutoPrintIsExactlyOnceAcrossTheCrashWindows:Printing.AnAutoPrintToAPrinterNoLongerConfiguredWaitsAndSaysWhy")
-set_tests_properties(server_tests.postgresql PROPERTIES TIMEOUT 300 LABELS "server;store"
+                 "--gtest_filter=Lifecycle.*:Recovery.*:Retention.*:Printing.*:PrintingProcess.*:Previews.*:UploadCommit.*:GracefulStop.*:HttpErrors.*-Printing.AutoPrintIsExactlyOnceAcrossTheCrashWindows:Printing.AnAutoPrintToAPrinterNoLongerConfiguredWaitsAndSaysWhy")
+add_test(NAME server_tests.postgresql.builds_http
+         COMMAND server_tests
+                 "--gtest_filter=Builds.*:AutoBatch.*:AuthAttacks.*:InputAttacks.*:PageFiles.*")
+set_tests_properties(server_tests.postgresql server_tests.postgresql.builds_http PROPERTIES
+                     TIMEOUT 300 LABELS "server;store"
                      ENVIRONMENT COUNTERSHADE_TEST_STORE=postgresql
                      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 

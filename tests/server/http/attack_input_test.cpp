@@ -5,6 +5,9 @@
 // and job document stays valid UTF-8).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <array>
 #include <fstream>
 #include <regex>
 
@@ -155,8 +158,12 @@ TEST_F(InputAttacks, TraversalInFileNamesIsSanitisedAndNothingLeavesTheDataDir) 
   EXPECT_FALSE(std::filesystem::exists("/tmp/escape.ply"));
   // Top level: the store (and its lock), uploads/, jobs/ and builds/ (empty: no build was asked
   // for); below jobs/ only id-named dirs.
-  const std::regex allowed(
-      R"(countershade\.db.*|uploads(/[0-9a-f]{32}\.part)?|jobs|jobs/[0-9a-f]{32}(/.*)?|builds)");
+  // On a shared (PostgreSQL) store uploads arrive in uploads/<host>/.
+  std::array<char, 256> host{};
+  ::gethostname(host.data(), host.size() - 1);
+  const std::regex allowed(R"(countershade\.db.*|uploads(/)" +
+                           std::regex_replace(host.data(), std::regex(R"([.\-])"), R"(\$&)") +
+                           R"()?(/[0-9a-f]{32}\.part)?|jobs|jobs/[0-9a-f]{32}(/.*)?|builds)");
   for (const auto& entry : std::filesystem::recursive_directory_iterator(data_dir())) {
     const auto relative = std::filesystem::relative(entry.path(), data_dir()).string();
     if (relative.rfind("spool", 0) == 0) continue;  // the printer spooler's own files

@@ -9,6 +9,7 @@
 
 #include <cstdio>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -199,6 +200,11 @@ ChildServer::ChildServer(const std::filesystem::path& data_dir,
       COUNTERSHADE_SERVER, "--listen", "127.0.0.1:0", "--data-dir", data_dir.string(),
       "--workers",         "1"};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
+  // The suite's store, unless the test chose one (several nodes on one store).
+  if (std::find(extra_args.begin(), extra_args.end(), "--store") == extra_args.end() &&
+      on_postgresql()) {
+    args.insert(args.end(), {"--store", test_store(data_dir)});
+  }
   std::vector<char*> argv;
   for (auto& arg : args) argv.push_back(arg.data());
   argv.push_back(nullptr);
