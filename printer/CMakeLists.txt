@@ -9,6 +9,8 @@ add_library(printer STATIC
   backends/hotfolder_backend.cpp
   backends/usb_backend.cpp
   spool/job_ticket.cpp
+  spool/spool_entry.cpp
+  spool/sqlite_spool_store.cpp
   spool/spooler.cpp)
 add_library(countershade::printer ALIAS printer)
 target_compile_options(printer PRIVATE ${COUNTERSHADE_WARNINGS})

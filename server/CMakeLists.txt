@@ -34,6 +34,8 @@ add_library(server STATIC
   jobs/metrics.cpp
   jobs/open_job_store.cpp
   jobs/pg_job_store.cpp
+  jobs/pg_spool_store.cpp
+  jobs/api_node_lock.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
   jobs/printer_profiles.cpp

@@ -8,9 +8,9 @@
 #include <condition_variable>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include "engine/base/backoff.h"
-#include "engine/base/sqlite_database.h"
 
 namespace countershade::printer {
 namespace {
@@ -22,84 +22,7 @@ std::int64_t now_ms() {
       .count();
 }
 
-// Version 1 of the spooler's own table; the job store keeps its tables beside it.
-constexpr std::string_view kSchema[] = {
-    "CREATE TABLE spool_entries ("
-    " id INTEGER PRIMARY KEY AUTOINCREMENT,"
-    " job_id TEXT NOT NULL,"
-    " printer TEXT NOT NULL,"
-    " print_file TEXT NOT NULL,"
-    " ticket TEXT NOT NULL,"
-    " state TEXT NOT NULL"
-    "  CHECK (state IN ('pending','sending','completed','failed','canceled')),"
-    " attempts INTEGER NOT NULL DEFAULT 0,"
-    " last_error TEXT NOT NULL DEFAULT '',"
-    " created_ms INTEGER NOT NULL,"
-    " updated_ms INTEGER NOT NULL,"
-    " started_ms INTEGER,"
-    " finished_ms INTEGER,"
-    " next_attempt_ms INTEGER,"
-    " delivered_ms INTEGER,"
-    " cancel_requested INTEGER NOT NULL DEFAULT 0);"
-    "CREATE INDEX spool_entries_queue ON spool_entries (printer, state, id);"
-    "CREATE INDEX spool_entries_job ON spool_entries (job_id);"};
-
-constexpr const char* kColumns =
-    "id, job_id, printer, print_file, ticket, state, attempts, last_error, created_ms, "
-    "updated_ms, started_ms, finished_ms, next_attempt_ms, cancel_requested, delivered_ms";
-
-struct Row {
-  SpoolEntry entry;
-  bool delivered = false;
-};
-
-Row read_row(const sqlite::Statement& q) {
-  Row row;
-  SpoolEntry& e = row.entry;
-  e.id = q.column_int64(0);
-  e.job_id = q.column_text(1);
-  e.printer = q.column_text(2);
-  e.print_file = q.column_text(3);
-  e.ticket = nlohmann::json::parse(q.column_text_view(4), nullptr, false);
-  if (e.ticket.is_discarded()) e.ticket = nlohmann::json::object();
-  e.state = state_from_name(q.column_text_view(5)).value_or(SpoolState::failed);
-  e.attempts = q.column_int(6);
-  e.last_error = q.column_text(7);
-  e.created_ms = q.column_int64(8);
-  e.updated_ms = q.column_int64(9);
-  e.started_ms = q.column_optional_int64(10);
-  e.finished_ms = q.column_optional_int64(11);
-  e.next_attempt_ms = q.column_optional_int64(12);
-  e.cancel_requested = q.column_int(13) != 0;
-  row.delivered = !q.is_null(14);
-  return row;
-}
-
 }  // namespace
-
-std::string_view state_name(SpoolState state) {
-  switch (state) {
-    case SpoolState::pending:
-      return "pending";
-    case SpoolState::sending:
-      return "sending";
-    case SpoolState::completed:
-      return "completed";
-    case SpoolState::failed:
-      return "failed";
-    case SpoolState::canceled:
-      return "canceled";
-  }
-  return "failed";
-}
-
-std::optional<SpoolState> state_from_name(std::string_view name) {
-  for (SpoolState s : {SpoolState::pending, SpoolState::sending, SpoolState::completed,
-                       SpoolState::failed, SpoolState::canceled}) {
-    if (state_name(s) == name) return s;
-  }
-  return std::nullopt;
-}
 
 std::string_view state_name(PrinterState state) {
   switch (state) {
@@ -122,22 +45,31 @@ struct Spooler::Impl {
     std::thread thread;
     std::optional<std::int64_t> current;  // entry being sent
     std::stop_source current_stop;
+    // The outcome of current's send when the database failed as it was being written: the
+    // print may have reached the device, so it is written again rather than sent again.
+    std::optional<SendOutcome> unrecorded;
     bool offline = false;
     std::string last_error;
+    // May be handed entries: always on a local store; on a shared one while this process
+    // holds the printer's right and has recovered what an earlier holder left sending.
+    bool driving = false;
+    std::optional<std::chrono::steady_clock::time_point> held_since;  // shared: right taken
   };
 
   SpoolerOptions options;
-  mutable std::mutex mutex;  // guards db and everything below
+  mutable std::mutex mutex;  // guards store and everything below
   mutable std::condition_variable changed;
-  mutable sqlite::Database db;
+  std::condition_variable_any watcher_wake;
+  std::shared_ptr<SpoolStore> store;
   std::vector<std::unique_ptr<Worker>> workers;
+  std::jthread watcher;  // shared store: takes and confirms the printers' rights
   bool started = false;
   bool stopping = false;
   int lock_fd = -1;
 
   Impl(std::vector<PrinterConfig> printers, SpoolerOptions opts)
-      : options(std::move(opts)), db(options.database) {
-    sqlite::apply_migrations(db, "printer_spool", kSchema);
+      : options(std::move(opts)),
+        store(options.store ? options.store : open_sqlite_spool_store(options.database)) {
     for (auto& printer : printers) {
       auto worker = std::make_unique<Worker>();
       worker->config = std::move(printer);
@@ -152,12 +84,7 @@ struct Spooler::Impl {
     return nullptr;
   }
 
-  std::optional<Row> load(std::int64_t id) const {
-    auto q = db.prepare(std::string("SELECT ") + kColumns + " FROM spool_entries WHERE id = ?1");
-    q.bind(1, id);
-    if (!q.step()) return std::nullopt;
-    return read_row(q);
-  }
+  std::optional<StoredEntry> load(std::int64_t id) const { return store->load(id); }
 
   // Publishes a change: wakes waiters and workers, tells the observer.
   void announce(std::int64_t id) {
@@ -212,22 +139,22 @@ struct Spooler::Impl {
         }
         break;
     }
-    const bool final = is_final(next);
-    // An attempt with a recorded outcome has dealt with its own hand-over (a withdrawn hot-folder
-    // file is gone again), so only an attempt cut short by a crash leaves delivered_ms behind.
-    sqlite::Transaction tx(db);
-    db.prepare(
-          "UPDATE spool_entries SET state = ?2, last_error = ?3, updated_ms = ?4,"
-          " finished_ms = ?5, next_attempt_ms = ?6, delivered_ms = NULL WHERE id = ?1")
-        .bind_all(id, state_name(next), message, now,
-                  final ? std::optional<std::int64_t>(now) : std::nullopt, next_attempt)
-        .run();
-    tx.commit();
+    // On a shared store a new holder of the printer may have taken the entry back meanwhile:
+    // then its attempt is the one that counts, and this outcome is dropped.
+    store->record(id, {next, message, now, next_attempt});
   }
 
   // Sends the head of this printer's queue once it is due; waits when there is nothing to do.
   void work(Worker& w, std::unique_lock<std::mutex>& lock) {
-    const auto head = pending_head(w);
+    if (w.current && w.unrecorded) {
+      finish(w, *w.current, *w.unrecorded);
+      return;
+    }
+    if (!w.driving) {
+      changed.wait_for(lock, options.drive_check_interval);
+      return;
+    }
+    const auto head = store->pending_head(w.config.name);
     if (!head) {
       // Entries may also arrive from another process's submit: look again now and then.
       changed.wait_for(lock, options.idle_poll_interval);
@@ -238,42 +165,29 @@ struct Spooler::Impl {
       changed.wait_for(lock, std::chrono::milliseconds(*head->entry.next_attempt_ms - now));
       return;
     }
-    if (!claim(head->entry.id, now)) return;  // canceled or taken by another process meanwhile
+    if (!store->claim(*head, now)) {
+      // Canceled or taken by another process meanwhile; on a shared store also refused when
+      // the printer's right was lost, which the watcher is about to notice.
+      if (store->shared()) changed.wait_for(lock, options.drive_check_interval);
+      return;
+    }
     const std::int64_t id = head->entry.id;
     w.current = id;
     w.current_stop = std::stop_source();
     announce(id);
-    const SendOutcome outcome = send(w, send_request(*head), lock);
-    record(w, id, outcome);  // if the database fails here, run() puts the entry back
+    finish(w, id, send(w, send_request(*head), lock));
+  }
+
+  void finish(Worker& w, std::int64_t id, const SendOutcome& outcome) {
+    w.unrecorded = outcome;
+    record(w, id, outcome);  // if the database fails here, run() tries again after a pause
+    w.unrecorded.reset();
     w.current.reset();
     announce(id);
   }
 
-  std::optional<Row> pending_head(const Worker& w) const {
-    auto query = db.prepare(std::string("SELECT ") + kColumns +
-                            " FROM spool_entries WHERE printer = ?1 AND state = 'pending'"
-                            " ORDER BY id LIMIT 1");
-    query.bind(1, w.config.name);
-    if (!query.step()) return std::nullopt;
-    return read_row(query);
-  }
-
-  // Marks a pending entry sending; false when it is no longer pending.
-  bool claim(std::int64_t id, std::int64_t now) {
-    sqlite::Transaction tx(db);
-    const int claimed =
-        db.prepare(
-              "UPDATE spool_entries SET state = 'sending', attempts = attempts + 1,"
-              " started_ms = COALESCE(started_ms, ?2), updated_ms = ?2, next_attempt_ms = NULL"
-              " WHERE id = ?1 AND state = 'pending'")
-            .bind_all(id, now)
-            .run();
-    tx.commit();
-    return claimed != 0;
-  }
-
   // What the backend gets for this attempt at the entry (as read before it was claimed).
-  SendRequest send_request(const Row& head) {
+  SendRequest send_request(const StoredEntry& head) {
     const std::int64_t id = head.entry.id;
     SendRequest request;
     request.entry_id = id;
@@ -286,9 +200,7 @@ struct Spooler::Impl {
     request.on_handover = [this, id] {
       std::lock_guard guard(mutex);
       try {
-        db.prepare("UPDATE spool_entries SET delivered_ms = ?2 WHERE id = ?1")
-            .bind_all(id, now_ms())
-            .run();
+        store->mark_delivered(id, now_ms());
       } catch (const std::exception&) {
         // Without the mark a restart resends into the same name, which replaces the file.
       }
@@ -318,15 +230,13 @@ struct Spooler::Impl {
       try {
         work(w, lock);
       } catch (const std::exception& e) {
-        // The database failed (disk full, I/O error): note it, put an entry being sent back,
-        // and try again after a pause rather than spin or die.
+        // The database failed (disk full, I/O error, a lost connection): note it, put an
+        // entry claimed but not sent back (one sent keeps its outcome to write), and try again
+        // after a pause rather than spin or die.
         w.last_error = std::string("spool database: ") + e.what();
-        if (w.current) {
+        if (w.current && !w.unrecorded) {
           try {
-            db.prepare(
-                  "UPDATE spool_entries SET state = 'pending' WHERE id = ?1 AND state = 'sending'")
-                .bind(1, *w.current)
-                .run();
+            store->put_back(*w.current);
           } catch (...) {
           }
           w.current.reset();
@@ -336,6 +246,48 @@ struct Spooler::Impl {
         w.last_error = "spool worker: unknown exception";
         changed.wait_for(lock, options.database_retry_interval);
       }
+    }
+  }
+
+  // One look at a printer's right on a shared store. Lost: no entry is handed to it and its
+  // send under way stops at a safe point. Taken: once held for takeover_grace, and this
+  // process's own send has ended, what an earlier holder left sending is sent again.
+  void watch(Worker& w) {
+    bool held = false;
+    try {
+      held = store->try_drive(w.config.name);
+    } catch (const std::exception& e) {
+      w.last_error = std::string("spool database: ") + e.what();
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!held) {
+      w.held_since.reset();
+      if (std::exchange(w.driving, false)) {
+        w.last_error = "lost the right to drive this printer; waiting to take it again";
+        if (w.current) w.current_stop.request_stop();
+      }
+      return;
+    }
+    if (w.driving) return;
+    if (!w.held_since) w.held_since = now;
+    if (now - *w.held_since < options.takeover_grace || w.current) return;
+    store->recover(w.config.name, now_ms());
+    w.driving = true;
+    w.last_error.clear();
+    changed.notify_all();
+  }
+
+  void watch_rights(std::stop_token stop) {
+    std::unique_lock lock(mutex);
+    while (!stopping && !stop.stop_requested()) {
+      for (auto& w : workers) {
+        try {
+          watch(*w);
+        } catch (const std::exception& e) {
+          w->last_error = std::string("spool database: ") + e.what();
+        }
+      }
+      watcher_wake.wait_for(lock, stop, options.drive_check_interval, [] { return false; });
     }
   }
 };
@@ -350,34 +302,33 @@ Spooler::~Spooler() {
 void Spooler::start() {
   std::unique_lock lock(impl_->mutex);
   if (impl_->started) return;
-  // One spooler per database: a second one would "recover" the first one's sends.
-  const std::string lock_path = impl_->options.database.string() + ".spooler-lock";
-  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw IoError("cannot open " + lock_path);
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd);
-    throw SpoolRefused("another spooler is running on " + impl_->options.database.string());
-  }
-  impl_->lock_fd = fd;
-  {
-    sqlite::Transaction tx(impl_->db);
-    impl_->db
-        .prepare(
-            "UPDATE spool_entries SET state = 'pending', next_attempt_ms = NULL, updated_ms = ?1,"
-            " last_error = 'interrupted while sending; resending' WHERE state = 'sending'")
-        .bind(1, now_ms())
-        .run();
-    tx.commit();
+  const bool shared = impl_->store->shared();
+  if (!shared) {
+    // One spooler per database: a second one would "recover" the first one's sends.
+    const std::string lock_path = impl_->options.database.string() + ".spooler-lock";
+    const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) throw IoError("cannot open " + lock_path);
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd);
+      throw SpoolRefused("another spooler is running on " + impl_->options.database.string());
+    }
+    impl_->lock_fd = fd;
+    impl_->store->recover(std::nullopt, now_ms());
   }
   for (auto& w : impl_->workers) {
     w->backend = impl_->options.backend_factory ? impl_->options.backend_factory(w->config)
                                                 : make_backend(w->config);
+    w->driving = !shared;
+    w->held_since.reset();
   }
   impl_->started = true;
   impl_->stopping = false;
   for (auto& w : impl_->workers) {
     Impl::Worker* worker = w.get();
     worker->thread = std::thread([this, worker] { impl_->run(*worker); });
+  }
+  if (shared) {
+    impl_->watcher = std::jthread([this](std::stop_token stop) { impl_->watch_rights(stop); });
   }
 }
 
@@ -393,11 +344,25 @@ void Spooler::stop(StopMode mode) {
     }
   }
   impl_->changed.notify_all();
+  if (impl_->watcher.joinable()) {
+    impl_->watcher.request_stop();
+    impl_->watcher.join();
+  }
   for (auto& w : impl_->workers) {
     if (w->thread.joinable()) w->thread.join();
   }
   std::lock_guard lock(impl_->mutex);
   impl_->started = false;
+  if (impl_->store->shared()) {
+    for (auto& w : impl_->workers) {
+      w->driving = false;
+      try {
+        impl_->store->let_go(w->config.name);
+      } catch (const std::exception&) {
+        // Unreachable store: the session's end lets the printer go.
+      }
+    }
+  }
   if (impl_->lock_fd >= 0) {
     ::close(impl_->lock_fd);
     impl_->lock_fd = -1;
@@ -415,34 +380,9 @@ SpoolEntry Spooler::submit(const std::string& job_id, const std::string& printer
   if (ticket.is_null()) ticket = nlohmann::json::object();
   std::unique_lock lock(impl_->mutex);
   if (impl_->stopping) throw SpoolRefused("the spooler is stopping");
-  auto& db = impl_->db;
-  sqlite::Transaction tx(db);
-  auto active = db.prepare(
-      "SELECT id FROM spool_entries WHERE job_id = ?1 AND printer = ?2"
-      " AND state IN ('pending','sending') ORDER BY id LIMIT 1");
-  active.bind_all(job_id, printer);
-  if (active.step()) {
-    const std::int64_t id = active.column_int64(0);
-    active.reset();
-    tx.commit();
-    return impl_->load(id)->entry;
-  }
-  auto count =
-      db.prepare("SELECT count(*) FROM spool_entries WHERE state IN ('pending','sending')");
-  count.step();
-  if (static_cast<std::size_t>(count.column_int64(0)) >= impl_->options.max_active) {
-    throw SpoolRefused("the spool is full (" + std::to_string(impl_->options.max_active) +
-                       " entries waiting)");
-  }
-  count.reset();
-  const std::int64_t now = now_ms();
-  db.prepare(
-        "INSERT INTO spool_entries (job_id, printer, print_file, ticket, state, created_ms,"
-        " updated_ms) VALUES (?1, ?2, ?3, ?4, 'pending', ?5, ?5)")
-      .bind_all(job_id, printer, std::filesystem::absolute(print_file).string(), ticket.dump(), now)
-      .run();
-  const std::int64_t id = db.last_insert_rowid();
-  tx.commit();
+  const std::int64_t id = impl_->store->submit(
+      {job_id, printer, std::filesystem::absolute(print_file), ticket.dump(), now_ms()},
+      impl_->options.max_active);
   impl_->announce(id);
   return impl_->load(id)->entry;
 }
@@ -451,26 +391,11 @@ SpoolEntry Spooler::cancel(std::int64_t id) {
   std::unique_lock lock(impl_->mutex);
   auto row = impl_->load(id);
   if (!row) throw SpoolNotFound("no spool entry " + std::to_string(id));
-  if (is_final(row->entry.state)) {
+  if (is_final(row->entry.state) || !impl_->store->cancel(id, now_ms())) {
+    row = impl_->load(id);
     throw SpoolConflict("spool entry " + std::to_string(id) + " is already " +
                         std::string(state_name(row->entry.state)));
   }
-  const std::int64_t now = now_ms();
-  sqlite::Transaction tx(impl_->db);
-  if (row->entry.state == SpoolState::pending) {
-    impl_->db
-        .prepare(
-            "UPDATE spool_entries SET state = 'canceled', cancel_requested = 1, updated_ms = ?2,"
-            " finished_ms = ?2, next_attempt_ms = NULL WHERE id = ?1")
-        .bind_all(id, now)
-        .run();
-  } else {
-    impl_->db
-        .prepare("UPDATE spool_entries SET cancel_requested = 1, updated_ms = ?2 WHERE id = ?1")
-        .bind_all(id, now)
-        .run();
-  }
-  tx.commit();
   for (auto& w : impl_->workers) {
     if (w->current == id) w->current_stop.request_stop();
   }
@@ -489,16 +414,7 @@ std::vector<SpoolEntry> Spooler::list(const std::optional<std::string>& printer,
                                       const std::optional<std::string>& job_id, std::size_t limit,
                                       std::optional<SpoolState> state) const {
   std::lock_guard lock(impl_->mutex);
-  auto q = impl_->db.prepare(std::string("SELECT ") + kColumns +
-                             " FROM spool_entries WHERE (?1 IS NULL OR printer = ?1)"
-                             " AND (?2 IS NULL OR job_id = ?2) AND (?4 IS NULL OR state = ?4)"
-                             " ORDER BY id DESC LIMIT ?3");
-  const auto state_text =
-      state ? std::optional<std::string>(state_name(*state)) : std::optional<std::string>();
-  q.bind_all(printer, job_id, static_cast<std::int64_t>(limit), state_text);
-  std::vector<SpoolEntry> entries;
-  while (q.step()) entries.push_back(read_row(q).entry);
-  return entries;
+  return impl_->store->list({printer, job_id, state, limit});
 }
 
 std::optional<SpoolEntry> Spooler::wait(std::int64_t id,
@@ -519,8 +435,6 @@ std::optional<SpoolEntry> Spooler::wait(std::int64_t id,
 std::vector<PrinterStatus> Spooler::printers() const {
   std::lock_guard lock(impl_->mutex);
   std::vector<PrinterStatus> out;
-  auto q = impl_->db.prepare(
-      "SELECT count(*) FROM spool_entries WHERE printer = ?1 AND state IN ('pending','sending')");
   for (const auto& w : impl_->workers) {
     PrinterStatus s;
     s.name = w->config.name;
@@ -531,9 +445,7 @@ std::vector<PrinterStatus> Spooler::printers() const {
               : w->current ? PrinterState::busy
                            : PrinterState::idle;
     s.last_error = w->last_error;
-    q.bind(1, w->config.name);
-    if (q.step()) s.queue_length = static_cast<std::size_t>(q.column_int64(0));
-    q.reset();
+    s.queue_length = impl_->store->active_count(w->config.name);
     out.push_back(std::move(s));
   }
   return out;

@@ -1,5 +1,6 @@
 #pragma once
-// The print spooler: a durable queue of spool entries in SQLite, one worker thread per printer.
+// The print spooler: a durable queue of spool entries (in SQLite, or in a store several processes
+// share: spool_store.h), one worker thread per printer.
 //
 // Contract
 // - submit() persists the entry (a committed transaction, synchronous=FULL) before it returns:
@@ -17,6 +18,10 @@
 //   are sent again, with handover_started telling the backend how far the earlier attempt got; the
 //   hot folder's names make that resend replace rather than double. start() takes an exclusive
 //   lock beside the database, so two processes never run workers on the same spool.
+// - On a shared store (spool_store.h) several processes run spoolers on the same entries, and
+//   each printer is driven by the one that holds its right (SpoolStore::try_drive): start()
+//   takes no file lock and recovers nothing; a watcher thread takes and confirms the printers'
+//   rights, and recovers a printer's entries left sending takeover_grace after taking it.
 // - stop() refuses new submissions, lets each running send finish (backends bound their own time)
 //   or, with StopMode::abort, stops them at a safe point and keeps their entries pending, and
 //   joins the workers. The destructor stops. No exception escapes a worker: whatever a backend
@@ -39,33 +44,10 @@
 #include "printer/backends/backend.h"
 #include "printer/printer_config.h"
 #include "printer/spool/job_ticket.h"
+#include "printer/spool/spool_entry.h"
+#include "printer/spool/spool_store.h"
 
 namespace countershade::printer {
-
-enum class SpoolState { pending, sending, completed, failed, canceled };
-std::string_view state_name(SpoolState state);
-std::optional<SpoolState> state_from_name(std::string_view name);
-inline bool is_final(SpoolState s) {
-  return s == SpoolState::completed || s == SpoolState::failed || s == SpoolState::canceled;
-}
-
-struct SpoolEntry {
-  std::int64_t id = 0;
-  std::string job_id;
-  std::string printer;
-  std::filesystem::path print_file;
-  nlohmann::json ticket;
-  SpoolState state = SpoolState::pending;
-  int attempts = 0;
-  std::string last_error;  // the last attempt's message (also kept once the entry completes)
-  // Milliseconds since the Unix epoch.
-  std::int64_t created_ms = 0;
-  std::int64_t updated_ms = 0;
-  std::optional<std::int64_t> started_ms;       // first attempt began
-  std::optional<std::int64_t> finished_ms;      // reached a final state
-  std::optional<std::int64_t> next_attempt_ms;  // pending after a retry: not before this
-  bool cancel_requested = false;
-};
 
 enum class PrinterState { idle, busy, offline };
 std::string_view state_name(PrinterState state);
@@ -79,11 +61,6 @@ struct PrinterStatus {
   std::size_t queue_length = 0;  // pending + sending
 };
 
-/// submit() refused: the spooler is stopping or full. The server answers 503.
-class SpoolRefused : public Error {
- public:
-  using Error::Error;
-};
 /// No such entry (404), or it is already final and cannot be canceled (409).
 class SpoolNotFound : public Error {
  public:
@@ -95,8 +72,19 @@ class SpoolConflict : public Error {
 };
 
 struct SpoolerOptions {
-  /// SQLite file; may be the server's job store (the spooler keeps to its own table).
+  /// SQLite file; may be the server's job store (the spooler keeps to its own table). Unused
+  /// when `store` is given.
   std::filesystem::path database;
+  /// Another store of the entries (a shared one: spool_store.h); default the SQLite file above.
+  std::shared_ptr<SpoolStore> store;
+  /// On a shared store: how often the spooler confirms (or tries to take) each printer's right
+  /// to drive it. A printer whose right is lost is handed no entry, and its send under way is
+  /// told to stop at a safe point, until the right is taken again.
+  std::chrono::milliseconds drive_check_interval{500};
+  /// On a shared store: how long a printer is held before the entries another process left
+  /// sending on it are sent again, so that a process that just lost the printer has noticed
+  /// (within drive_check_interval) and stopped its send, or recorded its outcome.
+  std::chrono::milliseconds takeover_grace{2'000};
   int max_attempts = 20;
   std::chrono::milliseconds initial_backoff{2'000};
   std::chrono::milliseconds max_backoff{300'000};

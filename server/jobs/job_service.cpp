@@ -20,6 +20,7 @@
 #include "server/jobs/job_id.h"
 #include "server/jobs/job_input.h"
 #include "server/jobs/open_job_store.h"
+#include "server/jobs/pg_spool_store.h"
 #include "server/jobs/printer_profiles.h"
 #include "server/jobs/printer_radius.h"
 #include "server/jobs/result_files.h"
@@ -108,8 +109,11 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
       // Each node of a shared data dir receives into its own folder, which it empties at start.
       uploads_dir_(shared_store_ != nullptr ? config.data_dir / "uploads" / host_name()
                                             : config.data_dir / "uploads"),
-      printing_(config.printers, config.data_dir / "countershade.db", config.spool_capacity,
-                [this](const std::string& job_id) { invalidate(job_id); }),
+      // On a shared store the spool is its rows too: every api node sees one spool.
+      api_node_lock_(config.data_dir),
+      printing_(config.printers, config.data_dir / "countershade.db",
+                shared_store_ != nullptr ? open_pg_spool_store(shared_store_->url()) : nullptr,
+                config.spool_capacity, [this](const std::string& job_id) { invalidate(job_id); }),
       auto_print_retries_(
           Backoff{config.auto_print_retry_initial, config.auto_print_retry_max, 2.0},
           [this](const std::string& id, const std::string& printer) {
@@ -136,10 +140,11 @@ ServiceError JobService::missing(const std::string& id) {
 }
 
 void JobService::start() {
-  // Printers are driven by the nodes that take requests: a worker node runs no spooler (the
-  // spool is one node's, in the data dir).
+  // Printers are driven by the nodes that take requests: a worker node runs no spooler. On a
+  // shared store each printer is driven by the api node that holds its lock, and the others
+  // stand by for it (spooler.h).
   if (config_.role != ServerRole::worker) {
-    if (shared_store_ != nullptr) hold_printer_locks();
+    if (shared_store_ != nullptr) api_node_lock_.take();
     printing_.start();
   }
   // Bodies of uploads a previous run was receiving were never answered 201: drop them. A worker
@@ -889,21 +894,6 @@ RunControl JobService::run_control(const std::string& id, std::stop_token stop) 
     on_progress(id, stage, fraction);
   };
   return control;
-}
-
-void JobService::hold_printer_locks() {
-  // One node of the store drives a printer: a second api node waits here, as a standby, until
-  // the holder's session ends (pg_printer_locks.h).
-  printer_locks_ = std::make_unique<pg::PrinterLocks>(shared_store_->url());
-  for (const auto& printer : printing_.printers()) {
-    bool logged = false;
-    while (!printer_locks_->try_lock(printer.name)) {
-      if (!std::exchange(logged, true)) {
-        log_line("info", "printer " + printer.name + " is driven by another node: waiting for it");
-      }
-      std::this_thread::sleep_for(std::chrono::seconds(1));
-    }
-  }
 }
 
 void JobService::start_shared_store() {

@@ -37,6 +37,7 @@
 #include "api/job.h"
 #include "api/job_list.h"
 #include "server/config.h"
+#include "server/jobs/api_node_lock.h"
 #include "server/jobs/auto_print_retries.h"
 #include "server/jobs/event_hub.h"
 #include "server/jobs/event_source.h"
@@ -51,7 +52,6 @@
 #include "server/jobs/service_error.h"
 #include "server/jobs/store_event_relay.h"
 #include "server/jobs/store_worker.h"
-#include "server/storage/pg_printer_locks.h"
 
 namespace countershade::server {
 
@@ -214,8 +214,6 @@ class JobService final : public EventSource {
   void retention_loop(const std::stop_token& stop);
   /// This node's worker loop and event relay on a shared store, as its role says.
   void start_shared_store();
-  /// Takes the advisory lock of every configured printer, waiting while another node holds one.
-  void hold_printer_locks();
   /// Runs a job this node's store worker claimed, writing into out_dir.
   AttemptResult run_attempt(const Claim& claim, const std::filesystem::path& out_dir,
                             std::stop_token stop);
@@ -285,6 +283,7 @@ class JobService final : public EventSource {
   std::uint64_t cache_generation_ = 0;
   std::map<std::string, api::Job> job_cache_;
   std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
+  ApiNodeLock api_node_lock_;  // shared store: this node runs the data dir's builds
   PrintService printing_;
   // One auto-print attempt at a time: its look for an entry, submit and record are one step.
   std::mutex auto_print_mutex_;
@@ -294,9 +293,8 @@ class JobService final : public EventSource {
   // One removal at a time: a DELETE and a retention sweep never race on a job's folder.
   std::mutex removal_mutex_;
   JobQueue queue_;  // its workers use everything above; none with a shared store
-  std::unique_ptr<StoreWorker> store_worker_;        // a shared store's worker node
-  std::unique_ptr<StoreEventRelay> relay_;           // a shared store's events from other nodes
-  std::unique_ptr<pg::PrinterLocks> printer_locks_;  // the printers this node drives
+  std::unique_ptr<StoreWorker> store_worker_;  // a shared store's worker node
+  std::unique_ptr<StoreEventRelay> relay_;     // a shared store's events from other nodes
   std::mutex retention_mutex_;
   std::condition_variable_any retention_wake_;
   std::jthread retention_thread_;  // last: it uses everything above

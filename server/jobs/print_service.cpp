@@ -13,10 +13,12 @@ ServiceError bad_print(const std::string& field, const std::string& message) {
 }
 
 printer::SpoolerOptions spooler_options(const std::filesystem::path& database,
+                                        std::shared_ptr<printer::SpoolStore> store,
                                         std::size_t spool_capacity,
                                         std::function<void(const std::string&)> on_job_change) {
   printer::SpoolerOptions options;
   options.database = database;
+  options.store = std::move(store);
   options.max_active = spool_capacity;
   options.on_change = [notify = std::move(on_job_change)](const printer::SpoolEntry& entry) {
     log_spool_change(entry);  // one line per print event of the job
@@ -28,11 +30,12 @@ printer::SpoolerOptions spooler_options(const std::filesystem::path& database,
 }  // namespace
 
 PrintService::PrintService(std::vector<printer::PrinterConfig> printers,
-                           const std::filesystem::path& database, std::size_t spool_capacity,
+                           const std::filesystem::path& database,
+                           std::shared_ptr<printer::SpoolStore> store, std::size_t spool_capacity,
                            std::function<void(const std::string& job_id)> on_job_change)
     : printers_(printers),
-      spooler_(std::move(printers),
-               spooler_options(database, spool_capacity, std::move(on_job_change))) {}
+      spooler_(std::move(printers), spooler_options(database, std::move(store), spool_capacity,
+                                                    std::move(on_job_change))) {}
 
 void PrintService::start() {
   spooler_.start();

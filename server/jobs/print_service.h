@@ -1,6 +1,7 @@
 #pragma once
 // The server's side of printing: the spooler (printer/spool/spooler.h) on the data dir's database
-// (its own table beside the jobs) with the configured printers, and what jobs need from it:
+// (its own table beside the jobs; on a PostgreSQL store its rows, pg_spool_store.h) with the
+// configured printers, and what jobs need from it:
 // the "print" request a job's params may carry, and the hand-over of a succeeded job's VRML
 // with the job ticket made from its report.
 //
@@ -11,6 +12,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,8 +37,10 @@ class PrintService {
   /// on_job_change(job_id) runs after every state change of one of a job's spool entries, on
   /// the spooler's threads; it must be short and must not call back into the spooler.
   /// spool_capacity: entries pending or sending, over all printers, before submit() refuses.
+  /// store: where the entries are kept (a shared store, pg_spool_store.h); nullptr for the
+  /// SQLite `database`.
   PrintService(std::vector<printer::PrinterConfig> printers, const std::filesystem::path& database,
-               std::size_t spool_capacity,
+               std::shared_ptr<printer::SpoolStore> store, std::size_t spool_capacity,
                std::function<void(const std::string& job_id)> on_job_change);
 
   /// Puts entries a crash left sending back to pending and starts one worker per printer.

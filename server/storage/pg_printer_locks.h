@@ -16,6 +16,7 @@
 // Not thread-safe: one owner.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -32,6 +33,9 @@ class PrinterLocks {
  public:
   /// Opens the dedicated connection; throws PgError when the store cannot be reached.
   explicit PrinterLocks(const std::string& url);
+  /// On a connection of the caller's, which must outlive this (the PostgreSQL spool's: its
+  /// claims check the lock in the same session, pg_spool_store.h).
+  explicit PrinterLocks(Connection& connection);
 
   /// Takes the printer's lock unless another session holds it; true when this one holds it
   /// now (taking it again when held already changes nothing).
@@ -42,7 +46,8 @@ class PrinterLocks {
   bool holds(std::string_view printer);
 
  private:
-  Connection connection_;
+  std::optional<Connection> owned_;
+  Connection* connection_;
 };
 
 }  // namespace countershade::pg

@@ -50,12 +50,11 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LA
 # that ctest -j runs side by side, each on its own cluster. Skipped, saying why, without
 # PostgreSQL's binaries. The job API (about 90 s), then builds, auto-batching and the HTTP attack
 # and page tests that upload (about 60 s). Left out: the units that meet no store (durable_commit
-# gives it fake commits), the connection-level attacks and slow readers (15 s of sockets, no
-# job: they pass on PostgreSQL too), and the two printing tests that edit countershade.db's
-# spool rows to fake a crash window (the spool is SQLite's on either store).
+# gives it fake commits), and the connection-level attacks and slow readers (15 s of sockets, no
+# job: they pass on PostgreSQL too).
 add_test(NAME server_tests.postgresql
          COMMAND server_tests
-                 "--gtest_filter=Lifecycle.*:Recovery.*:Retention.*:Printing.*:PrintingProcess.*:Previews.*:UploadCommit.*:GracefulStop.*:HttpErrors.*-Printing.AutoPrintIsExactlyOnceAcrossTheCrashWindows:Printing.AnAutoPrintToAPrinterNoLongerConfiguredWaitsAndSaysWhy")
+                 "--gtest_filter=Lifecycle.*:Recovery.*:Retention.*:Printing.*:PrintingProcess.*:Previews.*:UploadCommit.*:GracefulStop.*:HttpErrors.*")
 add_test(NAME server_tests.postgresql.builds_http
          COMMAND server_tests
                  "--gtest_filter=Builds.*:AutoBatch.*:AuthAttacks.*:InputAttacks.*:PageFiles.*")
@@ -77,6 +76,7 @@ add_executable(store_tests
   jobs/store_worker_test.cpp
   storage/pg_connection_test.cpp
   storage/pg_printer_locks_test.cpp
+  storage/pg_spool_store_test.cpp
   support/http_client.cpp
   support/job_results.cpp
   support/pg_cluster.cpp

@@ -21,6 +21,7 @@
 #include "printer/printer_config.h"
 #include "server/jobs/job_service.h"
 #include "server/jobs/job_store.h"
+#include "server/storage/pg_connection.h"
 #include "support/test_server.h"
 
 namespace countershade::testing {
@@ -376,8 +377,13 @@ TEST_F(Printing, AutoPrintSendsTheSucceededJobExactlyOnce) {
   EXPECT_EQ(visible_files(hot_), (std::set<std::string>{base + ".json", base + ".wrl"}));
 }
 
-/// The database as a kill -9 between "succeeded" and the spool can leave it (server stopped).
+/// The database as a kill -9 between "succeeded" and the spool can leave it (server stopped):
+/// the data dir's SQLite file, or the suite's PostgreSQL schema of that data dir.
 void edit_database(const fs::path& data_dir, const std::string& sql) {
+  if (const auto store = test_config(data_dir).store; store != "sqlite") {
+    pg::Connection(store).execute(sql);
+    return;
+  }
   sqlite::Database db(data_dir / "countershade.db");
   db.execute(sql);
 }
