@@ -277,7 +277,7 @@ struct Spooler::Impl {
     changed.notify_all();
   }
 
-  void watch_rights(std::stop_token stop) {
+  void watch_rights(const std::stop_token& stop) {
     std::unique_lock lock(mutex);
     while (!stopping && !stop.stop_requested()) {
       for (auto& w : workers) {
@@ -328,7 +328,8 @@ void Spooler::start() {
     worker->thread = std::thread([this, worker] { impl_->run(*worker); });
   }
   if (shared) {
-    impl_->watcher = std::jthread([this](std::stop_token stop) { impl_->watch_rights(stop); });
+    impl_->watcher =
+        std::jthread([this](const std::stop_token& stop) { impl_->watch_rights(stop); });
   }
 }
 

@@ -209,6 +209,7 @@ class PgSpoolStore final : public printer::SpoolStore {
             " ORDER BY id DESC LIMIT $3",
         {query.printer, query.job_id, static_cast<std::int64_t>(query.limit), state});
     std::vector<SpoolEntry> entries;
+    entries.reserve(static_cast<std::size_t>(rows.rows()));
     for (int r = 0; r < rows.rows(); ++r) entries.push_back(read_row(rows, r).entry);
     return entries;
   }
