@@ -16,6 +16,7 @@ add_executable(server_tests
   http/units_test.cpp
   http/upload_commit_test.cpp
   http/zip_attack_test.cpp
+  jobs/api_node_lock_test.cpp
   jobs/auto_batch_test.cpp
   jobs/builds_test.cpp
   jobs/client_paths_test.cpp
