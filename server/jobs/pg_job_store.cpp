@@ -77,20 +77,8 @@ pg::Connection open_migrated(const std::string& url) {
   return connection;
 }
 
-/// Row r of a result, as job_from_columns reads it.
-struct PgRow {
-  const pg::Result& rows;
-  int r;
-  std::string text(int c) const { return rows.text(r, c); }
-  std::string_view text_view(int c) const { return rows.text_view(r, c); }
-  std::int64_t int64(int c) const { return rows.int64(r, c); }
-  std::optional<std::int64_t> optional_int64(int c) const { return rows.optional_int64(r, c); }
-  bool is_null(int c) const { return rows.is_null(r, c); }
-  bool boolean(int c) const { return rows.boolean(r, c); }
-};
-
 api::Job job_from_row(const pg::Result& rows, int row) {
-  return job_from_columns(PgRow{rows, row});
+  return job_from_columns(pg::ResultRow{rows, row});
 }
 
 // A PostgreSQL array literal of state names, for "state = ANY($n::text[])"; the names are

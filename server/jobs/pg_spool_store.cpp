@@ -18,7 +18,8 @@ using printer::SpoolEntry;
 using printer::SpoolState;
 using printer::StoredEntry;
 
-// The SQLite spool's table, with the node that claimed an entry (`sender`) for fencing.
+// The spool's table in PostgreSQL: SQLite's (printer/spool/sqlite_spool_store.cpp) with the
+// node that claimed an entry (`sender`) for fencing.
 constexpr std::array<std::string_view, 1> kMigrations = {
     "CREATE TABLE spool_entries ("
     " id BIGINT GENERATED ALWAYS AS IDENTITY PRIMARY KEY,"
@@ -51,20 +52,8 @@ constexpr const char* kHoldsPrinter =
     " AND pid = pg_backend_pid() AND classid = $3::int4::oid AND objid = $4::int4::oid"
     " AND objsubid = 2)";
 
-// Row r of a result, as spool_entry_from_columns reads it.
-struct PgRow {
-  const pg::Result& rows;
-  int r;
-  std::string text(int c) const { return rows.text(r, c); }
-  std::string_view text_view(int c) const { return rows.text_view(r, c); }
-  std::int64_t int64(int c) const { return rows.int64(r, c); }
-  std::optional<std::int64_t> optional_int64(int c) const { return rows.optional_int64(r, c); }
-  bool is_null(int c) const { return rows.is_null(r, c); }
-  bool boolean(int c) const { return rows.boolean(r, c); }
-};
-
 StoredEntry read_row(const pg::Result& rows, int r) {
-  return printer::spool_entry_from_columns(PgRow{rows, r});
+  return printer::spool_entry_from_columns(pg::ResultRow{rows, r});
 }
 
 std::string select_entries() {

@@ -37,4 +37,17 @@ class Result {
   pg_result* result_ = nullptr;
 };
 
+/// Row r of a result, read column by column: what the stores' row mappings
+/// (job_from_columns, spool_entry_from_columns) take.
+struct ResultRow {
+  const Result& rows;
+  int r;
+  std::string text(int c) const { return rows.text(r, c); }
+  std::string_view text_view(int c) const { return rows.text_view(r, c); }
+  std::int64_t int64(int c) const { return rows.int64(r, c); }
+  std::optional<std::int64_t> optional_int64(int c) const { return rows.optional_int64(r, c); }
+  bool is_null(int c) const { return rows.is_null(r, c); }
+  bool boolean(int c) const { return rows.boolean(r, c); }
+};
+
 }  // namespace countershade::pg
