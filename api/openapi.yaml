@@ -1212,6 +1212,16 @@ components:
           type: number
           minimum: 0
           maximum: 1
+        glow_gain:
+          description: |
+            The convexity glow (a scattering material's own brightening of crests) the print is
+            predicted to show, as a multiple of the model's fit on corrugated slabs; the
+            optimised amplitude corrects it and the report's detail score predicts with it.
+            When absent, 1.2 under lighting model uniform (the fidelity benchmark's renders of
+            real meshes under a sky ask for it) and 1 under every other light.
+          type: number
+          minimum: 0
+          maximum: 4
         base_color:
           oneOf:
             - {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 3, maxItems: 3}

@@ -23,7 +23,7 @@ constexpr const char* kUsage = R"(usage:
                  --max-ray-mm L (occluders farther away ignored)  --sampling fixed|adaptive
                  --first-rays K1 --ray-error E (adaptive: K1 rays, then up to --rays where needed)
       scatter:   --sss heat --radius-mm R [--thin-light on|off] | --sss laplacian --iterations N
-      colour:    --strength S  --amplitude optimised|balanced|percentile  --occlusion-share K  --base-color r,g,b|scan
+      colour:    --strength S  --amplitude optimised|balanced|percentile  --occlusion-share K  --glow-gain G  --base-color r,g,b|scan
       print:     --printer-model z450|projet-cjp-660pro|projet-cjp-860pro|hp-jet-fusion-580|FILE.json
                  --layer-mm (one of the printer's; 0.102|0.089 on the z450)
       texture:   --texture-resolution texel|vertex (texel: shading --texel-mm apart, 0.1 by default)

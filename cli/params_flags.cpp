@@ -98,6 +98,7 @@ json params_json_from(Arguments& a) {
   if (auto v = a.value("--amplitude")) j["amplitude"] = *v;
   if (auto v = a.value("--occlusion-share"))
     j["occlusion_share"] = Arguments::to_number(*v, "--occlusion-share");
+  if (auto v = a.value("--glow-gain")) j["glow_gain"] = Arguments::to_number(*v, "--glow-gain");
   if (auto v = a.value("--base-color")) {
     if (*v == "scan") {
       j["base_color"] = "scan";

@@ -85,10 +85,13 @@ std::vector<float> scatter(const PreparedMesh& prepared, const std::vector<float
 /// What the print shows beside the blur: the material's convexity glow. It needs the heat
 /// model's radius in millimetres, so the laplacian model has none. The detail score predicts
 /// every print with it; the optimised amplitude also corrects it, the paper's mappings do not.
+/// Its gain is the slabs' fit times the light's (params.h, glow_gain).
 std::vector<float> glow_of(const PreparedMesh& prepared, const Params& params,
                            const RunControl& control, const std::optional<HeatDiffusion>& heat) {
   if (!heat) return {};
-  return convexity_glow(prepared.mesh, prepared.normals, *heat, params.scattering.radius_mm, {},
+  GlowModel model;
+  model.gain *= glow_gain(params);
+  return convexity_glow(prepared.mesh, prepared.normals, *heat, params.scattering.radius_mm, model,
                         without_progress(control));
 }
 

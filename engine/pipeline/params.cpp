@@ -24,6 +24,8 @@ constexpr double kMaxSpreadDeg = 90.0;
 constexpr double kMaxRadiusMm = 50.0;
 constexpr int kMaxIterations = 100000;
 constexpr double kMaxStrength = 10.0;
+// Four times the slabs' fit is past anything a render has asked for (1.25 at most).
+constexpr double kMaxGlowGain = 4.0;
 constexpr double kMaxRayMm = 10000.0;
 
 std::string path_of(const std::string& parent, const std::string& key) {
@@ -250,12 +252,20 @@ double occlusion_share(const Params& params) {
   return params.occlusion_share.value_or(default_occlusion_share(params.lighting.model));
 }
 
+double default_glow_gain(Lighting::Model model) {
+  return model == Lighting::Model::uniform ? 1.2 : 1.0;
+}
+
+double glow_gain(const Params& params) {
+  return params.glow_gain.value_or(default_glow_gain(params.lighting.model));
+}
+
 Params params_from_json(const json& j) {
   if (!j.is_object()) throw ParamError("params", "must be a JSON object");
   reject_unknown_keys(j, "",
                       {"height_mm", "scale", "fit", "orient", "rays", "max_ray_mm", "sampling",
                        "lighting", "scattering", "strength", "amplitude", "occlusion_share",
-                       "base_color", "printer_model", "layer_mm", "texture", "seed"});
+                       "glow_gain", "base_color", "printer_model", "layer_mm", "texture", "seed"});
   Params p;
   if (j.contains("height_mm") && !j["height_mm"].is_null())
     p.height_mm = number_in(j["height_mm"], "height_mm", 0, kMaxHeightMm, false);
@@ -284,6 +294,8 @@ Params params_from_json(const json& j) {
         choice(j["amplitude"], "amplitude", {"optimised", "balanced", "percentile"}));
   if (j.contains("occlusion_share") && !j["occlusion_share"].is_null())
     p.occlusion_share = number_in(j["occlusion_share"], "occlusion_share", 0, 1);
+  if (j.contains("glow_gain") && !j["glow_gain"].is_null())
+    p.glow_gain = number_in(j["glow_gain"], "glow_gain", 0, kMaxGlowGain);
   if (j.contains("base_color")) {
     p.base_color_given = true;
     const auto& c = j["base_color"];
@@ -334,6 +346,7 @@ json params_to_json(const Params& p) {
   j["strength"] = p.strength;
   j["amplitude"] = shading_amplitude_name(p.amplitude);
   j["occlusion_share"] = occlusion_share(p);
+  j["glow_gain"] = glow_gain(p);
   j["base_color"] = p.base_color_from_scan
                         ? json("scan")
                         : json::array({p.base_color.r, p.base_color.g, p.base_color.b});

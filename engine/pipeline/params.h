@@ -25,6 +25,9 @@
 //   "occlusion_share": 0.5,    0 .. 1, optimised amplitude only: the share of the occlusion
 //                              difference the colour restores; by default 0.5 under the
 //                              uniform sky, 1 under every other light (restored_occlusion)
+//   "glow_gain": 1.2,          0 .. 4: the convexity glow the print is predicted to show, as a
+//                              multiple of the slabs' fit (convexity_glow.h); by default 1.2
+//                              under the uniform sky, 1 under every other light
 //   "base_color": [0.5, 0.5, 0.5]  or "scan" (the scan's own vertex colours or texture; the
 //                              default for a textured input)
 //   "printer_model": "z450",   what the part is sized, checked and estimated for: a built-in
@@ -81,6 +84,8 @@ struct Params {
   ShadingAmplitude amplitude = ShadingAmplitude::optimised;
   /// Absent: by the light (default_occlusion_share).
   std::optional<double> occlusion_share;
+  /// Absent: by the light (default_glow_gain).
+  std::optional<double> glow_gain;
   Color3f base_color{0.5f, 0.5f, 0.5f};
   bool base_color_from_scan = false;
   /// base_color was set (a colour or "scan"); when not, a textured input uses its texture.
@@ -103,6 +108,17 @@ struct Params {
 double default_occlusion_share(Lighting::Model model);
 /// params.occlusion_share, or the light's default.
 double occlusion_share(const Params& params);
+
+/// What the renders ask of the glow (tests/fidelity/README.md, 2026-12-25): under a uniform sky
+/// real meshes glow more than the corrugated slabs the model was fitted on (why is not measured;
+/// a bump lit from every side, where a slab's ridge is lit along one axis, is one guess). Colours
+/// that correct 1.2 times the fit bring the bunny, the relief and Suzanne within the contrast
+/// band in 78 of 81 band-cases against 62, harming none (1.25 overshoots the relief's coarse
+/// bands). From above, and so in the mixed default, the fit itself: the slabs' gain is nearly
+/// the same under both lights, and from above the named-light colours meet the band everywhere.
+double default_glow_gain(Lighting::Model model);
+/// params.glow_gain, or the light's default.
+double glow_gain(const Params& params);
 
 /// Parses and validates; throws ParamError naming the key.
 Params params_from_json(const nlohmann::json& json);

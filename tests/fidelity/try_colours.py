@@ -37,7 +37,11 @@ def source_of(mesh, work):
     return os.path.join(work, "meshes", f"{mesh}.ply"), "keep"
 
 
-def fields(work, engine, mesh, size, engine_radius, light, extra=("--thin-light", "on")):
+def fields(work, engine, mesh, size, engine_radius, light,
+           extra=("--thin-light", "on", "--glow-gain", "1")):
+    """The engine's fields for one case and light. The glow is asked at the slabs' fit
+    (--glow-gain 1, whatever the light's default), so that a variant's glow gain G is a multiple
+    of that fit under either light."""
     lab = os.path.join(work, "lab")
     os.makedirs(lab, exist_ok=True)
     tag = f"{mesh}-{size:g}mm-r{engine_radius:.4g}-{light}" + "".join(extra).replace(" ", "")

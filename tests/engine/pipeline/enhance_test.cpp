@@ -236,5 +236,35 @@ TEST(Enhance, ThinLightOnlyWhenAskedAndOnlyOnThinParts) {
   EXPECT_NE(thin.colors, plain.colors);
 }
 
+TEST(Enhance, GlowGainScalesTheGlowTheColoursCorrect) {
+  // The glow the print is predicted to show is the slabs' fit times the gain: 1.2 under the
+  // uniform sky unless asked, so a uniform run equals one given 1.2 and its glow is 1.2 times
+  // that of gain 1 at every vertex; gain 0 leaves the blur alone.
+  const TriangleMesh bumpy = testing::make_bumpy_sphere(1.0, 3, 0.05, 10.0);
+  Params p = quick_params();
+  p.height_mm = 20;
+  p.lighting.model = Lighting::Model::uniform;
+  const Result sky = enhance(bumpy, p);
+  p.glow_gain = 1.2;
+  const Result given = enhance(bumpy, p);
+  EXPECT_EQ(sky.glow, given.glow);
+  EXPECT_EQ(sky.colors, given.colors);
+  p.glow_gain = 1.0;
+  const Result fit = enhance(bumpy, p);
+  ASSERT_EQ(fit.glow.size(), bumpy.vertex_count());
+  double largest = 0;
+  for (std::size_t i = 0; i < fit.glow.size(); ++i) {
+    largest = std::max(largest, double(std::abs(fit.glow[i])));
+    // Within the model's clamp to [-0.5, 1], which these shallow bumps never reach.
+    ASSERT_NEAR(sky.glow[i], 1.2f * fit.glow[i], 1e-5f) << "vertex " << i;
+  }
+  EXPECT_GT(largest, 0.01);  // the bumps do glow, so the comparison above means something
+  EXPECT_NE(sky.colors, fit.colors);
+  p.glow_gain = 0.0;
+  const Result none = enhance(bumpy, p);
+  for (const float g : none.glow) ASSERT_EQ(g, 0.0f);
+  EXPECT_DOUBLE_EQ(to_json(sky.report)["params"]["glow_gain"].get<double>(), 1.2);
+}
+
 }  // namespace
 }  // namespace countershade

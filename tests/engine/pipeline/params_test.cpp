@@ -171,6 +171,9 @@ TEST(Params, ErrorsNameTheKey) {
   EXPECT_EQ(rejected_key({{"occlusion_share", 1.5}}), "occlusion_share");
   EXPECT_EQ(rejected_key({{"occlusion_share", -0.1}}), "occlusion_share");
   EXPECT_EQ(rejected_key({{"occlusion_share", "half"}}), "occlusion_share");
+  EXPECT_EQ(rejected_key({{"glow_gain", -0.5}}), "glow_gain");
+  EXPECT_EQ(rejected_key({{"glow_gain", 4.5}}), "glow_gain");
+  EXPECT_EQ(rejected_key({{"glow_gain", "strong"}}), "glow_gain");
   EXPECT_EQ(rejected_key({{"base_color", {1, 2, 0}}}), "base_color");
   EXPECT_EQ(rejected_key({{"layer_mm", 0.2}}), "layer_mm");
   EXPECT_EQ(rejected_key({{"seed", -1}}), "seed");
@@ -191,6 +194,19 @@ TEST(Params, OcclusionShareFollowsTheLightUnlessGiven) {
   EXPECT_DOUBLE_EQ(out["occlusion_share"].get<double>(), 0.5);
   EXPECT_EQ(params_to_json(params_from_json(out)), out);
   EXPECT_DOUBLE_EQ(occlusion_share(params_from_json({{"occlusion_share", nullptr}})), 1.0);
+}
+
+TEST(Params, GlowGainFollowsTheLightUnlessGiven) {
+  // 1.2 times the slabs' fit under the uniform sky, the fit itself under every other light.
+  EXPECT_DOUBLE_EQ(glow_gain(params_from_json(json::object())), 1.0);
+  EXPECT_DOUBLE_EQ(glow_gain(params_from_json({{"lighting", {{"model", "uniform"}}}})), 1.2);
+  EXPECT_DOUBLE_EQ(glow_gain(params_from_json({{"lighting", {{"model", "top"}}}})), 1.0);
+  EXPECT_DOUBLE_EQ(glow_gain(params_from_json({{"lighting", {{"model", "directional"}}}})), 1.0);
+  EXPECT_DOUBLE_EQ(
+      glow_gain(params_from_json({{"lighting", {{"model", "uniform"}}}, {"glow_gain", 0}})), 0.0);
+  const json out = params_to_json(params_from_json({{"lighting", {{"model", "uniform"}}}}));
+  EXPECT_DOUBLE_EQ(out["glow_gain"].get<double>(), 1.2);
+  EXPECT_EQ(params_to_json(params_from_json(out)), out);
 }
 
 // An empty key once gave the empty key path "" (found by tests/fuzz/fuzz_params): the error
