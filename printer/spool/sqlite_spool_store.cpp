@@ -1,6 +1,7 @@
 // The spool's entries in one process's SQLite file: the statements the spooler ran inline
 // before the store had two kinds (spool_store.h), unchanged.
 #include "engine/base/sqlite_database.h"
+#include "engine/base/sqlite_row.h"
 #include "printer/spool/spool_columns.h"
 #include "printer/spool/spool_store.h"
 
@@ -29,19 +30,8 @@ constexpr std::string_view kSchema[] = {
     "CREATE INDEX spool_entries_queue ON spool_entries (printer, state, id);"
     "CREATE INDEX spool_entries_job ON spool_entries (job_id);"};
 
-// A statement's current row, as spool_entry_from_columns reads it.
-struct SqliteRow {
-  const sqlite::Statement& q;
-  std::string text(int c) const { return q.column_text(c); }
-  std::string_view text_view(int c) const { return q.column_text_view(c); }
-  std::int64_t int64(int c) const { return q.column_int64(c); }
-  std::optional<std::int64_t> optional_int64(int c) const { return q.column_optional_int64(c); }
-  bool is_null(int c) const { return q.is_null(c); }
-  bool boolean(int c) const { return q.column_int(c) != 0; }
-};
-
 StoredEntry read_row(const sqlite::Statement& q) {
-  return spool_entry_from_columns(SqliteRow{q});
+  return spool_entry_from_columns(sqlite::StatementRow{q});
 }
 
 std::string select_entries() {

@@ -3,6 +3,7 @@
 #include <array>
 #include <stdexcept>
 
+#include "engine/base/sqlite_row.h"
 #include "server/jobs/job_columns.h"
 #include "server/jobs/state_events.h"
 
@@ -71,19 +72,8 @@ sqlite::Database open_database(const std::filesystem::path& file) {
   return db;
 }
 
-/// The statement's current row, as job_from_columns reads it.
-struct SqliteRow {
-  const sqlite::Statement& row;
-  std::string text(int c) const { return row.column_text(c); }
-  std::string_view text_view(int c) const { return row.column_text_view(c); }
-  std::int64_t int64(int c) const { return row.column_int64(c); }
-  std::optional<std::int64_t> optional_int64(int c) const { return row.column_optional_int64(c); }
-  bool is_null(int c) const { return row.is_null(c); }
-  bool boolean(int c) const { return row.column_int(c) != 0; }
-};
-
 api::Job job_from_row(const sqlite::Statement& row) {
-  return job_from_columns(SqliteRow{row});
+  return job_from_columns(sqlite::StatementRow{row});
 }
 
 const StateEventTable kEvents{"job_events", "job_id"};
