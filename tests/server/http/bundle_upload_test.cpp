@@ -20,7 +20,12 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kModels = "/usr/share/assimp/models";
-const std::string kParams = R"({"rays": 16})";
+// A 20 mm print: the texel stage shades points 0.1 mm apart on the printed surface, so at the
+// default 100 mm the spider took 14 s a job (the ZIP test 28 s) for the same uploads, bundle
+// handling and results; at 20 mm 1.2 s (2.5 s).
+const std::string kParams = R"({"rays": 16, "height_mm": 20})";
+// kParams URL-encoded, for the uploads that send it in the query.
+const std::string kParamsQuery = "params=%7B%22rays%22%3A16%2C%22height_mm%22%3A20%7D";
 const std::string kBoundary = "bundle-boundary-7f3a";
 
 /// (name as sent, bytes) for each file.
@@ -117,8 +122,7 @@ class BundleUploads : public ::testing::Test {
 
 TEST_F(BundleUploads, AGlbAloneRunsEndToEndWithItsTexture) {
   const auto glb = read_file(kModels / "glTF2/BoxTextured-glTF-Binary/BoxTextured.glb");
-  const auto created =
-      upload_raw(port(), glb, "?filename=BoxTextured.glb&params=%7B%22rays%22%3A16%7D");
+  const auto created = upload_raw(port(), glb, "?filename=BoxTextured.glb&" + kParamsQuery);
   const auto job = succeeded(created);
   ASSERT_FALSE(job.is_null());
   EXPECT_EQ(job["format"], "glb");
@@ -153,9 +157,8 @@ TEST_F(BundleUploads, TheSpiderAsSeveralFilesAndAsAZip) {
   for (const auto& [name, bytes] : files) members.push_back({"spider/" + name, bytes});
   members.insert(members.begin(), {"spider/", ""});
   const auto zip = zip_bytes(members);
-  const auto zipped =
-      succeeded(upload_raw(port(), zip, "?filename=spider.zip&params=%7B%22rays%22%3A16%7D",
-                           {{"Content-Type", "application/zip"}}));
+  const auto zipped = succeeded(upload_raw(port(), zip, "?filename=spider.zip&" + kParamsQuery,
+                                           {{"Content-Type", "application/zip"}}));
   ASSERT_FALSE(zipped.is_null());
   EXPECT_EQ(zipped["filename"], "spider.zip");
   EXPECT_EQ(zipped["format"], "obj");
@@ -257,8 +260,7 @@ TEST_F(BundleUploads, ABundleJobRunsAfterARestartAndGoesWithItsFolder) {
 }
 
 TEST_F(BundleUploads, AnUntexturedJobHasNoResultZip) {
-  const auto job =
-      succeeded(upload_raw(port(), sphere_ply(1), "?filename=s.ply&params=%7B%22rays%22%3A16%7D"));
+  const auto job = succeeded(upload_raw(port(), sphere_ply(1), "?filename=s.ply&" + kParamsQuery));
   ASSERT_FALSE(job.is_null());
   const auto results = job.value("results", nlohmann::json::array());
   EXPECT_EQ(results, nlohmann::json(
