@@ -6,7 +6,8 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME faults.crash_loop
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/crash_loop.py
                  --server $<TARGET_FILE:countershade-server> --kills 8 --seed 1)
-set_tests_properties(faults.crash_loop PROPERTIES TIMEOUT 300 LABELS faults)
+set_tests_properties(faults.crash_loop PROPERTIES TIMEOUT 300 LABELS faults
+                     COST 12)  # started early: see tests/server/CMakeLists.txt
 
 # Needs root to mount a small tmpfs; exits 77 (skipped) otherwise.
 add_test(NAME faults.disk_full

@@ -97,3 +97,13 @@ set_tests_properties(store_tests PROPERTIES TIMEOUT 300 LABELS server)
 add_test(NAME faults.store_chaos COMMAND store_tests --gtest_filter=StoreChaos*)
 set_tests_properties(faults.store_chaos PROPERTIES TIMEOUT 240 LABELS "faults;store"
                      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+
+# ctest -j starts the entries of highest COST first; with no record of earlier runs (a fresh
+# clone, as in CI) COST is all it has. Without it these start last, in the order above, and
+# mostly wait on PostgreSQL and server processes side by side: in a ctest -j2 of the whole suite
+# (2026-12-25, 298 s) the cores were a third busy for 100 s of it. Started first, they wait beside
+# the CPU-bound suites instead. COST: their seconds in that run.
+set_tests_properties(server_tests.postgresql PROPERTIES COST 89)
+set_tests_properties(faults.store_chaos PROPERTIES COST 71)
+set_tests_properties(store_tests PROPERTIES COST 41)
+set_tests_properties(server_tests.postgresql.builds_http PROPERTIES COST 34)
