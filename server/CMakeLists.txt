@@ -18,7 +18,9 @@ add_library(server STATIC
   jobs/auto_print_retries.cpp
   jobs/auto_batcher.cpp
   jobs/build_service.cpp
-  jobs/build_store.cpp
+  jobs/sqlite_build_store.cpp
+  jobs/pg_build_store.cpp
+  jobs/open_build_store.cpp
   jobs/bundle_main.cpp
   jobs/client_paths.cpp
   jobs/disk_usage.cpp
@@ -36,6 +38,7 @@ add_library(server STATIC
   jobs/pg_job_store.cpp
   jobs/pg_spool_store.cpp
   jobs/api_node_lock.cpp
+  jobs/pg_state_rows.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp
   jobs/printer_profiles.cpp
@@ -52,6 +55,7 @@ add_library(server STATIC
   jobs/tombstones.cpp
   jobs/upload_file.cpp
   jobs/zip_upload.cpp
+  storage/pg_array.cpp
   storage/pg_connection.cpp
   storage/pg_error.cpp
   storage/pg_listener.cpp

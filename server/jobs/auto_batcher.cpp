@@ -17,6 +17,8 @@ using api::JobState;
 
 // While a batch build is being planned, or the spool could not take it, look again this often.
 constexpr std::chrono::milliseconds kSettlePoll{200};
+// On a shared store other api nodes add waits too, unheard of here: the rounds look this often.
+constexpr std::chrono::milliseconds kSharedPoll{1'000};
 
 }  // namespace
 
@@ -113,8 +115,9 @@ std::optional<std::int64_t> AutoBatcher::plan_due_batches(std::int64_t now) {
       }
     }
     if (members.empty()) continue;
-    builds_.queue_batch(members, printer);
-    for (const auto& id : members) jobs_.invalidate(id);
+    if (const auto build = builds_.queue_batch(members, printer, std::nullopt)) {
+      for (const auto& id : build->request.jobs) jobs_.invalidate(id);
+    }
   }
   return next_due;
 }
@@ -140,8 +143,7 @@ void AutoBatcher::settle(const std::string& build_id, const std::string& printer
   for (const auto& id : build->left_over_jobs) {
     if (std::find(members.begin(), members.end(), id) != members.end()) left_over.push_back(id);
   }
-  if (placed_any && !left_over.empty()) {
-    builds_.queue_batch(left_over, printer);
+  if (placed_any && !left_over.empty() && builds_.queue_batch(left_over, printer, build_id)) {
     unsettled = true;
   }
   if (!placed_any) {
@@ -187,8 +189,12 @@ void AutoBatcher::run(const std::stop_token& stop) {
     std::optional<std::int64_t> next_due;
     bool unsettled = false;
     try {
-      next_due = plan_due_batches(now_ms());
-      unsettled = settle_batches();
+      // On a shared store one node runs the rounds; the others look again shortly, to take
+      // over when it is gone.
+      if (builds_.store().lead_batching()) {
+        next_due = plan_due_batches(now_ms());
+        unsettled = settle_batches();
+      }
     } catch (const std::exception& e) {
       // The store's disk full, say: the waits are stored, so try again shortly.
       log_line("warning", std::string("auto-batching: ") + e.what());
@@ -196,6 +202,7 @@ void AutoBatcher::run(const std::stop_token& stop) {
     }
     auto wait = std::chrono::milliseconds(std::chrono::hours(24));
     if (next_due) wait = std::chrono::milliseconds(std::max<std::int64_t>(*next_due - now_ms(), 1));
+    if (builds_.store().shared()) wait = std::min(wait, kSharedPoll);
     if (unsettled) wait = std::min(wait, kSettlePoll);
     std::unique_lock lock(mutex_);
     wake_.wait_for(lock, stop, wait, [this, seen] { return changes_ != seen; });

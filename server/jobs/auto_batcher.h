@@ -15,7 +15,9 @@
 //     (its id is the entry's job_id, and it is new for each batch), then marked settled; a
 //     crash between the spool's commit and the mark finds the entry and does not spool again;
 //   - the next build of a batch (the jobs left over) is stored before the first is spooled.
-// One thread does all of it, so no two steps of one batch race. Until its batch build is
+// One thread does all of it, so no two steps of one batch race; on a shared store one node's
+// thread at a time (BuildStore::lead_batching), and insert_batch's row locks keep a job in one
+// batch build even if two planned at once. Until its batch build is
 // spooled (or has failed), a job counts as waiting to print: DELETE is 409, retention keeps it.
 
 #include <condition_variable>

@@ -1,5 +1,8 @@
 #include "server/jobs/build_service.h"
 
+#include <algorithm>
+#include <condition_variable>
+#include <mutex>
 #include <system_error>
 
 #include "engine/base/atomic_file.h"
@@ -8,6 +11,8 @@
 #include "server/jobs/job_failure.h"
 #include "server/jobs/job_id.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/open_build_store.h"
+#include "server/jobs/pg_build_store.h"
 #include "server/jobs/printer_profiles.h"
 #include "server/log.h"
 
@@ -45,8 +50,7 @@ BuildService::BuildService(const ServerConfig& config, JobEngine& engine, JobSer
     : config_(config),
       engine_(engine),
       jobs_(jobs),
-      store_((std::filesystem::create_directories(config.data_dir),
-              config.data_dir / "countershade.db")),
+      store_(open_build_store(config.store, config.data_dir)),
       // One worker: a planning holds every part's mesh in memory, so builds go one at a time.
       queue_(
           config.queue_capacity, 1,
@@ -63,35 +67,104 @@ std::filesystem::path BuildService::build_dir(const std::string& id) const {
 
 void BuildService::start() {
   std::filesystem::create_directories(config_.data_dir / "builds");
-  // A kill -9 while a build's file was written leaves its temporary; no writer runs yet.
+  // Builds left running by a crash: on a shared store only those no live node plans.
+  const auto abandoned = store_->abandoned_running();
+  // A kill -9 while a build's file was written leaves its temporary; no writer of ours runs
+  // yet. On a shared store another node may be writing into a build's folder that is queued
+  // or running: only the finished and the abandoned are cleaned (a planning clears its
+  // folder first anyway).
   for (const auto& dir : std::filesystem::directory_iterator(config_.data_dir / "builds")) {
     const auto id = dir.path().filename().string();
-    if (!store_.find(id)) {
+    const auto build = store_->find(id);
+    if (!build) {
       std::filesystem::remove_all(dir.path());  // a removal a crash cut between row and files
-    } else if (dir.is_directory()) {
+    } else if (dir.is_directory() && (!store_->shared() || api::is_terminal(build->state) ||
+                                      std::ranges::find(abandoned, id) != abandoned.end())) {
       remove_stale_temporaries(dir.path());
     }
   }
-  for (const auto& id : store_.ids_in_state(JobState::running)) {
-    const auto build = store_.find(id);
+  recover_abandoned(abandoned);
+  // On a shared store every node queues them: the first to start one runs it.
+  for (auto& id : store_->ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+  if (store_->shared() && !relay_) {
+    relay_ = std::make_unique<StoreEventRelay>(
+        config_.store,
+        [this](const pg::Notification& notification) { on_store_event(notification.payload); },
+        std::vector<std::string>{std::string(kBuildEventsChannel)});
+    sweeper_ = std::jthread([this](const std::stop_token& stop) { sweep_loop(stop); });
+  }
+}
+
+void BuildService::recover_abandoned(const std::vector<std::string>& abandoned) {
+  for (const auto& id : abandoned) {
+    const auto build = store_->find(id);
     if (build && build->cancel_requested) {
       publish(
-          store_.transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
+          store_->transition(id, {JobState::running}, {.to = JobState::canceled, .finish = true}));
     } else {
       remove_outputs(build_dir(id));
-      publish(store_.transition(id, {JobState::running}, {.to = JobState::queued}));
+      publish(store_->transition(id, {JobState::running}, {.to = JobState::queued}));
       log_job_event("info", id, "build_requeued", {{"reason", "restart"}});
     }
   }
-  for (auto& id : store_.ids_in_state(JobState::queued)) queue_.submit_recovered(std::move(id));
+}
+
+void BuildService::sweep_loop(const std::stop_token& stop) {
+  std::mutex mutex;
+  std::condition_variable_any wake;
+  std::unique_lock lock(mutex);
+  while (!stop.stop_requested()) {
+    wake.wait_for(lock, stop, std::chrono::seconds(2), [] { return false; });
+    if (stop.stop_requested()) return;
+    try {
+      recover_abandoned(store_->abandoned_running());
+      for (auto& id : store_->ids_in_state(JobState::queued)) {
+        if (!queue_.position(id)) queue_.submit_recovered(std::move(id));
+      }
+    } catch (const std::exception& e) {
+      log_line("warning", std::string("build sweep: ") + e.what());
+    }
+  }
+}
+
+void BuildService::on_store_event(const std::string& id) {
+  // Streams skip the ids they have sent, so the whole history is safe to hand over; it is
+  // read only when a stream here follows the build.
+  if (!events().has_listeners(id)) return;
+  for (const auto& event : store_->events_after(id, 0)) events().publish(event);
+}
+
+void BuildService::check_remote_cancel(const std::string& id) {
+  const auto now = std::chrono::steady_clock::now();
+  {
+    std::lock_guard lock(live_mutex_);
+    auto& live = live_[id];
+    if (user_canceled_.contains(id) || now - live.cancel_checked < std::chrono::milliseconds(500)) {
+      return;
+    }
+    live.cancel_checked = now;
+  }
+  const auto build = store_->find(id);
+  if (!build || !build->cancel_requested) return;
+  {
+    std::lock_guard lock(live_mutex_);
+    user_canceled_.insert(id);
+  }
+  queue_.request_stop(id);
+  log_job_event("info", id, "build_cancel_requested", {{"at", "another node"}});
 }
 
 void BuildService::stop() {
+  if (sweeper_.joinable()) {
+    sweeper_.request_stop();
+    sweeper_.join();
+  }
+  if (relay_) relay_->stop();
   queue_.stop();
 }
 
 ServiceError BuildService::missing(const std::string& id) {
-  if (const auto tombstone = store_.tombstone(id)) return gone_error("build", id, *tombstone);
+  if (const auto tombstone = store_->tombstone(id)) return gone_error("build", id, *tombstone);
   return ServiceError(ServiceErrorCode::not_found, "no build " + id);
 }
 
@@ -139,7 +212,7 @@ api::Build BuildService::create(const api::BuildRequest& request) {
   build.id = new_job_id();
   build.request = request;
   build.created_at_ms = now_ms();
-  const auto event = insert_or_refuse([&] { return store_.insert(build); });
+  const auto event = insert_or_refuse([&] { return store_->insert(build); });
   queue_.submit(std::move(*reservation), build.id);
   log_job_event("info", build.id, "build_accepted",
                 {{"jobs", std::to_string(request.jobs.size())}});
@@ -147,24 +220,26 @@ api::Build BuildService::create(const api::BuildRequest& request) {
   return get(build.id).value_or(build);
 }
 
-api::Build BuildService::queue_batch(const std::vector<std::string>& jobs,
-                                     const std::string& printer) {
+std::optional<api::Build> BuildService::queue_batch(const std::vector<std::string>& jobs,
+                                                    const std::string& printer,
+                                                    const std::optional<std::string>& from_build) {
   api::Build build;
   build.id = new_job_id();
   build.request.jobs = jobs;
   build.request.printer = printer;
   build.created_at_ms = now_ms();
-  const auto event = store_.insert_batch(build, printer);
+  const auto event = store_->insert_batch(build, printer, from_build);
+  if (!event) return std::nullopt;  // another node planned them first
   queue_.submit_recovered(build.id);
   log_job_event("info", build.id, "batch_planned",
-                {{"printer", printer}, {"jobs", std::to_string(jobs.size())}});
+                {{"printer", printer}, {"jobs", std::to_string(build.request.jobs.size())}});
   publish(event);
   return build;
 }
 
 std::optional<api::Build> BuildService::get(const std::string& id) {
   if (!is_valid_job_id(id)) return std::nullopt;
-  auto build = store_.find(id);
+  auto build = store_->find(id);
   if (!build) return build;
   if (build->state == JobState::running) {
     std::lock_guard lock(live_mutex_);
@@ -183,7 +258,7 @@ std::optional<api::Build> BuildService::get(const std::string& id) {
 }
 
 std::vector<api::Build> BuildService::list(int limit) {
-  auto builds = store_.list(limit);
+  auto builds = store_->list(limit);
   for (auto& build : builds) {
     if (build.state == JobState::succeeded) build.progress = 1;
   }
@@ -191,7 +266,7 @@ std::vector<api::Build> BuildService::list(int limit) {
 }
 
 std::optional<bool> BuildService::finished(const std::string& id) {
-  const auto build = store_.find(id);
+  const auto build = store_->find(id);
   if (!build) return std::nullopt;
   return api::is_terminal(build->state);
 }
@@ -212,17 +287,21 @@ std::optional<api::Build> BuildService::cancel_or_remove(const std::string& id) 
                          "build " + id + " is waiting to print; cancel its spool entry first");
     }
     // Row first, then files: a folder without a row is removed at the next start.
-    if (!store_.remove(id, "deleted")) throw missing(id);
+    if (!store_->remove(id, "deleted")) throw missing(id);
     remove_outputs(build_dir(id));
     log_job_event("info", id, "build_removed");
     return std::nullopt;
   }
-  if (queue_.remove_queued(id)) {
-    publish(store_.transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
+  // Queued here, or not yet started by the node whose queue holds it (a shared store): the
+  // change is guarded by the state, so a start racing it either wins or finds it canceled.
+  (void)queue_.remove_queued(id);
+  if (const auto event =
+          store_->transition(id, {JobState::queued}, {.to = JobState::canceled, .finish = true})) {
+    publish(event);
     log_job_event("info", id, "build_canceled", {{"while", "queued"}});
     return get(id);
   }
-  store_.set_cancel_requested(id);
+  store_->set_cancel_requested(id);
   {
     std::lock_guard lock(live_mutex_);
     user_canceled_.insert(id);
@@ -263,14 +342,14 @@ BuildService::PrintOutcome BuildService::print(const std::string& id,
     return {std::move(*active), true};
   }
   auto entry = jobs_.printing().submit_build(*build, *name, build_dir(id) / "result.wrl");
-  store_.set_print_entry(id, entry.id);
+  store_->set_print_entry(id, entry.id);
   log_job_event("info", id, "build_spooled",
                 {{"printer", *name}, {"entry", std::to_string(entry.id)}});
   return {std::move(entry), false};
 }
 
 void BuildService::run_build(const std::string& id, std::stop_token stop) {
-  const auto build = store_.find(id);
+  const auto build = store_->find(id);
   if (!build || build->state != JobState::queued) return;
   if (build->cancel_requested) {
     publish(transition_durably(id, {JobState::queued}, {.to = JobState::canceled, .finish = true}));
@@ -280,8 +359,15 @@ void BuildService::run_build(const std::string& id, std::stop_token stop) {
     std::lock_guard lock(live_mutex_);
     live_[id] = Live{};
   }
-  publish(
-      transition_durably(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true}));
+  const auto started =
+      transition_durably(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true});
+  if (!started) {
+    // Canceled meanwhile, or started by another node of a shared store.
+    std::lock_guard lock(live_mutex_);
+    live_.erase(id);
+    return;
+  }
+  publish(started);
   log_job_event("info", id, "build_started", {{"attempt", std::to_string(build->attempts + 1)}});
   const auto event = plan(*build, std::move(stop));
   {
@@ -355,10 +441,11 @@ std::optional<api::JobEvent> BuildService::transition_durably(const std::string&
                                                               const BuildTransition& change) {
   return commit_durably(
       id, change.to, [this] { return queue_.stopping(); },
-      [&] { return store_.transition(id, from, change); });
+      [&] { return store_->transition(id, from, change); });
 }
 
 void BuildService::on_progress(const std::string& id, Stage stage, double fraction) {
+  if (store_->shared()) check_remote_cancel(id);
   std::uint64_t state_event = 0;
   std::uint32_t k = 0;
   {

@@ -13,14 +13,17 @@
 // (the JobQueue class the jobs run on, not the jobs' instance: one queue runs one kind of work),
 // at the jobs' nice value, so a planning never holds up the uploads' queue slots.
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
 #include <stop_token>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "api/build.h"
@@ -31,6 +34,7 @@
 #include "server/jobs/job_queue.h"
 #include "server/jobs/job_service.h"
 #include "server/jobs/service_error.h"
+#include "server/jobs/store_event_relay.h"
 
 namespace countershade::server {
 
@@ -74,14 +78,18 @@ class BuildService final : public EventSource {
   PrintOutcome print(const std::string& id, const std::optional<std::string>& printer);
   /// Auto-batching (auto_batcher.h): stores a queued build of `jobs` for `printer` (default gap
   /// and turns) as a batch build, its members' waits pointing to it, in one transaction, and
-  /// queues it. Not bounded by the queue's capacity: the prints were accepted already.
-  api::Build queue_batch(const std::vector<std::string>& jobs, const std::string& printer);
+  /// queues it. Only the jobs whose waits still point to `from_build` (nullopt: waiting) join
+  /// (BuildStore::insert_batch); nullopt when none is left. Not bounded by the queue's
+  /// capacity: the prints were accepted already.
+  std::optional<api::Build> queue_batch(const std::vector<std::string>& jobs,
+                                        const std::string& printer,
+                                        const std::optional<std::string>& from_build);
   /// The store, for the batch tables it holds beside the builds.
-  BuildStore& store() { return store_; }
+  BuildStore& store() { return *store_; }
 
   EventHub& events() override { return jobs_.events(); }
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) override {
-    return store_.events_after(id, after);
+    return store_->events_after(id, after);
   }
   std::optional<bool> finished(const std::string& id) override;
 
@@ -92,6 +100,7 @@ class BuildService final : public EventSource {
     std::uint64_t state_event = 0;
     std::uint32_t progress_index = 0;
     double last_published = -1;
+    std::chrono::steady_clock::time_point cancel_checked{};  // shared store: row last read
   };
 
   /// 410 for a removed build (its tombstone), 404 for one never known.
@@ -109,17 +118,30 @@ class BuildService final : public EventSource {
                                                   std::initializer_list<api::JobState> from,
                                                   const BuildTransition& change);
   void on_progress(const std::string& id, Stage stage, double fraction);
+  /// Builds left running by a crash (on a shared store: by a node that is gone) go back to
+  /// queued, or canceled when that was asked.
+  void recover_abandoned(const std::vector<std::string>& abandoned);
+  /// Shared store, every 2 s: what a node that died left (its running builds, the queued ones
+  /// only its queue held) is taken up by the live nodes, the first to start one running it.
+  void sweep_loop(const std::stop_token& stop);
+  /// Shared store: a cancel asked at another node, read from the row at most every 500 ms,
+  /// stops this node's planning.
+  void check_remote_cancel(const std::string& id);
+  /// Shared store: another node's build event, to this node's streams that follow the build.
+  void on_store_event(const std::string& id);
   void publish(const std::optional<api::JobEvent>& event);
   std::filesystem::path build_dir(const std::string& id) const;
 
   const ServerConfig& config_;
   JobEngine& engine_;
   JobService& jobs_;
-  BuildStore store_;
+  std::unique_ptr<BuildStore> store_;
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;
   std::set<std::string> user_canceled_;
-  JobQueue queue_;  // last: its worker uses everything above
+  std::unique_ptr<StoreEventRelay> relay_;  // shared store only
+  std::jthread sweeper_;                    // shared store only
+  JobQueue queue_;                          // last: its worker uses everything above
 };
 
 }  // namespace countershade::server

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "server/jobs/job_columns.h"
+#include "server/jobs/pg_state_rows.h"
 #include "server/storage/pg_migrations.h"
 #include "server/storage/pg_transaction.h"
 
@@ -370,22 +371,7 @@ std::optional<std::int64_t> PgJobStore::queue_position(const std::string& id) {
 
 std::vector<api::JobEvent> PgJobStore::events_after(const std::string& id, std::uint64_t after) {
   std::lock_guard lock(read_mutex_);
-  const auto rows = reader_.exec(
-      "SELECT seq, state, error_code, error_message, at_ms FROM job_events"
-      " WHERE job_id = $1 AND seq > $2 ORDER BY seq",
-      {id, static_cast<std::int64_t>(after)});
-  std::vector<api::JobEvent> events;
-  events.reserve(static_cast<std::size_t>(rows.rows()));
-  for (int row = 0; row < rows.rows(); ++row) {
-    api::JobEvent event;
-    event.id = static_cast<std::uint64_t>(rows.int64(row, 0));
-    event.job_id = id;
-    event.state = api::job_state_from_string(rows.text_view(row, 1)).value_or(JobState::failed);
-    if (!rows.is_null(row, 2)) event.error = api::JobError{rows.text(row, 2), rows.text(row, 3)};
-    event.at_ms = rows.int64(row, 4);
-    events.push_back(std::move(event));
-  }
-  return events;
+  return pg_state_events_after(reader_, "job_events", "job_id", id, after);
 }
 
 std::vector<FinishedJob> PgJobStore::finished_jobs() {
@@ -425,11 +411,7 @@ std::optional<Tombstone> PgJobStore::remove(const std::string& id, std::string_v
 
 std::optional<Tombstone> PgJobStore::tombstone(const std::string& id) {
   std::lock_guard lock(read_mutex_);
-  const auto rows =
-      reader_.exec("SELECT state, reason, removed_at_ms FROM job_tombstones WHERE id = $1", {id});
-  if (rows.rows() == 0) return std::nullopt;
-  return Tombstone{api::job_state_from_string(rows.text_view(0, 0)).value_or(JobState::failed),
-                   rows.text(0, 1), rows.int64(0, 2)};
+  return pg_read_tombstone(reader_, "job_tombstones", id);
 }
 
 std::vector<std::pair<JobState, std::int64_t>> PgJobStore::count_by_state() {

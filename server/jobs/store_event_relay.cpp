@@ -15,9 +15,12 @@ constexpr std::chrono::milliseconds kWait{2'000};
 }  // namespace
 
 StoreEventRelay::StoreEventRelay(const std::string& url,
-                                 std::function<void(const pg::Notification&)> on_notification)
+                                 std::function<void(const pg::Notification&)> on_notification,
+                                 std::vector<std::string> channels)
     : on_notification_(std::move(on_notification)),
-      listener_(url, {std::string(kEventsChannel), std::string(kProgressChannel)}),
+      listener_(url, channels.empty() ? std::vector<std::string>{std::string(kEventsChannel),
+                                                                 std::string(kProgressChannel)}
+                                      : std::move(channels)),
       thread_([this](const std::stop_token& stop) { loop(stop); }) {}
 
 StoreEventRelay::~StoreEventRelay() {

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "server/storage/pg_listener.h"
 
@@ -23,8 +24,11 @@ class StoreEventRelay {
  public:
   /// Connects and listens (throws pg::PgError when the store cannot be reached), then calls
   /// `on_notification` on its thread until stopped. The callback's exceptions are logged.
+  /// Channels: the job events' and progress' (pg_job_store.h) unless others are named (the
+  /// builds' events, pg_build_store.h).
   StoreEventRelay(const std::string& url,
-                  std::function<void(const pg::Notification& notification)> on_notification);
+                  std::function<void(const pg::Notification& notification)> on_notification,
+                  std::vector<std::string> channels = {});
   ~StoreEventRelay();
   StoreEventRelay(const StoreEventRelay&) = delete;
   StoreEventRelay& operator=(const StoreEventRelay&) = delete;

@@ -3,6 +3,8 @@
 #include <libpq-fe.h>
 #include <poll.h>
 
+#include <array>
+#include <charconv>
 #include <utility>
 #include <vector>
 
@@ -31,6 +33,12 @@ bool server_hung_up(int socket) {
 }
 
 }  // namespace
+
+Param::Param(double value) {
+  std::array<char, 32> text{};
+  const auto end = std::to_chars(text.data(), text.data() + text.size(), value).ptr;
+  text_ = std::string(text.data(), end);
+}
 
 Connection::Connection(const std::string& conninfo) : conn_(PQconnectdb(conninfo.c_str())) {
   if (conn_ == nullptr) throw PgError("08001", "out of memory while connecting", "");

@@ -31,6 +31,7 @@ class Param {
   Param(std::int64_t value) : text_(std::to_string(value)) {}  // NOLINT: implicit by design
   Param(int value) : text_(std::to_string(value)) {}           // NOLINT
   Param(bool value) : text_(value ? "true" : "false") {}       // NOLINT
+  Param(double value);                                         // NOLINT: shortest exact text
   Param(std::string_view text) : text_(std::string(text)) {}   // NOLINT
   Param(const std::string& text) : text_(text) {}              // NOLINT
   Param(const char* text) : text_(std::string(text)) {}        // NOLINT

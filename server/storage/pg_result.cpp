@@ -56,6 +56,15 @@ std::optional<std::int64_t> Result::optional_int64(int row, int column) const {
   return int64(row, column);
 }
 
+double Result::real(int row, int column) const {
+  // PostgreSQL prints doubles in their shortest exact form (extra_float_digits 1, the default
+  // since 12), which from_chars reads back to the same bits.
+  const auto text = text_view(row, column);
+  double value = 0;
+  std::from_chars(text.data(), text.data() + text.size(), value);
+  return value;
+}
+
 std::optional<std::string> Result::optional_text(int row, int column) const {
   if (is_null(row, column)) return std::nullopt;
   return text(row, column);

@@ -30,6 +30,8 @@ class Result {
   /// A bigint, integer or boolean column ('t' reads 1, 'f' reads 0); 0 for NULL.
   std::int64_t int64(int row, int column) const;
   std::optional<std::int64_t> optional_int64(int row, int column) const;
+  /// A double precision column; 0 for NULL.
+  double real(int row, int column) const;
   std::optional<std::string> optional_text(int row, int column) const;
   bool boolean(int row, int column) const { return text_view(row, column) == "t"; }
 
@@ -46,6 +48,7 @@ struct ResultRow {
   std::string_view text_view(int c) const { return rows.text_view(r, c); }
   std::int64_t int64(int c) const { return rows.int64(r, c); }
   std::optional<std::int64_t> optional_int64(int c) const { return rows.optional_int64(r, c); }
+  double real(int c) const { return rows.real(r, c); }
   bool is_null(int c) const { return rows.is_null(r, c); }
   bool boolean(int c) const { return rows.boolean(r, c); }
 };

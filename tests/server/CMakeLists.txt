@@ -69,6 +69,7 @@ set_tests_properties(server_tests.postgresql server_tests.postgresql.builds_http
 # for the whole binary rather than one per test: every process starts its own cluster (about
 # 1.5 s), so one run of all the tests pays for one cluster.
 add_executable(store_tests
+  jobs/pg_build_store_test.cpp
   jobs/pg_claims_test.cpp
   jobs/store_chaos_test.cpp
   jobs/store_nodes_test.cpp

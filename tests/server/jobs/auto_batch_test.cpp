@@ -14,8 +14,9 @@
 #include "api/job.h"
 #include "engine/base/sqlite_database.h"
 #include "printer/printer_config.h"
-#include "server/jobs/build_store.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/open_build_store.h"
+#include "server/storage/pg_connection.h"
 #include "support/test_server.h"
 
 namespace countershade::testing {
@@ -75,7 +76,22 @@ class AutoBatch : public ::testing::Test {
     server_ = std::make_unique<TestServer>(config(minutes));
   }
   std::uint16_t port() const { return server_->port(); }
-  fs::path database() const { return dir_ / "data" / "countershade.db"; }
+  /// The store's batch builds not settled, or all of them marked so: on whichever store the
+  /// test's server has (SQLite's file, or its PostgreSQL schema).
+  std::int64_t unsettled_batches() const {
+    return store_count("SELECT COUNT(*) FROM batch_builds WHERE NOT settled");
+  }
+  void unsettle_batches() const { (void)store_count("UPDATE batch_builds SET settled = false"); }
+  std::int64_t store_count(const std::string& sql) const {
+    const auto store = config(0).store;
+    if (store != "sqlite") {
+      const auto rows = pg::Connection(store).exec(sql);
+      return rows.rows() == 1 ? rows.int64(0, 0) : 0;
+    }
+    sqlite::Database db(dir_ / "data" / "countershade.db");
+    auto query = db.prepare(sql);
+    return query.step() ? query.column_int64(0) : 0;
+  }
 
   /// Both jobs went into one build, spooled once as one entry listing both.
   void expect_one_build_and_entry(const std::vector<std::string>& jobs) {
@@ -227,14 +243,14 @@ TEST_F(AutoBatch, ABatchPlannedButNotSpooledAtACrashIsSpooledOnce) {
   // As a crash right after the batch's transaction leaves it: the build queued, not spooled.
   const std::string build_id = std::string(31, 'e') + "0";
   {
-    server::BuildStore store(database());
+    const auto store = server::open_build_store(config(0).store, dir_ / "data");
     api::Build build;
     build.id = build_id;
     build.request.jobs = jobs;
     build.request.printer = "z1";
     build.created_at_ms = server::now_ms();
-    store.insert_batch(build, "z1");
-    EXPECT_TRUE(store.waiting_prints().empty());
+    ASSERT_TRUE(store->insert_batch(build, "z1", std::nullopt));
+    EXPECT_TRUE(store->waiting_prints().empty());
   }
   start(kWindowMinutes * 100);
   expect_one_build_and_entry(jobs);
@@ -249,18 +265,13 @@ TEST_F(AutoBatch, ABatchSpooledButNotMarkedAtACrashIsNotSpooledAgain) {
   expect_one_build_and_entry(jobs);
   server_.reset();
   // As a crash between the spool's commit and the batch's mark leaves it.
-  {
-    sqlite::Database db(database());
-    db.prepare("UPDATE batch_builds SET settled = 0").run();
-  }
+  unsettle_batches();
   start(kWindowMinutes);
   // The batcher settles it again (finding the entry) without a second one.
   bool settled = false;
   for (int i = 0; i < 300 && !settled; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    sqlite::Database db(database());
-    auto query = db.prepare("SELECT COUNT(*) FROM batch_builds WHERE settled = 0");
-    settled = query.step() && query.column_int(0) == 0;
+    settled = unsettled_batches() == 0;
   }
   EXPECT_TRUE(settled);
   expect_one_build_and_entry(jobs);

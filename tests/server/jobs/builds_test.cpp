@@ -13,8 +13,8 @@
 
 #include "engine/printers/builtin_profiles.h"
 #include "printer/printer_config.h"
-#include "server/jobs/build_store.h"
 #include "server/jobs/job_store.h"
+#include "server/jobs/open_build_store.h"
 #include "support/test_server.h"
 
 namespace countershade::testing {
@@ -379,7 +379,8 @@ TEST_F(Builds, BuildsQueuedOrRunningAtARestartArePlannedAgainAndLoseNothing) {
   const auto data = config().data_dir;
   std::string queued_id, killed_id;
   {
-    server::BuildStore store(data / "countershade.db");
+    const auto owned = server::open_build_store(config().store, data);
+    auto& store = *owned;
     for (std::string* id : {&queued_id, &killed_id}) {
       api::Build build;
       build.id = *id = std::string(31, id == &queued_id ? 'c' : 'd') + "0";

@@ -1,7 +1,8 @@
-#include "server/jobs/build_store.h"
+#include "server/jobs/sqlite_build_store.h"
 
 #include <array>
 
+#include "server/jobs/build_columns.h"
 #include "server/jobs/job_store.h"
 #include "server/jobs/state_events.h"
 
@@ -9,11 +10,6 @@ namespace countershade::server {
 namespace {
 
 using api::JobState;
-
-constexpr std::string_view kBuildColumns =
-    "id, state, jobs, printer, gap_mm, rotate, report, left_over_jobs, builds_needed,"
-    " error_code, error_message, cancel_requested, attempts, created_at_ms, started_at_ms,"
-    " finished_at_ms";
 
 constexpr std::array<std::string_view, 3> kMigrations = {
     "CREATE TABLE builds ("
@@ -71,29 +67,20 @@ sqlite::Database open_database(const std::filesystem::path& file) {
   return db;
 }
 
+/// The statement's current row, as build_from_columns reads it.
+struct SqliteBuildRow {
+  const sqlite::Statement& row;
+  std::string text(int c) const { return row.column_text(c); }
+  std::string_view text_view(int c) const { return row.column_text_view(c); }
+  std::int64_t int64(int c) const { return row.column_int64(c); }
+  std::optional<std::int64_t> optional_int64(int c) const { return row.column_optional_int64(c); }
+  double real(int c) const { return row.column_double(c); }
+  bool is_null(int c) const { return row.is_null(c); }
+  bool boolean(int c) const { return row.column_int(c) != 0; }
+};
+
 api::Build build_from_row(const sqlite::Statement& row) {
-  api::Build build;
-  build.id = row.column_text(0);
-  build.state = api::job_state_from_string(row.column_text_view(1)).value_or(JobState::failed);
-  build.request.jobs =
-      nlohmann::json::parse(row.column_text_view(2)).get<std::vector<std::string>>();
-  if (!row.is_null(3)) build.request.printer = row.column_text(3);
-  build.request.gap_mm = row.column_double(4);
-  build.request.rotate =
-      api::build_rotation_from_string(row.column_text_view(5)).value_or(api::BuildRotation::none);
-  if (!row.is_null(6)) build.report = nlohmann::json::parse(row.column_text_view(6));
-  if (!row.is_null(7)) {
-    build.left_over_jobs =
-        nlohmann::json::parse(row.column_text_view(7)).get<std::vector<std::string>>();
-  }
-  if (!row.is_null(8)) build.builds_needed = row.column_int(8);
-  if (!row.is_null(9)) build.error = api::JobError{row.column_text(9), row.column_text(10)};
-  build.cancel_requested = row.column_int(11) != 0;
-  build.attempts = row.column_int(12);
-  build.created_at_ms = row.column_int64(13);
-  build.started_at_ms = row.column_optional_int64(14);
-  build.finished_at_ms = row.column_optional_int64(15);
-  return build;
+  return build_from_columns(SqliteBuildRow{row});
 }
 
 const StateEventTable kEvents{"build_events", "build_id"};
@@ -130,10 +117,10 @@ BatchWait wait_from_row(const sqlite::Statement& row) {
 
 }  // namespace
 
-BuildStore::BuildStore(const std::filesystem::path& file)
+SqliteBuildStore::SqliteBuildStore(const std::filesystem::path& file)
     : writer_(open_database(file)), reader_(file) {}
 
-api::JobEvent BuildStore::insert(const api::Build& build) {
+api::JobEvent SqliteBuildStore::insert(const api::Build& build) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
   auto event = insert_build(writer_, build);
@@ -141,8 +128,8 @@ api::JobEvent BuildStore::insert(const api::Build& build) {
   return event;
 }
 
-BatchWait BuildStore::add_batch_wait(const std::string& job_id, const std::string& printer,
-                                     std::int64_t now_ms, bool renew) {
+BatchWait SqliteBuildStore::add_batch_wait(const std::string& job_id, const std::string& printer,
+                                           std::int64_t now_ms, bool renew) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
   auto query = writer_.prepare(
@@ -167,20 +154,20 @@ BatchWait BuildStore::add_batch_wait(const std::string& job_id, const std::strin
   return {job_id, printer, now_ms, std::nullopt};
 }
 
-bool BuildStore::batch_settled_locked(const std::string& build_id) {
+bool SqliteBuildStore::batch_settled_locked(const std::string& build_id) {
   auto query = writer_.prepare("SELECT settled FROM batch_builds WHERE build_id = ?1");
   query.bind(1, build_id);
   return !query.step() || query.column_int(0) != 0;
 }
 
-void BuildStore::drop_batch_wait(const std::string& job_id) {
+void SqliteBuildStore::drop_batch_wait(const std::string& job_id) {
   std::lock_guard lock(write_mutex_);
   writer_.prepare("DELETE FROM batch_waits WHERE job_id = ?1 AND build_id IS NULL")
       .bind(1, job_id)
       .run();
 }
 
-std::optional<BatchWait> BuildStore::batch_wait(const std::string& job_id) {
+std::optional<BatchWait> SqliteBuildStore::batch_wait(const std::string& job_id) {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare(
       "SELECT job_id, printer, waiting_since_ms, build_id FROM batch_waits WHERE job_id = ?1");
@@ -189,7 +176,7 @@ std::optional<BatchWait> BuildStore::batch_wait(const std::string& job_id) {
   return wait_from_row(query);
 }
 
-bool BuildStore::batch_holds(const std::string& job_id) {
+bool SqliteBuildStore::batch_holds(const std::string& job_id) {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare(
       "SELECT 1 FROM batch_waits w LEFT JOIN batch_builds b ON b.build_id = w.build_id"
@@ -198,7 +185,7 @@ bool BuildStore::batch_holds(const std::string& job_id) {
   return query.step();
 }
 
-std::vector<BatchWait> BuildStore::waiting_prints() {
+std::vector<BatchWait> SqliteBuildStore::waiting_prints() {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare(
       "SELECT job_id, printer, waiting_since_ms, build_id FROM batch_waits"
@@ -208,9 +195,22 @@ std::vector<BatchWait> BuildStore::waiting_prints() {
   return waits;
 }
 
-api::JobEvent BuildStore::insert_batch(const api::Build& build, const std::string& printer) {
+std::optional<api::JobEvent> SqliteBuildStore::insert_batch(
+    api::Build& build, const std::string& printer, const std::optional<std::string>& from_build) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
+  // One writer: what this transaction reads of the waits nobody changes before its commit.
+  std::vector<std::string> members;
+  for (const auto& job_id : build.request.jobs) {
+    auto query = writer_.prepare("SELECT build_id FROM batch_waits WHERE job_id = ?1");
+    query.bind(1, job_id);
+    if (!query.step()) continue;
+    const auto current =
+        query.is_null(0) ? std::nullopt : std::optional<std::string>(query.column_text(0));
+    if (current == from_build) members.push_back(job_id);
+  }
+  if (members.empty()) return std::nullopt;
+  build.request.jobs = std::move(members);
   auto event = insert_build(writer_, build);
   writer_.prepare("INSERT INTO batch_builds (build_id, printer) VALUES (?1, ?2)")
       .bind(1, build.id)
@@ -226,7 +226,7 @@ api::JobEvent BuildStore::insert_batch(const api::Build& build, const std::strin
   return event;
 }
 
-std::vector<std::pair<std::string, std::string>> BuildStore::unsettled_batches() {
+std::vector<std::pair<std::string, std::string>> SqliteBuildStore::unsettled_batches() {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare(
       "SELECT b.build_id, b.printer FROM batch_builds b JOIN builds ON builds.id = b.build_id"
@@ -236,7 +236,7 @@ std::vector<std::pair<std::string, std::string>> BuildStore::unsettled_batches()
   return batches;
 }
 
-std::vector<std::string> BuildStore::batch_members(const std::string& build_id) {
+std::vector<std::string> SqliteBuildStore::batch_members(const std::string& build_id) {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare("SELECT job_id FROM batch_waits WHERE build_id = ?1");
   query.bind(1, build_id);
@@ -245,16 +245,16 @@ std::vector<std::string> BuildStore::batch_members(const std::string& build_id) 
   return jobs;
 }
 
-void BuildStore::settle_batch(const std::string& build_id) {
+void SqliteBuildStore::settle_batch(const std::string& build_id) {
   std::lock_guard lock(write_mutex_);
   writer_.prepare("UPDATE batch_builds SET settled = 1 WHERE build_id = ?1")
       .bind(1, build_id)
       .run();
 }
 
-std::optional<api::JobEvent> BuildStore::transition(const std::string& id,
-                                                    std::initializer_list<JobState> from,
-                                                    const BuildTransition& change) {
+std::optional<api::JobEvent> SqliteBuildStore::transition(const std::string& id,
+                                                          std::initializer_list<JobState> from,
+                                                          const BuildTransition& change) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
   const auto next = next_state_event(writer_, "builds", id, from);
@@ -295,12 +295,16 @@ std::optional<api::JobEvent> BuildStore::transition(const std::string& id,
   return event;
 }
 
-void BuildStore::set_cancel_requested(const std::string& id) {
+void SqliteBuildStore::set_cancel_requested(const std::string& id) {
   std::lock_guard lock(write_mutex_);
   writer_.prepare("UPDATE builds SET cancel_requested = 1 WHERE id = ?1").bind(1, id).run();
 }
 
-void BuildStore::set_print_entry(const std::string& id, std::int64_t spool_entry_id) {
+std::vector<std::string> SqliteBuildStore::abandoned_running() {
+  return ids_in_state(JobState::running);
+}
+
+void SqliteBuildStore::set_print_entry(const std::string& id, std::int64_t spool_entry_id) {
   std::lock_guard lock(write_mutex_);
   writer_.prepare("UPDATE builds SET print_entry_id = ?2 WHERE id = ?1")
       .bind(1, id)
@@ -308,7 +312,7 @@ void BuildStore::set_print_entry(const std::string& id, std::int64_t spool_entry
       .run();
 }
 
-std::optional<api::Build> BuildStore::find(const std::string& id) {
+std::optional<api::Build> SqliteBuildStore::find(const std::string& id) {
   std::lock_guard lock(read_mutex_);
   auto query =
       reader_.prepare("SELECT " + std::string(kBuildColumns) + " FROM builds WHERE id = ?1");
@@ -317,7 +321,7 @@ std::optional<api::Build> BuildStore::find(const std::string& id) {
   return build_from_row(query);
 }
 
-std::vector<api::Build> BuildStore::list(int limit) {
+std::vector<api::Build> SqliteBuildStore::list(int limit) {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare("SELECT " + std::string(kBuildColumns) +
                                " FROM builds ORDER BY seq DESC LIMIT ?1");
@@ -327,7 +331,7 @@ std::vector<api::Build> BuildStore::list(int limit) {
   return builds;
 }
 
-std::vector<std::string> BuildStore::ids_in_state(JobState state) {
+std::vector<std::string> SqliteBuildStore::ids_in_state(JobState state) {
   std::lock_guard lock(read_mutex_);
   auto query = reader_.prepare("SELECT id FROM builds WHERE state = ?1 ORDER BY seq");
   query.bind(1, api::to_string(state));
@@ -336,12 +340,13 @@ std::vector<std::string> BuildStore::ids_in_state(JobState state) {
   return ids;
 }
 
-std::vector<api::JobEvent> BuildStore::events_after(const std::string& id, std::uint64_t after) {
+std::vector<api::JobEvent> SqliteBuildStore::events_after(const std::string& id,
+                                                          std::uint64_t after) {
   std::lock_guard lock(read_mutex_);
   return state_events_after(reader_, kEvents, id, after);
 }
 
-std::optional<Tombstone> BuildStore::remove(const std::string& id, std::string_view reason) {
+std::optional<Tombstone> SqliteBuildStore::remove(const std::string& id, std::string_view reason) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
   auto query = writer_.prepare("SELECT state FROM builds WHERE id = ?1");
@@ -358,7 +363,7 @@ std::optional<Tombstone> BuildStore::remove(const std::string& id, std::string_v
   return tombstone;
 }
 
-std::optional<Tombstone> BuildStore::tombstone(const std::string& id) {
+std::optional<Tombstone> SqliteBuildStore::tombstone(const std::string& id) {
   std::lock_guard lock(read_mutex_);
   return read_tombstone(reader_, "build_tombstones", id);
 }
