@@ -37,7 +37,6 @@ add_library(server STATIC
   jobs/open_job_store.cpp
   jobs/pg_job_store.cpp
   jobs/pg_spool_store.cpp
-  jobs/api_node_lock.cpp
   jobs/pg_state_rows.cpp
   jobs/preview_service.cpp
   jobs/print_service.cpp

@@ -31,7 +31,7 @@ Server::~Server() {
 
 void Server::start() {
   service_->start();
-  // Builds stay one node's (their store is in the data dir): not a worker node's.
+  // Builds are the api nodes' work (on a shared store, any of them), not a worker node's.
   if (config_.role != ServerRole::worker) builds_->start();  // after the spooler has started
   if (batcher_) batcher_->start();                           // after the builds' recovery
   const net::ip::tcp::endpoint endpoint(

@@ -5,6 +5,7 @@
 #include <array>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <system_error>
 #include <thread>
 #include <utility>
@@ -87,6 +88,19 @@ std::string host_name() {
   return name.data();
 }
 
+/// The upload folders (uploads/<host>/<pid>) of this host's nodes that are gone, and what an
+/// earlier version left in uploads/<host>/ itself; a live node's folder stays.
+void remove_dead_nodes_uploads(const std::filesystem::path& host_dir) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(host_dir, ec)) {
+    const auto name = entry.path().filename().string();
+    const bool is_pid = !name.empty() && name.size() <= 9 &&
+                        name.find_first_not_of("0123456789") == std::string::npos;
+    const bool alive = is_pid && (::kill(std::stoi(name), 0) == 0 || errno != ESRCH);
+    if (!alive) std::filesystem::remove_all(entry.path(), ec);
+  }
+}
+
 StoreWorkerOptions worker_options(const ServerConfig& config) {
   StoreWorkerOptions options;
   options.node = host_name() + ":" + std::to_string(getpid());
@@ -106,11 +120,12 @@ JobService::JobService(const ServerConfig& config, JobEngine& engine, Metrics& m
       metrics_(metrics),
       store_(open_job_store(config.store, config.data_dir)),
       shared_store_(dynamic_cast<PgJobStore*>(store_.get())),
-      // Each node of a shared data dir receives into its own folder, which it empties at start.
-      uploads_dir_(shared_store_ != nullptr ? config.data_dir / "uploads" / host_name()
-                                            : config.data_dir / "uploads"),
+      // Each node of a shared data dir receives into its own folder (uploads/<host>/<pid>):
+      // several api nodes may share a host.
+      uploads_dir_(shared_store_ != nullptr
+                       ? config.data_dir / "uploads" / host_name() / std::to_string(getpid())
+                       : config.data_dir / "uploads"),
       // On a shared store the spool is its rows too: every api node sees one spool.
-      api_node_lock_(config.data_dir),
       printing_(config.printers, config.data_dir / "countershade.db",
                 shared_store_ != nullptr ? open_pg_spool_store(shared_store_->url()) : nullptr,
                 config.spool_capacity, [this](const std::string& job_id) { invalidate(job_id); }),
@@ -143,13 +158,11 @@ void JobService::start() {
   // Printers are driven by the nodes that take requests: a worker node runs no spooler. On a
   // shared store each printer is driven by the api node that holds its lock, and the others
   // stand by for it (spooler.h).
-  if (config_.role != ServerRole::worker) {
-    if (shared_store_ != nullptr) api_node_lock_.take();
-    printing_.start();
-  }
+  if (config_.role != ServerRole::worker) printing_.start();
   // Bodies of uploads a previous run was receiving were never answered 201: drop them. A worker
-  // node receives none, and leaves the folder to the api node of its host.
+  // node receives none.
   if (config_.role != ServerRole::worker) {
+    if (shared_store_ != nullptr) remove_dead_nodes_uploads(uploads_dir_.parent_path());
     std::filesystem::remove_all(uploads_dir_);
     std::filesystem::create_directories(uploads_dir_);
   }

@@ -37,7 +37,6 @@
 #include "api/job.h"
 #include "api/job_list.h"
 #include "server/config.h"
-#include "server/jobs/api_node_lock.h"
 #include "server/jobs/auto_print_retries.h"
 #include "server/jobs/event_hub.h"
 #include "server/jobs/event_source.h"
@@ -283,7 +282,6 @@ class JobService final : public EventSource {
   std::uint64_t cache_generation_ = 0;
   std::map<std::string, api::Job> job_cache_;
   std::map<std::string, std::shared_ptr<const std::string>> document_cache_;
-  ApiNodeLock api_node_lock_;  // shared store: this node runs the data dir's builds
   PrintService printing_;
   // One auto-print attempt at a time: its look for an entry, submit and record are one step.
   std::mutex auto_print_mutex_;

@@ -16,7 +16,6 @@ add_executable(server_tests
   http/units_test.cpp
   http/upload_commit_test.cpp
   http/zip_attack_test.cpp
-  jobs/api_node_lock_test.cpp
   jobs/auto_batch_test.cpp
   jobs/builds_test.cpp
   jobs/client_paths_test.cpp
@@ -71,6 +70,7 @@ set_tests_properties(server_tests.postgresql server_tests.postgresql.builds_http
 add_executable(store_tests
   jobs/pg_build_store_test.cpp
   jobs/pg_claims_test.cpp
+  jobs/store_api_nodes_test.cpp
   jobs/store_chaos_test.cpp
   jobs/store_nodes_test.cpp
   jobs/store_outage_test.cpp

@@ -158,12 +158,13 @@ TEST_F(InputAttacks, TraversalInFileNamesIsSanitisedAndNothingLeavesTheDataDir) 
   EXPECT_FALSE(std::filesystem::exists("/tmp/escape.ply"));
   // Top level: the store (and its lock), uploads/, jobs/ and builds/ (empty: no build was asked
   // for); below jobs/ only id-named dirs.
-  // On a shared (PostgreSQL) store uploads arrive in uploads/<host>/.
+  // On a shared (PostgreSQL) store uploads arrive in uploads/<host>/<pid>/.
   std::array<char, 256> host{};
   ::gethostname(host.data(), host.size() - 1);
-  const std::regex allowed(R"(countershade\.db.*|uploads(/)" +
-                           std::regex_replace(host.data(), std::regex(R"([.\-])"), R"(\$&)") +
-                           R"()?(/[0-9a-f]{32}\.part)?|jobs|jobs/[0-9a-f]{32}(/.*)?|builds)");
+  const std::regex allowed(
+      R"(countershade\.db.*|uploads(/)" +
+      std::regex_replace(host.data(), std::regex(R"([.\-])"), R"(\$&)") +
+      R"((/[0-9]+)?)?(/[0-9a-f]{32}\.part)?|jobs|jobs/[0-9a-f]{32}(/.*)?|builds)");
   for (const auto& entry : std::filesystem::recursive_directory_iterator(data_dir())) {
     const auto relative = std::filesystem::relative(entry.path(), data_dir()).string();
     if (relative.rfind("spool", 0) == 0) continue;  // the printer spooler's own files
