@@ -268,6 +268,13 @@ struct Spooler::Impl {
       }
       return;
     }
+    // A cancel asked at another node reaches this one's send through the entry's row: the
+    // sender reads it here, as the local cancel() would have stopped it.
+    if (w.current && !w.current_stop.stop_requested()) {
+      if (const auto row = store->load(*w.current); row && row->entry.cancel_requested) {
+        w.current_stop.request_stop();
+      }
+    }
     if (w.driving) return;
     if (!w.held_since) w.held_since = now;
     if (now - *w.held_since < options.takeover_grace || w.current) return;

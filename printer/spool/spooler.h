@@ -79,7 +79,8 @@ struct SpoolerOptions {
   std::shared_ptr<SpoolStore> store;
   /// On a shared store: how often the spooler confirms (or tries to take) each printer's right
   /// to drive it. A printer whose right is lost is handed no entry, and its send under way is
-  /// told to stop at a safe point, until the right is taken again.
+  /// told to stop at a safe point, until the right is taken again. Each check also reads the
+  /// entry being sent: a cancel asked at another node stops the send within one interval.
   std::chrono::milliseconds drive_check_interval{500};
   /// On a shared store: how long a printer is held before the entries another process left
   /// sending on it are sent again, so that a process that just lost the printer has noticed

@@ -9,12 +9,14 @@
 // stops printing until it holds the lock again: no entry printed twice, none lost.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <fstream>
 #include <iostream>
 #include <set>
 #include <thread>
 
+#include "printer/backends/backend.h"
 #include "printer/spool/spooler.h"
 #include "server/jobs/pg_spool_store.h"
 #include "server/storage/pg_connection.h"
@@ -29,6 +31,36 @@ namespace fs = std::filesystem;
 namespace cp = countershade::printer;
 using std::chrono::milliseconds;
 
+// A printer that takes its time: a send lasts until it is told to stop (or 20 s), so that an
+// entry can be canceled while it is being sent. Counts its sends and the stops it saw.
+class SlowPrinter final : public cp::Backend {
+ public:
+  cp::SendOutcome send(const cp::SendRequest&, std::stop_token stop) override {
+    ++sends;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (!stop.stop_requested() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(milliseconds(5));
+    }
+    if (!stop.stop_requested()) return cp::SendOutcome::ok();
+    ++stops;
+    return cp::SendOutcome::canceled("stopped");
+  }
+  std::atomic<int> sends{0};
+  std::atomic<int> stops{0};
+};
+
+// The spooler owns its backends; the test keeps the one they forward to.
+class Forwarding final : public cp::Backend {
+ public:
+  explicit Forwarding(std::shared_ptr<cp::Backend> to) : to_(std::move(to)) {}
+  cp::SendOutcome send(const cp::SendRequest& request, std::stop_token stop) override {
+    return to_->send(request, std::move(stop));
+  }
+
+ private:
+  std::shared_ptr<cp::Backend> to_;
+};
+
 class PgSpoolStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -41,7 +73,8 @@ class PgSpoolStoreTest : public ::testing::Test {
 
   // A node's spooler: printer "spool-lab" into the node's own folder.
   // user: another role than the cluster's postgres.
-  std::unique_ptr<cp::Spooler> node(const std::string& name, const std::string& user = {}) {
+  std::unique_ptr<cp::Spooler> node(const std::string& name, const std::string& user = {},
+                                    std::shared_ptr<cp::Backend> backend = {}) {
     fs::create_directories(dir_ / name);
     cp::SpoolerOptions options;
     auto url = url_;
@@ -51,6 +84,11 @@ class PgSpoolStoreTest : public ::testing::Test {
     options.drive_check_interval = milliseconds(100);
     options.takeover_grace = milliseconds(500);
     options.database_retry_interval = milliseconds(100);
+    if (backend) {
+      options.backend_factory = [backend](const cp::PrinterConfig&) {
+        return std::make_unique<Forwarding>(backend);
+      };
+    }
     auto spooler = std::make_unique<cp::Spooler>(
         std::vector{cp::parse_printer_argument("spool-lab=hotfolder:" + (dir_ / name).string())},
         std::move(options));
@@ -106,6 +144,36 @@ TEST_F(PgSpoolStoreTest, BothNodesSeeOneSpoolAndOneSubmitPerJobAndPrinter) {
   const auto second = standby->submit("job-2", "spool-lab", dir_ / "part.wrl");
   EXPECT_EQ(standby->cancel(second.id).state, cp::SpoolState::canceled);
   EXPECT_THROW(standby->cancel(second.id), cp::SpoolConflict);
+}
+
+TEST_F(PgSpoolStoreTest, ACancelAskedAtTheOtherNodeStopsTheSendUnderWay) {
+  const auto printer_a = std::make_shared<SlowPrinter>();
+  const auto printer_b = std::make_shared<SlowPrinter>();
+  const auto a = node("a", {}, printer_a);
+  const auto b = node("b", {}, printer_b);
+  const auto entry = b->submit("job-1", "spool-lab", dir_ / "part.wrl");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (printer_a->sends + printer_b->sends == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(5));
+  }
+  ASSERT_EQ(printer_a->sends + printer_b->sends, 1) << "no node sent the entry";
+  // Canceled at the node that does not send it.
+  const bool a_sends = printer_a->sends == 1;
+  auto& other = a_sends ? *b : *a;
+  const auto& sending = a_sends ? *printer_a : *printer_b;
+  ASSERT_EQ(other.get(entry.id)->state, cp::SpoolState::sending);
+  const auto asked = std::chrono::steady_clock::now();
+  EXPECT_TRUE(other.cancel(entry.id).cancel_requested);
+  const auto done = wait_final(other, entry.id);
+  const auto took =
+      std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - asked);
+  EXPECT_EQ(done.state, cp::SpoolState::canceled);
+  EXPECT_EQ(sending.stops, 1) << "the send under way was not stopped";
+  EXPECT_EQ(printer_a->sends + printer_b->sends, 1) << "sent again";
+  // Within the sender's check interval (100 ms here), far below the send's 20 s.
+  EXPECT_LT(took.count(), 5'000);
+  std::cout << "a cancel at the other node: the send stopped and the entry canceled "
+            << took.count() << " ms after it (checks every 100 ms)\n";
 }
 
 TEST_F(PgSpoolStoreTest, ALockHolderCutOffStopsPrintingAndTheStandbyTakesOverOnce) {
