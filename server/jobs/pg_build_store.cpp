@@ -105,6 +105,7 @@ std::vector<std::string> texts_of(const pg::Result& rows) {
 
 std::string states_array(std::initializer_list<JobState> states) {
   std::vector<std::string> names;
+  names.reserve(states.size());
   for (const auto state : states) names.emplace_back(api::to_string(state));
   return pg::text_array(names);
 }
@@ -335,6 +336,7 @@ std::vector<std::pair<std::string, std::string>> PgBuildStore::unsettled_batches
       "SELECT b.build_id, b.printer FROM batch_builds b JOIN builds ON builds.id = b.build_id"
       " WHERE NOT b.settled ORDER BY builds.seq");
   std::vector<std::pair<std::string, std::string>> batches;
+  batches.reserve(static_cast<std::size_t>(rows.rows()));
   for (int r = 0; r < rows.rows(); ++r) batches.emplace_back(rows.text(r, 0), rows.text(r, 1));
   return batches;
 }
