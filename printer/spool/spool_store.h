@@ -36,6 +36,9 @@ struct NewSpoolEntry {
   std::filesystem::path print_file;  // absolute
   std::string ticket;                // JSON text
   std::int64_t now_ms = 0;
+  /// The job's newest entry on the printer, in any state, is the one asked for (an automatic
+  /// print, made once per job and printer); otherwise only a pending or sending one is.
+  bool once = false;
 };
 
 /// An attempt's outcome as record() writes it.

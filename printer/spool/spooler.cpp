@@ -378,7 +378,8 @@ void Spooler::stop(StopMode mode) {
 }
 
 SpoolEntry Spooler::submit(const std::string& job_id, const std::string& printer,
-                           const std::filesystem::path& print_file, nlohmann::json ticket) {
+                           const std::filesystem::path& print_file, nlohmann::json ticket,
+                           Resubmit resubmit) {
   if (!has_printer(printer)) throw ParamError("printer", "unknown printer '" + printer + "'");
   if (job_id.empty()) throw ParamError("job_id", "must not be empty");
   std::error_code ec;
@@ -388,9 +389,10 @@ SpoolEntry Spooler::submit(const std::string& job_id, const std::string& printer
   if (ticket.is_null()) ticket = nlohmann::json::object();
   std::unique_lock lock(impl_->mutex);
   if (impl_->stopping) throw SpoolRefused("the spooler is stopping");
-  const std::int64_t id = impl_->store->submit(
-      {job_id, printer, std::filesystem::absolute(print_file), ticket.dump(), now_ms()},
-      impl_->options.max_active);
+  const std::int64_t id =
+      impl_->store->submit({job_id, printer, std::filesystem::absolute(print_file), ticket.dump(),
+                            now_ms(), resubmit == Resubmit::once},
+                           impl_->options.max_active);
   impl_->announce(id);
   return impl_->load(id)->entry;
 }

@@ -124,10 +124,17 @@ class Spooler {
   /// Stops accepting, ends or waits for running sends, joins the workers. Idempotent.
   void stop(StopMode mode = StopMode::wait);
 
+  /// What a submit gives when the printer has entries of the job already.
+  enum class Resubmit {
+    merge_active,  // its pending or sending entry, else a new one (a print asked again)
+    once,          // its newest entry in any state: an automatic print, once per job and
+                   // printer, even when two api nodes submit it (checked in one transaction)
+  };
   /// The ticket is the job ticket the backend delivers (hot folder: "<job>.<entry>.json"); see
   /// make_ticket(). The print file must stay in place until the entry is final.
   SpoolEntry submit(const std::string& job_id, const std::string& printer,
-                    const std::filesystem::path& print_file, nlohmann::json ticket = {});
+                    const std::filesystem::path& print_file, nlohmann::json ticket = {},
+                    Resubmit resubmit = Resubmit::merge_active);
   SpoolEntry cancel(std::int64_t id);
   std::optional<SpoolEntry> get(std::int64_t id) const;
   /// Newest first; optionally of one printer / one job / in one state.

@@ -120,9 +120,11 @@ class SqliteSpoolStore final : public SpoolStore {
 
   std::int64_t submit(const NewSpoolEntry& entry, std::size_t max_active) override {
     sqlite::Transaction tx(db_);
-    auto active = db_.prepare(
-        "SELECT id FROM spool_entries WHERE job_id = ?1 AND printer = ?2"
-        " AND state IN ('pending','sending') ORDER BY id LIMIT 1");
+    auto active = db_.prepare(entry.once ? "SELECT id FROM spool_entries WHERE job_id = ?1 AND"
+                                           " printer = ?2 ORDER BY id DESC LIMIT 1"
+                                         : "SELECT id FROM spool_entries WHERE job_id = ?1 AND"
+                                           " printer = ?2 AND state IN ('pending','sending')"
+                                           " ORDER BY id LIMIT 1");
     active.bind_all(entry.job_id, entry.printer);
     if (active.step()) {
       const std::int64_t id = active.column_int64(0);

@@ -660,10 +660,12 @@ std::optional<std::string> JobService::auto_print_locked(const std::string& id,
         return std::nullopt;
       }
     }
-    // An entry may exist already: a crash came between the spool's commit and ours.
+    // An entry may exist already: a crash came between the spool's commit and ours, or another
+    // api node heard of the success too. The submit checks again in its transaction (once).
     auto entry = printing_.newest_entry(id, printer);
     if (!entry) {
-      entry = printing_.submit(*job, printer, job_dir(id) / "result.wrl");
+      entry = printing_.submit(*job, printer, job_dir(id) / "result.wrl",
+                               printer::Spooler::Resubmit::once);
       log_job_event("info", id, "spooled",
                     {{"printer", printer}, {"entry", std::to_string(entry->id)}, {"auto", "yes"}});
     }

@@ -152,8 +152,10 @@ class PgSpoolStore final : public printer::SpoolStore {
     pg::Transaction transaction(connection_);
     connection_.exec("SELECT pg_advisory_xact_lock($1)", {kSubmitLock});
     const auto active = connection_.exec(
-        "SELECT id FROM spool_entries WHERE job_id = $1 AND printer = $2"
-        " AND state IN ('pending','sending') ORDER BY id LIMIT 1",
+        entry.once ? "SELECT id FROM spool_entries WHERE job_id = $1 AND printer = $2"
+                     " ORDER BY id DESC LIMIT 1"
+                   : "SELECT id FROM spool_entries WHERE job_id = $1 AND printer = $2"
+                     " AND state IN ('pending','sending') ORDER BY id LIMIT 1",
         {entry.job_id, entry.printer});
     if (active.rows() == 1) {
       transaction.commit();

@@ -94,14 +94,15 @@ void PrintService::check_prepared_for(const api::Job& job, const std::string& pr
 }
 
 printer::SpoolEntry PrintService::submit(const api::Job& job, const std::string& printer,
-                                         const std::filesystem::path& print_file) {
+                                         const std::filesystem::path& print_file,
+                                         printer::Spooler::Resubmit resubmit) {
   check_prepared_for(job, printer);
   const EnhanceReport report = report_from_json(job.report);
   const PrinterProfile& model = find(printer)->model;
   const auto ticket =
       printer::make_ticket(printer::ticket_info_from_report(report, job.id, job.filename), model);
   try {
-    return spooler_.submit(job.id, printer, print_file, ticket);
+    return spooler_.submit(job.id, printer, print_file, ticket, resubmit);
   } catch (...) {
     throw_as_service_error(std::current_exception());
   }

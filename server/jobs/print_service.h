@@ -59,10 +59,12 @@ class PrintService {
   /// profile than this printer's (sized and estimated for one, a part may not fit another).
   void check_prepared_for(const api::Job& job, const std::string& printer) const;
   /// Spools a succeeded job's print file with the ticket from its report; an active entry of
-  /// the same job on the same printer is returned instead of a second one. Throws ServiceError
-  /// (unknown_printer; spool_unavailable when the spool is full or stopping).
-  printer::SpoolEntry submit(const api::Job& job, const std::string& printer,
-                             const std::filesystem::path& print_file);
+  /// the same job on the same printer (with Resubmit::once, its newest entry in any state) is
+  /// returned instead of a second one. Throws ServiceError (unknown_printer; spool_unavailable
+  /// when the spool is full or stopping).
+  printer::SpoolEntry submit(
+      const api::Job& job, const std::string& printer, const std::filesystem::path& print_file,
+      printer::Spooler::Resubmit resubmit = printer::Spooler::Resubmit::merge_active);
   /// Spools a planned build's VRML as one print, its ticket listing the parts' job ids; the
   /// spool entry's job_id is the build's. Throws like submit().
   printer::SpoolEntry submit_build(const api::Build& build, const std::string& printer,

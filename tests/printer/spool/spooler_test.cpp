@@ -301,6 +301,28 @@ TEST_F(SpoolerTest, SubmitRules) {
   EXPECT_THROW(spooler->submit("job-2", "lab", file), cp::SpoolRefused);
 }
 
+TEST_F(SpoolerTest, AnOnceSubmitReturnsTheJobsEntryInAnyState) {
+  // An automatic print is made once per job and printer: submitted again once its entry is
+  // final, it is that entry; a print asked again (merge_active) is a new one.
+  auto spooler = make();
+  spooler->start();
+  const auto file = write_file("a.wrl", "x");
+  using Resubmit = cp::Spooler::Resubmit;
+  const auto first = spooler->submit("job-1", "lab", file, {}, Resubmit::once);
+  ASSERT_EQ(finish(*spooler, first.id).state, cp::SpoolState::completed);
+  const auto again = spooler->submit("job-1", "lab", file, {}, Resubmit::once);
+  EXPECT_EQ(again.id, first.id);
+  EXPECT_EQ(again.state, cp::SpoolState::completed);
+  EXPECT_NE(spooler->submit("job-2", "lab", file, {}, Resubmit::once).id, first.id);
+  const auto reprint = spooler->submit("job-1", "lab", file);
+  EXPECT_NE(reprint.id, first.id);
+  EXPECT_EQ(finish(*spooler, reprint.id).state, cp::SpoolState::completed);
+  // The newest of the job's entries is the one an automatic print then finds.
+  EXPECT_EQ(spooler->submit("job-1", "lab", file, {}, Resubmit::once).id, reprint.id);
+  std::lock_guard lock(script_.mutex);
+  EXPECT_EQ(script_.calls.size(), 3u);  // job-1 twice (the reprint asked for), job-2 once
+}
+
 TEST_F(SpoolerTest, BoundedQueueRefusesWhenFull) {
   std::vector<cp::PrinterConfig> printers = {cp::parse_printer_argument("lab=hotfolder:/x")};
   cp::SpoolerOptions options;

@@ -176,6 +176,21 @@ TEST_F(PgSpoolStoreTest, ACancelAskedAtTheOtherNodeStopsTheSendUnderWay) {
             << took.count() << " ms after it (checks every 100 ms)\n";
 }
 
+TEST_F(PgSpoolStoreTest, AnAutomaticPrintSubmittedByBothNodesIsPrintedOnce) {
+  // Both api nodes hear of a job's success. The first one's print may be completed before the
+  // second submits it: submitted once, it is still the one entry.
+  const auto a = node("a");
+  const auto b = node("b");
+  using Resubmit = cp::Spooler::Resubmit;
+  const auto first = a->submit("job-1", "spool-lab", dir_ / "part.wrl", {}, Resubmit::once);
+  ASSERT_EQ(wait_final(*a, first.id).state, cp::SpoolState::completed);
+  const auto second = b->submit("job-1", "spool-lab", dir_ / "part.wrl", {}, Resubmit::once);
+  EXPECT_EQ(second.id, first.id);
+  EXPECT_EQ(second.state, cp::SpoolState::completed);
+  EXPECT_EQ(b->list().size(), 1u);
+  EXPECT_EQ(printed_by("a").size() + printed_by("b").size(), 1u);
+}
+
 TEST_F(PgSpoolStoreTest, ALockHolderCutOffStopsPrintingAndTheStandbyTakesOverOnce) {
   // Node a logs in as its own role, so that the test can keep it from reconnecting (as a cut
   // network would) once the server has ended its session.
@@ -185,13 +200,16 @@ TEST_F(PgSpoolStoreTest, ALockHolderCutOffStopsPrintingAndTheStandbyTakesOverOnc
       " NULL; END $$; ALTER ROLE spool_node_a LOGIN");
   const auto a = node("a", "spool_node_a");
   const auto holder = [&] { return lock_holder(admin, "spool-lab"); };
+  // One sample per look: pg_terminate_backend returns before the backend is gone, so two
+  // reads in one condition could see the old holder, then none, and return "none".
   const auto wait_for_holder = [&](int other_than) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while ((holder() == 0 || holder() == other_than) &&
-           std::chrono::steady_clock::now() < deadline) {
+    int seen = holder();
+    while ((seen == 0 || seen == other_than) && std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(milliseconds(10));
+      seen = holder();
     }
-    return holder();
+    return seen;
   };
   const int first_holder = wait_for_holder(0);
   ASSERT_NE(first_holder, 0);
