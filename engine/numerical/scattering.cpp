@@ -34,9 +34,12 @@ constexpr ConjugateGradientOptions kCgOptions{.tolerance = 1e-6, .max_iterations
 /// below the 1e-4 a blurred AO needs. Measured against conjugate gradients run to 1e-11:
 /// 6e-8 on the blurred AO, 8e-6 on the glow (bunny, blur_bench).
 constexpr double kPolynomialTolerance = 1e-9;
-/// Above this degree conjugate gradients are cheaper: on a 0.8M-vertex mesh one blur by them
-/// costs about as much as 120 polynomial terms (tests/benchmarks/blur_bench, 1 thread).
-constexpr int kMaxPolynomialDegree = 120;
+/// Above this degree per blur term conjugate gradients are cheaper: on a 0.8M-vertex mesh one
+/// blur by them costs about as much as 120 polynomial terms (tests/benchmarks/blur_bench, 1
+/// thread). A sum of blurs is one polynomial but one CG solve per term, so its cap is this
+/// times the terms: the glow's two sigmas on a 3.2M-vertex torus need degree 125 or so, and
+/// took CG at twice the cost under a cap of 120 (README, Performance).
+constexpr int kMaxPolynomialDegreePerTerm = 120;
 
 void check_radius(double radius_mm) {
   if (!std::isfinite(radius_mm) || radius_mm < 0)
@@ -289,7 +292,7 @@ std::vector<double> HeatDiffusion::Impl::series(std::span<const BlurTerm> terms)
     return sum;
   };
   return chebyshev_series(damping, lambda_max, kPolynomialTolerance * std::max(weights, 1e-300),
-                          kMaxPolynomialDegree);
+                          kMaxPolynomialDegreePerTerm * static_cast<int>(terms.size()));
 }
 
 int HeatDiffusion::polynomial_degree(std::span<const BlurTerm> terms) const {

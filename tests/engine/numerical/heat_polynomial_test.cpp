@@ -83,6 +83,34 @@ TEST(HeatPolynomial, AgreesWithConjugateGradientsOnABumpySphere) {
   }
 }
 
+// A sum of two blurs costs conjugate gradients two solves and the polynomial one series, so its
+// degree may go twice as high before the default falls back: the first radius (in steps of
+// 1.25) whose one-term series is over the cap still gets a polynomial as a two-term sum, and
+// it gives the conjugate gradients' answer.
+TEST(HeatPolynomial, ASumOfTwoBlursGetsTwiceTheDegreeCap) {
+  const TriangleMesh m = testing::make_bumpy_sphere(20.0, 5, 0.8, 11.0);
+  const HeatDiffusion polynomial(m, HeatSolver::automatic);
+  double radius = 0.5;
+  while (radius < 100) {
+    const BlurTerm one{.radius_mm = radius, .weight = 1.0};
+    if (polynomial.polynomial_degree(std::span(&one, 1)) == 0) break;
+    radius *= 1.25;
+  }
+  ASSERT_LT(radius, 100) << "no radius is over the one-term cap on this mesh";
+  const BlurTerm two[] = {{.radius_mm = radius, .weight = 0.7},
+                          {.radius_mm = radius / 1.25, .weight = 0.3}};
+  const int degree = polynomial.polynomial_degree(two);
+  EXPECT_GT(degree, 120) << "radius " << radius;
+  const HeatDiffusion cg(m, HeatSolver::conjugate_gradient);
+  const std::vector<float> f = bumpy_field(m);
+  const std::span<const float> fields[] = {f};
+  const std::vector<float> a = polynomial.blur_fields(fields, two).front();
+  const std::vector<float> b = cg.blur_fields(fields, two).front();
+  double worst = 0;
+  for (std::size_t v = 0; v < a.size(); ++v) worst = std::max(worst, double(std::abs(a[v] - b[v])));
+  EXPECT_LT(worst, 1e-4) << "radius " << radius << ", degree " << degree;
+}
+
 // Where slivers make the spectrum too wide for the cap, the default falls back to conjugate
 // gradients and gives their answer exactly.
 TEST(HeatPolynomial, FallsBackToConjugateGradientsOnSlivers) {
