@@ -6,7 +6,9 @@
 // - every state change is one transaction that also appends the state event, so the event ids
 //   clients resume from with Last-Event-ID survive restarts; a job's event ids are 1, 2, 3 ...
 // - a transition applies only from the states it names (checked inside that transaction);
-// - a removed job leaves a tombstone, and its state events stay;
+// - a removed job leaves a tombstone (its state when removed, why and when), and its row and
+//   state events go with it in that transaction: kept for years, a data dir grows by one
+//   tombstone per removed job, not by its history;
 // - list() pages newest first with an opaque cursor.
 // Thread-safe: any thread may call any member.
 

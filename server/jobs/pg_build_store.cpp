@@ -382,22 +382,9 @@ std::vector<api::JobEvent> PgBuildStore::events_after(const std::string& id, std
 }
 
 std::optional<Tombstone> PgBuildStore::remove(const std::string& id, std::string_view reason) {
-  const auto removed_at_ms = now_ms();
   std::lock_guard lock(write_mutex_);
-  // The row and its events go and its tombstone comes in one statement.
-  const auto rows = writer_.exec(
-      "WITH removed AS ("
-      " DELETE FROM builds WHERE id = $1 AND state IN ('succeeded', 'failed', 'canceled')"
-      " RETURNING id, state),"
-      " events AS (DELETE FROM build_events WHERE build_id IN (SELECT id FROM removed))"
-      " INSERT INTO build_tombstones (id, state, reason, removed_at_ms)"
-      " SELECT id, state, $2, $3 FROM removed"
-      " ON CONFLICT (id) DO UPDATE SET state = excluded.state, reason = excluded.reason,"
-      " removed_at_ms = excluded.removed_at_ms RETURNING state",
-      {id, reason, removed_at_ms});
-  if (rows.rows() == 0) return std::nullopt;
-  return Tombstone{api::job_state_from_string(rows.text_view(0, 0)).value_or(JobState::failed),
-                   std::string(reason), removed_at_ms};
+  return pg_remove_into_tombstone(
+      writer_, {"builds", "build_events", "build_id", "build_tombstones"}, id, reason, now_ms());
 }
 
 std::optional<Tombstone> PgBuildStore::tombstone(const std::string& id) {

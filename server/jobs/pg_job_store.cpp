@@ -16,7 +16,7 @@ using api::JobState;
 // The SQLite store's schema as it stands after its three steps, in one: PostgreSQL came later.
 // JSON stays text (as the client's params were sent, parsed once on read), times are ms since
 // the epoch like everywhere else.
-constexpr std::array<std::string_view, 3> kMigrations = {
+constexpr std::array<std::string_view, 4> kMigrations = {
     "CREATE TABLE jobs ("
     " seq BIGINT GENERATED ALWAYS AS IDENTITY PRIMARY KEY,"
     " id TEXT NOT NULL UNIQUE,"
@@ -41,7 +41,7 @@ constexpr std::array<std::string_view, 3> kMigrations = {
     " print_printer TEXT,"
     " print_entry_id BIGINT);"
     "CREATE INDEX jobs_by_state ON jobs (state, seq);"
-    // No reference to jobs: a removed job's events stay.
+    // No reference to jobs: remove() deletes a job's events itself.
     "CREATE TABLE job_events ("
     " job_id TEXT NOT NULL,"
     " seq BIGINT NOT NULL,"
@@ -70,7 +70,9 @@ constexpr std::array<std::string_view, 3> kMigrations = {
     " RETURN NULL;"
     " END $$;"
     "CREATE TRIGGER job_events_notify AFTER INSERT ON job_events"
-    " FOR EACH ROW EXECUTE FUNCTION countershade_notify_job_event();"};
+    " FOR EACH ROW EXECUTE FUNCTION countershade_notify_job_event();",
+    // 4: a removal takes the job's events too (job_store.h); those of jobs removed before go.
+    "DELETE FROM job_events WHERE NOT EXISTS (SELECT 1 FROM jobs WHERE jobs.id = job_id);"};
 
 pg::Connection open_migrated(const std::string& url) {
   pg::Connection connection(url);
@@ -392,21 +394,9 @@ std::vector<FinishedJob> PgJobStore::finished_jobs() {
 }
 
 std::optional<Tombstone> PgJobStore::remove(const std::string& id, std::string_view reason) {
-  const auto removed_at_ms = now_ms();
   std::lock_guard lock(write_mutex_);
-  // The row goes and its tombstone comes in one statement.
-  const auto rows = writer_.exec(
-      "WITH removed AS ("
-      " DELETE FROM jobs WHERE id = $1 AND state IN ('succeeded', 'failed', 'canceled')"
-      " RETURNING id, state)"
-      " INSERT INTO job_tombstones (id, state, reason, removed_at_ms)"
-      " SELECT id, state, $2, $3 FROM removed"
-      " ON CONFLICT (id) DO UPDATE SET state = excluded.state, reason = excluded.reason,"
-      " removed_at_ms = excluded.removed_at_ms RETURNING state",
-      {id, reason, removed_at_ms});
-  if (rows.rows() == 0) return std::nullopt;
-  return Tombstone{api::job_state_from_string(rows.text_view(0, 0)).value_or(JobState::failed),
-                   std::string(reason), removed_at_ms};
+  return pg_remove_into_tombstone(writer_, {"jobs", "job_events", "job_id", "job_tombstones"}, id,
+                                  reason, now_ms());
 }
 
 std::optional<Tombstone> PgJobStore::tombstone(const std::string& id) {

@@ -33,4 +33,25 @@ std::optional<Tombstone> pg_read_tombstone(pg::Connection& connection, std::stri
                    rows.text(0, 1), rows.int64(0, 2)};
 }
 
+std::optional<Tombstone> pg_remove_into_tombstone(pg::Connection& connection,
+                                                  const PgRemovalTables& tables,
+                                                  const std::string& id, std::string_view reason,
+                                                  std::int64_t removed_at_ms) {
+  const auto rows = connection.exec(
+      "WITH removed AS (DELETE FROM " + std::string(tables.owners) +
+          " WHERE id = $1 AND state IN ('succeeded', 'failed', 'canceled') RETURNING id, state),"
+          " events AS (DELETE FROM " +
+          std::string(tables.events) + " WHERE " + std::string(tables.events_id_column) +
+          " IN (SELECT id FROM removed))"
+          " INSERT INTO " +
+          std::string(tables.tombstones) +
+          " (id, state, reason, removed_at_ms) SELECT id, state, $2, $3 FROM removed"
+          " ON CONFLICT (id) DO UPDATE SET state = excluded.state, reason = excluded.reason,"
+          " removed_at_ms = excluded.removed_at_ms RETURNING state",
+      {id, reason, removed_at_ms});
+  if (rows.rows() == 0) return std::nullopt;
+  return Tombstone{api::job_state_from_string(rows.text_view(0, 0)).value_or(api::JobState::failed),
+                   std::string(reason), removed_at_ms};
+}
+
 }  // namespace countershade::server

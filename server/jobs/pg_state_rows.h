@@ -24,4 +24,20 @@ std::vector<api::JobEvent> pg_state_events_after(pg::Connection& connection, std
 std::optional<Tombstone> pg_read_tombstone(pg::Connection& connection, std::string_view table,
                                            const std::string& id);
 
+/// The names one removal touches: the owners' table ("jobs"), its events' table and their
+/// owner-id column, and its tombstones' table.
+struct PgRemovalTables {
+  std::string_view owners;
+  std::string_view events;
+  std::string_view events_id_column;
+  std::string_view tombstones;
+};
+
+/// Deletes a finished owner's row and its events and writes its tombstone, in one statement:
+/// all or nothing. nullopt when `id` is unknown or not finished.
+std::optional<Tombstone> pg_remove_into_tombstone(pg::Connection& connection,
+                                                  const PgRemovalTables& tables,
+                                                  const std::string& id, std::string_view reason,
+                                                  std::int64_t removed_at_ms);
+
 }  // namespace countershade::server

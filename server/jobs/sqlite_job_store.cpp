@@ -12,7 +12,7 @@ namespace {
 
 using api::JobState;
 
-constexpr std::array<std::string_view, 3> kMigrations = {
+constexpr std::array<std::string_view, 4> kMigrations = {
     "CREATE TABLE jobs ("
     " seq INTEGER PRIMARY KEY AUTOINCREMENT,"
     " id TEXT NOT NULL UNIQUE,"
@@ -46,8 +46,8 @@ constexpr std::array<std::string_view, 3> kMigrations = {
     // 2: auto-print. The printer a job's "print" param names, and the spool entry it became.
     "ALTER TABLE jobs ADD COLUMN print_printer TEXT;"
     "ALTER TABLE jobs ADD COLUMN print_entry_id INTEGER;",
-    // 3: removal. A removed job leaves a tombstone, and its state events stay (so job_events
-    // loses its cascading reference to jobs: SQLite rebuilds a table to drop one).
+    // 3: removal. A removed job leaves a tombstone, and its state events stayed (so job_events
+    // lost its cascading reference to jobs: SQLite rebuilds a table to drop one; step 4).
     "CREATE TABLE job_tombstones ("
     " id TEXT PRIMARY KEY,"
     " state TEXT NOT NULL,"
@@ -64,7 +64,9 @@ constexpr std::array<std::string_view, 3> kMigrations = {
     "INSERT INTO job_events_kept SELECT job_id, seq, state, error_code, error_message, at_ms"
     " FROM job_events;"
     "DROP TABLE job_events;"
-    "ALTER TABLE job_events_kept RENAME TO job_events;"};
+    "ALTER TABLE job_events_kept RENAME TO job_events;",
+    // 4: a removal takes the job's events too (job_store.h); those of jobs removed before go.
+    "DELETE FROM job_events WHERE NOT EXISTS (SELECT 1 FROM jobs WHERE jobs.id = job_id);"};
 
 sqlite::Database open_database(const std::filesystem::path& file) {
   sqlite::Database db(file);
@@ -276,6 +278,7 @@ std::optional<Tombstone> SqliteJobStore::remove(const std::string& id, std::stri
   if (!state || !api::is_terminal(*state)) return std::nullopt;
   const Tombstone tombstone{*state, std::string(reason), now_ms()};
   write_tombstone(writer_, "job_tombstones", id, tombstone);
+  writer_.prepare("DELETE FROM job_events WHERE job_id = ?1").bind(1, id).run();
   writer_.prepare("DELETE FROM jobs WHERE id = ?1").bind(1, id).run();
   transaction.commit();
   return tombstone;

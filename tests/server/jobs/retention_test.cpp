@@ -224,10 +224,10 @@ TEST_F(Retention, DeleteOfAFinishedJobRemovesItAnd410Follows) {
   // A job that never was stays 404.
   EXPECT_EQ(status_of("0123456789abcdef0123456789abcdef"), 404u);
 
-  // The tombstone is durable, and the state events stay in the store.
+  // The tombstone is durable, and the state events went with the row.
   start(config());
   EXPECT_EQ(status_of(id), 410u);
-  EXPECT_EQ(server_->service().events_after(id, 0).size(), 3u);  // queued, running, succeeded
+  EXPECT_TRUE(server_->service().events_after(id, 0).empty());
 }
 
 TEST_F(Retention, ReserveRefusesAnUploadFromItsHeadersAndTheServerKeepsServing) {

@@ -9,9 +9,11 @@
 #include <thread>
 #include <type_traits>
 
+#include "engine/base/sqlite_database.h"
 #include "server/jobs/job_queue.h"
 #include "server/jobs/pg_job_store.h"
 #include "server/jobs/sqlite_job_store.h"
+#include "server/storage/pg_connection.h"
 #include "support/pg_cluster.h"
 #include "support/sample_job.h"
 
@@ -38,6 +40,10 @@ struct SqliteStore {
   static std::unique_ptr<JobStore> open(const std::string& place) {
     return std::make_unique<SqliteJobStore>(place);
   }
+  /// SQL run on the store's file by a connection of its own (to set up an older data dir).
+  static void execute(const std::string& place, const std::string& sql) {
+    sqlite::Database(place).execute(sql);
+  }
 };
 
 struct PostgresqlStore {
@@ -50,6 +56,9 @@ struct PostgresqlStore {
   }
   static std::unique_ptr<JobStore> open(const std::string& place) {
     return std::make_unique<PgJobStore>(place);
+  }
+  static void execute(const std::string& place, const std::string& sql) {
+    pg::Connection(place).exec(sql);
   }
 };
 
@@ -189,9 +198,11 @@ TYPED_TEST(JobStoreTest, ListsNewestFirstWithACursor) {
   EXPECT_THROW(store.list(std::nullopt, std::string("not-a-cursor"), 3), std::invalid_argument);
 }
 
-TYPED_TEST(JobStoreTest, RemovalLeavesATombstoneAndKeepsTheEvents) {
+TYPED_TEST(JobStoreTest, RemovalLeavesATombstoneAndTakesTheEvents) {
   auto& store = this->store();
   const auto job = this->insert_job();
+  const auto other = this->insert_job();
+  store.transition(other.id, {JobState::queued}, {.to = JobState::canceled, .finish = true});
   EXPECT_FALSE(store.remove(job.id, "deleted"));  // queued: not removable
   EXPECT_FALSE(store.tombstone(job.id));
   store.transition(job.id, {JobState::queued}, {.to = JobState::running});
@@ -206,10 +217,28 @@ TYPED_TEST(JobStoreTest, RemovalLeavesATombstoneAndKeepsTheEvents) {
   EXPECT_EQ(tombstone->state, JobState::succeeded);
   EXPECT_EQ(tombstone->reason, "retention_age");
   EXPECT_EQ(tombstone->removed_at_ms, removed->removed_at_ms);
-  EXPECT_EQ(store.events_after(job.id, 0).size(), 3u);
+  // Kept for years, a data dir grows by the tombstones, not by the removed jobs' histories.
+  EXPECT_TRUE(store.events_after(job.id, 0).empty());
+  EXPECT_EQ(store.events_after(other.id, 0).size(), 2u) << "another job's events stay";
   EXPECT_FALSE(store.remove(job.id, "deleted"));  // gone already
   EXPECT_FALSE(store.transition(job.id, {JobState::succeeded}, {.to = JobState::queued}));
-  EXPECT_TRUE(store.list(std::nullopt, std::nullopt, 10).jobs.empty());
+  EXPECT_EQ(store.list(std::nullopt, std::nullopt, 10).jobs.size(), 1u);
+}
+
+// A data dir from before removals took the events (schema step 4) keeps the events of the
+// jobs it removed; opened by this version, those go and every other job's stay.
+TYPED_TEST(JobStoreTest, OpeningAnOlderStoreDropsTheEventsOfRemovedJobs) {
+  const auto kept = this->insert_job();
+  this->store_.reset();
+  TypeParam::execute(this->place_,
+                     "INSERT INTO job_events (job_id, seq, state, at_ms)"
+                     " VALUES ('removed-before', 1, 'queued', 1), ('removed-before', 2,"
+                     " 'canceled', 2)");
+  TypeParam::execute(this->place_,
+                     "UPDATE schema_versions SET version = 3 WHERE component = 'jobs'");
+  this->store_ = TypeParam::open(this->place_);
+  EXPECT_TRUE(this->store().events_after("removed-before", 0).empty());
+  EXPECT_EQ(this->store().events_after(kept.id, 0).size(), 1u);
 }
 
 TYPED_TEST(JobStoreTest, PrintRequestsFinishedJobsAndCounts) {
