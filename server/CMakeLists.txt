@@ -16,6 +16,7 @@ add_library(server STATIC
   server.cpp
   utf8.cpp
   jobs/auto_print_retries.cpp
+  jobs/attempt_dirs.cpp
   jobs/auto_batcher.cpp
   jobs/build_service.cpp
   jobs/sqlite_build_store.cpp

@@ -8,14 +8,17 @@
 //
 // Durable like jobs: a build is stored (build_store.h) before it is acknowledged; a build left
 // running by a kill -9 is planned again at the next start; its files (builds/<id>/result.wrl,
-// top.png, front.png, report.json) are written to temporary names and renamed, report.json
-// last, and a failed or stopped run leaves none. Builds run on their own queue of one worker
+// top.png, front.png, report.json) are written into the run's attempt folder
+// (builds/<id>/attempt-<n>/, attempt_dirs.h) under temporary names, report.json last, and
+// renamed into builds/<id>/ by the fenced commit that ends the run; a failed or stopped run
+// leaves none. Builds run on their own queue of one worker
 // (the JobQueue class the jobs run on, not the jobs' instance: one queue runs one kind of work),
 // at the jobs' nice value, so a planning never holds up the uploads' queue slots.
 
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -84,12 +87,13 @@ class BuildService final : public EventSource {
   std::optional<api::Build> queue_batch(const std::vector<std::string>& jobs,
                                         const std::string& printer,
                                         const std::optional<std::string>& from_build);
-  /// The store, for the batch tables it holds beside the builds.
-  BuildStore& store() { return *store_; }
+  /// The store, for the batch tables it holds beside the builds. A worker node has none: it
+  /// runs no builds and answers no build route, so asking for it there is a bug (logic_error).
+  BuildStore& store();
 
   EventHub& events() override { return jobs_.events(); }
   std::vector<api::JobEvent> events_after(const std::string& id, std::uint64_t after) override {
-    return store_->events_after(id, after);
+    return store().events_after(id, after);
   }
   std::optional<bool> finished(const std::string& id) override;
 
@@ -100,6 +104,7 @@ class BuildService final : public EventSource {
     std::uint64_t state_event = 0;
     std::uint32_t progress_index = 0;
     double last_published = -1;
+    std::int64_t attempt = 0;                                // its run's fencing number
     std::chrono::steady_clock::time_point cancel_checked{};  // shared store: row last read
   };
 
@@ -110,13 +115,22 @@ class BuildService final : public EventSource {
   /// The build's printer's profile (printer_profiles.h): its request's printer, else the first.
   const PrinterProfile& printer_of(const api::BuildRequest& request) const;
   void run_build(const std::string& id, std::stop_token stop);
-  std::optional<api::JobEvent> plan(const api::Build& build, std::stop_token stop);
-  /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed.
-  std::optional<api::JobEvent> record_unsucceeded(const std::string& id, std::exception_ptr error);
+  /// Attempt `attempt` of the build: its files are written to its attempt folder and promoted
+  /// into the build's by the commit that ends the run (attempt_dirs.h).
+  std::optional<api::JobEvent> plan(const api::Build& build, std::int64_t attempt,
+                                    std::stop_token stop);
+  /// A run that threw: back to queued (a shutdown's stop), canceled (the user's), or failed;
+  /// nothing when the run was lost to another node.
+  std::optional<api::JobEvent> record_unsucceeded(const std::string& id, std::int64_t attempt,
+                                                  std::exception_ptr error);
   /// A worker's state change, retried while the store's disk is full (durable_commit.h).
   std::optional<api::JobEvent> transition_durably(const std::string& id,
                                                   std::initializer_list<api::JobState> from,
                                                   const BuildTransition& change);
+  /// The end of the run of `attempt`, fenced (BuildStore::end_attempt), retried the same way.
+  std::optional<api::JobEvent> end_durably(const std::string& id, std::int64_t attempt,
+                                           const BuildTransition& change,
+                                           const std::function<void()>& while_locked = {});
   void on_progress(const std::string& id, Stage stage, double fraction);
   /// Builds left running by a crash (on a shared store: by a node that is gone) go back to
   /// queued, or canceled when that was asked.
@@ -124,9 +138,12 @@ class BuildService final : public EventSource {
   /// Shared store, every 2 s: what a node that died left (its running builds, the queued ones
   /// only its queue held) is taken up by the live nodes, the first to start one running it.
   void sweep_loop(const std::stop_token& stop);
-  /// Shared store: a cancel asked at another node, read from the row at most every 500 ms,
-  /// stops this node's planning.
-  void check_remote_cancel(const std::string& id);
+  /// Shared store, at most every 500 ms of a planning: a cancel asked at another node (read
+  /// from the row) stops it as canceled; a run this node no longer holds (a lost connection
+  /// dropped its lock and another node took the build) stops it as lost.
+  void check_remote(const std::string& id);
+  /// Shared store: another node's progress event, to this node's streams and get().
+  void on_remote_progress(const api::JobEvent& event);
   /// Shared store: another node's build event, to this node's streams that follow the build.
   void on_store_event(const std::string& id);
   void publish(const std::optional<api::JobEvent>& event);
@@ -135,10 +152,13 @@ class BuildService final : public EventSource {
   const ServerConfig& config_;
   JobEngine& engine_;
   JobService& jobs_;
-  std::unique_ptr<BuildStore> store_;
+  std::unique_ptr<BuildStore> store_;  // none on a worker node
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;
-  std::set<std::string> user_canceled_;
+  std::set<std::string> user_canceled_;  // running here, and canceled by a user
+  std::set<std::string> lost_;           // running here, and no longer this node's run
+  // Shared store: the stage and progress of builds another node plans, from its NOTIFYs.
+  std::map<std::string, std::pair<std::string, double>> remote_progress_;
   std::unique_ptr<StoreEventRelay> relay_;  // shared store only
   std::jthread sweeper_;                    // shared store only
   JobQueue queue_;                          // last: its worker uses everything above

@@ -12,6 +12,7 @@
 // Thread-safe: any thread may call any member.
 
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <optional>
 #include <string>
@@ -37,6 +38,13 @@ struct BuildTransition {
   bool finish = false;         // finished_at = now
 };
 
+/// A build's run, begun: its "running" event, and its attempt number (1 for the first run, 2
+/// for the next ...), the fencing number that lets only this run end it (end_attempt).
+struct BuildStart {
+  api::JobEvent event;
+  std::int64_t attempt = 0;
+};
+
 /// A job's print waiting for its printer's batch (auto_batcher.h), or the batch build it went
 /// to.
 struct BatchWait {
@@ -59,7 +67,24 @@ class BuildStore {
   virtual std::optional<api::JobEvent> transition(const std::string& id,
                                                   std::initializer_list<api::JobState> from,
                                                   const BuildTransition& change) = 0;
+  /// queued -> running, attempts + 1; nullopt when it is not queued (canceled meanwhile, or
+  /// started by another node first).
+  virtual std::optional<BuildStart> start(const std::string& id) = 0;
+  /// Out of "running", only while the build is in the run of `attempt`: a run that lost the
+  /// build to another node cannot end it (nullopt). `while_locked` runs inside the transaction,
+  /// after that check and before the change (the run's files are promoted there, so that no
+  /// other attempt can fall between); what it throws rolls the change back.
+  virtual std::optional<api::JobEvent> end_attempt(
+      const std::string& id, std::int64_t attempt, const BuildTransition& change,
+      const std::function<void()>& while_locked = {}) = 0;
+  /// Whether the run of `attempt` is still this node's: the build is running in that attempt,
+  /// and on a shared store this session holds its run lock (taken back when a lost connection
+  /// dropped it, unless another node took it first).
+  virtual bool holds_run(const std::string& id, std::int64_t attempt) = 0;
   virtual void set_cancel_requested(const std::string& id) = 0;
+  /// Tells the other nodes of a progress event of a build planned here (a shared store; one
+  /// node has nobody to tell). Throws the store's error: the caller may drop it.
+  virtual void notify_progress(const api::JobEvent& event) = 0;
   /// Running builds that no live node runs: at a start, those a crash (of this node, or on a
   /// shared store of any node) left running. On a shared store a build a live node plans is
   /// not one of them (pg_build_store.h says how that is known).

@@ -169,22 +169,102 @@ std::optional<api::JobEvent> PgBuildStore::transition(const std::string& id,
   std::lock_guard locks(locks_mutex_);
   const bool to_running = change.to == JobState::running;
   if (to_running && !try_run_lock(id)) return std::nullopt;  // another node is starting it
-  std::optional<api::JobEvent> event;
+  std::optional<BuildStart> applied;
   try {
     std::lock_guard lock(write_mutex_);
-    event = apply_transition(id, from, change);
+    applied = apply_transition(id, from, change);
   } catch (...) {
     if (to_running) run_unlock(id);
     throw;
   }
   // A change that did not apply leaves the lock as it was, unless it was taken for it.
-  if (to_running ? !event : event.has_value()) run_unlock(id);
-  return event;
+  if (to_running ? !applied : applied.has_value()) run_unlock(id);
+  if (!applied) return std::nullopt;
+  return std::move(applied->event);
 }
 
-std::optional<api::JobEvent> PgBuildStore::apply_transition(const std::string& id,
-                                                            std::initializer_list<JobState> from,
-                                                            const BuildTransition& change) {
+std::optional<BuildStart> PgBuildStore::start(const std::string& id) {
+  std::lock_guard locks(locks_mutex_);
+  if (!try_run_lock(id)) return std::nullopt;
+  std::optional<BuildStart> started;
+  try {
+    std::lock_guard lock(write_mutex_);
+    started =
+        apply_transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true});
+  } catch (...) {
+    run_unlock(id);
+    throw;
+  }
+  if (!started) run_unlock(id);
+  return started;
+}
+
+std::optional<api::JobEvent> PgBuildStore::end_attempt(const std::string& id, std::int64_t attempt,
+                                                       const BuildTransition& change,
+                                                       const std::function<void()>& while_locked) {
+  std::lock_guard locks(locks_mutex_);
+  std::optional<BuildStart> ended;
+  {
+    std::lock_guard lock(write_mutex_);
+    pg::Transaction transaction(writer_);
+    // The row lock makes a requeue or a start by another node wait for this commit (or this
+    // check fail), so no other attempt's change can fall between the check and the commit.
+    const auto current = writer_.exec(
+        "SELECT 1 FROM builds WHERE id = $1 AND attempts = $2 AND state = 'running' FOR UPDATE",
+        {id, attempt});
+    if (current.rows() == 1) {
+      if (while_locked) while_locked();
+      ended = apply_transition(id, {JobState::running}, change, attempt);
+      transaction.commit();
+    }
+  }
+  // A refused run may have lost its lock with a session; unlocking a lock not held only
+  // earns a server warning.
+  if (ended || session_holds(kBuildRunLockClass, pg::printer_lock_key(id))) {
+    run_unlock(id);
+  } else {
+    running_here_.erase(id);
+  }
+  if (!ended) return std::nullopt;
+  return std::move(ended->event);
+}
+
+bool PgBuildStore::holds_run(const std::string& id, std::int64_t attempt) {
+  {
+    std::lock_guard locks(locks_mutex_);
+    const auto key = pg::printer_lock_key(id);
+    if (!session_holds(kBuildRunLockClass, key)) {
+      // Dropped with a lost session: taken back unless another node has it now.
+      if (!locks_.exec("SELECT pg_try_advisory_lock($1::int4, $2::int4)", {kBuildRunLockClass, key})
+               .boolean(0, 0)) {
+        return false;
+      }
+      running_here_.insert(id);
+    }
+  }
+  std::lock_guard lock(read_mutex_);
+  return reader_
+             .exec("SELECT 1 FROM builds WHERE id = $1 AND attempts = $2 AND state = 'running'",
+                   {id, attempt})
+             .rows() == 1;
+}
+
+bool PgBuildStore::session_holds(std::int32_t lock_class, std::int32_t key) {
+  // pg_locks shows the two int4 keys as oids (a negative key as its unsigned value) and
+  // objsubid 2 for the two-key form.
+  return locks_
+             .exec(
+                 "SELECT 1 FROM pg_locks WHERE locktype = 'advisory' AND granted"
+                 " AND pid = pg_backend_pid() AND classid = $1::int4::oid"
+                 " AND objid = $2::int4::oid AND objsubid = 2",
+                 {lock_class, key})
+             .rows() == 1;
+}
+
+std::optional<BuildStart> PgBuildStore::apply_transition(const std::string& id,
+                                                         std::initializer_list<JobState> from,
+                                                         const BuildTransition& change,
+                                                         std::optional<std::int64_t> fence) {
   api::JobEvent event;
   event.job_id = id;
   event.state = change.to;
@@ -201,20 +281,29 @@ std::optional<api::JobEvent> PgBuildStore::apply_transition(const std::string& i
       " attempts = attempts + CASE WHEN $7::boolean THEN 1 ELSE 0 END,"
       " started_at_ms = CASE WHEN $7::boolean THEN $8::bigint ELSE started_at_ms END,"
       " finished_at_ms = CASE WHEN $9::boolean THEN $8::bigint ELSE NULL END"
-      " WHERE id = $1 AND state = ANY($3::text[]) RETURNING id, event_seq)"
+      " WHERE id = $1 AND state = ANY($3::text[])"
+      " AND ($13::bigint IS NULL OR attempts = $13::bigint) RETURNING id, event_seq, attempts)"
       " INSERT INTO build_events (build_id, seq, state, error_code, error_message, at_ms)"
-      " SELECT id, event_seq, $2, $4, $5, $8::bigint FROM changed RETURNING seq",
+      " SELECT id, event_seq, $2, $4, $5, $8::bigint FROM changed"
+      " RETURNING seq, (SELECT attempts FROM changed)",
       {id, api::to_string(change.to), states_array(from), error_code(change.error),
        error_message(change.error), change.report.dump(), change.start_attempt, event.at_ms,
-       change.finish, planned, nlohmann::json(change.left_over_jobs).dump(), change.builds_needed});
+       change.finish, planned, nlohmann::json(change.left_over_jobs).dump(), change.builds_needed,
+       fence});
   if (changed.rows() == 0) return std::nullopt;
   event.id = static_cast<std::uint64_t>(changed.int64(0, 0));
-  return event;
+  return BuildStart{std::move(event), changed.int64(0, 1)};
 }
 
 void PgBuildStore::set_cancel_requested(const std::string& id) {
   std::lock_guard lock(write_mutex_);
   writer_.exec("UPDATE builds SET cancel_requested = true WHERE id = $1", {id});
+}
+
+void PgBuildStore::notify_progress(const api::JobEvent& event) {
+  const std::string payload = nlohmann::json(event).dump();
+  std::lock_guard lock(write_mutex_);
+  writer_.exec("SELECT pg_notify($1, $2)", {kBuildProgressChannel, payload});
 }
 
 std::vector<std::string> PgBuildStore::abandoned_running() {
@@ -229,14 +318,8 @@ std::vector<std::string> PgBuildStore::abandoned_running() {
 
 bool PgBuildStore::lead_batching() {
   std::lock_guard locks(locks_mutex_);
-  // A session lock is counted: take it only while it is not held, so one unlock (the end of
-  // the session) is enough.
-  const auto held = locks_.exec(
-      "SELECT 1 FROM pg_locks WHERE locktype = 'advisory' AND granted"
-      " AND pid = pg_backend_pid() AND classid = $1::int4::oid AND objid = $2::int4::oid"
-      " AND objsubid = 2",
-      {kBatchingLockClass, 0});
-  if (held.rows() == 1) return true;
+  // Taken only while it is not held, so one unlock (the end of the session) is enough.
+  if (session_holds(kBatchingLockClass, 0)) return true;
   return locks_.exec("SELECT pg_try_advisory_lock($1::int4, $2::int4)", {kBatchingLockClass, 0})
       .boolean(0, 0);
 }

@@ -18,12 +18,17 @@
 // (READ COMMITTED re-reads a row it waited for), so a job's print joins one batch build only.
 // lead_batching() additionally lets one node at a time run the batch rounds.
 //
-// Limit: the advisory locks live as long as their session; after a lost connection (which
-// pg::Connection replaces by itself) a build being planned is no longer marked as live, and a
-// node starting meanwhile would plan it again (the later commit wins; the files are the same
-// jobs packed the same way).
+// A lost connection: the advisory locks live as long as their session, so after one (which
+// pg::Connection replaces by itself) a build being planned is no longer marked as live, and
+// another node's sweep may requeue it and plan it again. Each run is therefore an attempt with
+// a fencing number (the row's attempt count): its files go to an attempt folder of their own
+// (attempt_dirs.h) and only the run whose number the row still has ends it (end_attempt), with
+// the row locked while its files are promoted. The planning node checks its run every 500 ms
+// (holds_run), taking the lock back if nobody took it, and stops a run it lost.
 //
-// Events: a trigger NOTIFYs kBuildEventsChannel with the build's id at each state event.
+// Events: a trigger NOTIFYs kBuildEventsChannel with the build's id at each state event; the
+// planning node NOTIFYs its progress events on kBuildProgressChannel (not stored: a stream
+// that missed one sees the next).
 
 #include <mutex>
 #include <set>
@@ -36,6 +41,8 @@
 namespace countershade::server {
 
 inline constexpr std::string_view kBuildEventsChannel = "countershade_build_events";
+/// The progress of a build being planned, as a JSON progress event, for the other nodes' streams.
+inline constexpr std::string_view kBuildProgressChannel = "countershade_build_progress";
 /// The first key of the build run locks (the printers' class is 1729, the batching lock's 1731).
 inline constexpr std::int32_t kBuildRunLockClass = 1730;
 
@@ -51,7 +58,16 @@ class PgBuildStore final : public BuildStore {
   std::optional<api::JobEvent> transition(const std::string& id,
                                           std::initializer_list<api::JobState> from,
                                           const BuildTransition& change) override;
+  /// Only with the build's run lock taken (nullopt when another session has it).
+  std::optional<BuildStart> start(const std::string& id) override;
+  /// Lets the run lock go, whether the change applied or not: the run is over here.
+  std::optional<api::JobEvent> end_attempt(const std::string& id, std::int64_t attempt,
+                                           const BuildTransition& change,
+                                           const std::function<void()>& while_locked) override;
+  bool holds_run(const std::string& id, std::int64_t attempt) override;
   void set_cancel_requested(const std::string& id) override;
+  /// NOTIFY on kBuildProgressChannel with the event as JSON.
+  void notify_progress(const api::JobEvent& event) override;
   /// The running builds whose run lock nobody holds; this session holds each one's lock on
   /// return, until the caller's transition out of "running".
   std::vector<std::string> abandoned_running() override;
@@ -78,10 +94,16 @@ class PgBuildStore final : public BuildStore {
   std::optional<Tombstone> tombstone(const std::string& id) override;
 
  private:
-  /// The statement of a transition on the writer; the caller holds write_mutex_.
-  std::optional<api::JobEvent> apply_transition(const std::string& id,
-                                                std::initializer_list<api::JobState> from,
-                                                const BuildTransition& change);
+  /// The statement of a transition on the writer, applied only while the row's attempt count
+  /// is `fence` when one is given; the caller holds write_mutex_. Returns the event and the
+  /// attempt count after the change.
+  std::optional<BuildStart> apply_transition(const std::string& id,
+                                             std::initializer_list<api::JobState> from,
+                                             const BuildTransition& change,
+                                             std::optional<std::int64_t> fence = std::nullopt);
+  /// Whether this session holds the advisory lock (lock_class, key); the caller holds
+  /// locks_mutex_. Session locks are counted: a second take would need a second unlock.
+  bool session_holds(std::int32_t lock_class, std::int32_t key);
   /// The build's run lock on locks_; the caller holds locks_mutex_.
   bool try_run_lock(const std::string& id);
   void run_unlock(const std::string& id);

@@ -257,6 +257,48 @@ std::optional<api::JobEvent> SqliteBuildStore::transition(const std::string& id,
                                                           const BuildTransition& change) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
+  auto event = apply_transition(id, from, change);
+  if (event) transaction.commit();
+  return event;
+}
+
+std::optional<BuildStart> SqliteBuildStore::start(const std::string& id) {
+  std::lock_guard lock(write_mutex_);
+  sqlite::Transaction transaction(writer_);
+  auto event =
+      apply_transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true});
+  if (!event) return std::nullopt;
+  const auto attempt = running_attempt_locked(id);
+  transaction.commit();
+  return BuildStart{std::move(*event), attempt.value_or(0)};
+}
+
+std::optional<api::JobEvent> SqliteBuildStore::end_attempt(
+    const std::string& id, std::int64_t attempt, const BuildTransition& change,
+    const std::function<void()>& while_locked) {
+  std::lock_guard lock(write_mutex_);
+  sqlite::Transaction transaction(writer_);
+  if (running_attempt_locked(id) != attempt) return std::nullopt;
+  if (while_locked) while_locked();
+  auto event = apply_transition(id, {JobState::running}, change);
+  if (event) transaction.commit();
+  return event;
+}
+
+bool SqliteBuildStore::holds_run(const std::string& id, std::int64_t attempt) {
+  std::lock_guard lock(write_mutex_);
+  return running_attempt_locked(id) == attempt;
+}
+
+std::optional<std::int64_t> SqliteBuildStore::running_attempt_locked(const std::string& id) {
+  auto query = writer_.prepare("SELECT attempts FROM builds WHERE id = ?1 AND state = 'running'");
+  query.bind(1, id);
+  if (!query.step()) return std::nullopt;
+  return query.column_int64(0);
+}
+
+std::optional<api::JobEvent> SqliteBuildStore::apply_transition(
+    const std::string& id, std::initializer_list<JobState> from, const BuildTransition& change) {
   const auto next = next_state_event(writer_, "builds", id, from);
   if (!next) return std::nullopt;
   api::JobEvent event;
@@ -291,7 +333,6 @@ std::optional<api::JobEvent> SqliteBuildStore::transition(const std::string& id,
       .bind(12, change.builds_needed)
       .run();
   append_state_event(writer_, kEvents, event);
-  transaction.commit();
   return event;
 }
 

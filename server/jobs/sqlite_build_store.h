@@ -21,7 +21,14 @@ class SqliteBuildStore final : public BuildStore {
   std::optional<api::JobEvent> transition(const std::string& id,
                                           std::initializer_list<api::JobState> from,
                                           const BuildTransition& change) override;
+  std::optional<BuildStart> start(const std::string& id) override;
+  std::optional<api::JobEvent> end_attempt(const std::string& id, std::int64_t attempt,
+                                           const BuildTransition& change,
+                                           const std::function<void()>& while_locked) override;
+  /// One node per data dir: the run is this node's while the build is running in it.
+  bool holds_run(const std::string& id, std::int64_t attempt) override;
   void set_cancel_requested(const std::string& id) override;
+  void notify_progress(const api::JobEvent&) override {}
   /// Every running build: one node per data dir, so at its start none is planned.
   std::vector<std::string> abandoned_running() override;
   bool lead_batching() override { return true; }
@@ -47,6 +54,12 @@ class SqliteBuildStore final : public BuildStore {
   std::optional<Tombstone> tombstone(const std::string& id) override;
 
  private:
+  /// The change, in the caller's transaction; the caller holds write_mutex_.
+  std::optional<api::JobEvent> apply_transition(const std::string& id,
+                                                std::initializer_list<api::JobState> from,
+                                                const BuildTransition& change);
+  /// The build's attempt count, when it is running; the caller holds write_mutex_.
+  std::optional<std::int64_t> running_attempt_locked(const std::string& id);
   /// A batch build spooled or given up (or unknown); the caller holds write_mutex_.
   bool batch_settled_locked(const std::string& build_id);
 

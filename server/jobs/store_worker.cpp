@@ -3,8 +3,8 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include "server/jobs/attempt_dirs.h"
 #include "server/jobs/durable_commit.h"
-#include "server/jobs/upload_file.h"
 #include "server/log.h"
 
 namespace countershade::server {
@@ -13,40 +13,8 @@ namespace {
 using api::JobState;
 namespace fs = std::filesystem;
 
-constexpr std::string_view kAttemptPrefix = "attempt-";
 // Between tries of a commit whose connection was lost.
 constexpr std::chrono::milliseconds kCommitRetry{200};
-
-/// Attempt folders of earlier attempts: a worker that died (or lost its lease) left them. One
-/// still being written by a late worker fails it, which cannot commit anyway.
-void remove_earlier_attempts(const fs::path& job_dir, const fs::path& keep) {
-  std::error_code ignored;
-  std::vector<fs::path> stale;
-  for (const auto& entry : fs::directory_iterator(job_dir, ignored)) {
-    if (entry.path().filename().string().starts_with(kAttemptPrefix) && entry.path() != keep) {
-      stale.push_back(entry.path());
-    }
-  }
-  for (const auto& path : stale) fs::remove_all(path, ignored);
-}
-
-/// Moves the attempt's results into the job's folder, one rename each (a folder such as
-/// previews/ replaces the one there), then removes the empty attempt folder. Called with the
-/// job's row locked by the fenced commit.
-void promote(const fs::path& attempt_dir) {
-  // Gone: promoted by an earlier try of this commit, whose answer the connection lost.
-  if (!fs::exists(attempt_dir)) return;
-  const auto job_dir = attempt_dir.parent_path();
-  std::vector<fs::path> results;
-  for (const auto& entry : fs::directory_iterator(attempt_dir)) results.push_back(entry.path());
-  for (const auto& from : results) {
-    const auto to = job_dir / from.filename();
-    if (fs::is_directory(to)) fs::remove_all(to);
-    fs::rename(from, to);
-  }
-  fsync_directory(job_dir);
-  fs::remove(attempt_dir);
-}
 
 void set_thread_nice(int nice) {
   // Linux: the nice value is per thread; best effort, like the in-process queue's workers.
@@ -67,7 +35,7 @@ StoreWorker::~StoreWorker() {
 
 fs::path StoreWorker::attempt_dir(const fs::path& jobs_dir, const std::string& id,
                                   std::int64_t attempt) {
-  return jobs_dir / id / (std::string(kAttemptPrefix) + std::to_string(attempt));
+  return server::attempt_dir(jobs_dir / id, attempt);
 }
 
 void StoreWorker::start() {
@@ -303,7 +271,7 @@ std::optional<api::JobEvent> StoreWorker::commit_once(const Claim& claim, const 
       [&] {
         return store_.transition_fenced(
             claim.job_id, claim.attempt, change,
-            succeeded ? std::function<void()>([&] { promote(dir); }) : std::function<void()>());
+            succeeded ? std::function<void()>([&] { promote_attempt(dir); }) : std::function<void()>());
       });
 }
 

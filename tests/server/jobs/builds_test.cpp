@@ -392,6 +392,8 @@ TEST_F(Builds, BuildsQueuedOrRunningAtARestartArePlannedAgainAndLoseNothing) {
                                  {.to = api::JobState::running, .start_attempt = true}));
     fs::create_directories(data / "builds" / killed_id);
     std::ofstream(data / "builds" / killed_id / "result.wrl") << "#VRML V2.0 utf8\nShape {";
+    fs::create_directories(data / "builds" / killed_id / "attempt-1");
+    std::ofstream(data / "builds" / killed_id / "attempt-1" / "result.wrl") << "#VRML V2.0";
     std::ofstream(data / "builds" / killed_id / ".report.json.tmp-a1b2c3") << "{";
   }
   start();
@@ -406,6 +408,13 @@ TEST_F(Builds, BuildsQueuedOrRunningAtARestartArePlannedAgainAndLoseNothing) {
   EXPECT_EQ(wait_for_build(port(), killed_id, kFinished)["attempts"], 2);
   EXPECT_EQ(wait_for_build(port(), stopped_id, kFinished)["attempts"], 2);
   EXPECT_FALSE(fs::exists(data / "builds" / killed_id / ".report.json.tmp-a1b2c3"));
+  // Each run wrote to its attempt's folder; the one that succeeded promoted its files, and
+  // none is left.
+  for (const auto& id : {stopped_id, queued_id, killed_id}) {
+    for (const auto& entry : fs::directory_iterator(data / "builds" / id)) {
+      EXPECT_FALSE(entry.path().filename().string().starts_with("attempt-")) << entry.path();
+    }
+  }
   // The killed build's history says what happened: it ran, went back to queued, ran again.
   std::vector<std::string> states;
   for (const auto& e : read_events(port(), "/api/v1/builds/" + killed_id + "/events")) {

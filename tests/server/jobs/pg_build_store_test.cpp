@@ -1,7 +1,9 @@
 // The build store on PostgreSQL (issue 17), as two api nodes use it: two stores on one schema.
 // Two batch planners racing over the same waiting prints put each job into one batch build
 // only; a build running on a live node is not "abandoned" to another, one whose node is gone
-// is; one node at a time leads the batch rounds; and a build's row reads back as written.
+// is; a run whose lock a lost connection dropped takes it back, or is fenced out by the run
+// another node started meanwhile; one node at a time leads the batch rounds; and a build's row
+// reads back as written.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -12,6 +14,8 @@
 #include "server/jobs/job_id.h"
 #include "server/jobs/job_store.h"
 #include "server/jobs/pg_build_store.h"
+#include "server/storage/pg_connection.h"
+#include "server/storage/pg_printer_locks.h"
 #include "support/pg_cluster.h"
 
 namespace countershade::testing {
@@ -67,6 +71,7 @@ TEST_F(PgBuildStoreTest, TwoPlannersAtOnceNeverPutAJobIntoTwoBuilds) {
   const auto planner = [&](server::PgBuildStore& store, int offset) {
     for (int round = 0; round < 20; ++round) {
       std::vector<std::string> slice;
+      slice.reserve(30);
       for (int i = 0; i < 30; ++i) slice.push_back(jobs[(offset + round * 7 + i) % kJobs]);
       auto build = queued_build(slice);
       if (store.insert_batch(build, "z1", std::nullopt)) {
@@ -124,6 +129,95 @@ TEST_F(PgBuildStoreTest, ABuildIsAbandonedOnlyOnceTheNodeRunningItIsGone) {
                              {.to = JobState::running, .start_attempt = true}));
   EXPECT_TRUE(b->abandoned_running().empty());
   EXPECT_EQ(b->find(build.id)->attempts, 2);
+}
+
+/// The backend holding the build's run lock, 0 for none.
+int run_lock_holder(pg::Connection& admin, const std::string& id) {
+  const auto rows = admin.exec(
+      "SELECT pid FROM pg_locks WHERE locktype = 'advisory' AND granted"
+      " AND classid = $1::int4::oid AND objid = $2::int4::oid AND objsubid = 2",
+      {server::kBuildRunLockClass, pg::printer_lock_key(id)});
+  return rows.rows() == 0 ? 0 : static_cast<int>(rows.int64(0, 0));
+}
+
+/// Ends the session holding the build's run lock, as a database restart or a cut network
+/// would, and waits until the server has let the lock go.
+void cut_run_lock(pg::Connection& admin, const std::string& id) {
+  const int holder = run_lock_holder(admin, id);
+  ASSERT_NE(holder, 0);
+  admin.exec("SELECT pg_terminate_backend($1)", {holder});
+  ASSERT_TRUE(soon([&] { return run_lock_holder(admin, id) == 0; }));
+}
+
+/// holds_run, past the error of the one statement that finds its connection gone.
+bool holds_run(server::PgBuildStore& store, const std::string& id, std::int64_t attempt) {
+  for (int tries = 0;; ++tries) {
+    try {
+      return store.holds_run(id, attempt);
+    } catch (const pg::PgError& e) {
+      if (!e.is_connection_error() || tries == 3) throw;
+    }
+  }
+}
+
+TEST_F(PgBuildStoreTest, ARunThatLostItsLockTakesItBackOrIsFencedOut) {
+  pg::Connection admin(url_);
+  auto a = node();
+  auto b = node();
+  const auto build = queued_build({server::new_job_id()});
+  a->insert(build);
+  const auto first = a->start(build.id);
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->attempt, 1);
+  EXPECT_EQ(first->event.state, JobState::running);
+  EXPECT_FALSE(b->start(build.id));
+  EXPECT_TRUE(holds_run(*a, build.id, 1));
+  EXPECT_FALSE(holds_run(*a, build.id, 2)) << "not the row's attempt";
+
+  // a's lock session ends and nobody takes the build meanwhile: a takes its lock back, and b
+  // sees a live run.
+  cut_run_lock(admin, build.id);
+  EXPECT_TRUE(holds_run(*a, build.id, 1));
+  EXPECT_NE(run_lock_holder(admin, build.id), 0);
+  EXPECT_TRUE(b->abandoned_running().empty());
+
+  // Again, and this time b's sweep is first: requeued and started as attempt 2.
+  cut_run_lock(admin, build.id);
+  std::vector<std::string> abandoned;
+  ASSERT_TRUE(soon([&] { return !(abandoned = b->abandoned_running()).empty(); }));
+  ASSERT_TRUE(b->transition(build.id, {JobState::running}, {.to = JobState::queued}));
+  const auto second = b->start(build.id);
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->attempt, 2);
+  EXPECT_FALSE(holds_run(*a, build.id, 1)) << "b holds the lock";
+
+  // a's late commit is refused before its files could be promoted; b's is taken.
+  bool a_promoted = false;
+  EXPECT_FALSE(a->end_attempt(build.id, 1, {.to = JobState::succeeded, .finish = true},
+                              [&] { a_promoted = true; }));
+  EXPECT_FALSE(a_promoted);
+  EXPECT_EQ(b->find(build.id)->state, JobState::running);
+  bool b_promoted = false;
+  EXPECT_TRUE(b->end_attempt(build.id, 2, {.to = JobState::succeeded, .finish = true},
+                             [&] { b_promoted = true; }));
+  EXPECT_TRUE(b_promoted);
+  const auto done = b->find(build.id);
+  EXPECT_EQ(done->state, JobState::succeeded);
+  EXPECT_EQ(done->attempts, 2);
+  EXPECT_TRUE(soon([&] { return run_lock_holder(admin, build.id) == 0; }))
+      << "the end of the run lets its lock go";
+}
+
+TEST_F(PgBuildStoreTest, AFailingPromotionRollsTheEndOfTheRunBack) {
+  auto a = node();
+  const auto build = queued_build({server::new_job_id()});
+  a->insert(build);
+  ASSERT_TRUE(a->start(build.id));
+  EXPECT_THROW(a->end_attempt(build.id, 1, {.to = JobState::succeeded, .finish = true},
+                              [] { throw std::runtime_error("disk gone"); }),
+               std::runtime_error);
+  EXPECT_EQ(a->find(build.id)->state, JobState::running);
+  EXPECT_TRUE(a->end_attempt(build.id, 1, {.to = JobState::failed, .finish = true}, {}));
 }
 
 TEST_F(PgBuildStoreTest, OneNodeAtATimeLeadsTheBatchRounds) {

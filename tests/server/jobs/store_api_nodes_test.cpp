@@ -4,6 +4,7 @@
 // (its event stream) and downloaded at the other; a build made at one is seen, downloaded and
 // printed at the other; the printer is driven by one node only, and every print (three jobs'
 // automatic prints and the build's) is delivered once, into the one hot folder both nodes name.
+// A build's progress reaches the event streams of both api nodes, whichever of them plans it.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -135,6 +136,49 @@ TEST_F(StoreApiNodesTest, TwoApiNodesServeOneStoreAndOneDataDirAtOnce) {
                       {pg::kPrinterLockClass, pg::printer_lock_key("lab")})
                 .int64(0, 0),
             1);
+}
+
+TEST_F(StoreApiNodesTest, ABuildsProgressReachesTheStreamsOfBothApiNodes) {
+  const auto a = node("api");
+  const auto b = node("api");
+  const auto worker = node("worker");
+  std::vector<std::string> jobs;
+  for (int i = 0; i < 3; ++i) {
+    const auto created =
+        upload_raw(a->port(), sphere_ply(2), "?filename=ball.ply&params=%7B%22rays%22%3A16%7D");
+    ASSERT_EQ(created.status, 201u) << created.body;
+    jobs.push_back(created.json()["id"]);
+  }
+  for (const auto& id : jobs) {
+    ASSERT_EQ(wait_for_state(a->port(), id, {"succeeded", "failed", "canceled"})["state"],
+              "succeeded");
+  }
+  // The first build keeps b's one build worker busy, so the second waits queued while both
+  // nodes' streams open on it; then one node plans it (b, or a by its sweep), and the other's
+  // stream hears the progress only through the store.
+  const json slow = {{"jobs", {jobs[0], jobs[1]}}, {"rotate", "free"}};  // seconds of search
+  ASSERT_EQ(post_json(b->port(), "/api/v1/builds", slow).status, 201u);
+  const auto created = post_json(b->port(), "/api/v1/builds", {{"jobs", jobs}});
+  ASSERT_EQ(created.status, 201u) << created.body;
+  const std::string build_id = created.json()["id"];
+  const auto follow = [&](std::uint16_t port) {
+    return std::async(std::launch::async, [port, &build_id] {
+      return read_events(port, "/api/v1/builds/" + build_id + "/events", {},
+                         std::chrono::seconds(120));
+    });
+  };
+  auto at_a = follow(a->port());
+  auto at_b = follow(b->port());
+  for (auto* stream : {&at_a, &at_b}) {
+    int progress = 0;
+    std::vector<std::string> states;
+    for (const auto& event : stream->get()) {
+      if (event.event == "state") states.push_back(event.data["state"]);
+      progress += event.event == "progress" ? 1 : 0;
+    }
+    EXPECT_EQ(states, (std::vector<std::string>{"queued", "running", "succeeded"}));
+    EXPECT_GT(progress, 0) << (stream == &at_a ? "a" : "b") << " heard no progress";
+  }
 }
 
 }  // namespace
