@@ -66,15 +66,19 @@ void HttpSession::read_header() {
   }
   // Keep-alive: wait up to the idle timeout for the next request's first byte; meanwhile the
   // connection may be closed for a new client when the server is at its connection limit.
+  // Idle since its answer went out (answer_stamp_), not since this handler ran.
   stream_.expires_after(context_.config.idle_timeout);
-  idle_ticket_ = context_.idle.add([weak = weak_from_this()] {
-    if (auto self = weak.lock()) {
-      net::post(self->stream_.get_executor(), [self] {
-        // Only if still idle: a request whose first bytes came meanwhile is served, not cut.
-        if (self->idle_ticket_ != 0) self->stream_.close();
-      });
-    }
-  });
+  idle_ticket_ = context_.idle.add(
+      [weak = weak_from_this()](std::uint64_t ticket) {
+        if (auto self = weak.lock()) {
+          net::post(self->stream_.get_executor(), [self, ticket] {
+            // Only if still idle under that ticket: a request whose first bytes came meanwhile
+            // is served, not cut, and so is the connection idle anew after its answer.
+            if (self->idle_ticket_ == ticket) self->stream_.close();
+          });
+        }
+      },
+      IdleConnections::Kind::between_requests, answer_stamp_);
   if (idle_ticket_ == 0) return close();  // the server is draining: no next request
   stream_.async_read_some(
       buffer_.prepare(4096),
@@ -85,11 +89,11 @@ bool HttpSession::watch_silence() {
   // Until its first byte arrives a new connection holds nothing up but a drain: the drain
   // closes it (through IdleConnections) rather than wait out its header timeout.
   idle_ticket_ = context_.idle.add(
-      [weak = weak_from_this()] {
+      [weak = weak_from_this()](std::uint64_t ticket) {
         if (auto self = weak.lock()) {
-          net::post(self->stream_.get_executor(), [self] {
+          net::post(self->stream_.get_executor(), [self, ticket] {
             // A request whose first bytes came meanwhile is served, not cut.
-            if (self->idle_ticket_ != 0 && !self->header_parser_->got_some()) {
+            if (self->idle_ticket_ == ticket && !self->header_parser_->got_some()) {
               self->stream_.close();
             }
           });
@@ -306,6 +310,9 @@ void HttpSession::write_some(Serializer* serializer, bool close_after) {
   // The deadline restarts with every piece sent, as an upload's does with every piece
   // received: a large result reaches a slow client; a client that stops reading is cut off.
   stream_.expires_after(context_.config.header_timeout);
+  // Taken before the bytes go out: if these are the answer's last, the connection is idle
+  // from here in the order of idleness (idle_connections.h).
+  answer_stamp_ = context_.idle.stamp();
   http::async_write_some(
       stream_, *serializer,
       [self = shared_from_this(), serializer, close_after](beast::error_code ec, std::size_t) {

@@ -74,7 +74,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::shared_ptr<void> response_;  // the response being written
   std::shared_ptr<void> connection_lease_;
   std::size_t drained_bytes_ = 0;
-  std::uint64_t idle_ticket_ = 0;  // while waiting for a keep-alive request (idle_connections.h)
+  std::uint64_t idle_ticket_ = 0;   // while waiting for a keep-alive request (idle_connections.h)
+  std::uint64_t answer_stamp_ = 0;  // taken as the last piece of an answer was being sent
 };
 
 }  // namespace countershade::server

@@ -5,10 +5,14 @@
 
 namespace countershade::server {
 
-std::uint64_t IdleConnections::add(Close close, Kind kind) {
+std::uint64_t IdleConnections::stamp() {
+  return next_stamp_.fetch_add(1);
+}
+
+std::uint64_t IdleConnections::add(Close close, Kind kind, std::uint64_t since) {
+  const auto ticket = since != 0 ? since : stamp();
   std::lock_guard lock(mutex_);
   if (draining_) return 0;
-  const auto ticket = next_ticket_++;
   idle_.emplace(ticket, Entry{std::move(close), kind});
   return ticket;
 }
@@ -20,17 +24,19 @@ void IdleConnections::remove(std::uint64_t ticket) {
 
 bool IdleConnections::close_oldest() {
   Close close;
+  std::uint64_t ticket = 0;
   {
     std::lock_guard lock(mutex_);
     const auto oldest = std::find_if(idle_.begin(), idle_.end(), [](const auto& entry) {
       return entry.second.kind == Kind::between_requests;
     });
     if (oldest == idle_.end()) return false;
+    ticket = oldest->first;
     close = std::move(oldest->second.close);
     idle_.erase(oldest);
   }
   // Outside the lock: the connection's strand may be removing itself meanwhile.
-  close();
+  close(ticket);
   return true;
 }
 
@@ -41,7 +47,13 @@ void IdleConnections::drain() {
     draining_ = true;
     closing.swap(idle_);
   }
-  for (auto& [ticket, entry] : closing) entry.close();
+  for (auto& [ticket, entry] : closing) entry.close(ticket);
+}
+
+std::size_t IdleConnections::count(Kind kind) const {
+  std::lock_guard lock(mutex_);
+  return static_cast<std::size_t>(std::count_if(
+      idle_.begin(), idle_.end(), [kind](const auto& entry) { return entry.second.kind == kind; }));
 }
 
 }  // namespace countershade::server

@@ -1,10 +1,12 @@
-// The HTTP pieces without a network: multipart streaming, targets, config, auth, ids.
+// The HTTP pieces without a network: multipart streaming, targets, config, auth, ids, the
+// order of idle connections.
 #include <gtest/gtest.h>
 
 #include "api/job.h"
 #include "api/job_event.h"
 #include "server/config.h"
 #include "server/http/auth.h"
+#include "server/http/idle_connections.h"
 #include "server/http/multipart_parser.h"
 #include "server/http/upload_receiver.h"
 #include "server/http/url.h"
@@ -170,6 +172,42 @@ TEST(ApiTypes, JobAndEventRoundTrip) {
   EXPECT_EQ(api::state_id_of("4.12").value_or(0), 4u);
   EXPECT_FALSE(api::state_id_of("x"));
   EXPECT_EQ(nlohmann::json(event).get<api::JobEvent>().progress_index, 12u);
+}
+
+// Two connections answered one after the other whose write handlers ran the other way round
+// (a loaded machine): the one answered first is still the one idle longest.
+TEST(IdleConnections, TheConnectionAnsweredFirstIsClosedFirstWhicheverIsListedFirst) {
+  using Kind = IdleConnections::Kind;
+  IdleConnections idle;
+  std::vector<std::string> closed;
+  const auto answered_first = idle.stamp();
+  const auto answered_second = idle.stamp();
+  idle.add([&](std::uint64_t) { closed.push_back("silent"); }, Kind::silent);
+  idle.add([&](std::uint64_t) { closed.push_back("second"); }, Kind::between_requests,
+           answered_second);
+  idle.add([&](std::uint64_t) { closed.push_back("first"); }, Kind::between_requests,
+           answered_first);
+  EXPECT_EQ(idle.count(Kind::between_requests), 2u);
+  EXPECT_EQ(idle.count(Kind::silent), 1u);
+  EXPECT_TRUE(idle.close_oldest());
+  EXPECT_TRUE(idle.close_oldest());
+  EXPECT_FALSE(idle.close_oldest()) << "a silent connection is never closed for room";
+  EXPECT_EQ(closed, (std::vector<std::string>{"first", "second"}));
+  EXPECT_EQ(idle.count(Kind::between_requests), 0u);
+}
+
+// A close is told the ticket it was chosen under: the connection compares it with its own, so
+// one that began a request, was answered and is idle anew (a newer ticket) stays open.
+TEST(IdleConnections, CloseIsToldTheTicketItWasChosenUnder) {
+  IdleConnections idle;
+  std::vector<std::uint64_t> told;
+  const auto older = idle.add([&](std::uint64_t ticket) { told.push_back(ticket); });
+  const auto newer = idle.add([&](std::uint64_t ticket) { told.push_back(ticket); });
+  EXPECT_LT(older, newer);
+  EXPECT_TRUE(idle.close_oldest());
+  idle.drain();
+  EXPECT_EQ(told, (std::vector<std::uint64_t>{older, newer}));
+  EXPECT_EQ(idle.add([](std::uint64_t) {}), 0u) << "draining: no connection is listed";
 }
 
 }  // namespace
