@@ -83,6 +83,14 @@ void Server::drain() {
   }
 }
 
+std::size_t Server::open_connections() const {
+  return listener_ ? listener_->open_connections() : 0;
+}
+
+std::size_t Server::idle_connections() const {
+  return idle_.count(IdleConnections::Kind::between_requests);
+}
+
 std::string Server::url() const {
   const bool v6 = config_.listen_host.find(':') != std::string::npos;
   return "http://" + (v6 ? "[" + config_.listen_host + "]" : config_.listen_host) + ":" +

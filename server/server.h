@@ -5,6 +5,7 @@
 // finish, event streams end with a last event, idle keep-alive connections close), stops
 // running jobs (they are queued again for the next start) and joins every thread.
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -43,6 +44,11 @@ class Server {
   std::string url() const;
   JobService& service() { return *service_; }
   BuildService& builds() { return *builds_; }
+  /// Connections holding one of max_connections' slots: open, or closed and not yet let go by
+  /// their session (a client's close is noticed when its read completes).
+  std::size_t open_connections() const;
+  /// Keep-alive connections listed as idle between requests (server/http/idle_connections.h).
+  std::size_t idle_connections() const;
 
  private:
   void drain();

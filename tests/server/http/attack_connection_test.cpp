@@ -41,6 +41,23 @@ class ConnectionAttacks : public ::testing::Test {
   }
   std::uint16_t port() const { return server_->port(); }
 
+  /// Waits (5 s at most) until the server counts `open` connections, `idle` of them listed as
+  /// idle between requests. What a client sees comes before the server's own view: an answer
+  /// is read before the server's write handler lists the connection as idle, and a client's
+  /// close is noticed only when the server's read completes.
+  ::testing::AssertionResult settles_at(std::size_t open, std::size_t idle) {
+    const auto deadline = Clock::now() + 5s;
+    while (server_->open_connections() != open || server_->idle_connections() != idle) {
+      if (Clock::now() > deadline) {
+        return ::testing::AssertionFailure()
+               << server_->open_connections() << " open and " << server_->idle_connections()
+               << " idle, not " << open << " and " << idle;
+      }
+      std::this_thread::sleep_for(1ms);
+    }
+    return ::testing::AssertionSuccess();
+  }
+
   /// The server still answers a normal request.
   void expect_healthy() {
     const auto response = http_get(port(), "/healthz");
@@ -218,36 +235,40 @@ TEST_F(ConnectionAttacks, AtTheLimitTheOldestIdleKeepAliveConnectionMakesRoom) {
     kept.push_back(std::make_unique<RawConnection>(port()));
     ASSERT_TRUE(kept.back()->send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
     ASSERT_EQ(kept.back()->read_responses(1, 5s).size(), 1u);
-    std::this_thread::sleep_for(20ms);
   }
+  ASSERT_TRUE(settles_at(4, 4));
   // A new client is served, not refused; the connection idle longest was closed for it.
   const auto t0 = Clock::now();
   expect_healthy();
   EXPECT_TRUE(kept[0]->read_until_closed(5s).closed);
   EXPECT_LT(Clock::now() - t0, 2s);
   for (std::size_t i = 1; i < kept.size(); ++i) EXPECT_FALSE(kept[i]->peer_closed()) << i;
-  // A kept connection still works, and is idle anew. With the limit reached again, the next
-  // new client takes the place of the one idle longest now: the third.
+  // Until the server has let go of the closed one and of the new client's connection (which
+  // that client closed, idle), it is still at its limit.
+  ASSERT_TRUE(settles_at(3, 3));
+  // A kept connection still works, and is idle anew (its first answer is still among those it
+  // has read: the second is the new one). With the limit reached again, the next new client
+  // takes the place of the one idle longest now: the third.
   ASSERT_TRUE(kept[1]->send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
-  ASSERT_EQ(kept[1]->read_responses(1, 5s).size(), 1u);
+  ASSERT_EQ(kept[1]->read_responses(2, 5s).size(), 2u);
   kept.push_back(std::make_unique<RawConnection>(port()));
   ASSERT_TRUE(kept.back()->send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
   ASSERT_EQ(kept.back()->read_responses(1, 5s).size(), 1u);
+  ASSERT_TRUE(settles_at(4, 4));
   expect_healthy();
   EXPECT_TRUE(kept[2]->read_until_closed(5s).closed);
-  EXPECT_FALSE(kept[1]->peer_closed());
-  EXPECT_FALSE(kept[3]->peer_closed());
+  for (const std::size_t i : {1u, 3u, 4u}) EXPECT_FALSE(kept[i]->peer_closed()) << i;
 
   // Connections in the middle of a request are never closed for another: with every slot busy
   // a new client is refused.
   kept.clear();
-  std::this_thread::sleep_for(200ms);  // their slots are free again
+  ASSERT_TRUE(settles_at(0, 0));  // their slots are free again
   std::vector<std::unique_ptr<RawConnection>> busy;
   for (int i = 0; i < 4; ++i) {
     busy.push_back(std::make_unique<RawConnection>(port()));
     busy.back()->send("GET /healthz HTTP/1.1\r\nX: ");  // a header begun, never finished
   }
-  std::this_thread::sleep_for(200ms);
+  ASSERT_TRUE(settles_at(4, 0));  // all four accepted
   const auto refused = exchange(port(), "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n");
   ASSERT_EQ(refused.first.size(), 1u);
   EXPECT_EQ(refused.first[0].status, 503u);

@@ -110,6 +110,12 @@ void TestServer::stop() {
 server::JobService& TestServer::service() {
   return server_->service();
 }
+std::size_t TestServer::open_connections() const {
+  return server_->open_connections();
+}
+std::size_t TestServer::idle_connections() const {
+  return server_->idle_connections();
+}
 
 HoldingEngine::HoldingEngine() : real_(server::make_engine_adapter()) {}
 nlohmann::json HoldingEngine::apply_params(const nlohmann::json& request) {

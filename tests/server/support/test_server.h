@@ -3,6 +3,7 @@
 // plus helpers the server tests share: meshes as bytes, waiting for a job's state.
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -43,6 +44,10 @@ class TestServer {
   const server::ServerConfig& config() const { return config_; }
   /// The job service behind the HTTP API, for what a test cannot wait for (retention's clock).
   server::JobService& service();
+  /// Connections the server counts as open, and those listed idle between requests (see
+  /// server/server.h), for a test that must know the server's view before a new client.
+  std::size_t open_connections() const;
+  std::size_t idle_connections() const;
 
  private:
   server::ServerConfig config_;
