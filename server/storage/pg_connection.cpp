@@ -40,7 +40,33 @@ Param::Param(double value) {
   text_ = std::string(text.data(), end);
 }
 
-Connection::Connection(const std::string& conninfo) : conn_(PQconnectdb(conninfo.c_str())) {
+namespace {
+
+/// Our defaults first and the caller's string (expanded as dbname) after: libpq keeps the last
+/// value of a repeated keyword, so whatever the string sets wins.
+pg_conn* connect_with_defaults(const std::string& conninfo) {
+  constexpr std::array<std::pair<const char*, const char*>, 6> kDefaults = {{
+      {"connect_timeout", "10"},
+      {"keepalives", "1"},
+      {"keepalives_idle", "10"},
+      {"keepalives_interval", "5"},
+      {"keepalives_count", "3"},
+      {"tcp_user_timeout", "30000"},  // ms
+  }};
+  std::vector<const char*> keywords;
+  std::vector<const char*> values;
+  for (const auto& [keyword, value] : kDefaults) {
+    keywords.push_back(keyword);
+    values.push_back(value);
+  }
+  keywords.insert(keywords.end(), {"dbname", nullptr});
+  values.insert(values.end(), {conninfo.c_str(), nullptr});
+  return PQconnectdbParams(keywords.data(), values.data(), 1);
+}
+
+}  // namespace
+
+Connection::Connection(const std::string& conninfo) : conn_(connect_with_defaults(conninfo)) {
   if (conn_ == nullptr) throw PgError("08001", "out of memory while connecting", "");
   if (PQstatus(conn_) != CONNECTION_OK) {
     std::string message = tidy(PQerrorMessage(conn_));
@@ -48,9 +74,17 @@ Connection::Connection(const std::string& conninfo) : conn_(PQconnectdb(conninfo
     conn_ = nullptr;
     throw PgError("08001", std::move(message), "");
   }
+  set_session();
+}
+
+void Connection::set_session() {
   // Times are stored as integers (ms since the epoch); UTC only matters to now() in SQL.
   // NOTICEs ("relation already exists, skipping") would go to stderr: only warnings up.
-  execute("SET TIME ZONE 'UTC'; SET client_min_messages TO WARNING");
+  // Not through execute(): this runs inside the reconnect that execute() may make.
+  constexpr const char* kSettings = "SET TIME ZONE 'UTC'; SET client_min_messages TO WARNING";
+  PGresult* result = PQexec(conn_, kSettings);
+  if (result == nullptr || PQresultStatus(result) != PGRES_COMMAND_OK) fail(result, kSettings);
+  PQclear(result);
 }
 
 Connection::~Connection() {
@@ -72,6 +106,17 @@ Connection& Connection::operator=(Connection&& other) noexcept {
 
 bool Connection::is_open() const {
   return conn_ != nullptr && PQstatus(conn_) == CONNECTION_OK;
+}
+
+std::optional<std::string> Connection::option(std::string_view keyword) const {
+  if (conn_ == nullptr) return std::nullopt;
+  PQconninfoOption* options = PQconninfo(conn_);
+  std::optional<std::string> value;
+  for (auto* option = options; option != nullptr && option->keyword != nullptr; ++option) {
+    if (keyword == option->keyword && option->val != nullptr) value = option->val;
+  }
+  PQconninfoFree(options);
+  return value;
 }
 
 bool Connection::in_transaction() const {
@@ -120,6 +165,7 @@ void Connection::reconnect_if_lost() {
   if (PQstatus(conn_) != CONNECTION_OK) {
     throw PgError("08006", "reconnect failed: " + tidy(PQerrorMessage(conn_)), "");
   }
+  set_session();  // a new session: the old one's settings went with it
 }
 
 void Connection::fail(PGresult* result, std::string_view sql) {

@@ -57,6 +57,12 @@ class Connection {
   /// Connects to a URI ("postgresql://user@host:5432/db?connect_timeout=5") or key=value
   /// string; throws PgError (class 08) naming the reason when the server cannot be reached or
   /// refuses. The session's time zone is UTC.
+  ///
+  /// Unless the string sets them, a server that does not answer cannot hold a caller for
+  /// long: connect_timeout 10 s; TCP keepalives after 10 s idle, every 5 s, 3 probes; and
+  /// tcp_user_timeout 30 s for data sent and not acknowledged (a network that drops packets).
+  /// Without these an API call behind a statement to a vanished server waits for the kernel's
+  /// TCP retries, about 15 minutes.
   explicit Connection(const std::string& conninfo);
   ~Connection();
   Connection(Connection&& other) noexcept;
@@ -75,6 +81,8 @@ class Connection {
   bool transaction_failed() const;
   /// The connection is up, as far as libpq knows.
   bool is_open() const;
+  /// The value in use of a connection option ("connect_timeout"), nullopt when unset.
+  std::optional<std::string> option(std::string_view keyword) const;
 
   /// The socket to wait on for input (poll for POLLIN), -1 when there is no connection.
   int socket() const;
@@ -88,6 +96,8 @@ class Connection {
 
   /// Reconnects a connection libpq saw fail, unless a transaction was open on it.
   void reconnect_if_lost();
+  /// The settings every session of ours has (UTC, warnings and up); at connect and reconnect.
+  void set_session();
   [[noreturn]] void fail(pg_result* result, std::string_view sql);
 
   pg_conn* conn_ = nullptr;

@@ -146,6 +146,24 @@ TEST_F(PgConnectionTest, AnIdleConnectionTheServerHungUpOnReconnectsBeforeItsSta
     return ::poll(&fd, 1, 0) == 1;
   }));
   EXPECT_NE(connection.exec("SELECT pg_backend_pid()").int64(0, 0), pid);
+  // The new session has the settings the first one had, not the server's defaults.
+  EXPECT_EQ(connection.exec("SHOW client_min_messages").text(0, 0), "warning");
+  EXPECT_EQ(connection.exec("SHOW TimeZone").text(0, 0), "UTC");
+}
+
+// A server that stops answering cannot hold a statement for the kernel's 15 minutes of TCP
+// retries: our timeouts apply unless the URL sets its own, which win.
+TEST_F(PgConnectionTest, TimeoutsDefaultUnlessTheUrlSetsThem) {
+  Connection plain(url_);
+  EXPECT_EQ(plain.option("connect_timeout"), "10");
+  EXPECT_EQ(plain.option("keepalives_idle"), "10");
+  EXPECT_EQ(plain.option("tcp_user_timeout"), "30000");
+  const char separator = url_.find('?') == std::string::npos ? '?' : '&';
+  Connection own(url_ + separator + "connect_timeout=3&tcp_user_timeout=5000");
+  EXPECT_EQ(own.option("connect_timeout"), "3");
+  EXPECT_EQ(own.option("tcp_user_timeout"), "5000");
+  EXPECT_EQ(own.option("keepalives_count"), "3");
+  EXPECT_EQ(own.exec("SELECT 1").int64(0, 0), 1);
 }
 
 TEST_F(PgConnectionTest, MigrationsRunOnceAndRefuseADowngrade) {
