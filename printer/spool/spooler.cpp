@@ -277,7 +277,16 @@ struct Spooler::Impl {
     }
     if (w.driving) return;
     if (!w.held_since) w.held_since = now;
-    if (now - *w.held_since < options.takeover_grace || w.current) return;
+    if (w.current) return;
+    // The grace is for an earlier holder still sending. With nothing left sending on the
+    // printer there is none: a claim needs the right, which is this process's now. So a
+    // fresh start, or a takeover from an idle holder, drives at once.
+    SpoolQuery sending;
+    sending.printer = w.config.name;
+    sending.state = SpoolState::sending;
+    sending.limit = 1;
+    const bool left_sending = !store->list(sending).empty();
+    if (left_sending && now - *w.held_since < options.takeover_grace) return;
     store->recover(w.config.name, now_ms());
     w.driving = true;
     w.last_error.clear();

@@ -21,7 +21,8 @@
 // - On a shared store (spool_store.h) several processes run spoolers on the same entries, and
 //   each printer is driven by the one that holds its right (SpoolStore::try_drive): start()
 //   takes no file lock and recovers nothing; a watcher thread takes and confirms the printers'
-//   rights, and recovers a printer's entries left sending takeover_grace after taking it.
+//   rights, and recovers a printer's entries left sending takeover_grace after taking it (at
+//   once when none is left sending).
 // - stop() refuses new submissions, lets each running send finish (backends bound their own time)
 //   or, with StopMode::abort, stops them at a safe point and keeps their entries pending, and
 //   joins the workers. The destructor stops. No exception escapes a worker: whatever a backend

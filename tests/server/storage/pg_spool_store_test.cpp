@@ -18,6 +18,7 @@
 
 #include "printer/backends/backend.h"
 #include "printer/spool/spooler.h"
+#include "server/jobs/job_store.h"
 #include "server/jobs/pg_spool_store.h"
 #include "server/storage/pg_connection.h"
 #include "server/storage/pg_printer_locks.h"
@@ -74,7 +75,8 @@ class PgSpoolStoreTest : public ::testing::Test {
   // A node's spooler: printer "spool-lab" into the node's own folder.
   // user: another role than the cluster's postgres.
   std::unique_ptr<cp::Spooler> node(const std::string& name, const std::string& user = {},
-                                    std::shared_ptr<cp::Backend> backend = {}) {
+                                    std::shared_ptr<cp::Backend> backend = {},
+                                    milliseconds takeover_grace = milliseconds(500)) {
     fs::create_directories(dir_ / name);
     cp::SpoolerOptions options;
     auto url = url_;
@@ -82,7 +84,7 @@ class PgSpoolStoreTest : public ::testing::Test {
     options.store = server::open_pg_spool_store(url);
     options.idle_poll_interval = milliseconds(50);
     options.drive_check_interval = milliseconds(100);
-    options.takeover_grace = milliseconds(500);
+    options.takeover_grace = takeover_grace;
     options.database_retry_interval = milliseconds(100);
     if (backend) {
       options.backend_factory = [backend](const cp::PrinterConfig&) {
@@ -189,6 +191,41 @@ TEST_F(PgSpoolStoreTest, AnAutomaticPrintSubmittedByBothNodesIsPrintedOnce) {
   EXPECT_EQ(second.state, cp::SpoolState::completed);
   EXPECT_EQ(b->list().size(), 1u);
   EXPECT_EQ(printed_by("a").size() + printed_by("b").size(), 1u);
+}
+
+// The takeover grace is for an earlier holder still sending: with nothing left sending, a node
+// drives the printer as soon as it holds it; with an entry a dead node left sending, it waits
+// the grace before sending that entry again.
+TEST_F(PgSpoolStoreTest, TheTakeoverGraceAppliesOnlyToWhatWasLeftSending) {
+  const auto grace = milliseconds(3000);
+  {
+    auto started = std::chrono::steady_clock::now();
+    const auto fresh = node("fresh", {}, {}, grace);
+    const auto id = fresh->submit("job-fresh", "spool-lab", dir_ / "part.wrl").id;
+    EXPECT_EQ(wait_final(*fresh, id).state, cp::SpoolState::completed);
+    EXPECT_LT(std::chrono::steady_clock::now() - started, grace) << "nothing was left sending";
+  }
+  // A node that claimed an entry and died while sending it (its session ends with the store).
+  std::int64_t left = 0;
+  {
+    const auto dead = server::open_pg_spool_store(url_);
+    ASSERT_TRUE(dead->try_drive("spool-lab"));
+    left = dead->submit({.job_id = "job-left",
+                         .printer = "spool-lab",
+                         .print_file = dir_ / "part.wrl",
+                         .ticket = "{}",
+                         .now_ms = server::now_ms()},
+                        10);
+    const auto head = dead->pending_head("spool-lab");
+    ASSERT_TRUE(head);
+    ASSERT_TRUE(dead->claim(*head, server::now_ms()));
+    ASSERT_EQ(dead->load(left)->entry.state, cp::SpoolState::sending);
+  }
+  const auto started = std::chrono::steady_clock::now();
+  const auto standby = node("standby", {}, {}, grace);
+  EXPECT_EQ(wait_final(*standby, left).state, cp::SpoolState::completed);
+  EXPECT_GE(std::chrono::steady_clock::now() - started, grace) << "sent again before the grace";
+  EXPECT_EQ(printed_by("standby"), std::set<std::int64_t>{left});
 }
 
 TEST_F(PgSpoolStoreTest, ALockHolderCutOffStopsPrintingAndTheStandbyTakesOverOnce) {
