@@ -14,8 +14,12 @@
 //
 //   build/tests/benchmarks/blur_bench [--rays=64] [--threads=1] [--subdivisions=2]
 //       [--mesh=PATH] [--baseline-cli=PATH] [--skip-cli] [--reorder]
+//       [--save-fields=DIR] [--compare-fields=DIR]
 // --reorder adds each subdivided mesh again with its vertices in breadth-first order, to show
-// what the vertex order costs.
+// what the vertex order costs. --save-fields writes the default solver's blurred AO, glow and
+// detail scores of each mesh to DIR; --compare-fields prints the largest difference from the
+// ones saved there, for a before and after of a solver change across two builds (the AO is
+// seeded, so both runs blur the same field).
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -23,6 +27,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -65,6 +70,7 @@ struct Config {
   std::string baseline_cli;
   bool skip_cli = false;
   bool reorder = false;
+  std::string save_fields, compare_fields;
 };
 
 double seconds_since(Clock::time_point start) {
@@ -236,6 +242,10 @@ void print_stiffness(const PreparedMesh& m) {
     if (l.areas[i] > 0) stiffness.push_back(2 * l.diagonal[i] / l.areas[i]);
   std::sort(stiffness.begin(), stiffness.end());
   if (stiffness.empty()) return;
+  std::vector<double> mass = l.areas;  // as HeatDiffusion takes them
+  for (double& a : mass)
+    if (!(a > 0)) a = 1;
+  std::printf("  spectrum bound (heat_spectrum_bound): %.4g\n", heat_spectrum_bound(l, mass));
   auto at = [&](double q) {
     return stiffness[std::min(stiffness.size() - 1,
                               static_cast<std::size_t>(q * static_cast<double>(stiffness.size())))];
@@ -246,6 +256,46 @@ void print_stiffness(const PreparedMesh& m) {
       at(0.5), at(0.99), at(0.999), at(0.9999), stiffness.back(),
       static_cast<std::size_t>(stiffness.end() -
                                std::upper_bound(stiffness.begin(), stiffness.end(), 4 * at(0.5))));
+}
+
+/// The default solver's outputs of one mesh saved by --save-fields: the blurred AO and the
+/// glow as raw floats, then the two detail scores as doubles.
+std::filesystem::path fields_file(const std::string& dir, const std::string& mesh_name) {
+  std::string name = mesh_name;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return std::filesystem::path(dir) / (name + ".fields");
+}
+
+void save_fields(const std::filesystem::path& file, const JobBlurs& job) {
+  std::filesystem::create_directories(file.parent_path());
+  std::ofstream out(file, std::ios::binary);
+  const double scores[] = {job.score.plain, job.score.enhanced};
+  out.write(reinterpret_cast<const char*>(job.blurred.data()),
+            static_cast<std::streamsize>(job.blurred.size() * sizeof(float)));
+  out.write(reinterpret_cast<const char*>(job.glow.data()),
+            static_cast<std::streamsize>(job.glow.size() * sizeof(float)));
+  out.write(reinterpret_cast<const char*>(scores), sizeof scores);
+  if (!out) std::printf("  could not write %s\n", file.c_str());
+}
+
+void compare_fields(const std::filesystem::path& file, const JobBlurs& job) {
+  std::ifstream in(file, std::ios::binary);
+  std::vector<float> blurred(job.blurred.size()), glow(job.glow.size());
+  double scores[2] = {};
+  in.read(reinterpret_cast<char*>(blurred.data()),
+          static_cast<std::streamsize>(blurred.size() * sizeof(float)));
+  in.read(reinterpret_cast<char*>(glow.data()),
+          static_cast<std::streamsize>(glow.size() * sizeof(float)));
+  in.read(reinterpret_cast<char*>(scores), sizeof scores);
+  if (!in || in.peek() != std::char_traits<char>::eof()) {
+    std::printf("  %s is missing or of another mesh: not compared\n", file.c_str());
+    return;
+  }
+  std::printf(
+      "  largest |automatic - saved|: blurred %.2e, glow %.2e, score plain %.2e, enhanced %.2e\n",
+      max_difference(job.blurred, blurred), max_difference(job.glow, glow),
+      std::abs(job.score.plain - scores[0]), std::abs(job.score.enhanced - scores[1]));
 }
 
 void bench_mesh(const std::string& name, const TriangleMesh& mesh, const Config& config) {
@@ -280,6 +330,9 @@ void bench_mesh(const std::string& name, const TriangleMesh& mesh, const Config&
       max_difference(fast.blurred, cg.blurred), max_difference(fast.glow, cg.glow),
       std::abs(fast.score.plain - cg.score.plain),
       std::abs(fast.score.enhanced - cg.score.enhanced));
+  if (!config.save_fields.empty()) save_fields(fields_file(config.save_fields, name), fast);
+  if (!config.compare_fields.empty())
+    compare_fields(fields_file(config.compare_fields, name), fast);
 
   if (config.skip_cli) return;
   const auto dir = std::filesystem::temp_directory_path() /
@@ -345,12 +398,17 @@ int main(int argc, char** argv) {
       config.baseline_cli = value;
     } else if (arg == "--reorder") {
       config.reorder = true;
+    } else if (flag == "--save-fields") {
+      config.save_fields = value;
+    } else if (flag == "--compare-fields") {
+      config.compare_fields = value;
     } else if (arg == "--skip-cli") {
       config.skip_cli = true;
     } else {
       std::fprintf(stderr,
                    "usage: %s [--rays=K] [--threads=T] [--subdivisions=S] [--mesh=PATH] "
-                   "[--baseline-cli=PATH] [--skip-cli] [--reorder]\n",
+                   "[--baseline-cli=PATH] [--skip-cli] [--reorder] [--save-fields=DIR] "
+                   "[--compare-fields=DIR]\n",
                    argv[0]);
       return 2;
     }
