@@ -154,10 +154,23 @@ double chebyshev_value(std::span<const double> c, double lambda, double lambda_m
 }
 
 double heat_spectrum_bound(const CotanLaplacian& laplacian, std::span<const double> mass) {
-  double bound = 0.0;
-  for (std::size_t i = 0; i < laplacian.size(); ++i)
-    bound = std::max(bound, 2.0 * laplacian.diagonal[i] / mass[i]);
-  return bound;
+  // Both from the matrices the recurrence applies (the float weights, the double diagonal),
+  // so they bound its spectrum, not a rounded neighbour's. Row i of M^-1 L sums to
+  // L_ii / M_i + sum_j w_ij / M_i = 2 L_ii / M_i; of M^-1/2 L M^-1/2 to L_ii / M_i + sum_j w_ij /
+  // sqrt(M_i M_j). Both matrices have the spectrum of the generalised problem L u = lambda M u.
+  const std::uint32_t* offsets = laplacian.pattern.offsets.data();
+  const std::uint32_t* columns = laplacian.pattern.neighbors.data();
+  const float* weights = laplacian.weights.data();
+  double by_rows = 0.0, symmetric = 0.0;
+  for (std::size_t i = 0; i < laplacian.size(); ++i) {
+    const double stiffness = laplacian.diagonal[i] / mass[i];
+    double coupled = 0.0;
+    for (std::uint32_t e = offsets[i]; e < offsets[i + 1]; ++e)
+      coupled += weights[e] / std::sqrt(mass[columns[e]]);
+    by_rows = std::max(by_rows, 2.0 * stiffness);
+    symmetric = std::max(symmetric, stiffness + coupled / std::sqrt(mass[i]));
+  }
+  return std::min(by_rows, symmetric);
 }
 
 std::vector<double> chebyshev_series(const std::function<double(double)>& f, double lambda_max,

@@ -22,8 +22,13 @@
 
 namespace countershade {
 
-/// An upper bound of the spectrum of M^-1 L: 2 max_i L_ii / M_i. L is a graph Laplacian with
-/// non-negative weights, so u' L u <= 2 sum_i L_ii u_i^2 (Gershgorin).
+/// An upper bound of the spectrum of M^-1 L (masses > 0): the smaller of two Gershgorin bounds
+/// of matrices similar to it, the rows of M^-1 L, 2 max_i L_ii / M_i, and the rows of the
+/// symmetric M^-1/2 L M^-1/2, max_i (L_ii / M_i + sum_j |L_ij| / sqrt(M_i M_j)). The second is
+/// the smaller where a stiff vertex is lighter than its neighbours (slivers, tiny-area
+/// vertices): 0.68 times the first on the bunny, whose largest eigenvalue is 0.51 times it. It
+/// is not always the smaller: a heavy vertex with many light neighbours of smaller stiffness
+/// can raise it above the first, hence the min.
 double heat_spectrum_bound(const CotanLaplacian& laplacian, std::span<const double> mass);
 
 /// Coefficients c_0..c_d of sum_k c_k T_k(2 lambda / lambda_max - 1), within tolerance of f on
