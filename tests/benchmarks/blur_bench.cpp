@@ -233,8 +233,9 @@ void print_cli(const char* label, const CliRun& run) {
       s("detail_score"), s("ambient_occlusion"), s("total"));
 }
 
-/// Why the polynomial does or does not serve: the spread of the per-vertex stiffness 2 L_ii /
-/// M_i (1/mm^2), whose largest value bounds the spectrum and sets the degree.
+/// Why the polynomial does or does not serve: the spectrum bound, which sets the degree, and the
+/// spread of the per-vertex stiffness 2 L_ii / M_i (1/mm^2), whose largest value is the row
+/// Gershgorin bound.
 void print_stiffness(const PreparedMesh& m) {
   const CotanLaplacian l = build_cotan_laplacian(m.mesh, m.adjacency);
   std::vector<double> stiffness;
