@@ -246,7 +246,9 @@ void print_stiffness(const PreparedMesh& m) {
   std::vector<double> mass = l.areas;  // as HeatDiffusion takes them
   for (double& a : mass)
     if (!(a > 0)) a = 1;
-  std::printf("  spectrum bound (heat_spectrum_bound): %.4g\n", heat_spectrum_bound(l, mass));
+  const double start = cpu_seconds(), bound = heat_spectrum_bound(l, mass);
+  std::printf("  spectrum bound (heat_spectrum_bound): %.4g, in %.3f s\n", bound,
+              cpu_seconds() - start);
   auto at = [&](double q) {
     return stiffness[std::min(stiffness.size() - 1,
                               static_cast<std::size_t>(q * static_cast<double>(stiffness.size())))];

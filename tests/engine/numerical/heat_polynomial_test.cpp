@@ -210,7 +210,7 @@ std::vector<float> bumpy_field(const TriangleMesh& m) {
   for (std::size_t v = 0; v < f.size(); ++v) {
     const Vec3f& p = m.positions[v];
     const double s = std::sin(1.3 * p.x) * std::cos(0.9 * p.y) + 0.5 * std::sin(4.1 * p.z + p.x);
-    const double noise = (v * 2654435761u % 1000) / 999.0;
+    const double noise = static_cast<double>(v * 2654435761u % 1000) / 999.0;
     f[v] = static_cast<float>(0.5 + 0.25 * s + 0.2 * (noise - 0.5));
   }
   return f;
