@@ -269,9 +269,10 @@ std::optional<api::JobEvent> StoreWorker::commit_once(const Claim& claim, const 
         return stopping_;
       },
       [&] {
-        return store_.transition_fenced(
-            claim.job_id, claim.attempt, change,
-            succeeded ? std::function<void()>([&] { promote_attempt(dir); }) : std::function<void()>());
+        return store_.transition_fenced(claim.job_id, claim.attempt, change,
+                                        succeeded
+                                            ? std::function<void()>([&] { promote_attempt(dir); })
+                                            : std::function<void()>());
       });
 }
 
