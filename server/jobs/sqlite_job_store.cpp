@@ -270,17 +270,9 @@ std::vector<FinishedJob> SqliteJobStore::finished_jobs() {
 std::optional<Tombstone> SqliteJobStore::remove(const std::string& id, std::string_view reason) {
   std::lock_guard lock(write_mutex_);
   sqlite::Transaction transaction(writer_);
-  auto query = writer_.prepare("SELECT state FROM jobs WHERE id = ?1");
-  query.bind(1, id);
-  if (!query.step()) return std::nullopt;
-  const auto state = api::job_state_from_string(query.column_text_view(0));
-  query.reset();
-  if (!state || !api::is_terminal(*state)) return std::nullopt;
-  const Tombstone tombstone{*state, std::string(reason), now_ms()};
-  write_tombstone(writer_, "job_tombstones", id, tombstone);
-  writer_.prepare("DELETE FROM job_events WHERE job_id = ?1").bind(1, id).run();
-  writer_.prepare("DELETE FROM jobs WHERE id = ?1").bind(1, id).run();
-  transaction.commit();
+  auto tombstone =
+      remove_into_tombstone(writer_, "jobs", kEvents, "job_tombstones", id, reason, now_ms());
+  if (tombstone) transaction.commit();
   return tombstone;
 }
 

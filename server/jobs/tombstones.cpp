@@ -24,6 +24,27 @@ std::optional<Tombstone> read_tombstone(sqlite::Database& db, std::string_view t
       query.column_text(1), query.column_int64(2)};
 }
 
+std::optional<Tombstone> remove_into_tombstone(sqlite::Database& db, std::string_view owner_table,
+                                               const StateEventTable& events,
+                                               std::string_view tombstones, const std::string& id,
+                                               std::string_view reason,
+                                               std::int64_t removed_at_ms) {
+  auto query = db.prepare("SELECT state FROM " + std::string(owner_table) + " WHERE id = ?1");
+  query.bind(1, id);
+  if (!query.step()) return std::nullopt;
+  const auto state = api::job_state_from_string(query.column_text_view(0));
+  query.reset();
+  if (!state || !api::is_terminal(*state)) return std::nullopt;
+  const Tombstone tombstone{*state, std::string(reason), removed_at_ms};
+  write_tombstone(db, tombstones, id, tombstone);
+  db.prepare("DELETE FROM " + std::string(events.table) + " WHERE " +
+             std::string(events.id_column) + " = ?1")
+      .bind(1, id)
+      .run();
+  db.prepare("DELETE FROM " + std::string(owner_table) + " WHERE id = ?1").bind(1, id).run();
+  return tombstone;
+}
+
 ServiceError gone_error(std::string_view kind, const std::string& id, const Tombstone& tombstone) {
   return ServiceError(ServiceErrorCode::gone, std::string(kind) + " " + id + " was removed (" +
                                                   tombstone.reason + ") after it " +

@@ -12,6 +12,7 @@
 #include "api/job.h"
 #include "engine/base/sqlite_database.h"
 #include "server/jobs/service_error.h"
+#include "server/jobs/state_events.h"
 
 namespace countershade::server {
 
@@ -26,6 +27,13 @@ void write_tombstone(sqlite::Database& db, std::string_view table, const std::st
                      const Tombstone& tombstone);
 std::optional<Tombstone> read_tombstone(sqlite::Database& db, std::string_view table,
                                         const std::string& id);
+/// Deletes the finished owner `id` (a row of `owner_table`, columns id and state) and its state
+/// events, and writes its tombstone into `tombstones`; nullopt, with nothing changed, when it is
+/// unknown or not finished. The caller holds the writer's lock and commits its transaction.
+std::optional<Tombstone> remove_into_tombstone(sqlite::Database& db, std::string_view owner_table,
+                                               const StateEventTable& events,
+                                               std::string_view tombstones, const std::string& id,
+                                               std::string_view reason, std::int64_t removed_at_ms);
 
 /// The 410 a removed job's or build's address answers: "job ID was removed (deleted) after it
 /// succeeded". `kind` is "job" or "build".
