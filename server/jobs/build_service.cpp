@@ -172,7 +172,7 @@ void BuildService::check_remote(const std::string& id) {
   {
     std::lock_guard lock(live_mutex_);
     auto& live = live_[id];
-    if (user_canceled_.contains(id) || lost_.contains(id) ||
+    if (user_canceled_.contains(id) || live.lost ||
         now - live.cancel_checked < std::chrono::milliseconds(500)) {
       return;
     }
@@ -184,7 +184,7 @@ void BuildService::check_remote(const std::string& id) {
     if (!store().holds_run(id, attempt)) {
       {
         std::lock_guard lock(live_mutex_);
-        lost_.insert(id);
+        live_[id].lost = true;
       }
       queue_.request_stop(id);
       log_job_event("warning", id, "build_run_lost",
@@ -441,7 +441,6 @@ void BuildService::run_build(const std::string& id, std::stop_token stop) {
     std::lock_guard lock(live_mutex_);
     live_.erase(id);
     user_canceled_.erase(id);
-    lost_.erase(id);
   }
   publish(event);
 }
@@ -465,7 +464,6 @@ std::optional<api::JobEvent> BuildService::plan(const api::Build& build, std::in
     request.printer = printer_of(build.request);
     // What earlier attempts left; a running build has no promoted files yet.
     remove_earlier_attempts(build_dir(id), out_dir);
-    remove_outputs(out_dir);
     std::filesystem::create_directories(out_dir);
     const BuildPlan plan = engine_.plan_build(request, control);
     auto event = end_durably(id, attempt,
@@ -503,10 +501,13 @@ std::optional<api::JobEvent> BuildService::record_unsucceeded(const std::string&
   {
     std::lock_guard lock(live_mutex_);
     user_cancel = user_canceled_.contains(id);
-    lost = lost_.contains(id);
+    const auto it = live_.find(id);
+    lost = it != live_.end() && it->second.lost;
   }
   if (lost) {
-    // Another node runs it now; ending the run there is its business (and refused here).
+    // Another node holds the build's lock: its sweep requeues the build, unless this fenced
+    // end does first (the row still naming this attempt); refused otherwise. Either way this
+    // node's lock bookkeeping for the run is let go.
     (void)end_durably(id, attempt, {.to = JobState::queued});
     return std::nullopt;
   }

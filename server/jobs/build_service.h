@@ -104,7 +104,8 @@ class BuildService final : public EventSource {
     std::uint64_t state_event = 0;
     std::uint32_t progress_index = 0;
     double last_published = -1;
-    std::int64_t attempt = 0;                                // its run's fencing number
+    std::int64_t attempt = 0;  // its run's fencing number
+    bool lost = false;         // shared store: another node runs it now (check_remote)
     std::chrono::steady_clock::time_point cancel_checked{};  // shared store: row last read
   };
 
@@ -156,7 +157,6 @@ class BuildService final : public EventSource {
   std::mutex live_mutex_;
   std::map<std::string, Live> live_;
   std::set<std::string> user_canceled_;  // running here, and canceled by a user
-  std::set<std::string> lost_;           // running here, and no longer this node's run
   // Shared store: the stage and progress of builds another node plans, from its NOTIFYs.
   std::map<std::string, std::pair<std::string, double>> remote_progress_;
   std::unique_ptr<StoreEventRelay> relay_;  // shared store only

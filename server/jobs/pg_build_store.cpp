@@ -165,38 +165,41 @@ void PgBuildStore::run_unlock(const std::string& id) {
 std::optional<api::JobEvent> PgBuildStore::transition(const std::string& id,
                                                       std::initializer_list<JobState> from,
                                                       const BuildTransition& change) {
-  // Lock order: locks_mutex_, then write_mutex_.
-  std::lock_guard locks(locks_mutex_);
-  const bool to_running = change.to == JobState::running;
-  if (to_running && !try_run_lock(id)) return std::nullopt;  // another node is starting it
   std::optional<BuildStart> applied;
-  try {
-    std::lock_guard lock(write_mutex_);
-    applied = apply_transition(id, from, change);
-  } catch (...) {
-    if (to_running) run_unlock(id);
-    throw;
+  if (change.to == JobState::running) {
+    applied = into_running(id, from, change);
+  } else {
+    // Lock order: locks_mutex_, then write_mutex_.
+    std::lock_guard locks(locks_mutex_);
+    {
+      std::lock_guard lock(write_mutex_);
+      applied = apply_transition(id, from, change);
+    }
+    if (applied) run_unlock(id);  // out of "running": the run is over here
   }
-  // A change that did not apply leaves the lock as it was, unless it was taken for it.
-  if (to_running ? !applied : applied.has_value()) run_unlock(id);
   if (!applied) return std::nullopt;
   return std::move(applied->event);
 }
 
 std::optional<BuildStart> PgBuildStore::start(const std::string& id) {
+  return into_running(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true});
+}
+
+std::optional<BuildStart> PgBuildStore::into_running(const std::string& id,
+                                                     std::initializer_list<JobState> from,
+                                                     const BuildTransition& change) {
   std::lock_guard locks(locks_mutex_);
-  if (!try_run_lock(id)) return std::nullopt;
-  std::optional<BuildStart> started;
+  if (!try_run_lock(id)) return std::nullopt;  // another node is starting it
+  std::optional<BuildStart> applied;
   try {
     std::lock_guard lock(write_mutex_);
-    started =
-        apply_transition(id, {JobState::queued}, {.to = JobState::running, .start_attempt = true});
+    applied = apply_transition(id, from, change);
   } catch (...) {
     run_unlock(id);
     throw;
   }
-  if (!started) run_unlock(id);
-  return started;
+  if (!applied) run_unlock(id);  // the lock was taken for this change only
+  return applied;
 }
 
 std::optional<api::JobEvent> PgBuildStore::end_attempt(const std::string& id, std::int64_t attempt,
@@ -218,9 +221,9 @@ std::optional<api::JobEvent> PgBuildStore::end_attempt(const std::string& id, st
       transaction.commit();
     }
   }
-  // A refused run may have lost its lock with a session; unlocking a lock not held only
-  // earns a server warning.
-  if (ended || session_holds(kBuildRunLockClass, pg::printer_lock_key(id))) {
+  // The run is over here, committed or refused. Its lock may have gone with a lost session;
+  // unlocking a lock not held only earns a server warning.
+  if (session_holds(kBuildRunLockClass, pg::printer_lock_key(id))) {
     run_unlock(id);
   } else {
     running_here_.erase(id);
@@ -232,14 +235,10 @@ std::optional<api::JobEvent> PgBuildStore::end_attempt(const std::string& id, st
 bool PgBuildStore::holds_run(const std::string& id, std::int64_t attempt) {
   {
     std::lock_guard locks(locks_mutex_);
-    const auto key = pg::printer_lock_key(id);
-    if (!session_holds(kBuildRunLockClass, key)) {
+    if (!session_holds(kBuildRunLockClass, pg::printer_lock_key(id))) {
       // Dropped with a lost session: taken back unless another node has it now.
-      if (!locks_.exec("SELECT pg_try_advisory_lock($1::int4, $2::int4)", {kBuildRunLockClass, key})
-               .boolean(0, 0)) {
-        return false;
-      }
-      running_here_.insert(id);
+      running_here_.erase(id);
+      if (!try_run_lock(id)) return false;
     }
   }
   std::lock_guard lock(read_mutex_);

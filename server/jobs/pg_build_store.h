@@ -101,6 +101,11 @@ class PgBuildStore final : public BuildStore {
                                              std::initializer_list<api::JobState> from,
                                              const BuildTransition& change,
                                              std::optional<std::int64_t> fence = std::nullopt);
+  /// A change into "running" (from `from`), with the build's run lock taken for it: nullopt,
+  /// the lock let go, when another session has the lock or the change does not apply.
+  std::optional<BuildStart> into_running(const std::string& id,
+                                         std::initializer_list<api::JobState> from,
+                                         const BuildTransition& change);
   /// Whether this session holds the advisory lock (lock_class, key); the caller holds
   /// locks_mutex_. Session locks are counted: a second take would need a second unlock.
   bool session_holds(std::int32_t lock_class, std::int32_t key);
